@@ -1,0 +1,103 @@
+# hypoid_dynamics — the gear set of Cheng & Lim (2003), Table 1, as ROS 2 parameters.
+# SI throughout: m, kg, s, rad, N, N·m. This file is built into the binary as the default.
+#
+# Every value is tagged:
+#   [T1]       Table 1 of the paper, converted to SI.
+#   [inferred] Table 1 does not give it; the comment says how it was chosen.
+#   [fitted]   inferred by fitting to Table 2 with `hypoid_dynamics calibrate`
+#              (tests/calibration.rs checks that these numbers are what that command gives).
+/**:
+  ros__parameters:
+    # ---- node (see README: Parameters) ----
+    publish_rate_hz: 1000.0          # scalar topics, Hz
+    sample_rate_hz: 25600.0          # waveform samples, Hz
+    use_sim_time: false
+    model: nlti                      # nlti | lti
+    initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded
+    initial_torque: 226.0            # N·m on the pinion until commanded
+    limits:
+      max_speed: 733.0               # rad/s (7000 rpm)
+      max_torque: 1000.0             # N·m
+      max_acceleration: 1000.0       # rad/s²
+    record:
+      enabled: true
+      path: ""                       # "" = timestamped file in the working directory
+      compression: zstd              # zstd | lz4 | none
+    solver:
+      rtol: 1.0e-6                   # relative tolerance of the adaptive DP5(4) pair
+      atol: 1.0e-11                  # absolute tolerance, m (rad for shaft twist)
+      max_step: 5.0e-5               # s; bounds the step so no contact switch is stepped over
+      fixed_step: 0.0                # s; > 0 selects the fixed-step (hard real-time) mode
+
+    gear_set:
+      pinion_teeth: 10               # [T1]
+      gear_teeth: 43                 # [T1]
+      gear_face_width: 0.048         # m [T1]
+      gear_face_angle: 1.2834        # rad [T1]
+      gear_root_angle: 1.2322        # rad [T1]
+      gear_addendum: 0.00341         # m [T1]
+      gear_dedendum: 0.01042         # m [T1]
+      mean_cone_distance: 0.15214    # m [T1]
+      pinion_offset: 0.03175         # m [T1]
+      # [inferred] typical mean spiral angle of an automotive hypoid pinion (45–50°);
+      # Table 1 gives machine settings, not the spiral angle.
+      pinion_spiral_angle: 0.8726646 # rad (50°)
+      # [inferred] mean of Table 1's cutter blade angles, pinion 0.3491 and gear 0.3927 rad.
+      pressure_angle: 0.3709         # rad (21.25°)
+
+    system:
+      pinion_inertia: 8.3e-3         # kg·m² [T1]
+      pinion_mass: 12.0              # kg [T1]
+      driver_inertia: 5.5e-3         # kg·m² [T1]
+      load_inertia: 0.10             # kg·m² [T1]
+      gear_mass: 49.5                # kg [T1]
+      gear_inertia: 0.52             # kg·m² [T1]
+      pinion_bending_stiffness: 1.0e6    # N·m/rad [T1]
+      pinion_torsional_stiffness: 1.0e4  # N·m/rad [T1]
+      gear_bending_stiffness: 8.0e6      # N·m/rad [T1]
+      gear_torsional_stiffness: 5.0e5    # N·m/rad [T1]
+      axial_support_stiffness: 1.0e8     # N/m [T1]
+      lateral_support_stiffness: 3.0e8   # N/m [T1]
+      # [fitted] Bending enters the lateral stiffness as kb/L² (no tilt coordinates in the
+      # §4.1 model). L fitted so the pure-translation modes equal Table 2's 887.9 Hz (x1)
+      # and 427.4 Hz (gear); with 3e8 N/m alone they would be 795.8 and 391.8 Hz.
+      pinion_bending_lever: 0.116657     # m [fitted]
+      gear_bending_lever: 0.374727       # m [fitted]
+
+    damping:
+      mesh: 0.05      # [inferred] mesh damping ratio; literature 0.02–0.10
+      support: 0.02   # [inferred] bearing damping ratio; the paper: 0.01–0.02
+      shaft: 0.02     # [inferred] shaft torsion damping ratio; the paper: 0.01–0.02
+
+    mesh:
+      backlash: 1.0e-4      # m along the line of action [inferred] (0.1 mm, usual axle value)
+      friction: 0.0         # μ; the paper's results use 0
+      # Per torque level: km [fitted to Table 2's top mode at 113/226/509 N·m; 790 N·m
+      # inferred from Fig. 5's plateau above 500 N·m], LTE Fourier coefficients of §2
+      # along the line of action, m [inferred: fundamental falling with load and the
+      # second harmonic gaining weight as in Fig. 4; amplitudes of a few tenths of a µm].
+      levels:
+        t113:
+          torque: 113.0
+          stiffness: 3.6413e8
+          lte_mean: 0.0
+          lte_cos: [1.2e-6, 0.30e-6, 0.12e-6]
+          lte_sin: [0.3e-6, 0.10e-6, 0.05e-6]
+        t226:
+          torque: 226.0
+          stiffness: 5.2582e8
+          lte_mean: 0.0
+          lte_cos: [0.9e-6, 0.30e-6, 0.12e-6]
+          lte_sin: [0.2e-6, 0.10e-6, 0.05e-6]
+        t509:
+          torque: 509.0
+          stiffness: 5.9208e8
+          lte_mean: 0.0
+          lte_cos: [0.5e-6, 0.28e-6, 0.12e-6]
+          lte_sin: [0.1e-6, 0.10e-6, 0.05e-6]
+        t790:
+          torque: 790.0
+          stiffness: 6.0e8
+          lte_mean: 0.0
+          lte_cos: [0.4e-6, 0.28e-6, 0.12e-6]
+          lte_sin: [0.1e-6, 0.10e-6, 0.05e-6]

@@ -1,0 +1,131 @@
+//! The command line: subcommands as clients of the physics library.
+//!
+//! Exit codes: 0 success, 2 bad parameters or usage, 1 a failure while running (solver
+//! divergence, I/O). Machine-readable output with `--json` goes to stdout as one JSON
+//! document; human text goes to stderr or stdout when no JSON is asked for.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::config::{self, ConfigError, ParamMap};
+use crate::physics::params::ModelParams;
+
+mod calibrate;
+mod modes;
+mod simulate;
+
+/// A failed command: the message and the exit code.
+#[derive(Debug)]
+pub struct CliError {
+    pub code: u8,
+    pub message: String,
+}
+
+impl From<ConfigError> for CliError {
+    fn from(e: ConfigError) -> Self {
+        CliError {
+            code: 2,
+            message: e.to_string(),
+        }
+    }
+}
+
+impl CliError {
+    pub fn runtime(msg: impl std::fmt::Display) -> Self {
+        CliError {
+            code: 1,
+            message: msg.to_string(),
+        }
+    }
+    pub fn usage(msg: impl std::fmt::Display) -> Self {
+        CliError {
+            code: 2,
+            message: msg.to_string(),
+        }
+    }
+}
+
+pub type CliResult = Result<(), CliError>;
+
+#[derive(Parser)]
+#[command(
+    name = "hypoid_dynamics",
+    version,
+    about = "Nonlinear time-varying hypoid gear dynamics (Cheng & Lim 2003)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Linear time-invariant modal analysis per torque, beside Table 2 of the paper.
+    Modes(modes::Args),
+    /// Offline time simulation at a fixed operating point, written as CSV.
+    Simulate(simulate::Args),
+    /// Fit the inferred parameters that Table 2 determines (bending levers, km per torque).
+    Calibrate(calibrate::Args),
+}
+
+/// `--params FILE` shared by the subcommands.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ParamsArg {
+    /// ROS 2 params YAML (default: the built-in params/cheng_lim_2003.yaml).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+}
+
+impl ParamsArg {
+    pub fn map(&self) -> Result<ParamMap, CliError> {
+        Ok(config::load_map(self.params.as_deref(), "hypoid_dynamics")?)
+    }
+    pub fn model(&self) -> Result<(ParamMap, ModelParams), CliError> {
+        let map = self.map()?;
+        let p = config::model_params(&map)?;
+        Ok((map, p))
+    }
+}
+
+/// Parse a comma-separated list of positive numbers.
+pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|x| {
+            let v: f64 = x
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{x}` is not a number"))?;
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(format!("`{x}` must be a finite number > 0"))
+            }
+        })
+        .collect()
+}
+
+/// Entry point of the binary.
+pub fn run() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Modes(a) => modes::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("hypoid_dynamics: error: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}

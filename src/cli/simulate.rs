@@ -1,0 +1,139 @@
+//! `hypoid_dynamics simulate`: a time simulation at a fixed operating point, written as
+//! CSV with a header naming quantity and unit.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use super::{CliError, CliResult, ParamsArg};
+use crate::config;
+use crate::physics::dynamics::GearPair;
+use crate::physics::simulator::{SimConfig, Simulator};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    params: ParamsArg,
+    /// Pinion torque, N·m.
+    #[arg(long)]
+    torque: f64,
+    /// Pinion speed, rad/s.
+    #[arg(
+        long,
+        conflicts_with = "speed_rpm",
+        required_unless_present = "speed_rpm"
+    )]
+    speed: Option<f64>,
+    /// Pinion speed, rpm (instead of --speed).
+    #[arg(long)]
+    speed_rpm: Option<f64>,
+    /// Simulated time, s.
+    #[arg(long)]
+    duration: f64,
+    /// Output sample rate, Hz (default: the `sample_rate_hz` parameter).
+    #[arg(long)]
+    sample_rate: Option<f64>,
+    /// Model: nlti or lti (default: the `model` parameter).
+    #[arg(long)]
+    model: Option<String>,
+    /// Output file (.csv); stdout when absent.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// CSV columns: name and unit.
+pub const COLUMNS: [(&str, &str); 14] = [
+    ("time", "s"),
+    ("mesh_force", "N"),
+    ("static_force", "N"),
+    ("stiffness", "N/m"),
+    ("dynamic_te", "m"),
+    ("loaded_static_te", "m"),
+    ("pinion_bearing_force_x", "N"),
+    ("pinion_bearing_force_y", "N"),
+    ("pinion_bearing_force_z", "N"),
+    ("gear_bearing_force_x", "N"),
+    ("gear_bearing_force_y", "N"),
+    ("gear_bearing_force_z", "N"),
+    ("contact", "0=drive,1=separated,2=back"),
+    ("mesh_phase", "rad"),
+];
+
+pub fn run(a: Args) -> CliResult {
+    let (map, p) = a.params.model()?;
+    let kind = match &a.model {
+        Some(m) => config::parse_model_kind("--model", m)?,
+        None => config::model_kind(&map)?,
+    };
+    let speed = match (a.speed, a.speed_rpm) {
+        (Some(s), _) => s,
+        (None, Some(r)) => r * std::f64::consts::TAU / 60.0,
+        (None, None) => return Err(CliError::usage("give --speed or --speed-rpm")),
+    };
+    if !(a.duration > 0.0 && a.duration.is_finite()) {
+        return Err(CliError::usage(format!(
+            "--duration must be > 0 s, got {}",
+            a.duration
+        )));
+    }
+    let sample_rate = match a.sample_rate {
+        Some(f) => f,
+        None => config::Reader::new(&map).positive("sample_rate_hz")?,
+    };
+    let control = config::step_control(&map)?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    let mut sim = Simulator::new(
+        pair,
+        SimConfig {
+            kind,
+            torque: a.torque,
+            speed,
+            sample_rate,
+            control,
+        },
+    )
+    .map_err(CliError::usage)?;
+    let mut out: Box<dyn Write> = match &a.out {
+        Some(path) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?,
+        )),
+        None => Box::new(std::io::BufWriter::new(std::io::stdout())),
+    };
+    let header: Vec<String> = COLUMNS.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
+    let mut io_err = writeln!(out, "{}", header.join(",")).err();
+    sim.advance(a.duration, |s| {
+        if io_err.is_some() {
+            return;
+        }
+        let r = writeln!(
+            out,
+            "{:.9},{:.6},{:.6},{:.6e},{:.6e},{:.6e},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{:.6}",
+            s.t,
+            s.mesh_force,
+            s.static_force,
+            s.stiffness,
+            s.dte,
+            s.lte,
+            s.pinion_bearing[0],
+            s.pinion_bearing[1],
+            s.pinion_bearing[2],
+            s.gear_bearing[0],
+            s.gear_bearing[1],
+            s.gear_bearing[2],
+            s.contact as u8,
+            s.mesh_phase
+        );
+        io_err = r.err();
+    })
+    .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
+    if let Some(e) = io_err {
+        return Err(CliError::runtime(format!("writing output: {e}")));
+    }
+    out.flush().map_err(CliError::runtime)?;
+    let st = sim.stats();
+    eprintln!(
+        "simulated {:.4} s: {} steps ({} rejected), {} contact switches",
+        a.duration, st.accepted, st.rejected, st.events
+    );
+    Ok(())
+}

@@ -1,0 +1,651 @@
+//! Parameters: ROS 2 params YAML → a flat map of typed values (nested keys joined with
+//! dots, as ROS 2 does) → validated typed structs. Every error names the key.
+//!
+//! The built-in default is `params/cheng_lim_2003.yaml`, embedded in the binary.
+
+use std::collections::BTreeMap;
+
+use crate::physics::dynamics::ModelKind;
+use crate::physics::geometry::GearBlank;
+use crate::physics::integrator::StepControl;
+use crate::physics::lte::MAX_HARMONICS;
+use crate::physics::params::{
+    DampingParams, LteSeries, MeshLevel, MeshParams, ModelParams, SystemParams,
+};
+
+/// The built-in default parameter file.
+pub const DEFAULT_PARAMS_YAML: &str = include_str!("../params/cheng_lim_2003.yaml");
+
+/// A ROS 2 parameter value.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    Bool(bool),
+    Integer(i64),
+    Double(f64),
+    String(String),
+    BoolArray(Vec<bool>),
+    IntegerArray(Vec<i64>),
+    DoubleArray(Vec<f64>),
+    StringArray(Vec<String>),
+}
+
+impl ParamValue {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ParamValue::Bool(_) => "bool",
+            ParamValue::Integer(_) => "integer",
+            ParamValue::Double(_) => "double",
+            ParamValue::String(_) => "string",
+            ParamValue::BoolArray(_) => "bool array",
+            ParamValue::IntegerArray(_) => "integer array",
+            ParamValue::DoubleArray(_) => "double array",
+            ParamValue::StringArray(_) => "string array",
+        }
+    }
+}
+
+/// Flat parameter map, keys like `mesh.levels.t113.stiffness`.
+pub type ParamMap = BTreeMap<String, ParamValue>;
+
+/// A parameter problem. Displayed as `<source>: <key>: <problem>`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{source_name}: not valid YAML: {message}")]
+    Yaml {
+        source_name: String,
+        message: String,
+    },
+    #[error("{source_name}: {message}")]
+    Layout {
+        source_name: String,
+        message: String,
+    },
+    #[error("parameter `{key}`: missing")]
+    Missing { key: String },
+    #[error("parameter `{key}`: expected {expected}, found {found}")]
+    WrongType {
+        key: String,
+        expected: &'static str,
+        found: String,
+    },
+    #[error("parameter `{key}`: {problem}")]
+    Invalid { key: String, problem: String },
+    #[error("parameter `{key}`: unknown parameter")]
+    Unknown { key: String },
+}
+
+fn yaml_scalar(key: &str, v: &serde_yaml::Value) -> Result<ParamValue, ConfigError> {
+    use serde_yaml::Value as Y;
+    let bad = |found: &str| ConfigError::WrongType {
+        key: key.to_string(),
+        expected: "a parameter value",
+        found: found.into(),
+    };
+    Ok(match v {
+        Y::Bool(b) => ParamValue::Bool(*b),
+        Y::Number(n) => match n.as_i64() {
+            Some(i) if !n.is_f64() => ParamValue::Integer(i),
+            _ => ParamValue::Double(n.as_f64().ok_or_else(|| bad("a number out of range"))?),
+        },
+        Y::String(s) => ParamValue::String(s.clone()),
+        Y::Sequence(items) => {
+            let vals: Vec<ParamValue> = items
+                .iter()
+                .map(|x| yaml_scalar(key, x))
+                .collect::<Result<_, _>>()?;
+            if vals.iter().all(|x| matches!(x, ParamValue::Bool(_))) && !vals.is_empty() {
+                ParamValue::BoolArray(
+                    vals.iter()
+                        .map(|x| matches!(x, ParamValue::Bool(true)))
+                        .collect(),
+                )
+            } else if vals.iter().all(|x| matches!(x, ParamValue::Integer(_))) && !vals.is_empty() {
+                ParamValue::IntegerArray(
+                    vals.iter()
+                        .map(|x| {
+                            if let ParamValue::Integer(i) = x {
+                                *i
+                            } else {
+                                0
+                            }
+                        })
+                        .collect(),
+                )
+            } else if vals
+                .iter()
+                .all(|x| matches!(x, ParamValue::Integer(_) | ParamValue::Double(_)))
+            {
+                ParamValue::DoubleArray(
+                    vals.iter()
+                        .map(|x| match x {
+                            ParamValue::Integer(i) => *i as f64,
+                            ParamValue::Double(d) => *d,
+                            _ => 0.0,
+                        })
+                        .collect(),
+                )
+            } else if vals.iter().all(|x| matches!(x, ParamValue::String(_))) {
+                ParamValue::StringArray(
+                    vals.iter()
+                        .map(|x| {
+                            if let ParamValue::String(s) = x {
+                                s.clone()
+                            } else {
+                                String::new()
+                            }
+                        })
+                        .collect(),
+                )
+            } else {
+                return Err(bad("an array of mixed types"));
+            }
+        }
+        Y::Null => return Err(bad("nothing (null)")),
+        Y::Mapping(_) => return Err(bad("a mapping")),
+        Y::Tagged(_) => return Err(bad("a tagged value")),
+    })
+}
+
+fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut ParamMap) -> Result<(), ConfigError> {
+    if let serde_yaml::Value::Mapping(m) = v {
+        for (k, val) in m {
+            let name = match k {
+                serde_yaml::Value::String(s) => s.clone(),
+                other => serde_yaml::to_string(other)
+                    .unwrap_or_default()
+                    .trim()
+                    .to_string(),
+            };
+            let key = if prefix.is_empty() {
+                name
+            } else {
+                format!("{prefix}.{name}")
+            };
+            flatten(&key, val, out)?;
+        }
+        Ok(())
+    } else {
+        out.insert(prefix.to_string(), yaml_scalar(prefix, v)?);
+        Ok(())
+    }
+}
+
+/// Parse a ROS 2 params YAML text. Sections `/**` and the node's name (with or without
+/// leading slash or namespace) apply, `/**` first, the node's own overriding it.
+pub fn parse_params_yaml(
+    text: &str,
+    source_name: &str,
+    node_name: &str,
+) -> Result<ParamMap, ConfigError> {
+    let doc: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Yaml {
+        source_name: source_name.into(),
+        message: e.to_string(),
+    })?;
+    let layout = |m: &str| ConfigError::Layout {
+        source_name: source_name.into(),
+        message: m.into(),
+    };
+    let top = doc
+        .as_mapping()
+        .ok_or_else(|| layout("expected `<node name or /**>: ros__parameters: ...` at the top"))?;
+    let mut out = ParamMap::new();
+    let mut sections: Vec<(u8, &serde_yaml::Value)> = vec![];
+    for (k, v) in top {
+        let name = k.as_str().unwrap_or("");
+        let last = name
+            .trim_start_matches('/')
+            .rsplit('/')
+            .next()
+            .unwrap_or("");
+        let rank = if name == "/**" || name == "**" {
+            0
+        } else if last == node_name || name == node_name {
+            1
+        } else {
+            continue;
+        };
+        let params = v
+            .as_mapping()
+            .and_then(|m| m.get("ros__parameters"))
+            .ok_or_else(|| layout(&format!("section `{name}` has no `ros__parameters`")))?;
+        sections.push((rank, params));
+    }
+    if sections.is_empty() {
+        return Err(layout(&format!(
+            "no `/**` or `{node_name}` section with ros__parameters"
+        )));
+    }
+    sections.sort_by_key(|s| s.0);
+    for (_, p) in sections {
+        flatten("", p, &mut out)?;
+    }
+    Ok(out)
+}
+
+/// Parse a `-p name:=value` value as ROS 2 does (YAML scalar rules).
+pub fn parse_override_value(key: &str, text: &str) -> Result<ParamValue, ConfigError> {
+    let v: serde_yaml::Value =
+        serde_yaml::from_str(text).unwrap_or(serde_yaml::Value::String(text.to_string()));
+    yaml_scalar(key, &v)
+}
+
+/// The default parameters as a flat map.
+pub fn default_map() -> ParamMap {
+    parse_params_yaml(DEFAULT_PARAMS_YAML, "built-in params", "hypoid_dynamics").unwrap_or_default()
+}
+
+/// Typed reads with key-naming errors.
+pub struct Reader<'a> {
+    map: &'a ParamMap,
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(map: &'a ParamMap) -> Self {
+        Reader { map }
+    }
+    fn get(&self, key: &str) -> Result<&'a ParamValue, ConfigError> {
+        self.map
+            .get(key)
+            .ok_or_else(|| ConfigError::Missing { key: key.into() })
+    }
+    fn wrong(key: &str, expected: &'static str, v: &ParamValue) -> ConfigError {
+        ConfigError::WrongType {
+            key: key.into(),
+            expected,
+            found: v.type_name().into(),
+        }
+    }
+    /// A finite double (an integer is accepted).
+    pub fn f64(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = match self.get(key)? {
+            ParamValue::Double(d) => *d,
+            ParamValue::Integer(i) => *i as f64,
+            other => return Err(Self::wrong(key, "a number", other)),
+        };
+        if !v.is_finite() {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be finite, got {v}"),
+            });
+        }
+        Ok(v)
+    }
+    pub fn positive(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = self.f64(key)?;
+        if v <= 0.0 {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be > 0, got {v}"),
+            });
+        }
+        Ok(v)
+    }
+    pub fn non_negative(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = self.f64(key)?;
+        if v < 0.0 {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be ≥ 0, got {v}"),
+            });
+        }
+        Ok(v)
+    }
+    pub fn ratio(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = self.non_negative(key)?;
+        if v >= 1.0 {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("damping ratio must be < 1, got {v}"),
+            });
+        }
+        Ok(v)
+    }
+    pub fn count(&self, key: &str) -> Result<u32, ConfigError> {
+        match self.get(key)? {
+            ParamValue::Integer(i) if *i > 0 && *i < 1000 => Ok(*i as u32),
+            ParamValue::Integer(i) => Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be in 1..1000, got {i}"),
+            }),
+            other => Err(Self::wrong(key, "an integer", other)),
+        }
+    }
+    pub fn bool(&self, key: &str) -> Result<bool, ConfigError> {
+        match self.get(key)? {
+            ParamValue::Bool(b) => Ok(*b),
+            other => Err(Self::wrong(key, "a bool", other)),
+        }
+    }
+    pub fn string(&self, key: &str) -> Result<&'a str, ConfigError> {
+        match self.get(key)? {
+            ParamValue::String(s) => Ok(s),
+            other => Err(Self::wrong(key, "a string", other)),
+        }
+    }
+    pub fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
+        let v = match self.get(key)? {
+            ParamValue::DoubleArray(d) => d.clone(),
+            ParamValue::IntegerArray(i) => i.iter().map(|x| *x as f64).collect(),
+            other => return Err(Self::wrong(key, "an array of numbers", other)),
+        };
+        if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be finite, got {bad}"),
+            });
+        }
+        Ok(v)
+    }
+}
+
+fn blank(r: &Reader) -> Result<GearBlank, ConfigError> {
+    Ok(GearBlank {
+        pinion_teeth: r.count("gear_set.pinion_teeth")?,
+        gear_teeth: r.count("gear_set.gear_teeth")?,
+        gear_face_width: r.positive("gear_set.gear_face_width")?,
+        gear_face_angle: r.positive("gear_set.gear_face_angle")?,
+        gear_root_angle: r.positive("gear_set.gear_root_angle")?,
+        gear_addendum: r.positive("gear_set.gear_addendum")?,
+        gear_dedendum: r.positive("gear_set.gear_dedendum")?,
+        mean_cone_distance: r.positive("gear_set.mean_cone_distance")?,
+        pinion_offset: r.positive("gear_set.pinion_offset")?,
+        pinion_spiral_angle: r.positive("gear_set.pinion_spiral_angle")?,
+        pressure_angle: r.positive("gear_set.pressure_angle")?,
+    })
+}
+
+fn system(r: &Reader) -> Result<SystemParams, ConfigError> {
+    Ok(SystemParams {
+        pinion_inertia: r.positive("system.pinion_inertia")?,
+        pinion_mass: r.positive("system.pinion_mass")?,
+        driver_inertia: r.positive("system.driver_inertia")?,
+        load_inertia: r.positive("system.load_inertia")?,
+        gear_mass: r.positive("system.gear_mass")?,
+        gear_inertia: r.positive("system.gear_inertia")?,
+        pinion_bending_stiffness: r.non_negative("system.pinion_bending_stiffness")?,
+        pinion_torsional_stiffness: r.positive("system.pinion_torsional_stiffness")?,
+        gear_bending_stiffness: r.non_negative("system.gear_bending_stiffness")?,
+        gear_torsional_stiffness: r.positive("system.gear_torsional_stiffness")?,
+        axial_support_stiffness: r.positive("system.axial_support_stiffness")?,
+        lateral_support_stiffness: r.positive("system.lateral_support_stiffness")?,
+        pinion_bending_lever: r.positive("system.pinion_bending_lever")?,
+        gear_bending_lever: r.positive("system.gear_bending_lever")?,
+    })
+}
+
+fn mesh(r: &Reader, map: &ParamMap) -> Result<MeshParams, ConfigError> {
+    let backlash = r.non_negative("mesh.backlash")?;
+    let friction = r.non_negative("mesh.friction")?;
+    if friction >= 1.0 {
+        return Err(ConfigError::Invalid {
+            key: "mesh.friction".into(),
+            problem: format!("must be < 1, got {friction}"),
+        });
+    }
+    let mut names: Vec<&str> = map
+        .keys()
+        .filter_map(|k| k.strip_prefix("mesh.levels."))
+        .filter_map(|k| k.split('.').next())
+        .collect();
+    names.dedup();
+    if names.is_empty() {
+        return Err(ConfigError::Missing {
+            key: "mesh.levels".into(),
+        });
+    }
+    let mut levels = vec![];
+    for n in names {
+        let key = |f: &str| format!("mesh.levels.{n}.{f}");
+        let cos = r.f64_array(&key("lte_cos"))?;
+        let sin = r.f64_array(&key("lte_sin"))?;
+        if cos.is_empty() && sin.is_empty() {
+            return Err(ConfigError::Invalid {
+                key: key("lte_cos"),
+                problem: "empty LTE series (give at least one harmonic)".into(),
+            });
+        }
+        if cos.len() != sin.len() {
+            return Err(ConfigError::Invalid {
+                key: key("lte_sin"),
+                problem: format!("has {} harmonics but lte_cos has {}", sin.len(), cos.len()),
+            });
+        }
+        if cos.len() > MAX_HARMONICS {
+            return Err(ConfigError::Invalid {
+                key: key("lte_cos"),
+                problem: format!("at most {MAX_HARMONICS} harmonics"),
+            });
+        }
+        levels.push(MeshLevel {
+            torque: r.positive(&key("torque"))?,
+            stiffness: r.positive(&key("stiffness"))?,
+            lte: LteSeries {
+                mean: r.f64(&key("lte_mean"))?,
+                cos,
+                sin,
+            },
+        });
+    }
+    levels.sort_by(|a, b| a.torque.total_cmp(&b.torque));
+    if let Some(w) = levels.windows(2).find(|w| w[0].torque == w[1].torque) {
+        return Err(ConfigError::Invalid {
+            key: "mesh.levels".into(),
+            problem: format!("two levels at {} N·m", w[0].torque),
+        });
+    }
+    Ok(MeshParams {
+        backlash,
+        friction,
+        levels,
+    })
+}
+
+/// The physical model's parameters from a flat map.
+pub fn model_params(map: &ParamMap) -> Result<ModelParams, ConfigError> {
+    let r = Reader::new(map);
+    let p = ModelParams {
+        blank: blank(&r)?,
+        system: system(&r)?,
+        damping: DampingParams {
+            mesh: r.ratio("damping.mesh")?,
+            support: r.ratio("damping.support")?,
+            shaft: r.ratio("damping.shaft")?,
+        },
+        mesh: mesh(&r, map)?,
+    };
+    crate::physics::geometry::mean_point_mesh(&p.blank).map_err(|e| ConfigError::Invalid {
+        key: "gear_set".into(),
+        problem: e.to_string(),
+    })?;
+    Ok(p)
+}
+
+/// Model kind from the `model` parameter.
+pub fn model_kind(map: &ParamMap) -> Result<ModelKind, ConfigError> {
+    parse_model_kind("model", Reader::new(map).string("model")?)
+}
+
+pub fn parse_model_kind(key: &str, s: &str) -> Result<ModelKind, ConfigError> {
+    match s {
+        "nlti" => Ok(ModelKind::Nlti),
+        "lti" => Ok(ModelKind::Lti),
+        "nltv" => Err(ConfigError::Invalid {
+            key: key.into(),
+            problem: "`nltv` (time-varying mesh tables) is not available yet; use nlti or lti"
+                .into(),
+        }),
+        other => Err(ConfigError::Invalid {
+            key: key.into(),
+            problem: format!("must be nlti or lti, got `{other}`"),
+        }),
+    }
+}
+
+/// Solver settings from `solver.*`.
+pub fn step_control(map: &ParamMap) -> Result<StepControl, ConfigError> {
+    let r = Reader::new(map);
+    let rtol = r.positive("solver.rtol")?;
+    let atol = r.positive("solver.atol")?;
+    let h_max = r.positive("solver.max_step")?;
+    let fixed = r.non_negative("solver.fixed_step")?;
+    if rtol >= 0.1 {
+        return Err(ConfigError::Invalid {
+            key: "solver.rtol".into(),
+            problem: format!("must be < 0.1, got {rtol}"),
+        });
+    }
+    Ok(StepControl {
+        rtol,
+        atol,
+        h_max,
+        fixed: (fixed > 0.0).then_some(fixed),
+        ..StepControl::default()
+    })
+}
+
+/// The default model parameters.
+pub fn default_params() -> Result<ModelParams, ConfigError> {
+    model_params(&default_map())
+}
+
+/// Load a params file (or the built-in default when `path` is None) into a flat map.
+pub fn load_map(path: Option<&std::path::Path>, node_name: &str) -> Result<ParamMap, ConfigError> {
+    match path {
+        None => Ok(default_map()),
+        Some(p) => {
+            let name = p.display().to_string();
+            let text = std::fs::read_to_string(p).map_err(|e| ConfigError::Layout {
+                source_name: name.clone(),
+                message: format!("cannot read: {e}"),
+            })?;
+            // A params file may give only some parameters: the defaults fill the rest.
+            let mut map = default_map();
+            let given = parse_params_yaml(&text, &name, node_name)?;
+            for k in given.keys() {
+                if !map.contains_key(k) && !k.starts_with("mesh.levels.") {
+                    return Err(ConfigError::Unknown { key: k.clone() });
+                }
+            }
+            if given.keys().any(|k| k.starts_with("mesh.levels.")) {
+                map.retain(|k, _| !k.starts_with("mesh.levels."));
+            }
+            map.extend(given);
+            Ok(map)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_parse_and_validate() {
+        let m = default_map();
+        assert!(m.contains_key("mesh.levels.t113.stiffness"));
+        let p = model_params(&m).unwrap();
+        assert_eq!(p.mesh.levels.len(), 4);
+        assert_eq!(p.blank.gear_teeth, 43);
+        assert_eq!(model_kind(&m).unwrap(), ModelKind::Nlti);
+        step_control(&m).unwrap();
+    }
+
+    #[test]
+    fn node_section_overrides_wildcard() {
+        let text = "/**:\n  ros__parameters:\n    a: 1.0\n    b: 2\n/ns/hypoid_dynamics:\n  ros__parameters:\n    a: 3.0\nother:\n  ros__parameters:\n    a: 9.0\n";
+        let m = parse_params_yaml(text, "t", "hypoid_dynamics").unwrap();
+        assert_eq!(m["a"], ParamValue::Double(3.0));
+        assert_eq!(m["b"], ParamValue::Integer(2));
+    }
+
+    fn with(key: &str, v: ParamValue) -> Result<ModelParams, ConfigError> {
+        let mut m = default_map();
+        m.insert(key.into(), v);
+        model_params(&m)
+    }
+
+    #[test]
+    fn bad_values_name_the_key() {
+        let cases: Vec<(&str, ParamValue, &str)> = vec![
+            ("system.pinion_mass", ParamValue::Double(0.0), "must be > 0"),
+            ("system.gear_mass", ParamValue::Double(-3.0), "must be > 0"),
+            (
+                "system.lateral_support_stiffness",
+                ParamValue::Double(-1.0),
+                "must be > 0",
+            ),
+            (
+                "system.gear_inertia",
+                ParamValue::Double(f64::NAN),
+                "finite",
+            ),
+            (
+                "damping.mesh",
+                ParamValue::Double(1.0),
+                "damping ratio must be < 1",
+            ),
+            (
+                "system.pinion_mass",
+                ParamValue::String("heavy".into()),
+                "expected a number, found string",
+            ),
+            (
+                "mesh.levels.t113.lte_cos",
+                ParamValue::DoubleArray(vec![]),
+                "lte_",
+            ),
+        ];
+        for (key, v, needle) in cases {
+            let e = with(key, v).unwrap_err().to_string();
+            assert!(
+                e.contains(key.split('.').next().unwrap()) && e.contains(needle),
+                "{key}: {e}"
+            );
+        }
+        let mut m = default_map();
+        m.remove("system.pinion_inertia");
+        assert_eq!(
+            model_params(&m).unwrap_err().to_string(),
+            "parameter `system.pinion_inertia`: missing"
+        );
+    }
+
+    #[test]
+    fn empty_lte_series_is_rejected() {
+        let mut m = default_map();
+        m.insert(
+            "mesh.levels.t226.lte_cos".into(),
+            ParamValue::DoubleArray(vec![]),
+        );
+        m.insert(
+            "mesh.levels.t226.lte_sin".into(),
+            ParamValue::DoubleArray(vec![]),
+        );
+        let e = model_params(&m).unwrap_err().to_string();
+        assert!(
+            e.contains("mesh.levels.t226.lte_cos") && e.contains("empty LTE series"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn override_values_follow_yaml_rules() {
+        assert_eq!(
+            parse_override_value("k", "2.5").unwrap(),
+            ParamValue::Double(2.5)
+        );
+        assert_eq!(
+            parse_override_value("k", "true").unwrap(),
+            ParamValue::Bool(true)
+        );
+        assert_eq!(
+            parse_override_value("k", "zstd").unwrap(),
+            ParamValue::String("zstd".into())
+        );
+        assert_eq!(
+            parse_override_value("k", "[1.0, 2]").unwrap(),
+            ParamValue::DoubleArray(vec![1.0, 2.0])
+        );
+    }
+}
