@@ -65,7 +65,7 @@
       gear_bending_lever: 0.374727       # m [fitted]
 
     damping:
-      mesh: 0.05      # [inferred] mesh damping ratio; literature 0.02–0.10
+      mesh: 0.035     # [inferred] mesh damping ratio; literature 0.02–0.10
       support: 0.02   # [inferred] bearing damping ratio; the paper: 0.01–0.02
       shaft: 0.02     # [inferred] shaft torsion damping ratio; the paper: 0.01–0.02
 
@@ -81,14 +81,14 @@
           torque: 113.0
           stiffness: 3.6413e8
           lte_mean: 0.0
-          lte_cos: [1.2e-6, 0.30e-6, 0.12e-6]
-          lte_sin: [0.3e-6, 0.10e-6, 0.05e-6]
+          lte_cos: [1.8e-6, 0.30e-6, 0.12e-6]
+          lte_sin: [0.5e-6, 0.10e-6, 0.05e-6]
         t226:
           torque: 226.0
           stiffness: 5.2582e8
           lte_mean: 0.0
-          lte_cos: [0.9e-6, 0.30e-6, 0.12e-6]
-          lte_sin: [0.2e-6, 0.10e-6, 0.05e-6]
+          lte_cos: [1.2e-6, 0.30e-6, 0.12e-6]
+          lte_sin: [0.3e-6, 0.10e-6, 0.05e-6]
         t509:
           torque: 509.0
           stiffness: 5.9208e8

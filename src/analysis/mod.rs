@@ -2,3 +2,6 @@
 
 pub mod calibration;
 pub mod table2;
+pub mod sweep;
+pub mod validation;
+pub mod bench;

@@ -12,9 +12,11 @@ use clap::{Parser, Subcommand};
 use crate::config::{self, ConfigError, ParamMap};
 use crate::physics::params::ModelParams;
 
+mod bench;
 mod calibrate;
 mod modes;
 mod simulate;
+mod validate;
 
 /// A failed command: the message and the exit code.
 #[derive(Debug)]
@@ -66,6 +68,10 @@ enum Command {
     Modes(modes::Args),
     /// Offline time simulation at a fixed operating point, written as CSV.
     Simulate(simulate::Args),
+    /// Run the validation suite and write docs/validation.md.
+    Validate(validate::Args),
+    /// Measure simulated seconds per wall second (linear and nonlinear model).
+    Bench(bench::Args),
     /// Fit the inferred parameters that Table 2 determines (bending levers, km per torque).
     Calibrate(calibrate::Args),
 }
@@ -120,6 +126,8 @@ pub fn run() -> ExitCode {
         Command::Modes(a) => modes::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Validate(a) => validate::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -189,6 +189,17 @@ impl Simulator {
         self.integ.reset_state(y, mode);
     }
 
+    /// Change the output sample rate (Hz); the new grid starts at the current time.
+    pub fn set_sample_rate(&mut self, rate: f64) -> Result<(), CommandError> {
+        if rate.is_nan() || rate <= 0.0 || rate.is_infinite() {
+            return Err(CommandError::OutOfRange { what: "sample rate", value: rate, range: "> 0 Hz" });
+        }
+        self.sample_dt = 1.0 / rate;
+        self.sample_t0 = self.integ.t;
+        self.next_sample = 0;
+        Ok(())
+    }
+
     /// Put the state back to static equilibrium at the current time.
     pub fn reset_to_equilibrium(&mut self) {
         let y = self.ode.equilibrium(self.integ.t);

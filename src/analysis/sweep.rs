@@ -1,0 +1,119 @@
+//! Stepped frequency sweeps: steady-state response against mesh frequency with the state
+//! carried from one step to the next (Kahraman & Singh 1990), so that jumps and the
+//! hysteresis of up and down sweeps appear as in Figs. 12–16 of the paper.
+
+use crate::physics::dynamics::GearPair;
+use crate::physics::integrator::SolverError;
+use crate::physics::simulator::{SimConfig, Simulator};
+
+/// Sweep settings.
+#[derive(Debug, Clone)]
+pub struct SweepConfig {
+    pub sim: SimConfig,
+    /// Mesh frequencies of the steps, Hz, in sweep order.
+    pub mesh_hz: Vec<f64>,
+    /// Mesh cycles to settle at each step before recording.
+    pub settle_cycles: f64,
+    /// Mesh cycles recorded at each step.
+    pub record_cycles: f64,
+    /// Samples per mesh cycle while recording.
+    pub samples_per_cycle: f64,
+}
+
+/// Steady-state figures of one step.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SweepPoint {
+    /// Mesh frequency, Hz.
+    pub mesh_hz: f64,
+    /// Mean mesh force, N.
+    pub force_mean: f64,
+    /// RMS of the mesh force about its mean, N.
+    pub force_rms: f64,
+    /// Peak-to-peak mesh force, N.
+    pub force_pp: f64,
+    /// RMS of δd about its mean, m.
+    pub dte_rms: f64,
+    /// RMS of the pinion bearing force magnitude about its mean, N.
+    pub pinion_bearing_rms: f64,
+    /// RMS of the gear bearing force magnitude about its mean, N.
+    pub gear_bearing_rms: f64,
+    /// Fraction of recorded time separated.
+    pub separated_fraction: f64,
+    /// Fraction of recorded time in back-side contact.
+    pub back_fraction: f64,
+}
+
+#[derive(Default)]
+struct Acc {
+    n: f64,
+    sum: [f64; 4],
+    sq: [f64; 4],
+    min: f64,
+    max: f64,
+}
+
+impl Acc {
+    fn add(&mut self, v: [f64; 4]) {
+        if self.n == 0.0 {
+            self.min = v[0];
+            self.max = v[0];
+        }
+        self.n += 1.0;
+        for i in 0..4 {
+            self.sum[i] += v[i];
+            self.sq[i] += v[i] * v[i];
+        }
+        self.min = self.min.min(v[0]);
+        self.max = self.max.max(v[0]);
+    }
+    fn rms(&self, i: usize) -> f64 {
+        let m = self.sum[i] / self.n;
+        (self.sq[i] / self.n - m * m).max(0.0).sqrt()
+    }
+}
+
+/// Run a stepped sweep from the static equilibrium at the first step's speed.
+pub fn sweep<P: FnMut(usize)>(pair: &GearPair, cfg: &SweepConfig, mut progress: P) -> Result<Vec<SweepPoint>, SolverError> {
+    let first = cfg.mesh_hz.first().copied().unwrap_or(100.0);
+    let z1 = pair.params.blank.pinion_teeth as f64;
+    let to_speed = |f: f64| std::f64::consts::TAU * f / z1;
+    let mut sim = Simulator::new(pair.clone(), SimConfig { speed: to_speed(first), ..cfg.sim })
+        .map_err(|e| SolverError::OutOfRange { t: 0.0, what: e.to_string() })?;
+    let mut out = Vec::with_capacity(cfg.mesh_hz.len());
+    for (i, &f) in cfg.mesh_hz.iter().enumerate() {
+        sim.set_speed(to_speed(f)).map_err(|e| SolverError::OutOfRange { t: sim.time(), what: e.to_string() })?;
+        let t_settle = sim.time() + cfg.settle_cycles / f;
+        sim.advance(t_settle, |_| {})?;
+        let _ = sim.set_sample_rate(cfg.samples_per_cycle * f);
+        let c0 = sim.contact_time();
+        let t0 = sim.time();
+        let mut acc = Acc::default();
+        sim.advance(t0 + cfg.record_cycles / f, |s| {
+            let pb = (s.pinion_bearing[0].powi(2) + s.pinion_bearing[1].powi(2) + s.pinion_bearing[2].powi(2)).sqrt();
+            let gb = (s.gear_bearing[0].powi(2) + s.gear_bearing[1].powi(2) + s.gear_bearing[2].powi(2)).sqrt();
+            acc.add([s.mesh_force, s.dte, pb, gb]);
+        })?;
+        let c1 = sim.contact_time();
+        let span = sim.time() - t0;
+        out.push(SweepPoint {
+            mesh_hz: f,
+            force_mean: acc.sum[0] / acc.n,
+            force_rms: acc.rms(0),
+            force_pp: acc.max - acc.min,
+            dte_rms: acc.rms(1),
+            pinion_bearing_rms: acc.rms(2),
+            gear_bearing_rms: acc.rms(3),
+            separated_fraction: (c1[1] - c0[1]) / span,
+            back_fraction: (c1[2] - c0[2]) / span,
+        });
+        progress(i);
+    }
+    Ok(out)
+}
+
+/// Evenly spaced frequencies from `from` to `to` (inclusive) in steps of `step` (Hz).
+pub fn frequencies(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let n = ((to - from) / step).abs().round() as usize;
+    let s = if to >= from { step.abs() } else { -step.abs() };
+    (0..=n).map(|i| from + s * i as f64).collect()
+}
