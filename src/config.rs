@@ -9,9 +9,7 @@ use crate::physics::dynamics::ModelKind;
 use crate::physics::geometry::GearBlank;
 use crate::physics::integrator::StepControl;
 use crate::physics::lte::MAX_HARMONICS;
-use crate::physics::params::{
-    DampingParams, LteSeries, MeshLevel, MeshParams, ModelParams, SystemParams,
-};
+use crate::physics::params::{DampingParams, LteSeries, MeshLevel, MeshParams, ModelParams, SystemParams};
 
 /// The built-in default parameter file.
 pub const DEFAULT_PARAMS_YAML: &str = include_str!("../params/cheng_lim_2003.yaml");
@@ -52,23 +50,13 @@ pub type ParamMap = BTreeMap<String, ParamValue>;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
     #[error("{source_name}: not valid YAML: {message}")]
-    Yaml {
-        source_name: String,
-        message: String,
-    },
+    Yaml { source_name: String, message: String },
     #[error("{source_name}: {message}")]
-    Layout {
-        source_name: String,
-        message: String,
-    },
+    Layout { source_name: String, message: String },
     #[error("parameter `{key}`: missing")]
     Missing { key: String },
     #[error("parameter `{key}`: expected {expected}, found {found}")]
-    WrongType {
-        key: String,
-        expected: &'static str,
-        found: String,
-    },
+    WrongType { key: String, expected: &'static str, found: String },
     #[error("parameter `{key}`: {problem}")]
     Invalid { key: String, problem: String },
     #[error("parameter `{key}`: unknown parameter")]
@@ -90,32 +78,14 @@ fn yaml_scalar(key: &str, v: &serde_yaml::Value) -> Result<ParamValue, ConfigErr
         },
         Y::String(s) => ParamValue::String(s.clone()),
         Y::Sequence(items) => {
-            let vals: Vec<ParamValue> = items
-                .iter()
-                .map(|x| yaml_scalar(key, x))
-                .collect::<Result<_, _>>()?;
+            let vals: Vec<ParamValue> = items.iter().map(|x| yaml_scalar(key, x)).collect::<Result<_, _>>()?;
             if vals.iter().all(|x| matches!(x, ParamValue::Bool(_))) && !vals.is_empty() {
-                ParamValue::BoolArray(
-                    vals.iter()
-                        .map(|x| matches!(x, ParamValue::Bool(true)))
-                        .collect(),
-                )
+                ParamValue::BoolArray(vals.iter().map(|x| matches!(x, ParamValue::Bool(true))).collect())
             } else if vals.iter().all(|x| matches!(x, ParamValue::Integer(_))) && !vals.is_empty() {
                 ParamValue::IntegerArray(
-                    vals.iter()
-                        .map(|x| {
-                            if let ParamValue::Integer(i) = x {
-                                *i
-                            } else {
-                                0
-                            }
-                        })
-                        .collect(),
+                    vals.iter().map(|x| if let ParamValue::Integer(i) = x { *i } else { 0 }).collect(),
                 )
-            } else if vals
-                .iter()
-                .all(|x| matches!(x, ParamValue::Integer(_) | ParamValue::Double(_)))
-            {
+            } else if vals.iter().all(|x| matches!(x, ParamValue::Integer(_) | ParamValue::Double(_))) {
                 ParamValue::DoubleArray(
                     vals.iter()
                         .map(|x| match x {
@@ -128,13 +98,7 @@ fn yaml_scalar(key: &str, v: &serde_yaml::Value) -> Result<ParamValue, ConfigErr
             } else if vals.iter().all(|x| matches!(x, ParamValue::String(_))) {
                 ParamValue::StringArray(
                     vals.iter()
-                        .map(|x| {
-                            if let ParamValue::String(s) = x {
-                                s.clone()
-                            } else {
-                                String::new()
-                            }
-                        })
+                        .map(|x| if let ParamValue::String(s) = x { s.clone() } else { String::new() })
                         .collect(),
                 )
             } else {
@@ -152,16 +116,9 @@ fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut ParamMap) -> Result<()
         for (k, val) in m {
             let name = match k {
                 serde_yaml::Value::String(s) => s.clone(),
-                other => serde_yaml::to_string(other)
-                    .unwrap_or_default()
-                    .trim()
-                    .to_string(),
+                other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
             };
-            let key = if prefix.is_empty() {
-                name
-            } else {
-                format!("{prefix}.{name}")
-            };
+            let key = if prefix.is_empty() { name } else { format!("{prefix}.{name}") };
             flatten(&key, val, out)?;
         }
         Ok(())
@@ -173,31 +130,17 @@ fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut ParamMap) -> Result<()
 
 /// Parse a ROS 2 params YAML text. Sections `/**` and the node's name (with or without
 /// leading slash or namespace) apply, `/**` first, the node's own overriding it.
-pub fn parse_params_yaml(
-    text: &str,
-    source_name: &str,
-    node_name: &str,
-) -> Result<ParamMap, ConfigError> {
-    let doc: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Yaml {
-        source_name: source_name.into(),
-        message: e.to_string(),
-    })?;
-    let layout = |m: &str| ConfigError::Layout {
-        source_name: source_name.into(),
-        message: m.into(),
-    };
-    let top = doc
-        .as_mapping()
-        .ok_or_else(|| layout("expected `<node name or /**>: ros__parameters: ...` at the top"))?;
+pub fn parse_params_yaml(text: &str, source_name: &str, node_name: &str) -> Result<ParamMap, ConfigError> {
+    let doc: serde_yaml::Value = serde_yaml::from_str(text)
+        .map_err(|e| ConfigError::Yaml { source_name: source_name.into(), message: e.to_string() })?;
+    let layout = |m: &str| ConfigError::Layout { source_name: source_name.into(), message: m.into() };
+    let top =
+        doc.as_mapping().ok_or_else(|| layout("expected `<node name or /**>: ros__parameters: ...` at the top"))?;
     let mut out = ParamMap::new();
     let mut sections: Vec<(u8, &serde_yaml::Value)> = vec![];
     for (k, v) in top {
         let name = k.as_str().unwrap_or("");
-        let last = name
-            .trim_start_matches('/')
-            .rsplit('/')
-            .next()
-            .unwrap_or("");
+        let last = name.trim_start_matches('/').rsplit('/').next().unwrap_or("");
         let rank = if name == "/**" || name == "**" {
             0
         } else if last == node_name || name == node_name {
@@ -212,9 +155,7 @@ pub fn parse_params_yaml(
         sections.push((rank, params));
     }
     if sections.is_empty() {
-        return Err(layout(&format!(
-            "no `/**` or `{node_name}` section with ros__parameters"
-        )));
+        return Err(layout(&format!("no `/**` or `{node_name}` section with ros__parameters")));
     }
     sections.sort_by_key(|s| s.0);
     for (_, p) in sections {
@@ -225,8 +166,7 @@ pub fn parse_params_yaml(
 
 /// Parse a `-p name:=value` value as ROS 2 does (YAML scalar rules).
 pub fn parse_override_value(key: &str, text: &str) -> Result<ParamValue, ConfigError> {
-    let v: serde_yaml::Value =
-        serde_yaml::from_str(text).unwrap_or(serde_yaml::Value::String(text.to_string()));
+    let v: serde_yaml::Value = serde_yaml::from_str(text).unwrap_or(serde_yaml::Value::String(text.to_string()));
     yaml_scalar(key, &v)
 }
 
@@ -245,16 +185,10 @@ impl<'a> Reader<'a> {
         Reader { map }
     }
     fn get(&self, key: &str) -> Result<&'a ParamValue, ConfigError> {
-        self.map
-            .get(key)
-            .ok_or_else(|| ConfigError::Missing { key: key.into() })
+        self.map.get(key).ok_or_else(|| ConfigError::Missing { key: key.into() })
     }
     fn wrong(key: &str, expected: &'static str, v: &ParamValue) -> ConfigError {
-        ConfigError::WrongType {
-            key: key.into(),
-            expected,
-            found: v.type_name().into(),
-        }
+        ConfigError::WrongType { key: key.into(), expected, found: v.type_name().into() }
     }
     /// A finite double (an integer is accepted).
     pub fn f64(&self, key: &str) -> Result<f64, ConfigError> {
@@ -264,30 +198,21 @@ impl<'a> Reader<'a> {
             other => return Err(Self::wrong(key, "a number", other)),
         };
         if !v.is_finite() {
-            return Err(ConfigError::Invalid {
-                key: key.into(),
-                problem: format!("must be finite, got {v}"),
-            });
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be finite, got {v}") });
         }
         Ok(v)
     }
     pub fn positive(&self, key: &str) -> Result<f64, ConfigError> {
         let v = self.f64(key)?;
         if v <= 0.0 {
-            return Err(ConfigError::Invalid {
-                key: key.into(),
-                problem: format!("must be > 0, got {v}"),
-            });
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be > 0, got {v}") });
         }
         Ok(v)
     }
     pub fn non_negative(&self, key: &str) -> Result<f64, ConfigError> {
         let v = self.f64(key)?;
         if v < 0.0 {
-            return Err(ConfigError::Invalid {
-                key: key.into(),
-                problem: format!("must be ≥ 0, got {v}"),
-            });
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be ≥ 0, got {v}") });
         }
         Ok(v)
     }
@@ -304,10 +229,9 @@ impl<'a> Reader<'a> {
     pub fn count(&self, key: &str) -> Result<u32, ConfigError> {
         match self.get(key)? {
             ParamValue::Integer(i) if *i > 0 && *i < 1000 => Ok(*i as u32),
-            ParamValue::Integer(i) => Err(ConfigError::Invalid {
-                key: key.into(),
-                problem: format!("must be in 1..1000, got {i}"),
-            }),
+            ParamValue::Integer(i) => {
+                Err(ConfigError::Invalid { key: key.into(), problem: format!("must be in 1..1000, got {i}") })
+            }
             other => Err(Self::wrong(key, "an integer", other)),
         }
     }
@@ -330,10 +254,7 @@ impl<'a> Reader<'a> {
             other => return Err(Self::wrong(key, "an array of numbers", other)),
         };
         if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
-            return Err(ConfigError::Invalid {
-                key: key.into(),
-                problem: format!("must be finite, got {bad}"),
-            });
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be finite, got {bad}") });
         }
         Ok(v)
     }
@@ -383,16 +304,11 @@ fn mesh(r: &Reader, map: &ParamMap) -> Result<MeshParams, ConfigError> {
             problem: format!("must be < 1, got {friction}"),
         });
     }
-    let mut names: Vec<&str> = map
-        .keys()
-        .filter_map(|k| k.strip_prefix("mesh.levels."))
-        .filter_map(|k| k.split('.').next())
-        .collect();
+    let mut names: Vec<&str> =
+        map.keys().filter_map(|k| k.strip_prefix("mesh.levels.")).filter_map(|k| k.split('.').next()).collect();
     names.dedup();
     if names.is_empty() {
-        return Err(ConfigError::Missing {
-            key: "mesh.levels".into(),
-        });
+        return Err(ConfigError::Missing { key: "mesh.levels".into() });
     }
     let mut levels = vec![];
     for n in names {
@@ -420,11 +336,7 @@ fn mesh(r: &Reader, map: &ParamMap) -> Result<MeshParams, ConfigError> {
         levels.push(MeshLevel {
             torque: r.positive(&key("torque"))?,
             stiffness: r.positive(&key("stiffness"))?,
-            lte: LteSeries {
-                mean: r.f64(&key("lte_mean"))?,
-                cos,
-                sin,
-            },
+            lte: LteSeries { mean: r.f64(&key("lte_mean"))?, cos, sin },
         });
     }
     levels.sort_by(|a, b| a.torque.total_cmp(&b.torque));
@@ -434,11 +346,7 @@ fn mesh(r: &Reader, map: &ParamMap) -> Result<MeshParams, ConfigError> {
             problem: format!("two levels at {} N·m", w[0].torque),
         });
     }
-    Ok(MeshParams {
-        backlash,
-        friction,
-        levels,
-    })
+    Ok(MeshParams { backlash, friction, levels })
 }
 
 /// The physical model's parameters from a flat map.
@@ -454,10 +362,8 @@ pub fn model_params(map: &ParamMap) -> Result<ModelParams, ConfigError> {
         },
         mesh: mesh(&r, map)?,
     };
-    crate::physics::geometry::mean_point_mesh(&p.blank).map_err(|e| ConfigError::Invalid {
-        key: "gear_set".into(),
-        problem: e.to_string(),
-    })?;
+    crate::physics::geometry::mean_point_mesh(&p.blank)
+        .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
     Ok(p)
 }
 
@@ -472,13 +378,9 @@ pub fn parse_model_kind(key: &str, s: &str) -> Result<ModelKind, ConfigError> {
         "lti" => Ok(ModelKind::Lti),
         "nltv" => Err(ConfigError::Invalid {
             key: key.into(),
-            problem: "`nltv` (time-varying mesh tables) is not available yet; use nlti or lti"
-                .into(),
+            problem: "`nltv` (time-varying mesh tables) is not available yet; use nlti or lti".into(),
         }),
-        other => Err(ConfigError::Invalid {
-            key: key.into(),
-            problem: format!("must be nlti or lti, got `{other}`"),
-        }),
+        other => Err(ConfigError::Invalid { key: key.into(), problem: format!("must be nlti or lti, got `{other}`") }),
     }
 }
 
@@ -490,18 +392,9 @@ pub fn step_control(map: &ParamMap) -> Result<StepControl, ConfigError> {
     let h_max = r.positive("solver.max_step")?;
     let fixed = r.non_negative("solver.fixed_step")?;
     if rtol >= 0.1 {
-        return Err(ConfigError::Invalid {
-            key: "solver.rtol".into(),
-            problem: format!("must be < 0.1, got {rtol}"),
-        });
+        return Err(ConfigError::Invalid { key: "solver.rtol".into(), problem: format!("must be < 0.1, got {rtol}") });
     }
-    Ok(StepControl {
-        rtol,
-        atol,
-        h_max,
-        fixed: (fixed > 0.0).then_some(fixed),
-        ..StepControl::default()
-    })
+    Ok(StepControl { rtol, atol, h_max, fixed: (fixed > 0.0).then_some(fixed), ..StepControl::default() })
 }
 
 /// The default model parameters.
@@ -515,10 +408,8 @@ pub fn load_map(path: Option<&std::path::Path>, node_name: &str) -> Result<Param
         None => Ok(default_map()),
         Some(p) => {
             let name = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|e| ConfigError::Layout {
-                source_name: name.clone(),
-                message: format!("cannot read: {e}"),
-            })?;
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
             // A params file may give only some parameters: the defaults fill the rest.
             let mut map = default_map();
             let given = parse_params_yaml(&text, &name, node_name)?;
@@ -570,82 +461,35 @@ mod tests {
         let cases: Vec<(&str, ParamValue, &str)> = vec![
             ("system.pinion_mass", ParamValue::Double(0.0), "must be > 0"),
             ("system.gear_mass", ParamValue::Double(-3.0), "must be > 0"),
-            (
-                "system.lateral_support_stiffness",
-                ParamValue::Double(-1.0),
-                "must be > 0",
-            ),
-            (
-                "system.gear_inertia",
-                ParamValue::Double(f64::NAN),
-                "finite",
-            ),
-            (
-                "damping.mesh",
-                ParamValue::Double(1.0),
-                "damping ratio must be < 1",
-            ),
-            (
-                "system.pinion_mass",
-                ParamValue::String("heavy".into()),
-                "expected a number, found string",
-            ),
-            (
-                "mesh.levels.t113.lte_cos",
-                ParamValue::DoubleArray(vec![]),
-                "lte_",
-            ),
+            ("system.lateral_support_stiffness", ParamValue::Double(-1.0), "must be > 0"),
+            ("system.gear_inertia", ParamValue::Double(f64::NAN), "finite"),
+            ("damping.mesh", ParamValue::Double(1.0), "damping ratio must be < 1"),
+            ("system.pinion_mass", ParamValue::String("heavy".into()), "expected a number, found string"),
+            ("mesh.levels.t113.lte_cos", ParamValue::DoubleArray(vec![]), "lte_"),
         ];
         for (key, v, needle) in cases {
             let e = with(key, v).unwrap_err().to_string();
-            assert!(
-                e.contains(key.split('.').next().unwrap()) && e.contains(needle),
-                "{key}: {e}"
-            );
+            assert!(e.contains(key.split('.').next().unwrap()) && e.contains(needle), "{key}: {e}");
         }
         let mut m = default_map();
         m.remove("system.pinion_inertia");
-        assert_eq!(
-            model_params(&m).unwrap_err().to_string(),
-            "parameter `system.pinion_inertia`: missing"
-        );
+        assert_eq!(model_params(&m).unwrap_err().to_string(), "parameter `system.pinion_inertia`: missing");
     }
 
     #[test]
     fn empty_lte_series_is_rejected() {
         let mut m = default_map();
-        m.insert(
-            "mesh.levels.t226.lte_cos".into(),
-            ParamValue::DoubleArray(vec![]),
-        );
-        m.insert(
-            "mesh.levels.t226.lte_sin".into(),
-            ParamValue::DoubleArray(vec![]),
-        );
+        m.insert("mesh.levels.t226.lte_cos".into(), ParamValue::DoubleArray(vec![]));
+        m.insert("mesh.levels.t226.lte_sin".into(), ParamValue::DoubleArray(vec![]));
         let e = model_params(&m).unwrap_err().to_string();
-        assert!(
-            e.contains("mesh.levels.t226.lte_cos") && e.contains("empty LTE series"),
-            "{e}"
-        );
+        assert!(e.contains("mesh.levels.t226.lte_cos") && e.contains("empty LTE series"), "{e}");
     }
 
     #[test]
     fn override_values_follow_yaml_rules() {
-        assert_eq!(
-            parse_override_value("k", "2.5").unwrap(),
-            ParamValue::Double(2.5)
-        );
-        assert_eq!(
-            parse_override_value("k", "true").unwrap(),
-            ParamValue::Bool(true)
-        );
-        assert_eq!(
-            parse_override_value("k", "zstd").unwrap(),
-            ParamValue::String("zstd".into())
-        );
-        assert_eq!(
-            parse_override_value("k", "[1.0, 2]").unwrap(),
-            ParamValue::DoubleArray(vec![1.0, 2.0])
-        );
+        assert_eq!(parse_override_value("k", "2.5").unwrap(), ParamValue::Double(2.5));
+        assert_eq!(parse_override_value("k", "true").unwrap(), ParamValue::Bool(true));
+        assert_eq!(parse_override_value("k", "zstd").unwrap(), ParamValue::String("zstd".into()));
+        assert_eq!(parse_override_value("k", "[1.0, 2]").unwrap(), ParamValue::DoubleArray(vec![1.0, 2.0]));
     }
 }

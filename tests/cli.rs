@@ -86,10 +86,22 @@ fn simulate_writes_csv_with_units_and_mean_force_w0() {
 
 #[test]
 fn bad_params_name_the_key_and_exit_2() {
-    assert_param_error(&run_modes_with("zero_mass.yaml", "system:\n  pinion_mass: 0.0"), "system.pinion_mass", "must be > 0");
-    assert_param_error(&run_modes_with("neg_stiff.yaml", "system:\n  axial_support_stiffness: -1.0e8"), "system.axial_support_stiffness", "must be > 0");
+    assert_param_error(
+        &run_modes_with("zero_mass.yaml", "system:\n  pinion_mass: 0.0"),
+        "system.pinion_mass",
+        "must be > 0",
+    );
+    assert_param_error(
+        &run_modes_with("neg_stiff.yaml", "system:\n  axial_support_stiffness: -1.0e8"),
+        "system.axial_support_stiffness",
+        "must be > 0",
+    );
     assert_param_error(&run_modes_with("nan.yaml", "system:\n  gear_inertia: .nan"), "system.gear_inertia", "finite");
-    assert_param_error(&run_modes_with("type.yaml", "system:\n  gear_mass: heavy"), "system.gear_mass", "expected a number, found string");
+    assert_param_error(
+        &run_modes_with("type.yaml", "system:\n  gear_mass: heavy"),
+        "system.gear_mass",
+        "expected a number, found string",
+    );
     assert_param_error(&run_modes_with("ratio.yaml", "damping:\n  mesh: 1.0"), "damping.mesh", "must be < 1");
     assert_param_error(
         &run_modes_with(

@@ -57,8 +57,22 @@ fn table2_within_five_percent_with_shared_coordinates() {
     let c = compare(&pair());
     assert_eq!(c.len(), 27);
     for x in &c {
-        assert!(x.error_percent.abs() < 5.0, "mode {} at {} N·m: {:.1} vs {:.1}", x.index, x.torque_nm, x.ours_hz, x.paper_hz);
-        assert!(x.shared_dominant >= 1, "mode {} at {}: {:?} vs {:?}", x.index, x.torque_nm, x.ours_dominant, x.paper_dominant);
+        assert!(
+            x.error_percent.abs() < 5.0,
+            "mode {} at {} N·m: {:.1} vs {:.1}",
+            x.index,
+            x.torque_nm,
+            x.ours_hz,
+            x.paper_hz
+        );
+        assert!(
+            x.shared_dominant >= 1,
+            "mode {} at {}: {:?} vs {:?}",
+            x.index,
+            x.torque_nm,
+            x.ours_dominant,
+            x.paper_dominant
+        );
     }
 }
 

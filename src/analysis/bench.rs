@@ -34,10 +34,23 @@ pub struct Timing {
     pub contact_switches: u64,
 }
 
-pub fn run_case(pair: &GearPair, case: &Case, control: StepControl, sample_rate: f64, seconds: f64) -> Result<Timing, SolverError> {
+pub fn run_case(
+    pair: &GearPair,
+    case: &Case,
+    control: StepControl,
+    sample_rate: f64,
+    seconds: f64,
+) -> Result<Timing, SolverError> {
     let z1 = pair.params.blank.pinion_teeth as f64;
-    let cfg = SimConfig { kind: case.kind, torque: case.torque, speed: std::f64::consts::TAU * case.mesh_hz / z1, sample_rate, control };
-    let mut sim = Simulator::new(pair.clone(), cfg).map_err(|e| SolverError::OutOfRange { t: 0.0, what: e.to_string() })?;
+    let cfg = SimConfig {
+        kind: case.kind,
+        torque: case.torque,
+        speed: std::f64::consts::TAU * case.mesh_hz / z1,
+        sample_rate,
+        control,
+    };
+    let mut sim =
+        Simulator::new(pair.clone(), cfg).map_err(|e| SolverError::OutOfRange { t: 0.0, what: e.to_string() })?;
     // Settle into the steady (separating) response first.
     sim.advance(0.2, |_| {})?;
     let before: Stats = sim.stats();

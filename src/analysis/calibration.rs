@@ -36,9 +36,7 @@ pub fn fit_stiffness(params: &ModelParams, torque: f64, f9: f64) -> Option<f64> 
     let top = |km: f64| {
         let base = pair.mesh.at_torque(torque);
         let mesh = pair.mesh.with(torque, km, base.lte);
-        modes(&linear_model(&pair, &mesh))
-            .last()
-            .map(|m| m.frequency_hz)
+        modes(&linear_model(&pair, &mesh)).last().map(|m| m.frequency_hz)
     };
     let (mut lo, mut hi) = (1e6f64.ln(), 1e11f64.ln());
     if top(lo.exp())? > f9 || top(hi.exp())? < f9 {
@@ -58,18 +56,8 @@ pub fn fit_stiffness(params: &ModelParams, torque: f64, f9: f64) -> Option<f64> 
 /// Fit levers, then km at each Table 2 torque. None if a target is unreachable.
 pub fn calibrate(params: &ModelParams) -> Option<Calibration> {
     let s = &params.system;
-    let pl = lever(
-        s.pinion_bending_stiffness,
-        s.pinion_mass,
-        PAPER[7].frequency_hz[0],
-        s.lateral_support_stiffness,
-    )?;
-    let gl = lever(
-        s.gear_bending_stiffness,
-        s.gear_mass,
-        PAPER[4].frequency_hz[0],
-        s.lateral_support_stiffness,
-    )?;
+    let pl = lever(s.pinion_bending_stiffness, s.pinion_mass, PAPER[7].frequency_hz[0], s.lateral_support_stiffness)?;
+    let gl = lever(s.gear_bending_stiffness, s.gear_mass, PAPER[4].frequency_hz[0], s.lateral_support_stiffness)?;
     let mut p = params.clone();
     p.system.pinion_bending_lever = pl;
     p.system.gear_bending_lever = gl;
@@ -78,9 +66,5 @@ pub fn calibrate(params: &ModelParams) -> Option<Calibration> {
         .enumerate()
         .map(|(i, &t)| fit_stiffness(&p, t, PAPER[8].frequency_hz[i]).map(|k| (t, k)))
         .collect::<Option<Vec<_>>>()?;
-    Some(Calibration {
-        pinion_bending_lever: pl,
-        gear_bending_lever: gl,
-        stiffness,
-    })
+    Some(Calibration { pinion_bending_lever: pl, gear_bending_lever: gl, stiffness })
 }

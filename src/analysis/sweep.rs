@@ -59,9 +59,9 @@ impl Acc {
             self.max = v[0];
         }
         self.n += 1.0;
-        for i in 0..4 {
-            self.sum[i] += v[i];
-            self.sq[i] += v[i] * v[i];
+        for (i, x) in v.iter().enumerate() {
+            self.sum[i] += x;
+            self.sq[i] += x * x;
         }
         self.min = self.min.min(v[0]);
         self.max = self.max.max(v[0]);
@@ -73,7 +73,11 @@ impl Acc {
 }
 
 /// Run a stepped sweep from the static equilibrium at the first step's speed.
-pub fn sweep<P: FnMut(usize)>(pair: &GearPair, cfg: &SweepConfig, mut progress: P) -> Result<Vec<SweepPoint>, SolverError> {
+pub fn sweep<P: FnMut(usize)>(
+    pair: &GearPair,
+    cfg: &SweepConfig,
+    mut progress: P,
+) -> Result<Vec<SweepPoint>, SolverError> {
     let first = cfg.mesh_hz.first().copied().unwrap_or(100.0);
     let z1 = pair.params.blank.pinion_teeth as f64;
     let to_speed = |f: f64| std::f64::consts::TAU * f / z1;

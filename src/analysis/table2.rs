@@ -42,12 +42,7 @@ pub const PAPER: [PaperMode; 9] = [
         dominant: &["y1", "x2", "z2", "theta_o"],
         frequency_hz: [391.2, 391.3, 391.3],
     },
-    PaperMode {
-        index: 5,
-        family: "pure translation",
-        dominant: &["z2"],
-        frequency_hz: [427.4, 427.4, 427.4],
-    },
+    PaperMode { index: 5, family: "pure translation", dominant: &["z2"], frequency_hz: [427.4, 427.4, 427.4] },
     PaperMode {
         index: 6,
         family: "out-of-phase torsion and translation",
@@ -60,12 +55,7 @@ pub const PAPER: [PaperMode; 9] = [
         dominant: &["z1", "y1", "x2", "z2"],
         frequency_hz: [786.0, 797.0, 799.7],
     },
-    PaperMode {
-        index: 8,
-        family: "pure translation",
-        dominant: &["x1"],
-        frequency_hz: [887.9, 887.9, 887.9],
-    },
+    PaperMode { index: 8, family: "pure translation", dominant: &["x1"], frequency_hz: [887.9, 887.9, 887.9] },
     PaperMode {
         index: 9,
         family: "out-of-phase torsion and translation",
@@ -108,11 +98,7 @@ pub fn compare(pair: &GearPair) -> Vec<Compared> {
                 error_percent: 100.0 * (o.frequency_hz - paper) / paper,
                 ours_dominant: o.dominant.clone(),
                 paper_dominant: p.dominant.iter().map(|s| s.to_string()).collect(),
-                shared_dominant: p
-                    .dominant
-                    .iter()
-                    .filter(|d| o.dominant.iter().any(|x| x == *d))
-                    .count(),
+                shared_dominant: p.dominant.iter().filter(|d| o.dominant.iter().any(|x| x == *d)).count(),
             });
         }
     }

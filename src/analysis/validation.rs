@@ -152,7 +152,8 @@ pub fn clearance_oscillator() -> Result<ClearanceResult, SolverError> {
     let mut switches = 0;
     let tols = [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
     for (i, &tol) in tols.iter().enumerate() {
-        let c = StepControl { rtol: tol, atol: tol * sys.a, h_max: period, event_time_tol: 1e-13, ..Default::default() };
+        let c =
+            StepControl { rtol: tol, atol: tol * sys.a, h_max: period, event_time_tol: 1e-13, ..Default::default() };
         let (err, steps, sw) = run(c)?;
         runs.push((tol, err, steps));
         if i == tols.len() - 1 {
@@ -196,7 +197,8 @@ impl Chain {
     fn matrices() -> (SMatrix<f64, CHAIN, CHAIN>, SMatrix<f64, CHAIN, CHAIN>) {
         let mass = SMatrix::<f64, CHAIN, CHAIN>::from_diagonal(&SVector::from([1.0, 2.0, 0.5]));
         let k = 4e6;
-        let stiff = SMatrix::<f64, CHAIN, CHAIN>::from_row_slice(&[2.0 * k, -k, 0.0, -k, 2.0 * k, -k, 0.0, -k, 1.5 * k]);
+        let stiff =
+            SMatrix::<f64, CHAIN, CHAIN>::from_row_slice(&[2.0 * k, -k, 0.0, -k, 2.0 * k, -k, 0.0, -k, 1.5 * k]);
         (mass, stiff)
     }
     pub fn new() -> Chain {
@@ -325,7 +327,12 @@ pub fn single_bin(samples: &[f64], rate: f64, f: f64) -> f64 {
 
 /// LTI model driven by a 0.1 µm single-harmonic LTE at `torque`: the dynamic mesh force
 /// amplitude from time integration against the frequency-domain solution.
-pub fn forced_response(pair: &GearPair, torque: f64, mesh_hz: &[f64], control: StepControl) -> Result<Vec<ForcedPoint>, SolverError> {
+pub fn forced_response(
+    pair: &GearPair,
+    torque: f64,
+    mesh_hz: &[f64],
+    control: StepControl,
+) -> Result<Vec<ForcedPoint>, SolverError> {
     let amp = 1e-7;
     let lte = Lte::single(amp);
     let mesh = pair.mesh.with(torque, pair.mesh.at_torque(torque).km, lte);
@@ -352,7 +359,12 @@ pub fn forced_response(pair: &GearPair, torque: f64, mesh_hz: &[f64], control: S
         let mut buf = Vec::with_capacity((spc * cycles) as usize + 1);
         sim.advance(settle + cycles / f - 0.5 / (spc * f), |s| buf.push(s.mesh_force))?;
         let td = single_bin(&buf, spc * f, f);
-        out.push(ForcedPoint { mesh_hz: f, time_domain: td, frequency_domain: fd, error_percent: 100.0 * (td - fd) / fd });
+        out.push(ForcedPoint {
+            mesh_hz: f,
+            time_domain: td,
+            frequency_domain: fd,
+            error_percent: 100.0 * (td - fd) / fd,
+        });
     }
     Ok(out)
 }
@@ -373,7 +385,13 @@ pub fn statics(pair: &GearPair, control: StepControl) -> Result<Vec<StaticsPoint
         let z1 = pair.params.blank.pinion_teeth as f64;
         let mut sim = Simulator::new(
             pair.clone(),
-            SimConfig { kind: ModelKind::Nlti, torque, speed: std::f64::consts::TAU * f / z1, sample_rate: 64.0 * f, control },
+            SimConfig {
+                kind: ModelKind::Nlti,
+                torque,
+                speed: std::f64::consts::TAU * f / z1,
+                sample_rate: 64.0 * f,
+                control,
+            },
         )
         .map_err(|e| SolverError::OutOfRange { t: 0.0, what: e.to_string() })?;
         sim.advance(0.5, |_| {})?;
@@ -434,4 +452,3 @@ pub fn separation_sweep(pair: &GearPair, torque: f64, control: StepControl) -> R
     let hysteresis_band = (!differ.is_empty()).then(|| (differ[0], differ[differ.len() - 1]));
     Ok(SeparationResult { torque, up, down, max_separated, max_back, separated_band, hysteresis_band })
 }
-

@@ -34,7 +34,10 @@ pub fn run(a: Args) -> CliResult {
     for case in &CASES {
         let mut runs = vec![];
         for _ in 0..a.repeat {
-            runs.push(run_case(&pair, case, control, a.sample_rate, a.seconds).map_err(|e| CliError::runtime(format!("solver: {e}")))?);
+            runs.push(
+                run_case(&pair, case, control, a.sample_rate, a.seconds)
+                    .map_err(|e| CliError::runtime(format!("solver: {e}")))?,
+            );
         }
         let mut f: Vec<f64> = runs.iter().map(|r| r.realtime_factor).collect();
         f.sort_by(f64::total_cmp);

@@ -27,36 +27,23 @@ pub struct CliError {
 
 impl From<ConfigError> for CliError {
     fn from(e: ConfigError) -> Self {
-        CliError {
-            code: 2,
-            message: e.to_string(),
-        }
+        CliError { code: 2, message: e.to_string() }
     }
 }
 
 impl CliError {
     pub fn runtime(msg: impl std::fmt::Display) -> Self {
-        CliError {
-            code: 1,
-            message: msg.to_string(),
-        }
+        CliError { code: 1, message: msg.to_string() }
     }
     pub fn usage(msg: impl std::fmt::Display) -> Self {
-        CliError {
-            code: 2,
-            message: msg.to_string(),
-        }
+        CliError { code: 2, message: msg.to_string() }
     }
 }
 
 pub type CliResult = Result<(), CliError>;
 
 #[derive(Parser)]
-#[command(
-    name = "hypoid_dynamics",
-    version,
-    about = "Nonlinear time-varying hypoid gear dynamics (Cheng & Lim 2003)"
-)]
+#[command(name = "hypoid_dynamics", version, about = "Nonlinear time-varying hypoid gear dynamics (Cheng & Lim 2003)")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -99,10 +86,7 @@ impl ParamsArg {
 pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
     s.split(',')
         .map(|x| {
-            let v: f64 = x
-                .trim()
-                .parse()
-                .map_err(|_| format!("`{x}` is not a number"))?;
+            let v: f64 = x.trim().parse().map_err(|_| format!("`{x}` is not a number"))?;
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {

@@ -20,8 +20,7 @@ pub struct Args {
 pub fn run(a: Args) -> CliResult {
     let (_, p) = a.params.model()?;
     let pair = GearPair::new(&p).map_err(super::CliError::usage)?;
-    let torques =
-        parse_list(&a.torque).map_err(|e| super::CliError::usage(format!("--torque: {e}")))?;
+    let torques = parse_list(&a.torque).map_err(|e| super::CliError::usage(format!("--torque: {e}")))?;
     let mut doc = vec![];
     for &t in &torques {
         let ms = modes_at(&pair, t);
@@ -44,12 +43,11 @@ pub fn run(a: Args) -> CliResult {
                     v
                 })
                 .collect();
-            doc.push(serde_json::json!({"torque_nm": t, "stiffness_n_per_m": pair.mesh.at_torque(t).km, "modes": modes}));
-        } else {
-            println!(
-                "torque {t} N·m (km = {:.4e} N/m)",
-                pair.mesh.at_torque(t).km
+            doc.push(
+                serde_json::json!({"torque_nm": t, "stiffness_n_per_m": pair.mesh.at_torque(t).km, "modes": modes}),
             );
+        } else {
+            println!("torque {t} N·m (km = {:.4e} N/m)", pair.mesh.at_torque(t).km);
             println!(
                 "{:>4} {:>10} {:>10} {:>8} {:>8}  dominant (ours | Table 2)",
                 "mode", "f [Hz]", "Table 2", "diff %", "zeta"
@@ -58,10 +56,7 @@ pub fn run(a: Args) -> CliResult {
                 let (paper, diff) = match col {
                     Some(c) => {
                         let pf = PAPER[m.index - 1].frequency_hz[c];
-                        (
-                            format!("{pf:.1}"),
-                            format!("{:+.2}", 100.0 * (m.frequency_hz - pf) / pf),
-                        )
+                        (format!("{pf:.1}"), format!("{:+.2}", 100.0 * (m.frequency_hz - pf) / pf))
                     }
                     None => ("-".into(), "-".into()),
                 };

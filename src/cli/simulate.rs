@@ -17,11 +17,7 @@ pub struct Args {
     #[arg(long)]
     torque: f64,
     /// Pinion speed, rad/s.
-    #[arg(
-        long,
-        conflicts_with = "speed_rpm",
-        required_unless_present = "speed_rpm"
-    )]
+    #[arg(long, conflicts_with = "speed_rpm", required_unless_present = "speed_rpm")]
     speed: Option<f64>,
     /// Pinion speed, rpm (instead of --speed).
     #[arg(long)]
@@ -70,10 +66,7 @@ pub fn run(a: Args) -> CliResult {
         (None, None) => return Err(CliError::usage("give --speed or --speed-rpm")),
     };
     if !(a.duration > 0.0 && a.duration.is_finite()) {
-        return Err(CliError::usage(format!(
-            "--duration must be > 0 s, got {}",
-            a.duration
-        )));
+        return Err(CliError::usage(format!("--duration must be > 0 s, got {}", a.duration)));
     }
     let sample_rate = match a.sample_rate {
         Some(f) => f,
@@ -81,21 +74,11 @@ pub fn run(a: Args) -> CliResult {
     };
     let control = config::step_control(&map)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    let mut sim = Simulator::new(
-        pair,
-        SimConfig {
-            kind,
-            torque: a.torque,
-            speed,
-            sample_rate,
-            control,
-        },
-    )
-    .map_err(CliError::usage)?;
+    let mut sim = Simulator::new(pair, SimConfig { kind, torque: a.torque, speed, sample_rate, control })
+        .map_err(CliError::usage)?;
     let mut out: Box<dyn Write> = match &a.out {
         Some(path) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(path)
-                .map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?,
+            std::fs::File::create(path).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?,
         )),
         None => Box::new(std::io::BufWriter::new(std::io::stdout())),
     };

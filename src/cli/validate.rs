@@ -34,7 +34,11 @@ pub fn run(a: Args) -> CliResult {
         w,
         "Written by `hypoid_dynamics validate` (parameters: {}). Every number below was measured by that run; \
          `tests/validation.rs` holds the same checks to their thresholds in `cargo test`.\n",
-        a.params.params.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built-in params/cheng_lim_2003.yaml".into())
+        a.params
+            .params
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "built-in params/cheng_lim_2003.yaml".into())
     );
 
     eprintln!("table 2 ...");
@@ -49,7 +53,10 @@ pub fn run(a: Args) -> CliResult {
          (km per torque is solved so it matches) — 9 of the 27 match by construction. The other 18 are predictions from \
          Table 1 data and the inferred blank data.\n"
     );
-    let _ = writeln!(w, "| torque N·m | mode | ours Hz | Table 2 Hz | error % | dominant (ours) | primary (Table 2) | shared |");
+    let _ = writeln!(
+        w,
+        "| torque N·m | mode | ours Hz | Table 2 Hz | error % | dominant (ours) | primary (Table 2) | shared |"
+    );
     let _ = writeln!(w, "|---:|---:|---:|---:|---:|---|---|---:|");
     for c in &cmp {
         let _ = writeln!(
@@ -128,7 +135,11 @@ pub fn run(a: Args) -> CliResult {
     );
     let _ = writeln!(w, "| mesh Hz | time domain N | frequency domain N | diff % |\n|---:|---:|---:|---:|");
     for p in &fr {
-        let _ = writeln!(w, "| {:.0} | {:.3} | {:.3} | {:+.4} |", p.mesh_hz, p.time_domain, p.frequency_domain, p.error_percent);
+        let _ = writeln!(
+            w,
+            "| {:.0} | {:.3} | {:.3} | {:+.4} |",
+            p.mesh_hz, p.time_domain, p.frequency_domain, p.error_percent
+        );
     }
 
     eprintln!("statics ...");
@@ -151,7 +162,10 @@ pub fn run(a: Args) -> CliResult {
         let r = separation_sweep(&pair, torque, control).map_err(solver_err)?;
         let band = r.separated_band.map(|(a, b)| format!("{a:.0}–{b:.0} Hz")).unwrap_or_else(|| "none".into());
         let peak = |v: &[crate::analysis::sweep::SweepPoint]| {
-            v.iter().max_by(|a, b| a.force_rms.total_cmp(&b.force_rms)).map(|p| (p.mesh_hz, p.force_rms)).unwrap_or((0.0, 0.0))
+            v.iter()
+                .max_by(|a, b| a.force_rms.total_cmp(&b.force_rms))
+                .map(|p| (p.mesh_hz, p.force_rms))
+                .unwrap_or((0.0, 0.0))
         };
         let (fu, ru) = peak(&r.up);
         let (fd, rd) = peak(&r.down);

@@ -88,22 +88,11 @@ impl MeshLaw {
 mod tests {
     use super::*;
 
-    const LAW: MeshLaw = MeshLaw {
-        km: 4e8,
-        cm: 2e3,
-        backlash: 1e-4,
-    };
+    const LAW: MeshLaw = MeshLaw { km: 4e8, cm: 2e3, backlash: 1e-4 };
 
     #[test]
     fn branches_and_guards_agree() {
-        for &(s, sd) in &[
-            (1e-5, 0.0),
-            (1e-5, -10.0),
-            (-1e-5, 0.0),
-            (-2e-4, 0.0),
-            (-2e-4, 50.0),
-            (1e-9, 1.0),
-        ] {
+        for &(s, sd) in &[(1e-5, 0.0), (1e-5, -10.0), (-1e-5, 0.0), (-2e-4, 0.0), (-2e-4, 50.0), (1e-9, 1.0)] {
             let c = LAW.classify(s, sd);
             let f = LAW.force(c, s, sd);
             match c {
@@ -112,11 +101,7 @@ mod tests {
                 Contact::Separated => assert_eq!(f, 0.0),
             }
             for other in [Contact::DriveSide, Contact::Separated, Contact::BackSide] {
-                assert_eq!(
-                    LAW.guard(other, s, sd) > 0.0,
-                    other == c,
-                    "{s} {sd} {other:?}"
-                );
+                assert_eq!(LAW.guard(other, s, sd) > 0.0, other == c, "{s} {sd} {other:?}");
             }
         }
         // Lift-off by damping: s > 0 but the force would pull.
@@ -124,9 +109,6 @@ mod tests {
         // Drive-side branch equals eq. (9)'s W0 + km(δd − eL) + cm(δ̇d − ėL).
         let (w0, dd_el, rate) = (5000.0, 3e-6, 0.01);
         let s = dd_el + w0 / LAW.km;
-        assert!(
-            (LAW.force(Contact::DriveSide, s, rate) - (w0 + LAW.km * dd_el + LAW.cm * rate)).abs()
-                < 1e-9
-        );
+        assert!((LAW.force(Contact::DriveSide, s, rate) - (w0 + LAW.km * dd_el + LAW.cm * rate)).abs() < 1e-9);
     }
 }

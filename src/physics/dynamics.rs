@@ -76,18 +76,8 @@ impl GearPair {
         let geometry = mean_point_mesh(&params.blank)?;
         let s = &params.system;
         let z = params.damping.support;
-        let pinion = Support::new(
-            s.pinion_mass,
-            s.pinion_lateral_stiffness(),
-            s.axial_support_stiffness,
-            z,
-        );
-        let gear = Support::new(
-            s.gear_mass,
-            s.gear_lateral_stiffness(),
-            s.axial_support_stiffness,
-            z,
-        );
+        let pinion = Support::new(s.pinion_mass, s.pinion_lateral_stiffness(), s.axial_support_stiffness, z);
+        let gear = Support::new(s.gear_mass, s.gear_lateral_stiffness(), s.axial_support_stiffness, z);
         let pair = |i1: f64, i2: f64| i1 * i2 / (i1 + i2);
         let zt = params.damping.shaft;
         let kt = (s.pinion_torsional_stiffness, s.gear_torsional_stiffness);
@@ -95,14 +85,7 @@ impl GearPair {
             2.0 * zt * (kt.0 * pair(s.driver_inertia, s.pinion_inertia)).sqrt(),
             2.0 * zt * (kt.1 * pair(s.gear_inertia, s.load_inertia)).sqrt(),
         );
-        Ok(GearPair {
-            params: params.clone(),
-            mesh: MeshModel::new(geometry, &params.mesh),
-            pinion,
-            gear,
-            kt,
-            ct,
-        })
+        Ok(GearPair { params: params.clone(), mesh: MeshModel::new(geometry, &params.mesh), pinion, gear, kt, ct })
     }
 
     /// Equivalent torsional mesh mass me = 1/(λ1²/I1 + λ2²/I2), kg.
@@ -125,11 +108,7 @@ impl GearPair {
         let w0 = mesh.torque / big_l1;
         GearPairOde {
             kind,
-            law: MeshLaw {
-                km: mesh.km,
-                cm: self.mesh_damping(&mesh),
-                backlash: self.params.mesh.backlash,
-            },
+            law: MeshLaw { km: mesh.km, cm: self.mesh_damping(&mesh), backlash: self.params.mesh.backlash },
             mesh,
             phase,
             z1: self.params.blank.pinion_teeth as f64,
@@ -142,12 +121,7 @@ impl GearPair {
             big_l2,
             inv_m1: 1.0 / s.pinion_mass,
             inv_m2: 1.0 / s.gear_mass,
-            inv_i: [
-                1.0 / s.driver_inertia,
-                1.0 / s.pinion_inertia,
-                1.0 / s.gear_inertia,
-                1.0 / s.load_inertia,
-            ],
+            inv_i: [1.0 / s.driver_inertia, 1.0 / s.pinion_inertia, 1.0 / s.gear_inertia, 1.0 / s.load_inertia],
             pinion: self.pinion,
             gear: self.gear,
             kt: self.kt,
@@ -172,12 +146,7 @@ pub struct PhaseSegment {
 
 impl PhaseSegment {
     pub fn constant(t0: f64, theta0: f64, omega: f64) -> Self {
-        PhaseSegment {
-            t0,
-            theta0,
-            omega0: omega,
-            alpha: 0.0,
-        }
+        PhaseSegment { t0, theta0, omega0: omega, alpha: 0.0 }
     }
     /// Nominal pinion angle, rad.
     #[inline]
@@ -258,12 +227,7 @@ impl GearPairOde {
         let dte_rate = m.n1.dot(&v3(y, 9)) - m.n2.dot(&v3(y, 12)) + y[16];
         let ms = m.at_phase(self.mesh_phase(t));
         let wm = self.z1 * self.phase.speed(t);
-        MeshKinematics {
-            dte,
-            el: ms.el,
-            s: dte - ms.el + self.w0 / self.law.km,
-            sd: dte_rate - ms.del_dphase * wm,
-        }
+        MeshKinematics { dte, el: ms.el, s: dte - ms.el + self.w0 / self.law.km, sd: dte_rate - ms.del_dphase * wm }
     }
 
     /// The mesh force law's state for the model kind.
@@ -303,10 +267,7 @@ impl GearPairOde {
     /// Support forces of pinion and gear in their own frames, N.
     #[inline]
     pub fn bearing_forces(&self, y: &State) -> (Vector3<f64>, Vector3<f64>) {
-        (
-            self.pinion.force(&v3(y, 0), &v3(y, 9)),
-            self.gear.force(&v3(y, 3), &v3(y, 12)),
-        )
+        (self.pinion.force(&v3(y, 0), &v3(y, 9)), self.gear.force(&v3(y, 3), &v3(y, 12)))
     }
 }
 
@@ -318,11 +279,8 @@ impl HybridOde<STATES> for GearPairOde {
         let k = self.kinematics(t, y);
         let f = self.mesh_force(&k, mode);
         let (x1, v1, x2, v2) = (v3(y, 0), v3(y, 9), v3(y, 3), v3(y, 12));
-        let acc1 =
-            -(self.pinion.k.component_mul(&x1) + self.pinion.c.component_mul(&v1) + self.f1 * f)
-                * self.inv_m1;
-        let acc2 = -(self.gear.k.component_mul(&x2) + self.gear.c.component_mul(&v2) - self.f2 * f)
-            * self.inv_m2;
+        let acc1 = -(self.pinion.k.component_mul(&x1) + self.pinion.c.component_mul(&v1) + self.f1 * f) * self.inv_m1;
+        let acc2 = -(self.gear.k.component_mul(&x2) + self.gear.c.component_mul(&v2) - self.f2 * f) * self.inv_m2;
         let shaft1 = self.kt.0 * y[6] + self.ct.0 * y[15];
         let shaft2 = self.kt.1 * y[8] + self.ct.1 * y[17];
         let [ie, i1, i2, io] = self.inv_i;

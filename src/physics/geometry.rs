@@ -112,11 +112,7 @@ pub enum GeometryError {
     #[error("blank data out of range: {0}")]
     OutOfRange(String),
     #[error("no pitch point gives pinion spiral angle {target_deg:.2}° (reachable {lo_deg:.2}°..{hi_deg:.2}°)")]
-    SpiralAngleUnreachable {
-        target_deg: f64,
-        lo_deg: f64,
-        hi_deg: f64,
-    },
+    SpiralAngleUnreachable { target_deg: f64, lo_deg: f64, hi_deg: f64 },
 }
 
 /// Gear pitch angle δ2 between root and face angle, split as dedendum : addendum.
@@ -165,23 +161,13 @@ fn trial(b: &GearBlank, delta2: f64, rm2: f64, psi: f64) -> Option<Trial> {
     let g2 = s2 * rho2 + c2 * ez;
     let beta1 = tau.dot(&g1).abs().clamp(0.0, 1.0).acos();
     let beta2 = tau.dot(&g2).abs().clamp(0.0, 1.0).acos();
-    Some(Trial {
-        point,
-        m,
-        delta1: sin_d1.asin(),
-        rm1,
-        tau,
-        beta1,
-        beta2,
-    })
+    Some(Trial { point, m, delta1: sin_d1.asin(), rm1, tau, beta1, beta2 })
 }
 
 /// Builds the mean-point mesh of the gear set from its blank data.
 pub fn mean_point_mesh(b: &GearBlank) -> Result<MeanPointMesh, GeometryError> {
     if b.pinion_teeth == 0 || b.gear_teeth == 0 {
-        return Err(GeometryError::OutOfRange(
-            "tooth numbers must be positive".into(),
-        ));
+        return Err(GeometryError::OutOfRange("tooth numbers must be positive".into()));
     }
     let positive = [
         ("gear_face_width", b.gear_face_width),
@@ -192,9 +178,7 @@ pub fn mean_point_mesh(b: &GearBlank) -> Result<MeanPointMesh, GeometryError> {
     ];
     for (name, v) in positive {
         if v.is_nan() || v <= 0.0 || v.is_infinite() {
-            return Err(GeometryError::OutOfRange(format!(
-                "{name} must be > 0, got {v}"
-            )));
+            return Err(GeometryError::OutOfRange(format!("{name} must be > 0, got {v}")));
         }
     }
     let delta2 = gear_pitch_angle(b);
@@ -204,20 +188,14 @@ pub fn mean_point_mesh(b: &GearBlank) -> Result<MeanPointMesh, GeometryError> {
         )));
     }
     if !(b.pinion_spiral_angle > 0.0 && b.pinion_spiral_angle < 1.4) {
-        return Err(GeometryError::OutOfRange(
-            "pinion_spiral_angle must be in (0, 1.4) rad".into(),
-        ));
+        return Err(GeometryError::OutOfRange("pinion_spiral_angle must be in (0, 1.4) rad".into()));
     }
     if !(b.pressure_angle > 0.0 && b.pressure_angle < 0.8) {
-        return Err(GeometryError::OutOfRange(
-            "pressure_angle must be in (0, 0.8) rad".into(),
-        ));
+        return Err(GeometryError::OutOfRange("pressure_angle must be in (0, 0.8) rad".into()));
     }
     let rm2 = b.mean_cone_distance * delta2.sin();
     if b.pinion_offset >= rm2 {
-        return Err(GeometryError::OutOfRange(
-            "pinion offset must be smaller than the gear mean pitch radius".into(),
-        ));
+        return Err(GeometryError::OutOfRange("pinion offset must be smaller than the gear mean pitch radius".into()));
     }
     // β1(ψ) falls from ~90° at ψ→0 (a huge pinion) to ~0 and rises again as ψ grows to
     // asin(a/rm2) (pinion radius → 0). The first crossing of the target is the usual
@@ -357,18 +335,11 @@ pub(crate) mod tests {
         let d1 = ((p.y - b.pinion_offset).powi(2) + p.z * p.z).sqrt();
         assert!((d1 - rm1).abs() < 1e-12, "{d1} vs {rm1}");
         // λ2/λ1 = z2/z1 to round-off.
-        assert!(
-            (m.lambda2() / m.lambda1() - 4.3).abs() < 1e-9,
-            "{}",
-            m.lambda2() / m.lambda1()
-        );
+        assert!((m.lambda2() / m.lambda1() - 4.3).abs() < 1e-9, "{}", m.lambda2() / m.lambda1());
         // Spiral angle recovered; normal unit; tangential part = cos α cos β.
         assert!((m.spiral_angles.0 - b.pinion_spiral_angle).abs() < 1e-9);
         assert!((m.normal.norm() - 1.0).abs() < 1e-12);
-        let t1 = m
-            .pinion_axis
-            .cross(&(p - Vector3::new(0.0, b.pinion_offset, 0.0)))
-            .normalize();
+        let t1 = m.pinion_axis.cross(&(p - Vector3::new(0.0, b.pinion_offset, 0.0))).normalize();
         let expect = b.pressure_angle.cos() * m.spiral_angles.0.cos();
         assert!((m.normal.dot(&t1) - expect).abs() < 1e-9);
         // Ratio condition of correct pitch cones.
@@ -398,10 +369,7 @@ pub(crate) mod tests {
     fn out_of_range_blank_data_is_an_error() {
         let mut b = table1_blank();
         b.pinion_offset = 1.0;
-        assert!(matches!(
-            mean_point_mesh(&b),
-            Err(GeometryError::OutOfRange(_))
-        ));
+        assert!(matches!(mean_point_mesh(&b), Err(GeometryError::OutOfRange(_))));
         let mut b = table1_blank();
         b.pressure_angle = 0.0;
         assert!(mean_point_mesh(&b).is_err());

@@ -54,14 +54,7 @@ pub struct StepControl {
 
 impl Default for StepControl {
     fn default() -> Self {
-        StepControl {
-            rtol: 1e-7,
-            atol: 1e-12,
-            h_max: 1e-3,
-            h_min: 1e-13,
-            fixed: None,
-            event_time_tol: 1e-12,
-        }
+        StepControl { rtol: 1e-7, atol: 1e-12, h_max: 1e-3, h_min: 1e-13, fixed: None, event_time_tol: 1e-12 }
     }
 }
 
@@ -158,15 +151,7 @@ pub struct Integrator<const N: usize, M> {
 impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
     pub fn new(t: f64, y: SVector<f64, N>, mode: M, control: StepControl) -> Self {
         let h = control.fixed.unwrap_or(control.h_max.min(1e-5));
-        Integrator {
-            t,
-            y,
-            mode,
-            control,
-            stats: Stats::default(),
-            h,
-            k1: None,
-        }
+        Integrator { t, y, mode, control, stats: Stats::default(), h, k1: None }
     }
 
     /// Forget the cached derivative: call after the right-hand side changed (new command).
@@ -213,26 +198,15 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             if self.control.fixed.is_none() {
                 if !err.is_finite() || err > 1.0 {
                     self.stats.rejected += 1;
-                    let fac = if err.is_finite() {
-                        (0.9 * err.powf(-0.2)).clamp(0.1, 0.9)
-                    } else {
-                        0.1
-                    };
+                    let fac = if err.is_finite() { (0.9 * err.powf(-0.2)).clamp(0.1, 0.9) } else { 0.1 };
                     self.h = h * fac;
                     self.k1 = Some(k1);
                     if self.h < self.control.h_min {
-                        return Err(SolverError::StepTooSmall {
-                            t: self.t,
-                            h: self.h,
-                        });
+                        return Err(SolverError::StepTooSmall { t: self.t, h: self.h });
                     }
                     continue;
                 }
-                let fac = if err == 0.0 {
-                    5.0
-                } else {
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-                };
+                let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
                 let h_new = (h * fac).min(self.control.h_max);
                 // A step shortened to meet t_end says nothing against the proposed size.
                 self.h = if h < h_prop { h_prop.max(h_new) } else { h_new };
@@ -271,10 +245,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
                     if th - t0 <= self.control.event_time_tol * 4.0 || new_mode == self.mode {
                         stalled += 1;
                         if stalled > 50 {
-                            return Err(SolverError::Chattering {
-                                t: self.t,
-                                count: stalled,
-                            });
+                            return Err(SolverError::Chattering { t: self.t, count: stalled });
                         }
                     } else {
                         stalled = 0;
@@ -295,13 +266,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
 
     /// Illinois (modified regula falsi) on the guard along the dense output. Returns a
     /// bracket (tl, th) with guard(tl) ≥ 0 > guard(th), th − tl ≤ event_time_tol.
-    fn locate<S: HybridOde<N, Mode = M>>(
-        &self,
-        sys: &S,
-        d: &Dense<N>,
-        mut a: f64,
-        mut b: f64,
-    ) -> (f64, f64) {
+    fn locate<S: HybridOde<N, Mode = M>>(&self, sys: &S, d: &Dense<N>, mut a: f64, mut b: f64) -> (f64, f64) {
         let g = |t: f64| sys.guard(t, &d.eval(t), self.mode);
         let mut fa = g(a);
         let mut fb = g(b);
@@ -349,16 +314,8 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         let k2 = sys.rhs(t + C2 * h, &(y + k1 * (A21 * h)), m);
         let k3 = sys.rhs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h), m);
         let k4 = sys.rhs(t + C4 * h, &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h), m);
-        let k5 = sys.rhs(
-            t + C5 * h,
-            &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
-            m,
-        );
-        let k6 = sys.rhs(
-            t + h,
-            &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
-            m,
-        );
+        let k5 = sys.rhs(t + C5 * h, &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h), m);
+        let k6 = sys.rhs(t + h, &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h), m);
         let y1 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
         let k7 = sys.rhs(t + h, &y1, m);
         self.stats.rhs_evals += 6;
@@ -367,8 +324,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             let scale = sys.abs_scale();
             let mut sum = 0.0;
             for i in 0..N {
-                let sc =
-                    self.control.atol * scale[i] + self.control.rtol * y[i].abs().max(y1[i].abs());
+                let sc = self.control.atol * scale[i] + self.control.rtol * y[i].abs().max(y1[i].abs());
                 let r = e[i] / sc;
                 sum += r * r;
             }
@@ -380,16 +336,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         let r3 = k1 * h - r2;
         let r4 = r2 - k7 * h - r3;
         let r5 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h;
-        (
-            y1,
-            k7,
-            err,
-            Dense {
-                t0: t,
-                h,
-                r: [y, r2, r3, r4, r5],
-            },
-        )
+        (y1, k7, err, Dense { t0: t, h, r: [y, r2, r3, r4, r5] })
     }
 }
 
@@ -429,11 +376,7 @@ mod tests {
     fn fixed_step_error_is_fifth_order() {
         let mut errs = vec![];
         for n in [100.0, 200.0, 400.0] {
-            let c = StepControl {
-                fixed: Some(1.0 / n),
-                h_max: 1.0,
-                ..Default::default()
-            };
+            let c = StepControl { fixed: Some(1.0 / n), h_max: 1.0, ..Default::default() };
             errs.push(run_osc(c, 1.0).0);
         }
         let p1 = (errs[0] / errs[1]).log2();
@@ -446,12 +389,7 @@ mod tests {
     fn dense_output_is_accurate_inside_steps() {
         let w = 2.0 * std::f64::consts::PI;
         let sys = Osc { w };
-        let c = StepControl {
-            rtol: 1e-10,
-            atol: 1e-12,
-            h_max: 1.0,
-            ..Default::default()
-        };
+        let c = StepControl { rtol: 1e-10, atol: 1e-12, h_max: 1.0, ..Default::default() };
         let mut it = Integrator::new(0.0, Vector2::new(1.0, 0.0), (), c);
         let mut worst = 0.0f64;
         it.advance(&sys, 3.0, |d, a, b, _| {
@@ -466,24 +404,8 @@ mod tests {
 
     #[test]
     fn adaptive_error_follows_tolerance() {
-        let (e1, s1, _) = run_osc(
-            StepControl {
-                rtol: 1e-6,
-                atol: 1e-9,
-                h_max: 1.0,
-                ..Default::default()
-            },
-            10.0,
-        );
-        let (e2, s2, _) = run_osc(
-            StepControl {
-                rtol: 1e-9,
-                atol: 1e-12,
-                h_max: 1.0,
-                ..Default::default()
-            },
-            10.0,
-        );
+        let (e1, s1, _) = run_osc(StepControl { rtol: 1e-6, atol: 1e-9, h_max: 1.0, ..Default::default() }, 10.0);
+        let (e2, s2, _) = run_osc(StepControl { rtol: 1e-9, atol: 1e-12, h_max: 1.0, ..Default::default() }, 10.0);
         assert!(e2 < e1 / 100.0, "{e1} {e2}");
         // Steps grow like tol^(-1/5): 1000× tighter → about 4× more steps.
         let ratio = s2.accepted as f64 / s1.accepted as f64;

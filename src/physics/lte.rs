@@ -23,12 +23,7 @@ pub struct Lte {
 impl Lte {
     /// From a parameter series; harmonics beyond `MAX_HARMONICS` are an error upstream.
     pub fn from_series(s: &LteSeries) -> Lte {
-        let mut l = Lte {
-            mean: s.mean,
-            cos: [0.0; MAX_HARMONICS],
-            sin: [0.0; MAX_HARMONICS],
-            harmonics: 0,
-        };
+        let mut l = Lte { mean: s.mean, cos: [0.0; MAX_HARMONICS], sin: [0.0; MAX_HARMONICS], harmonics: 0 };
         let n = s.cos.len().max(s.sin.len()).min(MAX_HARMONICS);
         for r in 0..n {
             l.cos[r] = s.cos.get(r).copied().unwrap_or(0.0);
@@ -40,12 +35,7 @@ impl Lte {
 
     /// A single harmonic of amplitude `amp` (m) as a cosine: used by validation runs.
     pub fn single(amp: f64) -> Lte {
-        let mut l = Lte {
-            mean: 0.0,
-            cos: [0.0; MAX_HARMONICS],
-            sin: [0.0; MAX_HARMONICS],
-            harmonics: 1,
-        };
+        let mut l = Lte { mean: 0.0, cos: [0.0; MAX_HARMONICS], sin: [0.0; MAX_HARMONICS], harmonics: 1 };
         l.cos[0] = amp;
         l
     }
@@ -106,11 +96,7 @@ mod tests {
 
     #[test]
     fn eval_matches_direct_sum_and_derivative() {
-        let s = LteSeries {
-            mean: 1e-6,
-            cos: vec![2e-6, -0.5e-6, 0.1e-6],
-            sin: vec![0.3e-6, 0.2e-6, -0.05e-6],
-        };
+        let s = LteSeries { mean: 1e-6, cos: vec![2e-6, -0.5e-6, 0.1e-6], sin: vec![0.3e-6, 0.2e-6, -0.05e-6] };
         let l = Lte::from_series(&s);
         for k in 0..50 {
             let p = -7.0 + 0.37 * k as f64;

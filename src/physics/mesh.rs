@@ -71,11 +71,7 @@ pub struct MeshModel {
 impl MeshModel {
     /// `params.levels` must be non-empty and sorted by torque (validated upstream).
     pub fn new(geometry: MeanPointMesh, params: &MeshParams) -> MeshModel {
-        let levels = params
-            .levels
-            .iter()
-            .map(|l| (l.torque, l.stiffness, Lte::from_series(&l.lte)))
-            .collect();
+        let levels = params.levels.iter().map(|l| (l.torque, l.stiffness, Lte::from_series(&l.lte))).collect();
         MeshModel { geometry, levels }
     }
 

@@ -16,9 +16,7 @@ use super::mesh::LoadedMesh;
 /// Number of absolute coordinates.
 pub const DOF: usize = 10;
 /// Names of the absolute coordinates (for dominant-coordinate lists).
-pub const NAMES: [&str; DOF] = [
-    "x1", "y1", "z1", "theta_1", "x2", "y2", "z2", "theta_2", "theta_e", "theta_o",
-];
+pub const NAMES: [&str; DOF] = ["x1", "y1", "z1", "theta_1", "x2", "y2", "z2", "theta_2", "theta_e", "theta_o"];
 
 /// Share of a mode's kinetic energy above which a coordinate counts as dominant.
 pub const DOMINANT_SHARE: f64 = 0.10;
@@ -110,14 +108,7 @@ pub fn linear_model(pair: &GearPair, mesh: &LoadedMesh) -> LinearModel {
     ]);
     let cm = pair.mesh_damping(mesh);
     let hh = h * h.transpose();
-    LinearModel {
-        mass: m,
-        stiffness: k + hh * mesh.km,
-        damping: c + hh * cm,
-        h,
-        km: mesh.km,
-        cm,
-    }
+    LinearModel { mass: m, stiffness: k + hh * mesh.km, damping: c + hh * cm, h, km: mesh.km, cm }
 }
 
 /// Normal modes of the linear model, rigid-body mode removed, sorted by frequency.
@@ -139,9 +130,7 @@ pub fn modes(lm: &LinearModel) -> Vec<Mode> {
             let phi = eig.eigenvectors.column(col).component_mul(&inv_sqrt);
             let modal_mass = (phi.transpose() * lm.mass * phi)[(0, 0)];
             let modal_damp = (phi.transpose() * lm.damping * phi)[(0, 0)];
-            let ke: Vec<f64> = (0..DOF)
-                .map(|i| lm.mass[(i, i)] * phi[i] * phi[i])
-                .collect();
+            let ke: Vec<f64> = (0..DOF).map(|i| lm.mass[(i, i)] * phi[i] * phi[i]).collect();
             let total: f64 = ke.iter().sum();
             let share: Vec<f64> = ke.iter().map(|e| e / total).collect();
             let mut dom: Vec<usize> = (0..DOF).filter(|&i| share[i] >= DOMINANT_SHARE).collect();
@@ -173,20 +162,13 @@ pub fn harmonic_response(lm: &LinearModel, omega: f64, amplitude: f64) -> Harmon
     let n = DOF;
     let iw = Complex::new(0.0, omega);
     let a = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
-        Complex::new(lm.stiffness[(i, j)] - omega * omega * lm.mass[(i, j)], 0.0)
-            + iw * lm.damping[(i, j)]
+        Complex::new(lm.stiffness[(i, j)] - omega * omega * lm.mass[(i, j)], 0.0) + iw * lm.damping[(i, j)]
     });
     let z = Complex::new(lm.km, 0.0) + iw * lm.cm;
     let rhs = DVector::<Complex<f64>>::from_fn(n, |i, _| z * lm.h[i] * amplitude);
-    let q = a
-        .lu()
-        .solve(&rhs)
-        .unwrap_or_else(|| DVector::from_element(n, Complex::new(f64::NAN, 0.0)));
+    let q = a.lu().solve(&rhs).unwrap_or_else(|| DVector::from_element(n, Complex::new(f64::NAN, 0.0)));
     let dte: Complex<f64> = (0..n).map(|i| q[i] * lm.h[i]).sum();
-    HarmonicResponse {
-        mesh_force: z * (dte - amplitude),
-        dte,
-    }
+    HarmonicResponse { mesh_force: z * (dte - amplitude), dte }
 }
 
 #[cfg(test)]
@@ -205,16 +187,8 @@ mod tests {
         p.damping.shaft = 0.0;
         let pair = GearPair::new(&p).unwrap();
         for torque in [113.0, 509.0] {
-            let mesh = pair.mesh.with(
-                torque,
-                pair.mesh.at_torque(torque).km,
-                crate::physics::lte::Lte::single(0.0),
-            );
-            let ode = pair.ode(
-                ModelKind::Lti,
-                mesh,
-                PhaseSegment::constant(0.0, 0.0, 100.0),
-            );
+            let mesh = pair.mesh.with(torque, pair.mesh.at_torque(torque).km, crate::physics::lte::Lte::single(0.0));
+            let ode = pair.ode(ModelKind::Lti, mesh, PhaseSegment::constant(0.0, 0.0, 100.0));
             let y0 = ode.equilibrium(0.0);
             let f0 = ode.rhs(0.0, &y0, crate::physics::backlash::Contact::DriveSide);
             let a = DMatrix::<f64>::from_fn(STATES, STATES, |i, j| {
@@ -223,22 +197,14 @@ mod tests {
                 let f: State = ode.rhs(0.0, &y, crate::physics::backlash::Contact::DriveSide);
                 (f[i] - f0[i]) / 1e-6
             });
-            let mut w: Vec<f64> = a
-                .complex_eigenvalues()
-                .iter()
-                .filter(|e| e.im > 0.0)
-                .map(|e| e.im / std::f64::consts::TAU)
-                .collect();
+            let mut w: Vec<f64> =
+                a.complex_eigenvalues().iter().filter(|e| e.im > 0.0).map(|e| e.im / std::f64::consts::TAU).collect();
             w.sort_by(f64::total_cmp);
             let lm = linear_model(&pair, &mesh);
             let m = modes(&lm);
             assert_eq!(w.len(), 9, "{w:?}");
             for (fr, md) in w.iter().zip(&m) {
-                assert!(
-                    (fr - md.frequency_hz).abs() < 1e-6 * md.frequency_hz,
-                    "{fr} vs {}",
-                    md.frequency_hz
-                );
+                assert!((fr - md.frequency_hz).abs() < 1e-6 * md.frequency_hz, "{fr} vs {}", md.frequency_hz);
             }
         }
     }

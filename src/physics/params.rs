@@ -43,13 +43,11 @@ pub struct SystemParams {
 impl SystemParams {
     /// Effective lateral stiffness of the pinion support: support plus shaft bending, N/m.
     pub fn pinion_lateral_stiffness(&self) -> f64 {
-        self.lateral_support_stiffness
-            + self.pinion_bending_stiffness / self.pinion_bending_lever.powi(2)
+        self.lateral_support_stiffness + self.pinion_bending_stiffness / self.pinion_bending_lever.powi(2)
     }
     /// Effective lateral stiffness of the gear support, N/m.
     pub fn gear_lateral_stiffness(&self) -> f64 {
-        self.lateral_support_stiffness
-            + self.gear_bending_stiffness / self.gear_bending_lever.powi(2)
+        self.lateral_support_stiffness + self.gear_bending_stiffness / self.gear_bending_lever.powi(2)
     }
 }
 

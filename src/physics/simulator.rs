@@ -50,11 +50,7 @@ pub enum CommandError {
     #[error("{what} must be finite, got {value}")]
     NotFinite { what: &'static str, value: f64 },
     #[error("{what} {value} is out of range ({range})")]
-    OutOfRange {
-        what: &'static str,
-        value: f64,
-        range: &'static str,
-    },
+    OutOfRange { what: &'static str, value: f64, range: &'static str },
 }
 
 /// Limits beyond which the state is taken as diverged (a solver or model failure, not
@@ -93,27 +89,17 @@ pub struct Simulator {
 
 fn check_torque(torque: f64) -> Result<(), CommandError> {
     if !torque.is_finite() {
-        return Err(CommandError::NotFinite {
-            what: "torque",
-            value: torque,
-        });
+        return Err(CommandError::NotFinite { what: "torque", value: torque });
     }
     if torque <= 0.0 {
-        return Err(CommandError::OutOfRange {
-            what: "torque",
-            value: torque,
-            range: "> 0 N·m (drive)",
-        });
+        return Err(CommandError::OutOfRange { what: "torque", value: torque, range: "> 0 N·m (drive)" });
     }
     Ok(())
 }
 
 fn check_speed(speed: f64) -> Result<(), CommandError> {
     if !speed.is_finite() {
-        return Err(CommandError::NotFinite {
-            what: "speed",
-            value: speed,
-        });
+        return Err(CommandError::NotFinite { what: "speed", value: speed });
     }
     Ok(())
 }
@@ -124,11 +110,7 @@ impl Simulator {
         check_torque(cfg.torque)?;
         check_speed(cfg.speed)?;
         if !(cfg.sample_rate > 0.0 && cfg.sample_rate.is_finite()) {
-            return Err(CommandError::OutOfRange {
-                what: "sample rate",
-                value: cfg.sample_rate,
-                range: "> 0 Hz",
-            });
+            return Err(CommandError::OutOfRange { what: "sample rate", value: cfg.sample_rate, range: "> 0 Hz" });
         }
         let mesh = pair.mesh.at_torque(cfg.torque);
         let ode = pair.ode(cfg.kind, mesh, PhaseSegment::constant(0.0, 0.0, cfg.speed));
@@ -227,11 +209,8 @@ impl Simulator {
 
     fn rebuild(&mut self, torque: f64) {
         let base = self.pair.mesh.at_torque(torque);
-        let mesh = self.pair.mesh.with(
-            torque,
-            self.km_override.unwrap_or(base.km),
-            self.lte_override.unwrap_or(base.lte),
-        );
+        let mesh =
+            self.pair.mesh.with(torque, self.km_override.unwrap_or(base.km), self.lte_override.unwrap_or(base.lte));
         let t = self.integ.t;
         let seg = PhaseSegment {
             t0: t,
@@ -255,11 +234,7 @@ impl Simulator {
     pub fn command_speed(&mut self, speed: f64, max_accel: f64) -> Result<(), CommandError> {
         check_speed(speed)?;
         if max_accel.is_nan() || max_accel <= 0.0 {
-            return Err(CommandError::OutOfRange {
-                what: "max acceleration",
-                value: max_accel,
-                range: "> 0 rad/s²",
-            });
+            return Err(CommandError::OutOfRange { what: "max acceleration", value: max_accel, range: "> 0 rad/s²" });
         }
         self.target_speed = speed;
         self.max_accel = max_accel;
@@ -279,32 +254,18 @@ impl Simulator {
         let t = self.integ.t;
         let theta0 = self.ode.phase.angle(t);
         let mesh = self.ode.mesh;
-        self.ode = self.pair.ode(
-            self.ode.kind,
-            mesh,
-            PhaseSegment {
-                t0: t,
-                theta0,
-                omega0,
-                alpha,
-            },
-        );
+        self.ode = self.pair.ode(self.ode.kind, mesh, PhaseSegment { t0: t, theta0, omega0, alpha });
         self.integ.invalidate();
     }
 
     /// Integrate to `t_end` (s), emitting every sample of the grid on the way.
-    pub fn advance<F: FnMut(&Sample)>(
-        &mut self,
-        t_end: f64,
-        mut on_sample: F,
-    ) -> Result<(), SolverError> {
+    pub fn advance<F: FnMut(&Sample)>(&mut self, t_end: f64, mut on_sample: F) -> Result<(), SolverError> {
         while self.integ.t < t_end {
             // End of a speed ramp splits the span: the phase law changes there.
             let mut stop = t_end;
             let alpha = self.ode.phase.alpha;
             if alpha != 0.0 {
-                let t_reach =
-                    self.ode.phase.t0 + (self.target_speed - self.ode.phase.omega0) / alpha;
+                let t_reach = self.ode.phase.t0 + (self.target_speed - self.ode.phase.omega0) / alpha;
                 if t_reach <= self.integ.t {
                     self.start_segment(self.target_speed, 0.0);
                     continue;
@@ -342,12 +303,7 @@ impl Simulator {
     fn emit_pending<F: FnMut(&Sample)>(&mut self, on_sample: &mut F) {
         let ts = self.sample_t0 + self.next_sample as f64 * self.sample_dt;
         if ts <= self.integ.t {
-            on_sample(&sample_of(
-                &self.ode,
-                self.integ.t,
-                &self.integ.y,
-                self.integ.mode,
-            ));
+            on_sample(&sample_of(&self.ode, self.integ.t, &self.integ.y, self.integ.mode));
             self.next_sample += 1;
         }
     }
@@ -357,18 +313,12 @@ impl Simulator {
         let t = self.integ.t;
         for i in [0usize, 1, 2, 3, 4, 5, 7] {
             if y[i].abs() > MAX_DISPLACEMENT {
-                return Err(SolverError::OutOfRange {
-                    t,
-                    what: format!("displacement {i} = {:e} m", y[i]),
-                });
+                return Err(SolverError::OutOfRange { t, what: format!("displacement {i} = {:e} m", y[i]) });
             }
         }
         for i in [6usize, 8] {
             if y[i].abs() > MAX_TWIST {
-                return Err(SolverError::OutOfRange {
-                    t,
-                    what: format!("shaft twist {i} = {:e} rad", y[i]),
-                });
+                return Err(SolverError::OutOfRange { t, what: format!("shaft twist {i} = {:e} rad", y[i]) });
             }
         }
         Ok(())
@@ -386,11 +336,7 @@ pub fn sample_of(ode: &GearPairOde, t: f64, y: &State, mode: super::backlash::Co
     let k = ode.kinematics(t, y);
     let f = ode.mesh_force(&k, mode);
     let (pb, gb): (Vector3<f64>, Vector3<f64>) = ode.bearing_forces(y);
-    let contact = if ode.kind == ModelKind::Lti {
-        Contact::DriveSide
-    } else {
-        mode
-    };
+    let contact = if ode.kind == ModelKind::Lti { Contact::DriveSide } else { mode };
     Sample {
         t,
         mesh_force: f,
