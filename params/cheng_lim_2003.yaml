@@ -11,6 +11,7 @@
     # ---- node (see README: Parameters) ----
     publish_rate_hz: 1000.0          # scalar topics, Hz
     sample_rate_hz: 25600.0          # waveform samples, Hz
+    waveform_block_size: 256         # samples per DynamicsWaveform message (10 ms at 25.6 kHz)
     use_sim_time: false
     model: nlti                      # nlti | lti
     initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded

@@ -175,6 +175,21 @@ pub fn default_map() -> ParamMap {
     parse_params_yaml(DEFAULT_PARAMS_YAML, "built-in params", "hypoid_dynamics").unwrap_or_default()
 }
 
+/// Merge a params file's values over `map`: known keys only, and a file's
+/// `mesh.levels` replace the levels of `map` as a whole.
+pub fn merge_into(map: &mut ParamMap, given: ParamMap) -> Result<(), ConfigError> {
+    for k in given.keys() {
+        if !map.contains_key(k) && !k.starts_with("mesh.levels.") {
+            return Err(ConfigError::Unknown { key: k.clone() });
+        }
+    }
+    if given.keys().any(|k| k.starts_with("mesh.levels.")) {
+        map.retain(|k, _| !k.starts_with("mesh.levels."));
+    }
+    map.extend(given);
+    Ok(())
+}
+
 /// Typed reads with key-naming errors.
 pub struct Reader<'a> {
     map: &'a ParamMap,
@@ -413,15 +428,7 @@ pub fn load_map(path: Option<&std::path::Path>, node_name: &str) -> Result<Param
             // A params file may give only some parameters: the defaults fill the rest.
             let mut map = default_map();
             let given = parse_params_yaml(&text, &name, node_name)?;
-            for k in given.keys() {
-                if !map.contains_key(k) && !k.starts_with("mesh.levels.") {
-                    return Err(ConfigError::Unknown { key: k.clone() });
-                }
-            }
-            if given.keys().any(|k| k.starts_with("mesh.levels.")) {
-                map.retain(|k, _| !k.starts_with("mesh.levels."));
-            }
-            map.extend(given);
+            merge_into(&mut map, given)?;
             Ok(map)
         }
     }

@@ -8,3 +8,4 @@ pub mod analysis;
 pub mod cli;
 pub mod config;
 pub mod physics;
+pub mod ros;

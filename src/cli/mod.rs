@@ -51,6 +51,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The real-time ROS 2 node (options after --ros-args, as ROS 2 takes them).
+    Node {
+        /// `--ros-args -p name:=value --params-file FILE -r __ns:=/x -r __node:=name -r from:=to`
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Linear time-invariant modal analysis per torque, beside Table 2 of the paper.
     Modes(modes::Args),
     /// Offline time simulation at a fixed operating point, written as CSV.
@@ -107,6 +113,9 @@ pub fn run() -> ExitCode {
         }
     };
     let result = match cli.command {
+        Command::Node { args } => {
+            crate::ros::node::run(&args).map_err(|e| CliError { code: e.exit_code(), message: e.to_string() })
+        }
         Command::Modes(a) => modes::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Calibrate(a) => calibrate::run(a),

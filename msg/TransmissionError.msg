@@ -1,0 +1,8 @@
+# Transmission error along the line of action (SI).
+std_msgs/Header header
+# Dynamic transmission error delta_d, m.
+float64 dynamic
+# Loaded static transmission error e_L, m.
+float64 loaded_static
+# delta_d - e_L, m.
+float64 relative

@@ -1,0 +1,194 @@
+//! `--ros-args` as ROS 2 parses them, and ROS name resolution.
+//!
+//! Supported: `-p/--param name:=value`, `--params-file FILE`, `-r/--remap from:=to`
+//! (including `__ns:=/x` and `__node:=name`), `--log-level [logger:=]level`, `--` to end.
+//! Names: `~/x` is private to the node, `x` relative to the namespace, `/x` absolute.
+
+use std::path::PathBuf;
+
+/// Parsed `--ros-args`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RosArgs {
+    pub params: Vec<(String, String)>,
+    pub params_files: Vec<PathBuf>,
+    pub remaps: Vec<(String, String)>,
+    pub namespace: Option<String>,
+    pub node_name: Option<String>,
+    pub log_level: Option<String>,
+}
+
+/// A malformed argument.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("--ros-args: {0}")]
+pub struct ArgsError(pub String);
+
+fn split_assign(what: &str, s: &str) -> Result<(String, String), ArgsError> {
+    s.split_once(":=")
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .filter(|(a, _)| !a.is_empty())
+        .ok_or_else(|| ArgsError(format!("{what} `{s}` is not of the form name:=value")))
+}
+
+impl RosArgs {
+    /// Parse the arguments after the `node` subcommand. Arguments outside a
+    /// `--ros-args ... [--]` section are an error (the node takes no others).
+    pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
+        let mut out = RosArgs::default();
+        let mut i = 0;
+        let mut in_ros = false;
+        while i < args.len() {
+            let a = args[i].as_str();
+            let mut value = |name: &str| -> Result<String, ArgsError> {
+                i += 1;
+                args.get(i).cloned().ok_or_else(|| ArgsError(format!("{name} needs a value")))
+            };
+            match a {
+                "--ros-args" => in_ros = true,
+                "--" if in_ros => in_ros = false,
+                _ if !in_ros => {
+                    return Err(ArgsError(format!("unexpected argument `{a}` (node options go after --ros-args)")))
+                }
+                "-p" | "--param" => out.params.push(split_assign("parameter", &value(a)?)?),
+                "--params-file" => out.params_files.push(PathBuf::from(value(a)?)),
+                "-r" | "--remap" => {
+                    let (from, to) = split_assign("remap", &value(a)?)?;
+                    match from.as_str() {
+                        "__ns" => {
+                            if !to.starts_with('/') {
+                                return Err(ArgsError(format!("namespace `{to}` must be absolute")));
+                            }
+                            out.namespace = Some(to);
+                        }
+                        "__node" | "__name" => out.node_name = Some(to),
+                        _ => out.remaps.push((from, to)),
+                    }
+                }
+                "--log-level" => out.log_level = Some(value(a)?),
+                "--enable-rosout-logs" | "--disable-rosout-logs" | "--enable-stdout-logs" | "--disable-stdout-logs" => {
+                }
+                other => return Err(ArgsError(format!("unknown ROS argument `{other}`"))),
+            }
+            i += 1;
+        }
+        if let Some(n) = &out.node_name {
+            check_token(n).map_err(|e| ArgsError(format!("node name `{n}`: {e}")))?;
+        }
+        if let Some(ns) = &out.namespace {
+            for tok in ns.trim_start_matches('/').split('/').filter(|t| !t.is_empty()) {
+                check_token(tok).map_err(|e| ArgsError(format!("namespace `{ns}`: {e}")))?;
+            }
+        }
+        Ok(out)
+    }
+}
+
+fn check_token(t: &str) -> Result<(), String> {
+    let ok = !t.is_empty()
+        && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && t.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && !t.contains("__");
+    if ok {
+        Ok(())
+    } else {
+        Err("letters, digits and single underscores, not starting with a digit".into())
+    }
+}
+
+/// Resolves ROS names for one node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Names {
+    /// Namespace, absolute, no trailing slash ("/" for the root).
+    pub namespace: String,
+    pub node: String,
+    remaps: Vec<(String, String)>,
+}
+
+impl Names {
+    pub fn new(namespace: &str, node: &str, remaps: &[(String, String)]) -> Names {
+        let ns = if namespace.len() > 1 { namespace.trim_end_matches('/').to_string() } else { "/".to_string() };
+        let mut n = Names { namespace: ns, node: node.to_string(), remaps: vec![] };
+        n.remaps = remaps.iter().map(|(f, t)| (n.expand(f), n.expand(t))).collect();
+        n
+    }
+
+    /// Fully qualified node name, e.g. `/hypoid_dynamics` or `/bench/hypoid_dynamics`.
+    pub fn fqn(&self) -> String {
+        self.expand("~")
+    }
+
+    /// Expand `~`, relative and absolute names to an absolute one (no remapping).
+    pub fn expand(&self, name: &str) -> String {
+        let ns = if self.namespace == "/" { "" } else { self.namespace.as_str() };
+        if name == "~" {
+            format!("{ns}/{}", self.node)
+        } else if let Some(rest) = name.strip_prefix("~/") {
+            format!("{ns}/{}/{rest}", self.node)
+        } else if name.starts_with('/') {
+            name.to_string()
+        } else {
+            format!("{ns}/{name}")
+        }
+    }
+
+    /// The absolute name after remapping.
+    pub fn resolve(&self, name: &str) -> String {
+        let abs = self.expand(name);
+        self.remaps.iter().find(|(f, _)| *f == abs).map(|(_, t)| t.clone()).unwrap_or(abs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(s: &[&str]) -> Vec<String> {
+        s.iter().map(|x| x.to_string()).collect()
+    }
+
+    #[test]
+    fn parses_ros_args() {
+        let a = RosArgs::parse(&v(&[
+            "--ros-args",
+            "-p",
+            "publish_rate_hz:=500.0",
+            "--params-file",
+            "p.yaml",
+            "-r",
+            "__ns:=/bench",
+            "-r",
+            "__node:=axle",
+            "-r",
+            "~/mesh_force:=/nvh/force",
+            "--log-level",
+            "debug",
+        ]))
+        .unwrap();
+        assert_eq!(a.params, vec![("publish_rate_hz".into(), "500.0".into())]);
+        assert_eq!(a.params_files, vec![PathBuf::from("p.yaml")]);
+        assert_eq!(a.namespace.as_deref(), Some("/bench"));
+        assert_eq!(a.node_name.as_deref(), Some("axle"));
+        let n = Names::new("/bench", "axle", &a.remaps);
+        assert_eq!(n.fqn(), "/bench/axle");
+        assert_eq!(n.resolve("~/mesh_force"), "/nvh/force");
+        assert_eq!(n.resolve("~/waveform"), "/bench/axle/waveform");
+        assert_eq!(n.resolve("/diagnostics"), "/diagnostics");
+        assert_eq!(
+            Names::new("/", "hypoid_dynamics", &[]).resolve("~/cmd/input_speed"),
+            "/hypoid_dynamics/cmd/input_speed"
+        );
+    }
+
+    #[test]
+    fn rejects_malformed() {
+        for bad in [
+            &["-p", "x:=1"][..],
+            &["--ros-args", "-p", "x=1"],
+            &["--ros-args", "-p"],
+            &["--ros-args", "--frob"],
+            &["--ros-args", "-r", "__ns:=rel"],
+            &["--ros-args", "-r", "__node:=9x"],
+        ] {
+            assert!(RosArgs::parse(&v(bad)).is_err(), "{bad:?}");
+        }
+    }
+}

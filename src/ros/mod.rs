@@ -1,0 +1,8 @@
+//! The ROS 2 layer: messages, `--ros-args`, names, the real-time node. A client of the
+//! physics library; nothing here is needed by the offline analyses.
+
+pub mod args;
+pub mod msgs;
+pub mod node;
+pub mod node_params;
+pub mod stats;

@@ -1,0 +1,743 @@
+//! `hypoid_dynamics node`: the real-time ROS 2 node.
+//!
+//! Threads and why:
+//! - the real-time loop (this thread) owns the model. It sleeps to absolute deadlines
+//!   t_k = t_0 + k/publish_rate on the monotonic clock, so the schedule never drifts;
+//!   each tick it drains the command queue, integrates the model from tick to tick,
+//!   fills waveform blocks from the fixed sample grid and hands finished messages to a
+//!   bounded queue. It never calls into DDS: a full queue drops the message and counts
+//!   it, the loop goes on.
+//! - a publisher thread takes messages off that queue and writes them to DDS;
+//! - a receiver thread turns DDS samples (commands, /clock) into queue entries;
+//! - the ros2-client spinner thread (discovery, parameter services, graph).
+//!
+//! When behind: up to `MAX_CATCH_UP` late, ticks run back to back (catch up); beyond
+//! that the schedule is re-anchored at the present (skip ahead): the model's time stays
+//! continuous, so no sample is lost or repeated, header stamps jump forward by the wall
+//! time skipped, and /diagnostics counts the skipped ticks.
+//!
+//! With `use_sim_time` the loop advances the model to each /clock time received
+//! (rosgraph_msgs/Clock, subscribed here: ros2-client's own /clock subscription has the
+//! wrong type); model time zero is the first clock message.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use futures::StreamExt;
+use log::{error, info, warn};
+use ros2_client::{Context, Name, NodeName, NodeOptions, ParameterValue, QosProfile};
+
+use super::args::{Names, RosArgs};
+use super::msgs::{
+    builtin_interfaces, diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, type_name,
+};
+use super::node_params::{merged_map, Limits, NodeParams, RUNTIME_SETTABLE};
+use super::stats::{RateLimit, TickTimes};
+use crate::config::{ConfigError, ParamValue};
+use crate::physics::backlash::Contact;
+use crate::physics::dynamics::GearPair;
+use crate::physics::simulator::{Sample, SimConfig, Simulator};
+
+/// Late by more than this, the loop skips ahead instead of catching up.
+pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
+/// Capacity of the outgoing message queue.
+const OUT_QUEUE: usize = 4096;
+/// Capacity of the command queue.
+const CMD_QUEUE: usize = 1024;
+
+/// Why the node could not start or run.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error("{0}")]
+    Args(#[from] super::args::ArgsError),
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    #[error("ROS_DOMAIN_ID `{0}`: must be an integer in 0..=232")]
+    Domain(String),
+    #[error("DDS: {0}")]
+    Dds(String),
+}
+
+impl NodeError {
+    /// 2 for bad arguments or parameters, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            NodeError::Args(_) | NodeError::Config(_) | NodeError::Domain(_) => 2,
+            NodeError::Dds(_) => 1,
+        }
+    }
+}
+
+fn dds<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> NodeError + '_ {
+    move |e| NodeError::Dds(format!("{what}: {e:?}"))
+}
+
+/// An incoming command or clock tick.
+#[derive(Debug, Clone, Copy)]
+enum Input {
+    Speed(f64),
+    Torque(f64),
+    Clock(f64),
+}
+
+/// A message for the publisher thread.
+enum Out {
+    Mesh(hypoid_msgs::MeshForce),
+    PinionBearing(geometry_msgs::WrenchStamped),
+    GearBearing(geometry_msgs::WrenchStamped),
+    Te(hypoid_msgs::TransmissionError),
+    Wave(hypoid_msgs::DynamicsWaveform),
+    Diag(diagnostic_msgs::DiagnosticArray),
+}
+
+/// Command limits shared with the parameter service (f64 bits in atomics: lock-free).
+struct SharedLimits([AtomicU64; 3]);
+
+impl SharedLimits {
+    fn new(l: Limits) -> Self {
+        SharedLimits([
+            AtomicU64::new(l.max_speed.to_bits()),
+            AtomicU64::new(l.max_torque.to_bits()),
+            AtomicU64::new(l.max_acceleration.to_bits()),
+        ])
+    }
+    fn get(&self) -> Limits {
+        let r = |i: usize| f64::from_bits(self.0[i].load(Ordering::Relaxed));
+        Limits { max_speed: r(0), max_torque: r(1), max_acceleration: r(2) }
+    }
+    fn set(&self, name: &str, v: f64) {
+        if let Some(i) = RUNTIME_SETTABLE.iter().position(|n| *n == name) {
+            self.0[i].store(v.to_bits(), Ordering::Relaxed);
+        }
+    }
+}
+
+fn to_ros_value(v: &ParamValue) -> ParameterValue {
+    match v {
+        ParamValue::Bool(b) => ParameterValue::Boolean(*b),
+        ParamValue::Integer(i) => ParameterValue::Integer(*i),
+        ParamValue::Double(d) => ParameterValue::Double(*d),
+        ParamValue::String(s) => ParameterValue::String(s.clone()),
+        ParamValue::BoolArray(a) => ParameterValue::BooleanArray(a.clone()),
+        ParamValue::IntegerArray(a) => ParameterValue::IntegerArray(a.clone()),
+        ParamValue::DoubleArray(a) => ParameterValue::DoubleArray(a.clone()),
+        ParamValue::StringArray(a) => ParameterValue::StringArray(a.clone()),
+    }
+}
+
+/// Validate a parameter change requested at run time.
+fn validate_runtime(name: &str, value: &ParameterValue, limits: &Limits) -> Result<(), String> {
+    if !RUNTIME_SETTABLE.contains(&name) {
+        return Err(format!("`{name}` is read at start-up only; restart the node with `-p {name}:=...` to change it"));
+    }
+    let v = match value {
+        ParameterValue::Double(d) => *d,
+        other => return Err(format!("`{name}` must be a double, got {other:?}")),
+    };
+    if !v.is_finite() || v <= 0.0 {
+        return Err(format!("`{name}` must be a finite number > 0, got {v}"));
+    }
+    let _ = limits;
+    Ok(())
+}
+
+fn domain_id() -> Result<u16, NodeError> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => Ok(0),
+        Ok(s) if s.trim().is_empty() => Ok(0),
+        Ok(s) => s.trim().parse::<u16>().ok().filter(|d| *d <= 232).ok_or(NodeError::Domain(s)),
+    }
+}
+
+fn init_logging(level: Option<&str>) {
+    let lvl = level.map(|l| l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase());
+    let filter = match lvl.as_deref() {
+        Some(l) => format!("{l},rustdds=error"),
+        None => std::env::var("RUST_LOG")
+            .unwrap_or_else(|_| "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error".into()),
+    };
+    let _ = env_logger::Builder::new().parse_filters(&filter).format_timestamp_micros().try_init();
+}
+
+fn qos() -> QosProfile {
+    QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: 10 })
+}
+
+/// Run the node until SIGINT or SIGTERM. `args` are the arguments after `node`.
+pub fn run(args: &[String]) -> Result<(), NodeError> {
+    let ros = RosArgs::parse(args)?;
+    init_logging(ros.log_level.as_deref());
+    let node_name = ros.node_name.clone().unwrap_or_else(|| "hypoid_dynamics".into());
+    let names = Names::new(ros.namespace.as_deref().unwrap_or("/"), &node_name, &ros.remaps);
+    let map = merged_map(&ros.params_files, &ros.params, &node_name)?;
+    let params = NodeParams::from_map(&map)?;
+    let pair = GearPair::new(&params.model)
+        .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
+    let domain = domain_id()?;
+
+    let participant = rustdds::DomainParticipantBuilder::new(domain).build().map_err(dds("participant"))?;
+    let context = Context::from_domain_participant(participant).map_err(dds("context"))?;
+    let limits = Arc::new(SharedLimits::new(params.limits));
+    let starting = Arc::new(AtomicBool::new(true));
+    let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+    for (k, v) in &map {
+        options = options.declare_parameter(k, to_ros_value(v));
+    }
+    let (lv, ls, st) = (limits.clone(), limits.clone(), starting.clone());
+    options = options
+        .parameter_validator(Box::new(move |name, value| {
+            if st.load(Ordering::SeqCst) {
+                return Ok(());
+            }
+            validate_runtime(name, value, &lv.get())
+        }))
+        .parameter_set_action(Box::new(move |name, value| {
+            if let ParameterValue::Double(v) = value {
+                ls.set(name, *v);
+            }
+            Ok(())
+        }));
+    let ns = names.namespace.clone();
+    let mut node =
+        context.new_node(NodeName::new(&ns, &node_name).map_err(dds("node name"))?, options).map_err(dds("node"))?;
+    starting.store(false, Ordering::SeqCst);
+
+    let topic = |node: &mut ros2_client::Node, name: &str, ty: ros2_client::MessageTypeName| {
+        let resolved = names.resolve(name);
+        let n = Name::parse(&resolved).map_err(dds("topic name"))?;
+        node.create_topic(&n, ty, &qos()).map_err(dds("topic"))
+    };
+    let t_speed = topic(&mut node, "~/cmd/input_speed", type_name::<std_msgs::Float64>())?;
+    let t_torque = topic(&mut node, "~/cmd/input_torque", type_name::<std_msgs::Float64>())?;
+    let t_mesh = topic(&mut node, "~/mesh_force", type_name::<hypoid_msgs::MeshForce>())?;
+    let t_pb = topic(&mut node, "~/pinion_bearing_force", type_name::<geometry_msgs::WrenchStamped>())?;
+    let t_gb = topic(&mut node, "~/gear_bearing_force", type_name::<geometry_msgs::WrenchStamped>())?;
+    let t_te = topic(&mut node, "~/transmission_error", type_name::<hypoid_msgs::TransmissionError>())?;
+    let t_wave = topic(&mut node, "~/waveform", type_name::<hypoid_msgs::DynamicsWaveform>())?;
+    let t_diag = topic(&mut node, "/diagnostics", type_name::<diagnostic_msgs::DiagnosticArray>())?;
+    let t_clock = topic(&mut node, "/clock", type_name::<rosgraph_msgs::Clock>())?;
+
+    let sub_speed = node.create_subscription::<std_msgs::Float64>(&t_speed, None).map_err(dds("subscription"))?;
+    let sub_torque = node.create_subscription::<std_msgs::Float64>(&t_torque, None).map_err(dds("subscription"))?;
+    let sub_clock = if params.use_sim_time {
+        Some(node.create_subscription::<rosgraph_msgs::Clock>(&t_clock, None).map_err(dds("subscription"))?)
+    } else {
+        None
+    };
+    let p_mesh = node.create_publisher::<hypoid_msgs::MeshForce>(&t_mesh, None).map_err(dds("publisher"))?;
+    let p_pb = node.create_publisher::<geometry_msgs::WrenchStamped>(&t_pb, None).map_err(dds("publisher"))?;
+    let p_gb = node.create_publisher::<geometry_msgs::WrenchStamped>(&t_gb, None).map_err(dds("publisher"))?;
+    let p_te = node.create_publisher::<hypoid_msgs::TransmissionError>(&t_te, None).map_err(dds("publisher"))?;
+    let p_wave = node.create_publisher::<hypoid_msgs::DynamicsWaveform>(&t_wave, None).map_err(dds("publisher"))?;
+    let p_diag = node.create_publisher::<diagnostic_msgs::DiagnosticArray>(&t_diag, None).map_err(dds("publisher"))?;
+
+    let spinner = node.spinner().map_err(dds("spinner"))?;
+    let spin_thread = std::thread::Builder::new()
+        .name("ros-spinner".into())
+        .spawn(move || {
+            if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                error!("spinner stopped: {e:?}");
+            }
+        })
+        .map_err(dds("thread"))?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone()).map_err(dds("signal handler"))?;
+    }
+
+    // Receiver thread: DDS samples into the command queue.
+    let (in_tx, in_rx) = mpsc::sync_channel::<Input>(CMD_QUEUE);
+    let in_dropped = Arc::new(AtomicU64::new(0));
+    let (rx_stop_tx, rx_stop_rx) = futures::channel::oneshot::channel::<()>();
+    let rx_dropped = in_dropped.clone();
+    let rx_thread = std::thread::Builder::new()
+        .name("ros-receiver".into())
+        .spawn(move || {
+            let push = |i: Input| {
+                if in_tx.try_send(i).is_err() {
+                    rx_dropped.fetch_add(1, Ordering::Relaxed);
+                }
+            };
+            let speed = sub_speed.async_stream().map(|r| r.map(|(m, _)| Input::Speed(m.data)));
+            let torque = sub_torque.async_stream().map(|r| r.map(|(m, _)| Input::Torque(m.data)));
+            let streams: Vec<futures::stream::BoxStream<'_, _>> = match &sub_clock {
+                Some(c) => vec![
+                    speed.boxed(),
+                    torque.boxed(),
+                    c.async_stream().map(|r| r.map(|(m, _)| Input::Clock(m.clock.as_secs()))).boxed(),
+                ],
+                None => vec![speed.boxed(), torque.boxed()],
+            };
+            let all = futures::stream::select_all(streams).for_each(|r| {
+                match r {
+                    Ok(i) => push(i),
+                    Err(e) => warn!("receive error: {e:?}"),
+                }
+                futures::future::ready(())
+            });
+            futures::executor::block_on(futures::future::select(Box::pin(all), rx_stop_rx));
+        })
+        .map_err(dds("thread"))?;
+
+    // Publisher thread.
+    let (out_tx, out_rx) = mpsc::sync_channel::<Out>(OUT_QUEUE);
+    let publish_errors = Arc::new(AtomicU64::new(0));
+    let pe = publish_errors.clone();
+    let pub_thread = std::thread::Builder::new()
+        .name("ros-publisher".into())
+        .spawn(move || {
+            let mut limit = RateLimit::default();
+            while let Ok(m) = out_rx.recv() {
+                let r = match m {
+                    Out::Mesh(x) => p_mesh.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::PinionBearing(x) => p_pb.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::GearBearing(x) => p_gb.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::Te(x) => p_te.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::Wave(x) => p_wave.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::Diag(x) => p_diag.publish(x).map_err(|e| format!("{e:?}")),
+                };
+                if let Err(e) = r {
+                    pe.fetch_add(1, Ordering::Relaxed);
+                    if let Some(n) = limit.pass(Duration::from_secs(1)) {
+                        warn!("publish failed ({n} more suppressed): {e}");
+                    }
+                }
+            }
+        })
+        .map_err(dds("thread"))?;
+
+    info!(
+        "node {} on ROS_DOMAIN_ID {domain}: {} Hz topics, {} Hz waveform in blocks of {}, model {:?}{}",
+        names.fqn(),
+        params.publish_rate_hz,
+        params.sample_rate_hz,
+        params.waveform_block,
+        params.kind,
+        if params.use_sim_time { ", use_sim_time" } else { "" }
+    );
+    let mut rt = RealTime::new(&params, pair, limits, out_tx, in_dropped, publish_errors, names.fqn())?;
+    rt.run(&in_rx, &stop);
+    info!("shutting down");
+    drop(rt);
+    let _ = rx_stop_tx.send(());
+    let _ = pub_thread.join();
+    let _ = rx_thread.join();
+    // Dropping the node stops its spinner and tells peers the node's entities are gone.
+    drop(node);
+    let _ = spin_thread.join();
+    Ok(())
+}
+
+/// A waveform block being filled.
+struct WaveBlock {
+    msg: hypoid_msgs::DynamicsWaveform,
+    capacity: usize,
+}
+
+impl WaveBlock {
+    fn new(capacity: usize, rate: f64) -> Self {
+        let v = || Vec::with_capacity(capacity);
+        WaveBlock {
+            msg: hypoid_msgs::DynamicsWaveform {
+                header: std_msgs::Header::default(),
+                sample_rate: rate,
+                first_index: 0,
+                mesh_force: v(),
+                dynamic_te: v(),
+                pinion_bearing_force_x: v(),
+                pinion_bearing_force_y: v(),
+                pinion_bearing_force_z: v(),
+                gear_bearing_force_x: v(),
+                gear_bearing_force_y: v(),
+                gear_bearing_force_z: v(),
+                contact: Vec::with_capacity(capacity),
+            },
+            capacity,
+        }
+    }
+    fn len(&self) -> usize {
+        self.msg.mesh_force.len()
+    }
+    fn push(&mut self, s: &Sample) {
+        let m = &mut self.msg;
+        m.mesh_force.push(s.mesh_force);
+        m.dynamic_te.push(s.dte);
+        m.pinion_bearing_force_x.push(s.pinion_bearing[0]);
+        m.pinion_bearing_force_y.push(s.pinion_bearing[1]);
+        m.pinion_bearing_force_z.push(s.pinion_bearing[2]);
+        m.gear_bearing_force_x.push(s.gear_bearing[0]);
+        m.gear_bearing_force_y.push(s.gear_bearing[1]);
+        m.gear_bearing_force_z.push(s.gear_bearing[2]);
+        m.contact.push(s.contact as u8);
+    }
+}
+
+/// The real-time loop's state.
+struct RealTime {
+    sim: Simulator,
+    limits: Arc<SharedLimits>,
+    out: SyncSender<Out>,
+    period: f64,
+    sample_rate: f64,
+    use_sim_time: bool,
+    block: WaveBlock,
+    /// Finished blocks of the current tick, in order (capacity kept across ticks).
+    done: std::collections::VecDeque<hypoid_msgs::DynamicsWaveform>,
+    next_index: u64,
+    /// Stamp of model time 0, s since the epoch (moves forward when the loop skips ahead).
+    stamp0: f64,
+    times: TickTimes,
+    counters: Counters,
+    in_dropped: Arc<AtomicU64>,
+    publish_errors: Arc<AtomicU64>,
+    warn_limit: [RateLimit; 3],
+    fqn: String,
+    window: Window,
+    contact_prev: [f64; 3],
+}
+
+#[derive(Default)]
+struct Counters {
+    ticks: u64,
+    overruns: u64,
+    skipped_ticks: u64,
+    rejected_speed: u64,
+    rejected_torque: u64,
+    accepted_commands: u64,
+    dropped_out: u64,
+    solver_failures: u64,
+    last_solver_error: Option<String>,
+}
+
+/// One diagnostics window.
+struct Window {
+    wall_start: Instant,
+    sim_start: f64,
+    overruns: u64,
+    failures: u64,
+    rejected: u64,
+}
+
+fn wrench(stamp: builtin_interfaces::Time, frame: &str, f: [f64; 3]) -> geometry_msgs::WrenchStamped {
+    geometry_msgs::WrenchStamped {
+        header: std_msgs::Header { stamp, frame_id: frame.into() },
+        wrench: geometry_msgs::Wrench {
+            force: geometry_msgs::Vector3 { x: f[0], y: f[1], z: f[2] },
+            torque: geometry_msgs::Vector3::default(),
+        },
+    }
+}
+
+fn kv(key: &str, value: impl std::fmt::Display) -> diagnostic_msgs::KeyValue {
+    diagnostic_msgs::KeyValue { key: key.into(), value: value.to_string() }
+}
+
+fn now_epoch() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0)
+}
+
+impl RealTime {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        p: &NodeParams,
+        pair: GearPair,
+        limits: Arc<SharedLimits>,
+        out: SyncSender<Out>,
+        in_dropped: Arc<AtomicU64>,
+        publish_errors: Arc<AtomicU64>,
+        fqn: String,
+    ) -> Result<Self, NodeError> {
+        let cfg = SimConfig {
+            kind: p.kind,
+            torque: p.initial_torque,
+            speed: p.initial_speed,
+            sample_rate: p.sample_rate_hz,
+            control: p.control,
+        };
+        let sim = Simulator::new(pair, cfg)
+            .map_err(|e| ConfigError::Invalid { key: "initial_torque".into(), problem: e.to_string() })?;
+        Ok(RealTime {
+            sim,
+            limits,
+            out,
+            period: 1.0 / p.publish_rate_hz,
+            sample_rate: p.sample_rate_hz,
+            use_sim_time: p.use_sim_time,
+            block: WaveBlock::new(p.waveform_block, p.sample_rate_hz),
+            done: std::collections::VecDeque::with_capacity(64),
+            next_index: 0,
+            stamp0: now_epoch(),
+            times: TickTimes::new((p.publish_rate_hz.ceil() as usize).clamp(16, 20_000)),
+            counters: Counters::default(),
+            in_dropped,
+            publish_errors,
+            warn_limit: Default::default(),
+            fqn,
+            window: Window { wall_start: Instant::now(), sim_start: 0.0, overruns: 0, failures: 0, rejected: 0 },
+            contact_prev: [0.0; 3],
+        })
+    }
+
+    fn send(&mut self, m: Out) {
+        match self.out.try_send(m) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.counters.dropped_out += 1,
+        }
+    }
+
+    fn stamp(&self, t: f64) -> builtin_interfaces::Time {
+        builtin_interfaces::Time::from_secs(self.stamp0 + t)
+    }
+
+    fn apply(&mut self, i: Input) {
+        let l = self.limits.get();
+        match i {
+            Input::Speed(v) => {
+                if v.is_finite() && v.abs() <= l.max_speed {
+                    if self.sim.command_speed(v, l.max_acceleration).is_ok() {
+                        self.counters.accepted_commands += 1;
+                    }
+                } else {
+                    self.counters.rejected_speed += 1;
+                    if let Some(n) = self.warn_limit[0].pass(Duration::from_secs(1)) {
+                        warn!(
+                            "rejected speed command {v} rad/s (limit ±{} rad/s; {n} more rejected since last warning)",
+                            l.max_speed
+                        );
+                    }
+                }
+            }
+            Input::Torque(v) => {
+                if v.is_finite() && v > 0.0 && v <= l.max_torque && self.sim.set_torque(v).is_ok() {
+                    self.counters.accepted_commands += 1;
+                } else {
+                    self.counters.rejected_torque += 1;
+                    if let Some(n) = self.warn_limit[1].pass(Duration::from_secs(1)) {
+                        warn!("rejected torque command {v} N·m (must be in (0, {}] N·m; {n} more rejected since last warning)", l.max_torque);
+                    }
+                }
+            }
+            Input::Clock(_) => {}
+        }
+    }
+
+    /// Integrate to model time t and publish; the tick's work.
+    fn tick(&mut self, t: f64) {
+        let started = Instant::now();
+        let stamp0 = self.stamp0;
+        let rate = self.sample_rate;
+        let block = &mut self.block;
+        let done = &mut self.done;
+        let next_index = &mut self.next_index;
+        let result = self.sim.advance(t, |s| {
+            if block.len() == 0 {
+                block.msg.first_index = *next_index;
+                block.msg.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + *next_index as f64 / rate);
+            }
+            block.push(s);
+            *next_index += 1;
+            if block.len() >= block.capacity {
+                let fresh = WaveBlock::new(block.capacity, rate);
+                done.push_back(std::mem::replace(block, fresh).msg);
+            }
+        });
+        match result {
+            Ok(()) => {
+                while let Some(m) = self.done.pop_front() {
+                    self.send(Out::Wave(m));
+                }
+                self.publish_scalars();
+            }
+            Err(e) => {
+                // Numbers from a failed span are not published: drop the block being
+                // filled and start again from static equilibrium.
+                self.counters.solver_failures += 1;
+                self.counters.last_solver_error = Some(e.to_string());
+                error!("solver failed ({e}); model reset to static equilibrium, samples of this tick discarded");
+                self.block = WaveBlock::new(self.block.capacity, rate);
+                self.done.clear();
+                self.sim.reset_to_equilibrium();
+            }
+        }
+        self.counters.ticks += 1;
+        self.times.record(started.elapsed().as_secs_f64());
+    }
+
+    fn publish_scalars(&mut self) {
+        let s = self.sim.sample_now();
+        let stamp = self.stamp(s.t);
+        let header = std_msgs::Header { stamp: stamp.clone(), frame_id: String::new() };
+        let mesh_hz = self.sim.ode().mesh_frequency(s.t);
+        self.send(Out::Mesh(hypoid_msgs::MeshForce {
+            header: header.clone(),
+            force: s.mesh_force,
+            static_force: s.static_force,
+            stiffness: s.stiffness,
+            contact: s.contact as u8,
+            mesh_frequency: mesh_hz,
+            pinion_speed: s.speed,
+            pinion_torque: s.torque,
+        }));
+        self.send(Out::PinionBearing(wrench(stamp.clone(), "pinion_bearing", s.pinion_bearing)));
+        self.send(Out::GearBearing(wrench(stamp, "gear_bearing", s.gear_bearing)));
+        self.send(Out::Te(hypoid_msgs::TransmissionError {
+            header,
+            dynamic: s.dte,
+            loaded_static: s.lte,
+            relative: s.dte - s.lte,
+        }));
+    }
+
+    fn diagnostics(&mut self) {
+        let now = Instant::now();
+        let wall = now.duration_since(self.window.wall_start).as_secs_f64();
+        let sim_t = self.sim.time();
+        let rtf = if wall > 0.0 { (sim_t - self.window.sim_start) / wall } else { 0.0 };
+        let tick = self.times.take();
+        let ct = self.sim.contact_time();
+        let d: Vec<f64> = (0..3).map(|i| ct[i] - self.contact_prev[i]).collect();
+        let total: f64 = d.iter().sum::<f64>().max(1e-12);
+        let c = &self.counters;
+        let rejected = c.rejected_speed + c.rejected_torque;
+        let st = self.sim.stats();
+        let new_overruns = c.overruns - self.window.overruns;
+        let new_failures = c.solver_failures - self.window.failures;
+        let new_rejected = rejected - self.window.rejected;
+        let (level, message) = if new_failures > 0 {
+            (
+                diagnostic_msgs::DiagnosticStatus::ERROR,
+                format!("solver failed: {}", c.last_solver_error.clone().unwrap_or_default()),
+            )
+        } else if new_overruns > 0 || c.dropped_out > 0 || new_rejected > 0 {
+            (
+                diagnostic_msgs::DiagnosticStatus::WARN,
+                format!("{new_overruns} overruns, {new_rejected} rejected commands in the last window"),
+            )
+        } else {
+            (diagnostic_msgs::DiagnosticStatus::OK, "running".to_string())
+        };
+        let values = vec![
+            kv("real_time_factor", format!("{rtf:.4}")),
+            kv("sim_time_s", format!("{sim_t:.6}")),
+            kv("tick_compute_mean_us", format!("{:.2}", tick.mean_us)),
+            kv("tick_compute_p99_us", format!("{:.2}", tick.p99_us)),
+            kv("tick_compute_max_us", format!("{:.2}", tick.max_us)),
+            kv("ticks", c.ticks),
+            kv("overruns", c.overruns),
+            kv("skipped_ticks", c.skipped_ticks),
+            kv("rejected_commands", rejected),
+            kv("rejected_speed_commands", c.rejected_speed),
+            kv("rejected_torque_commands", c.rejected_torque),
+            kv("accepted_commands", c.accepted_commands),
+            kv("dropped_commands", self.in_dropped.load(Ordering::Relaxed)),
+            kv("dropped_messages", c.dropped_out),
+            kv("publish_errors", self.publish_errors.load(Ordering::Relaxed)),
+            kv("contact_drive_fraction", format!("{:.4}", d[Contact::DriveSide as usize] / total)),
+            kv("contact_separated_fraction", format!("{:.4}", d[Contact::Separated as usize] / total)),
+            kv("contact_back_fraction", format!("{:.4}", d[Contact::BackSide as usize] / total)),
+            kv("solver_steps", st.accepted),
+            kv("solver_rejected_steps", st.rejected),
+            kv("solver_contact_switches", st.events),
+            kv("solver_failures", c.solver_failures),
+            kv("solver_health", if new_failures > 0 { "failed" } else { "ok" }),
+            kv("pinion_speed_rad_s", format!("{:.4}", self.sim.speed())),
+            kv("pinion_torque_nm", format!("{:.4}", self.sim.torque())),
+        ];
+        let msg = diagnostic_msgs::DiagnosticArray {
+            header: std_msgs::Header { stamp: self.stamp(sim_t), frame_id: String::new() },
+            status: vec![diagnostic_msgs::DiagnosticStatus {
+                level,
+                name: format!("{}: real-time model", self.fqn.trim_start_matches('/')),
+                message,
+                hardware_id: "hypoid_dynamics".into(),
+                values,
+            }],
+        };
+        self.contact_prev = ct;
+        self.window = Window {
+            wall_start: now,
+            sim_start: sim_t,
+            overruns: self.counters.overruns,
+            failures: self.counters.solver_failures,
+            rejected,
+        };
+        self.send(Out::Diag(msg));
+    }
+
+    fn drain(&mut self, rx: &Receiver<Input>, clock: &mut Option<f64>) -> bool {
+        loop {
+            match rx.try_recv() {
+                Ok(Input::Clock(c)) => *clock = Some(c),
+                Ok(i) => self.apply(i),
+                Err(TryRecvError::Empty) => return true,
+                Err(TryRecvError::Disconnected) => return false,
+            }
+        }
+    }
+
+    fn run(&mut self, rx: &Receiver<Input>, stop: &AtomicBool) {
+        let per_diag = (1.0 / self.period).round().max(1.0) as u64;
+        let mut k: u64 = 0;
+        let mut clock: Option<f64> = None;
+        let mut clock0: Option<f64> = None;
+        let mut anchor = Instant::now();
+        let mut anchor_k: u64 = 0;
+        self.window.wall_start = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            if self.use_sim_time {
+                // Wait for /clock; advance the model through the ticks it passed.
+                if !self.drain(rx, &mut clock) {
+                    break;
+                }
+                let Some(c) = clock else {
+                    std::thread::sleep(Duration::from_millis(1));
+                    continue;
+                };
+                let c0 = *clock0.get_or_insert_with(|| {
+                    self.stamp0 = c;
+                    c
+                });
+                let target = c - c0;
+                if (k + 1) as f64 * self.period > target + 1e-12 {
+                    std::thread::sleep(Duration::from_micros(200));
+                    continue;
+                }
+            } else {
+                let deadline = anchor + Duration::from_secs_f64((k + 1 - anchor_k) as f64 * self.period);
+                let now = Instant::now();
+                if now < deadline {
+                    std::thread::sleep(deadline - now);
+                } else {
+                    let late = now - deadline;
+                    if late > Duration::from_secs_f64(self.period) {
+                        self.counters.overruns += 1;
+                    }
+                    if late > MAX_CATCH_UP {
+                        let skipped = (late.as_secs_f64() / self.period).floor() as u64;
+                        self.counters.skipped_ticks += skipped;
+                        self.stamp0 += skipped as f64 * self.period;
+                        anchor = now;
+                        anchor_k = k;
+                        if let Some(n) = self.warn_limit[2].pass(Duration::from_secs(1)) {
+                            warn!(
+                                "{} ms behind the wall clock: skipping ahead ({n} more since last warning)",
+                                late.as_millis()
+                            );
+                        }
+                    }
+                }
+                if !self.drain(rx, &mut clock) {
+                    break;
+                }
+            }
+            k += 1;
+            self.tick(k as f64 * self.period);
+            if k.is_multiple_of(per_diag) {
+                self.diagnostics();
+            }
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! The node's own parameters (rates, limits, recording, start-up operating point), read
+//! from the same flat map as the model's, and the merge of defaults, params files and
+//! `-p` overrides that ROS 2 does at start-up.
+
+use crate::config::{self, ConfigError, ParamMap, Reader};
+use crate::physics::dynamics::ModelKind;
+use crate::physics::integrator::StepControl;
+use crate::physics::params::ModelParams;
+
+/// Command limits (may change at run time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// |pinion speed| limit, rad/s.
+    pub max_speed: f64,
+    /// Pinion torque limit, N·m (commands must be in (0, max_torque]).
+    pub max_torque: f64,
+    /// Pinion acceleration limit, rad/s².
+    pub max_acceleration: f64,
+}
+
+/// Chunk compression of recordings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compression {
+    Zstd,
+    Lz4,
+    None,
+}
+
+/// Everything the node needs, validated.
+#[derive(Debug, Clone)]
+pub struct NodeParams {
+    pub publish_rate_hz: f64,
+    pub sample_rate_hz: f64,
+    pub use_sim_time: bool,
+    pub kind: ModelKind,
+    pub initial_speed: f64,
+    pub initial_torque: f64,
+    pub limits: Limits,
+    pub record_enabled: bool,
+    pub record_path: String,
+    pub record_compression: Compression,
+    pub waveform_block: usize,
+    pub control: StepControl,
+    pub model: ModelParams,
+}
+
+/// Parameters that may change while the node runs; the others need a restart.
+pub const RUNTIME_SETTABLE: [&str; 3] = ["limits.max_speed", "limits.max_torque", "limits.max_acceleration"];
+
+fn invalid(key: &str, problem: String) -> ConfigError {
+    ConfigError::Invalid { key: key.into(), problem }
+}
+
+impl NodeParams {
+    pub fn from_map(map: &ParamMap) -> Result<NodeParams, ConfigError> {
+        let r = Reader::new(map);
+        let publish_rate_hz = r.positive("publish_rate_hz")?;
+        let sample_rate_hz = r.positive("sample_rate_hz")?;
+        if publish_rate_hz > 10_000.0 {
+            return Err(invalid("publish_rate_hz", format!("at most 10000 Hz, got {publish_rate_hz}")));
+        }
+        if sample_rate_hz > 1.0e6 {
+            return Err(invalid("sample_rate_hz", format!("at most 1e6 Hz, got {sample_rate_hz}")));
+        }
+        let limits = Limits {
+            max_speed: r.positive("limits.max_speed")?,
+            max_torque: r.positive("limits.max_torque")?,
+            max_acceleration: r.positive("limits.max_acceleration")?,
+        };
+        let initial_speed = r.f64("initial_speed")?;
+        if initial_speed.abs() > limits.max_speed {
+            return Err(invalid(
+                "initial_speed",
+                format!("|{initial_speed}| exceeds limits.max_speed {}", limits.max_speed),
+            ));
+        }
+        let initial_torque = r.positive("initial_torque")?;
+        if initial_torque > limits.max_torque {
+            return Err(invalid(
+                "initial_torque",
+                format!("{initial_torque} exceeds limits.max_torque {}", limits.max_torque),
+            ));
+        }
+        let record_compression = match r.string("record.compression")? {
+            "zstd" => Compression::Zstd,
+            "lz4" => Compression::Lz4,
+            "none" => Compression::None,
+            other => return Err(invalid("record.compression", format!("must be zstd, lz4 or none, got `{other}`"))),
+        };
+        let waveform_block = match map.get("waveform_block_size") {
+            Some(config::ParamValue::Integer(n)) if *n >= 1 && *n <= 65536 => *n as usize,
+            Some(config::ParamValue::Integer(n)) => {
+                return Err(invalid("waveform_block_size", format!("must be in 1..=65536, got {n}")))
+            }
+            Some(other) => {
+                return Err(ConfigError::WrongType {
+                    key: "waveform_block_size".into(),
+                    expected: "an integer",
+                    found: other.type_name().into(),
+                })
+            }
+            None => return Err(ConfigError::Missing { key: "waveform_block_size".into() }),
+        };
+        Ok(NodeParams {
+            publish_rate_hz,
+            sample_rate_hz,
+            use_sim_time: r.bool("use_sim_time")?,
+            kind: config::model_kind(map)?,
+            initial_speed,
+            initial_torque,
+            limits,
+            record_enabled: r.bool("record.enabled")?,
+            record_path: r.string("record.path")?.to_string(),
+            record_compression,
+            waveform_block,
+            control: config::step_control(map)?,
+            model: config::model_params(map)?,
+        })
+    }
+}
+
+/// Defaults, then each params file (its `/**` and node sections), then `-p` overrides.
+pub fn merged_map(
+    files: &[std::path::PathBuf],
+    overrides: &[(String, String)],
+    node_name: &str,
+) -> Result<ParamMap, ConfigError> {
+    let mut map = config::default_map();
+    for f in files {
+        let name = f.display().to_string();
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
+        let given = config::parse_params_yaml(&text, &name, node_name)?;
+        config::merge_into(&mut map, given)?;
+    }
+    for (k, v) in overrides {
+        if !map.contains_key(k) {
+            return Err(ConfigError::Unknown { key: k.clone() });
+        }
+        let value = config::parse_override_value(k, v)?;
+        map.insert(k.clone(), value);
+    }
+    Ok(map)
+}
