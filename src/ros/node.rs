@@ -151,12 +151,20 @@ fn domain_id() -> Result<u16, NodeError> {
     }
 }
 
+/// ROS 2's switches for keeping discovery on this host: Jazzy's
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` and the older `ROS_LOCALHOST_ONLY=1`.
+fn localhost_only() -> bool {
+    std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").is_ok_and(|v| v.eq_ignore_ascii_case("LOCALHOST"))
+        || std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v.trim() == "1")
+}
+
 fn init_logging(level: Option<&str>) {
     let lvl = level.map(|l| l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase());
     let filter = match lvl.as_deref() {
-        Some(l) => format!("{l},rustdds=error"),
-        None => std::env::var("RUST_LOG")
-            .unwrap_or_else(|_| "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error".into()),
+        Some(l) => format!("{l},rustdds=error,ros2_client::service=error"),
+        None => std::env::var("RUST_LOG").unwrap_or_else(|_| {
+            "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error,ros2_client::service=error".into()
+        }),
     };
     let _ = env_logger::Builder::new().parse_filters(&filter).format_timestamp_micros().try_init();
 }
@@ -177,7 +185,12 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
     let domain = domain_id()?;
 
-    let participant = rustdds::DomainParticipantBuilder::new(domain).build().map_err(dds("participant"))?;
+    let mut builder = rustdds::DomainParticipantBuilder::new(domain);
+    if localhost_only() {
+        // No multicast sockets, discovery and data on loopback only.
+        builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+    }
+    let participant = builder.build().map_err(dds("participant"))?;
     let context = Context::from_domain_participant(participant).map_err(dds("context"))?;
     let limits = Arc::new(SharedLimits::new(params.limits));
     let starting = Arc::new(AtomicBool::new(true));
@@ -320,7 +333,17 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     );
     let mut rt = RealTime::new(&params, pair, limits, out_tx, in_dropped, publish_errors, names.fqn())?;
     rt.run(&in_rx, &stop);
-    info!("shutting down");
+    let c = &rt.counters;
+    info!(
+        "shutting down after {:.3} s of model time: {} ticks, {} overruns, {} skipped ticks, {} rejected commands, {} dropped messages, {} solver failures",
+        rt.sim.time(),
+        c.ticks,
+        c.overruns,
+        c.skipped_ticks,
+        c.rejected_speed + c.rejected_torque,
+        c.dropped_out,
+        c.solver_failures
+    );
     drop(rt);
     let _ = rx_stop_tx.send(());
     let _ = pub_thread.join();
@@ -390,6 +413,8 @@ struct RealTime {
     /// Stamp of model time 0, s since the epoch (moves forward when the loop skips ahead).
     stamp0: f64,
     times: TickTimes,
+    /// Wake-up lateness after each deadline (tick jitter).
+    jitter: TickTimes,
     counters: Counters,
     in_dropped: Arc<AtomicU64>,
     publish_errors: Arc<AtomicU64>,
@@ -471,6 +496,7 @@ impl RealTime {
             next_index: 0,
             stamp0: now_epoch(),
             times: TickTimes::new((p.publish_rate_hz.ceil() as usize).clamp(16, 20_000)),
+            jitter: TickTimes::new((p.publish_rate_hz.ceil() as usize).clamp(16, 20_000)),
             counters: Counters::default(),
             in_dropped,
             publish_errors,
@@ -597,6 +623,7 @@ impl RealTime {
         let sim_t = self.sim.time();
         let rtf = if wall > 0.0 { (sim_t - self.window.sim_start) / wall } else { 0.0 };
         let tick = self.times.take();
+        let jit = self.jitter.take();
         let ct = self.sim.contact_time();
         let d: Vec<f64> = (0..3).map(|i| ct[i] - self.contact_prev[i]).collect();
         let total: f64 = d.iter().sum::<f64>().max(1e-12);
@@ -625,6 +652,9 @@ impl RealTime {
             kv("tick_compute_mean_us", format!("{:.2}", tick.mean_us)),
             kv("tick_compute_p99_us", format!("{:.2}", tick.p99_us)),
             kv("tick_compute_max_us", format!("{:.2}", tick.max_us)),
+            kv("tick_jitter_mean_us", format!("{:.2}", jit.mean_us)),
+            kv("tick_jitter_p99_us", format!("{:.2}", jit.p99_us)),
+            kv("tick_jitter_max_us", format!("{:.2}", jit.max_us)),
             kv("ticks", c.ticks),
             kv("overruns", c.overruns),
             kv("skipped_ticks", c.skipped_ticks),
@@ -710,7 +740,9 @@ impl RealTime {
                 let now = Instant::now();
                 if now < deadline {
                     std::thread::sleep(deadline - now);
+                    self.jitter.record(Instant::now().saturating_duration_since(deadline).as_secs_f64());
                 } else {
+                    self.jitter.record((now - deadline).as_secs_f64());
                     let late = now - deadline;
                     if late > Duration::from_secs_f64(self.period) {
                         self.counters.overruns += 1;

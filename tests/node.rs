@@ -1,0 +1,294 @@
+//! The node against a real third-party DDS peer: Eclipse Cyclone DDS (PyPI `cyclonedds`)
+//! driven by tests/peer/peer.py. Each test uses its own ROS_DOMAIN_ID and keeps
+//! discovery on loopback, so they run in parallel without crosstalk.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use hypoid_dynamics::config;
+use hypoid_dynamics::physics::dynamics::GearPair;
+use serde_json::Value;
+
+/// The node as a child process, killed (SIGINT first) when dropped.
+struct Node(Option<Child>);
+
+impl Node {
+    fn start(domain: u32, ros_args: &[&str]) -> Node {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
+        cmd.arg("node").arg("--ros-args").args(ros_args).envs(common::node_env(domain));
+        cmd.stdout(Stdio::null()).stderr(Stdio::piped());
+        Node(Some(cmd.spawn().expect("start node")))
+    }
+
+    /// SIGINT, then wait: the exit status and the node's log.
+    fn stop(mut self) -> (Option<i32>, String) {
+        let mut child = self.0.take().expect("running");
+        unsafe_sigint(child.id());
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        loop {
+            if let Ok(Some(_)) = child.try_wait() {
+                break;
+            }
+            if std::time::Instant::now() > deadline {
+                let _ = child.kill();
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let out = child.wait_with_output().expect("node output");
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+}
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn unsafe_sigint(pid: u32) {
+    let _ = Command::new("kill").arg("-INT").arg(pid.to_string()).status();
+}
+
+fn lambda1(torque: f64) -> f64 {
+    let pair = GearPair::new(&config::default_params().expect("params")).expect("geometry");
+    pair.mesh.at_torque(torque).lambda1
+}
+
+fn col(v: &Value, topic: &str, field: &str) -> Vec<f64> {
+    common::f64s(&v["topics"][topic][field])
+}
+
+/// Samples of mesh_force (t ≥ t_from) from the peer's report.
+fn mesh_after(r: &Value, t_from: f64) -> (Vec<f64>, Vec<f64>) {
+    let t = col(r, "mesh_force", "t");
+    let f = col(r, "mesh_force", "force");
+    let s = col(r, "mesh_force", "static_force");
+    let keep: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= t_from).collect();
+    (keep.iter().map(|&i| f[i]).collect(), keep.iter().map(|&i| s[i]).collect())
+}
+
+/// Dominant frequency (Hz) of a signal (mean removed) and the bin width.
+fn dominant_frequency(x: &[f64], rate: f64) -> (f64, f64) {
+    use rustfft::{num_complex::Complex, FftPlanner};
+    let n = x.len();
+    let mean = x.iter().sum::<f64>() / n as f64;
+    // Hann window: leakage from the start-up transient must not hide the peak.
+    let mut buf: Vec<Complex<f64>> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let w = 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos();
+            Complex::new((v - mean) * w, 0.0)
+        })
+        .collect();
+    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+    let k = (1..n / 2).max_by(|&a, &b| buf[a].norm().total_cmp(&buf[b].norm())).unwrap_or(0);
+    (k as f64 * rate / n as f64, rate / n as f64)
+}
+
+#[test]
+fn interoperates_with_cyclone_dds() {
+    let domain = common::free_domain();
+    let node = Node::start(domain, &["-p", "record.enabled:=false"]);
+    // Mesh frequency 340 Hz, near mode 3 (the fundamental dominates; at 400 Hz the
+    // second harmonic would excite mode 7 and dominate instead).
+    let (speed, torque) = (213.6, 300.0);
+    let r = common::run_peer(
+        domain,
+        [
+            "--node-fqn",
+            "/hypoid_dynamics",
+            "--wait-discovery",
+            "15",
+            "--duration",
+            "4",
+            "--speed",
+            &speed.to_string(),
+            "--torque",
+            &torque.to_string(),
+            "--nan-at",
+            "1.0",
+            "--param-at",
+            "3.0",
+            "--get-param",
+            "limits.max_speed",
+            "--set-param",
+            "limits.max_speed=600",
+            "--set-param",
+            "publish_rate_hz=10",
+        ],
+        Duration::from_secs(90),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "node exit; log:\n{log}");
+    assert_eq!(r["discovery"]["complete"], true, "{}", r["discovery"]);
+
+    // The node is listed in ros_discovery_info.
+    let seen = r["nodes_seen"].as_array().cloned().unwrap_or_default();
+    assert!(seen.iter().any(|n| n == "/hypoid_dynamics"), "nodes seen: {seen:?}");
+
+    // Mean mesh force = W0 of the commanded torque (after the step's transient).
+    let (f, w0s) = mesh_after(&r, 1.5);
+    assert!(f.len() > 1000, "mesh_force samples after 1.5 s: {}", f.len());
+    let w0 = torque / lambda1(torque);
+    let mean = f.iter().sum::<f64>() / f.len() as f64;
+    assert!((mean - w0).abs() < 0.01 * w0, "mean mesh force {mean} vs W0 {w0}");
+    assert!(w0s.iter().all(|s| (s - w0).abs() < 1e-6 * w0), "static_force is W0");
+
+    // Waveform: contiguous blocks; its mesh force's dominant frequency is the mesh
+    // frequency 10·Ω/2π within one FFT bin.
+    let blocks = r["topics"]["waveform"]["blocks"].as_array().cloned().unwrap_or_default();
+    assert!(blocks.len() > 100, "waveform blocks: {}", blocks.len());
+    for w in blocks.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        assert_eq!(
+            b["first_index"].as_u64(),
+            a["first_index"].as_u64().zip(a["length"].as_u64()).map(|(i, l)| i + l),
+            "blocks must be contiguous"
+        );
+    }
+    let rate = blocks[0]["sample_rate"].as_f64().unwrap_or(0.0);
+    assert_eq!(rate, 25600.0);
+    let tail: Vec<f64> = blocks.iter().rev().take(128).rev().flat_map(|b| common::f64s(&b["mesh_force"])).collect();
+    let (fdom, bin) = dominant_frequency(&tail, rate);
+    let fmesh = 10.0 * speed / std::f64::consts::TAU;
+    assert!((fdom - fmesh).abs() <= bin, "dominant {fdom} Hz vs mesh {fmesh} Hz (bin {bin} Hz)");
+
+    // The NaN command was rejected, counted, and outputs went on.
+    let nan_t = r["commands"]["nan_t"].as_f64().expect("nan sent");
+    let t = col(&r, "mesh_force", "t");
+    assert!(t.iter().any(|&x| x > nan_t + 2.0), "outputs after the NaN");
+    let speeds = col(&r, "mesh_force", "pinion_speed");
+    assert!(speeds.iter().all(|s| s.is_finite()));
+    let last = &r["topics"]["diagnostics"]["last"]["status"][0]["values"];
+    let rejected: f64 = last["rejected_speed_commands"].as_str().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    assert!(rejected >= 1.0, "diagnostics: {last}");
+    for key in ["real_time_factor", "tick_compute_p99_us", "overruns", "contact_separated_fraction", "solver_health"] {
+        assert!(last.get(key).is_some(), "diagnostics lacks {key}: {last}");
+    }
+
+    // Bearing forces as WrenchStamped with their frames; TE relative = dynamic − static.
+    assert_eq!(r["topics"]["pinion_bearing_force"]["frame_id"][0], "pinion_bearing");
+    assert_eq!(r["topics"]["gear_bearing_force"]["frame_id"][0], "gear_bearing");
+    assert!(col(&r, "pinion_bearing_force", "fy").iter().any(|v| v.abs() > 100.0));
+    let (d, l, rel) = (
+        col(&r, "transmission_error", "dynamic"),
+        col(&r, "transmission_error", "loaded_static"),
+        col(&r, "transmission_error", "relative"),
+    );
+    assert!(!d.is_empty() && (0..d.len()).all(|i| (rel[i] - (d[i] - l[i])).abs() < 1e-15));
+
+    // Parameters through the standard services.
+    let p = &r["params"];
+    assert_eq!(p["get_before"]["limits.max_speed"].as_f64(), Some(733.0), "{p}");
+    assert_eq!(p["set"]["limits.max_speed"]["successful"], true, "{p}");
+    assert_eq!(p["get"]["limits.max_speed"].as_f64(), Some(600.0), "{p}");
+    assert_eq!(p["set"]["publish_rate_hz"]["successful"], false, "{p}");
+    assert!(p["set"]["publish_rate_hz"]["reason"].as_str().unwrap_or("").contains("start-up"), "{p}");
+}
+
+#[test]
+fn params_file_and_overrides_change_behaviour() {
+    let domain = common::free_domain();
+    let file = common::write_tmp(
+        "node_params.yaml",
+        "hypoid_dynamics:\n  ros__parameters:\n    publish_rate_hz: 200.0\n    initial_torque: 113.0\n",
+    );
+    let file_s = file.display().to_string();
+    let node =
+        Node::start(domain, &["--params-file", &file_s, "-p", "record.enabled:=false", "-p", "initial_speed:=300.0"]);
+    let r = common::run_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "3"],
+        Duration::from_secs(60),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let t = col(&r, "mesh_force", "t");
+    let n = t.iter().filter(|&&x| (0.5..2.5).contains(&x)).count() as f64;
+    assert!((n / 2.0 - 200.0).abs() < 20.0, "publish rate from the file: {} Hz", n / 2.0);
+    let s = col(&r, "mesh_force", "static_force");
+    let w0 = 113.0 / lambda1(113.0);
+    assert!(s.iter().all(|x| (x - w0).abs() < 1e-6 * w0), "initial_torque from the file");
+    let sp = col(&r, "mesh_force", "pinion_speed");
+    assert!(sp.iter().all(|x| (x - 300.0).abs() < 1e-9), "initial_speed from -p");
+}
+
+#[test]
+fn namespace_and_node_remaps() {
+    let domain = common::free_domain();
+    let node = Node::start(domain, &["-r", "__ns:=/bench", "-r", "__node:=axle", "-p", "record.enabled:=false"]);
+    let r = common::run_peer(
+        domain,
+        ["--node-fqn", "/bench/axle", "--wait-discovery", "15", "--duration", "1.5", "--torque", "200"],
+        Duration::from_secs(60),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    assert!(r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0) > 100, "{}", r["discovery"]);
+    let seen = r["nodes_seen"].as_array().cloned().unwrap_or_default();
+    assert!(seen.iter().any(|n| n == "/bench/axle"), "{seen:?}");
+}
+
+#[test]
+fn follows_sim_time_from_clock() {
+    let domain = common::free_domain();
+    let node = Node::start(domain, &["-p", "use_sim_time:=true", "-p", "record.enabled:=false"]);
+    // /clock at 200 Hz running at half speed from t = 1000 s.
+    let r = common::run_peer(
+        domain,
+        [
+            "--node-fqn",
+            "/hypoid_dynamics",
+            "--wait-discovery",
+            "15",
+            "--duration",
+            "3",
+            "--clock-hz",
+            "200",
+            "--clock-start",
+            "1000",
+            "--clock-scale",
+            "0.5",
+        ],
+        Duration::from_secs(60),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let stamps = col(&r, "mesh_force", "stamp");
+    assert!(stamps.len() > 100, "mesh_force under sim time: {}", stamps.len());
+    let (lo, hi) = (stamps.iter().cloned().fold(f64::INFINITY, f64::min), stamps.iter().cloned().fold(0.0, f64::max));
+    assert!(lo >= 1000.0 && hi <= 1002.0, "stamps follow /clock: {lo}..{hi}");
+    // Half-speed clock: about 500 ticks per wall second at 1 kHz.
+    let t = col(&r, "mesh_force", "t");
+    let n = t.iter().filter(|&&x| (0.5..2.5).contains(&x)).count() as f64 / 2.0;
+    assert!((n - 500.0).abs() < 100.0, "{n} messages per wall second");
+}
+
+#[test]
+fn broken_params_file_exits_2() {
+    let file: PathBuf =
+        common::write_tmp("broken_node.yaml", "/**:\n  ros__parameters:\n    limits: {max_speed: -5.0}\n");
+    let out = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+        .args(["node", "--ros-args", "--params-file"])
+        .arg(&file)
+        .envs(common::node_env(0))
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("limits.max_speed") && err.contains("must be > 0"), "{err}");
+    let out = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+        .args(["node", "--ros-args", "-p", "sample_rate_hz:=fast"])
+        .envs(common::node_env(0))
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+}
