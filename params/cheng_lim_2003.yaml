@@ -12,6 +12,8 @@
     publish_rate_hz: 1000.0          # scalar topics, Hz
     sample_rate_hz: 25600.0          # waveform samples, Hz
     waveform_block_size: 256         # samples per DynamicsWaveform message (10 ms at 25.6 kHz)
+    realtime_priority: 0             # 1..99: run the tick loop SCHED_FIFO at this priority (needs CAP_SYS_NICE); 0: normal
+    scalar_qos: reliable             # reliable | best_effort for the 1 kHz scalar topics (waveform, diagnostics stay reliable)
     use_sim_time: false
     model: nlti                      # nlti | lti
     initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded

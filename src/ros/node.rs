@@ -173,6 +173,24 @@ fn qos() -> QosProfile {
     QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: 10 })
 }
 
+/// Switch the calling thread to SCHED_FIFO at `priority`; a warning if not permitted.
+fn set_realtime(priority: i32) {
+    if priority <= 0 {
+        return;
+    }
+    let param = libc::sched_param { sched_priority: priority };
+    // SAFETY: plain syscall on the calling thread with a valid, initialised parameter.
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+    if rc == 0 {
+        info!("tick loop runs SCHED_FIFO at priority {priority}");
+    } else {
+        warn!(
+            "cannot set SCHED_FIFO priority {priority} ({}); running with normal scheduling",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
 /// Run the node until SIGINT or SIGTERM. `args` are the arguments after `node`.
 pub fn run(args: &[String]) -> Result<(), NodeError> {
     let ros = RosArgs::parse(args)?;
@@ -239,10 +257,18 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     } else {
         None
     };
-    let p_mesh = node.create_publisher::<hypoid_msgs::MeshForce>(&t_mesh, None).map_err(dds("publisher"))?;
-    let p_pb = node.create_publisher::<geometry_msgs::WrenchStamped>(&t_pb, None).map_err(dds("publisher"))?;
-    let p_gb = node.create_publisher::<geometry_msgs::WrenchStamped>(&t_gb, None).map_err(dds("publisher"))?;
-    let p_te = node.create_publisher::<hypoid_msgs::TransmissionError>(&t_te, None).map_err(dds("publisher"))?;
+    let scalar_qos = if params.scalar_best_effort {
+        Some(QosProfile::default().history(ros2_client::qos::History::KeepLast { depth: 10 }))
+    } else {
+        None
+    };
+    let p_mesh =
+        node.create_publisher::<hypoid_msgs::MeshForce>(&t_mesh, scalar_qos.clone()).map_err(dds("publisher"))?;
+    let p_pb =
+        node.create_publisher::<geometry_msgs::WrenchStamped>(&t_pb, scalar_qos.clone()).map_err(dds("publisher"))?;
+    let p_gb =
+        node.create_publisher::<geometry_msgs::WrenchStamped>(&t_gb, scalar_qos.clone()).map_err(dds("publisher"))?;
+    let p_te = node.create_publisher::<hypoid_msgs::TransmissionError>(&t_te, scalar_qos).map_err(dds("publisher"))?;
     let p_wave = node.create_publisher::<hypoid_msgs::DynamicsWaveform>(&t_wave, None).map_err(dds("publisher"))?;
     let p_diag = node.create_publisher::<diagnostic_msgs::DiagnosticArray>(&t_diag, None).map_err(dds("publisher"))?;
 
@@ -331,6 +357,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         params.kind,
         if params.use_sim_time { ", use_sim_time" } else { "" }
     );
+    set_realtime(params.realtime_priority);
     let mut rt = RealTime::new(&params, pair, limits, out_tx, in_dropped, publish_errors, names.fqn())?;
     rt.run(&in_rx, &stop);
     let c = &rt.counters;

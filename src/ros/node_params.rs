@@ -40,6 +40,10 @@ pub struct NodeParams {
     pub record_path: String,
     pub record_compression: Compression,
     pub waveform_block: usize,
+    /// SCHED_FIFO priority of the tick loop, 0 for normal scheduling.
+    pub realtime_priority: i32,
+    /// Best-effort (sensor-data style) QoS on the scalar topics.
+    pub scalar_best_effort: bool,
     pub control: StepControl,
     pub model: ModelParams,
 }
@@ -101,7 +105,28 @@ impl NodeParams {
             }
             None => return Err(ConfigError::Missing { key: "waveform_block_size".into() }),
         };
+        let realtime_priority = match map.get("realtime_priority") {
+            Some(config::ParamValue::Integer(n)) if (0..=99).contains(n) => *n as i32,
+            Some(config::ParamValue::Integer(n)) => {
+                return Err(invalid("realtime_priority", format!("must be in 0..=99, got {n}")))
+            }
+            Some(other) => {
+                return Err(ConfigError::WrongType {
+                    key: "realtime_priority".into(),
+                    expected: "an integer",
+                    found: other.type_name().into(),
+                })
+            }
+            None => return Err(ConfigError::Missing { key: "realtime_priority".into() }),
+        };
+        let scalar_best_effort = match r.string("scalar_qos")? {
+            "reliable" => false,
+            "best_effort" => true,
+            other => return Err(invalid("scalar_qos", format!("must be reliable or best_effort, got `{other}`"))),
+        };
         Ok(NodeParams {
+            realtime_priority,
+            scalar_best_effort,
             publish_rate_hz,
             sample_rate_hz,
             use_sim_time: r.bool("use_sim_time")?,

@@ -65,6 +65,12 @@ def qos_reliable(depth: int = 10, transient_local: bool = False) -> Qos:
     )
 
 
+def qos_best_effort(depth: int = 10) -> Qos:
+    """Sensor-data style QoS: matches a best-effort writer (the node's `scalar_qos:=best_effort`)."""
+    history = Policy.History.KeepAll if depth <= 0 else Policy.History.KeepLast(depth)
+    return Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile, history)
+
+
 def take_valid(reader: DataReader, n: int = 256):
     """Take up to n samples, dropping the data-less ones Cyclone delivers for
     instance state changes (e.g. the remote writer going away)."""

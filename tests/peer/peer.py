@@ -89,6 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--param-at", type=float, default=0.0, help="scenario time of the parameter calls")
     # Outputs
     p.add_argument("--no-outputs", action="store_true", help="do not subscribe to the node's outputs")
+    p.add_argument("--best-effort-scalars", action="store_true",
+                   help="best-effort readers for the scalar topics (node run with scalar_qos:=best_effort)")
     p.add_argument("--reader-depth", type=int, default=0, help="history depth of our readers; 0 = keep all")
     p.add_argument("--waveform-all", action="store_true", help="also record every waveform array, not just mesh_force")
     return p
@@ -97,10 +99,11 @@ def build_parser() -> argparse.ArgumentParser:
 class Recorder:
     """Receives one output topic and keeps its key fields column-wise (compact JSON)."""
 
-    def __init__(self, dp, name, dds_name, msg_type, depth, extract):
+    def __init__(self, dp, name, dds_name, msg_type, depth, extract, best_effort=False):
         self.name = name
         self.topic = Topic(dp, dds_name, msg_type)
-        self.reader = DataReader(dp, self.topic, qos=du.qos_reliable(depth))
+        qos = du.qos_best_effort(depth) if best_effort else du.qos_reliable(depth)
+        self.reader = DataReader(dp, self.topic, qos=qos)
         self.extract = extract
         self.count = 0
         self.nonfinite = 0
@@ -283,13 +286,14 @@ def main(argv=None) -> int:
     recorders = {}
     if not args.no_outputs:
         d = args.reader_depth
-        recorders["mesh_force"] = Recorder(dp, "mesh_force", f"{base}/mesh_force", rt.MeshForce, d, mesh_row)
+        be = args.best_effort_scalars
+        recorders["mesh_force"] = Recorder(dp, "mesh_force", f"{base}/mesh_force", rt.MeshForce, d, mesh_row, be)
         recorders["pinion_bearing_force"] = Recorder(dp, "pinion_bearing_force", f"{base}/pinion_bearing_force",
-                                                     rt.WrenchStamped, d, wrench_row)
+                                                     rt.WrenchStamped, d, wrench_row, be)
         recorders["gear_bearing_force"] = Recorder(dp, "gear_bearing_force", f"{base}/gear_bearing_force",
-                                                   rt.WrenchStamped, d, wrench_row)
+                                                   rt.WrenchStamped, d, wrench_row, be)
         recorders["transmission_error"] = Recorder(dp, "transmission_error", f"{base}/transmission_error",
-                                                   rt.TransmissionError, d, te_row)
+                                                   rt.TransmissionError, d, te_row, be)
         recorders["waveform"] = WaveformRecorder(dp, f"{base}/waveform", d, args.waveform_all)
         recorders["diagnostics"] = DiagnosticsRecorder(dp, d)
     disc = DiscoveryInfo(dp)

@@ -1,0 +1,87 @@
+//! Benchmark of the node at its default rates (1 kHz scalar topics, 25.6 kHz waveform)
+//! against the Cyclone DDS peer: node CPU, tick compute and jitter from /diagnostics,
+//! and command-to-first-output latency seen by the peer. A benchmark, not a test: it
+//! asserts nothing about speed and is ignored by default. Run:
+//!   cargo test --release --test node_bench -- --ignored --nocapture
+
+mod common;
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+fn cpu_ticks(pid: u32) -> Option<u64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let rest = s.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
+}
+
+#[test]
+#[ignore]
+fn node_at_default_rates() {
+    let seconds: f64 = std::env::var("BENCH_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(20.0);
+    let best_effort = std::env::var("BENCH_BEST_EFFORT").is_ok_and(|v| v == "1");
+    let rt_prio = std::env::var("BENCH_RT_PRIORITY").unwrap_or_else(|_| "0".into());
+    let domain = common::free_domain();
+    let qos = if best_effort { "scalar_qos:=best_effort" } else { "scalar_qos:=reliable" };
+    let prio = format!("realtime_priority:={rt_prio}");
+    let mut node = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+        .args(["node", "--ros-args", "-p", "record.enabled:=false", "-p", qos, "-p", &prio])
+        .envs(common::node_env(domain))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("node");
+    let pid = node.id();
+    let peer = common::spawn_peer(
+        domain,
+        [
+            "--node-fqn".to_string(),
+            "/hypoid_dynamics".into(),
+            "--wait-discovery".into(),
+            "15".into(),
+            "--duration".into(),
+            format!("{seconds}"),
+            "--speed".into(),
+            "213.6".into(),
+            "--torque".into(),
+            "226".into(),
+            "--torque-step-at".into(),
+            "2".into(),
+            "--torque-step-to".into(),
+            "300".into(),
+            "--torque-step-count".into(),
+            format!("{}", ((seconds - 3.0) / 0.1) as u32),
+            "--torque-step-period".into(),
+            "0.1".into(),
+        ]
+        .into_iter()
+        .chain(best_effort.then(|| "--best-effort-scalars".to_string())),
+    );
+    std::thread::sleep(Duration::from_secs(5));
+    let hz = 100.0; // USER_HZ
+    let (c0, t0) = (cpu_ticks(pid).unwrap_or(0), std::time::Instant::now());
+    std::thread::sleep(Duration::from_secs_f64((seconds - 6.0).max(2.0)));
+    let (c1, t1) = (cpu_ticks(pid).unwrap_or(0), std::time::Instant::now());
+    let r = peer.wait_json(Duration::from_secs_f64(seconds + 60.0));
+    let _ = Command::new("kill").arg("-INT").arg(pid.to_string()).status();
+    let _ = node.wait();
+    let cpu = (c1 - c0) as f64 / hz / (t1 - t0).as_secs_f64();
+    let lat = common::f64s(&r["latency"]["samples_s"]);
+    let d = &r["topics"]["diagnostics"]["last"]["status"][0]["values"];
+    println!("scalar QoS {}, realtime_priority {rt_prio}", if best_effort { "best_effort" } else { "reliable" });
+    println!("node CPU: {:.1} % of one core over {:.1} s", 100.0 * cpu, (t1 - t0).as_secs_f64());
+    println!(
+        "command→first output latency (peer): p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms over {} steps",
+        1e3 * common::quantile(&lat, 0.5),
+        1e3 * common::quantile(&lat, 0.99),
+        1e3 * lat.iter().cloned().fold(0.0, f64::max),
+        lat.len()
+    );
+    println!(
+        "last diagnostics window: tick compute mean {} µs p99 {} µs max {} µs; jitter mean {} µs p99 {} µs max {} µs; RTF {}; overruns {}; dropped {}",
+        d["tick_compute_mean_us"], d["tick_compute_p99_us"], d["tick_compute_max_us"],
+        d["tick_jitter_mean_us"], d["tick_jitter_p99_us"], d["tick_jitter_max_us"],
+        d["real_time_factor"], d["overruns"], d["dropped_messages"]
+    );
+}
