@@ -19,13 +19,15 @@
     initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded
     initial_torque: 226.0            # N·m on the pinion until commanded
     limits:
-      max_speed: 733.0               # rad/s (7000 rpm)
+      max_speed: 1000.0              # rad/s (9549 rpm)
       max_torque: 1000.0             # N·m
       max_acceleration: 1000.0       # rad/s²
     record:
       enabled: true
       path: ""                       # "" = timestamped file in the working directory
       compression: zstd              # zstd | lz4 | none
+      max_bytes: 0                   # split files at this size, bytes (0: never)
+      max_duration: 0.0              # split files after this long, s (0: never)
     solver:
       rtol: 1.0e-6                   # relative tolerance of the adaptive DP5(4) pair
       atol: 1.0e-11                  # absolute tolerance, m (rad for shaft twist)

@@ -7,9 +7,16 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // Only the test's own thread is counted: the test harness allocates on its threads.
+    static COUNT_HERE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNT_HERE.try_with(|c| c.get()).unwrap_or(false) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -34,6 +41,7 @@ fn advance_does_not_allocate() {
     let mut sim = Simulator::new(pair, cfg).expect("sim");
     sim.advance(0.05, |_| {}).expect("warm up");
     let mut n = 0u64;
+    COUNT_HERE.with(|c| c.set(true));
     let before = ALLOCS.load(Ordering::SeqCst);
     for tick in 1..=200 {
         let t = 0.05 + tick as f64 * 1e-3;
@@ -46,6 +54,7 @@ fn advance_does_not_allocate() {
         sim.advance(t, |_| n += 1).expect("advance");
     }
     let after = ALLOCS.load(Ordering::SeqCst);
+    COUNT_HERE.with(|c| c.set(false));
     assert_eq!(after - before, 0, "allocations in the stepping loop");
     assert_eq!(n, 5120, "0.2 s at 25.6 kHz");
     assert!(sim.stats().events > 10, "the run should switch contact: {:?}", sim.stats());

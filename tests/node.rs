@@ -187,7 +187,7 @@ fn interoperates_with_cyclone_dds() {
 
     // Parameters through the standard services.
     let p = &r["params"];
-    assert_eq!(p["get_before"]["limits.max_speed"].as_f64(), Some(733.0), "{p}");
+    assert_eq!(p["get_before"]["limits.max_speed"].as_f64(), Some(1000.0), "{p}");
     assert_eq!(p["set"]["limits.max_speed"]["successful"], true, "{p}");
     assert_eq!(p["get"]["limits.max_speed"].as_f64(), Some(600.0), "{p}");
     assert_eq!(p["set"]["publish_rate_hz"]["successful"], false, "{p}");

@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 use crate::config::{self, ConfigError, ParamMap};
 use crate::physics::params::ModelParams;
 
+mod bags;
 mod bench;
 mod calibrate;
 mod modes;
@@ -63,6 +64,12 @@ enum Command {
     Simulate(simulate::Args),
     /// Run the validation suite and write docs/validation.md.
     Validate(validate::Args),
+    /// Topics, types, counts, duration and compression of a recording (like `ros2 bag info`).
+    Info(bags::InfoArgs),
+    /// Drive the model from a recording's command topics, as fast as possible, deterministically.
+    Resim(bags::ResimArgs),
+    /// Copy the readable part of a damaged or cut-short recording into a complete file.
+    Recover(bags::RecoverArgs),
     /// Measure simulated seconds per wall second (linear and nonlinear model).
     Bench(bench::Args),
     /// Fit the inferred parameters that Table 2 determines (bending levers, km per torque).
@@ -121,6 +128,9 @@ pub fn run() -> ExitCode {
         Command::Calibrate(a) => calibrate::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Info(a) => bags::info(a),
+        Command::Resim(a) => bags::resim(a),
+        Command::Recover(a) => bags::recover(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -25,13 +25,20 @@ pub struct Args {
     /// Simulated time, s.
     #[arg(long)]
     duration: f64,
+    /// Ramp the pinion speed linearly to this value (rad/s) over the duration.
+    #[arg(long, conflicts_with = "ramp_to_rpm")]
+    ramp_to: Option<f64>,
+    /// Ramp the pinion speed linearly to this value (rpm) over the duration.
+    #[arg(long)]
+    ramp_to_rpm: Option<f64>,
     /// Output sample rate, Hz (default: the `sample_rate_hz` parameter).
     #[arg(long)]
     sample_rate: Option<f64>,
     /// Model: nlti or lti (default: the `model` parameter).
     #[arg(long)]
     model: Option<String>,
-    /// Output file (.csv); stdout when absent.
+    /// Output file: .csv (the sampled outputs), or .mcap (what the node would publish,
+    /// at its rates, as a ROS 2 recording); CSV on stdout when absent.
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -54,6 +61,37 @@ pub const COLUMNS: [(&str, &str); 14] = [
     ("mesh_phase", "rad"),
 ];
 
+/// The node's outputs at its rates for this operating point, as an MCAP recording with
+/// model time 0 at stamp 0 (reproducible byte for byte).
+fn to_mcap(
+    a: &Args,
+    map: &crate::config::ParamMap,
+    kind: crate::physics::dynamics::ModelKind,
+    speed: f64,
+    ramp: Option<f64>,
+    accel: Option<f64>,
+    sample_rate: f64,
+) -> CliResult {
+    use crate::ros::engine::Input;
+    use crate::ros::resim::{run, Timed};
+    let mut p = crate::ros::node_params::NodeParams::from_map(map)?;
+    p.kind = kind;
+    p.initial_speed = speed;
+    p.initial_torque = a.torque;
+    p.sample_rate_hz = sample_rate;
+    p.limits.max_speed = p.limits.max_speed.max(speed.abs()).max(ramp.unwrap_or(0.0).abs());
+    p.limits.max_torque = p.limits.max_torque.max(a.torque);
+    let mut cmds = vec![Timed { t: 0.0, input: Input::Torque(a.torque) }, Timed { t: 0.0, input: Input::Speed(speed) }];
+    if let (Some(r), Some(acc)) = (ramp, accel) {
+        p.limits.max_acceleration = acc;
+        cmds.push(Timed { t: 0.0, input: Input::Speed(r) });
+    }
+    let out = a.out.as_ref().ok_or_else(|| CliError::usage("--out missing"))?;
+    let r = run(&p, "/hypoid_dynamics", 0, a.duration, &cmds, out).map_err(CliError::runtime)?;
+    eprintln!("simulated {:.4} s: {} messages in {}", r.simulated_s, r.messages, out.display());
+    Ok(())
+}
+
 pub fn run(a: Args) -> CliResult {
     let (map, p) = a.params.model()?;
     let kind = match &a.model {
@@ -72,10 +110,23 @@ pub fn run(a: Args) -> CliResult {
         Some(f) => f,
         None => config::Reader::new(&map).positive("sample_rate_hz")?,
     };
+    let ramp = a.ramp_to.or(a.ramp_to_rpm.map(|r| r * std::f64::consts::TAU / 60.0));
+    if let Some(r) = ramp {
+        if !r.is_finite() {
+            return Err(CliError::usage("--ramp-to must be finite"));
+        }
+    }
+    let accel = ramp.map(|r| ((r - speed) / a.duration).abs().max(1e-9));
+    if a.out.as_ref().is_some_and(|o| o.extension().is_some_and(|e| e == "mcap")) {
+        return to_mcap(&a, &map, kind, speed, ramp, accel, sample_rate);
+    }
     let control = config::step_control(&map)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mut sim = Simulator::new(pair, SimConfig { kind, torque: a.torque, speed, sample_rate, control })
         .map_err(CliError::usage)?;
+    if let (Some(r), Some(acc)) = (ramp, accel) {
+        sim.command_speed(r, acc).map_err(CliError::usage)?;
+    }
     let mut out: Box<dyn Write> = match &a.out {
         Some(path) => Box::new(std::io::BufWriter::new(
             std::fs::File::create(path).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?,

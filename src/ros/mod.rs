@@ -2,8 +2,11 @@
 //! physics library; nothing here is needed by the offline analyses.
 
 pub mod args;
+pub mod bag;
+pub mod engine;
 pub mod msgs;
 pub mod node;
 pub mod node_params;
 pub mod recorder;
+pub mod resim;
 pub mod stats;

@@ -21,7 +21,7 @@
 //! wrong type); model time zero is the first clock message.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
+use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -30,15 +30,19 @@ use log::{error, info, warn};
 use ros2_client::{Context, Name, NodeName, NodeOptions, ParameterValue, QosProfile};
 
 use super::args::{Names, RosArgs};
+use super::engine::{Engine, Input, Out};
 use super::msgs::{
     builtin_interfaces, diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, type_name,
 };
 use super::node_params::{merged_map, Limits, NodeParams, RUNTIME_SETTABLE};
+use super::recorder::{
+    cdr_payload, default_path, now_ns, stamp_ns, RecordItem, Recorder, RecorderConfig, RecorderStatus, TopicSpec,
+};
 use super::stats::{RateLimit, TickTimes};
 use crate::config::{ConfigError, ParamValue};
 use crate::physics::backlash::Contact;
 use crate::physics::dynamics::GearPair;
-use crate::physics::simulator::{Sample, SimConfig, Simulator};
+use crate::physics::simulator::{SimConfig, Simulator};
 
 /// Late by more than this, the loop skips ahead instead of catching up.
 pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
@@ -46,6 +50,10 @@ pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
 const OUT_QUEUE: usize = 4096;
 /// Capacity of the command queue.
 const CMD_QUEUE: usize = 1024;
+/// Indices of the command topics in the topic table.
+const TOPIC_SPEED: usize = 6;
+const TOPIC_TORQUE: usize = 7;
+const TOPIC_CLOCK: usize = 8;
 
 /// Why the node could not start or run.
 #[derive(Debug, thiserror::Error)]
@@ -72,24 +80,6 @@ impl NodeError {
 
 fn dds<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> NodeError + '_ {
     move |e| NodeError::Dds(format!("{what}: {e:?}"))
-}
-
-/// An incoming command or clock tick.
-#[derive(Debug, Clone, Copy)]
-enum Input {
-    Speed(f64),
-    Torque(f64),
-    Clock(f64),
-}
-
-/// A message for the publisher thread.
-enum Out {
-    Mesh(hypoid_msgs::MeshForce),
-    PinionBearing(geometry_msgs::WrenchStamped),
-    GearBearing(geometry_msgs::WrenchStamped),
-    Te(hypoid_msgs::TransmissionError),
-    Wave(hypoid_msgs::DynamicsWaveform),
-    Diag(diagnostic_msgs::DiagnosticArray),
 }
 
 /// Command limits shared with the parameter service (f64 bits in atomics: lock-free).
@@ -161,9 +151,9 @@ fn localhost_only() -> bool {
 fn init_logging(level: Option<&str>) {
     let lvl = level.map(|l| l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase());
     let filter = match lvl.as_deref() {
-        Some(l) => format!("{l},rustdds=error,ros2_client::service=error"),
+        Some(l) => format!("{l},rustdds=error,ros2_client::service=error,rustdds::network::udp_listener=off"),
         None => std::env::var("RUST_LOG").unwrap_or_else(|_| {
-            "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error,ros2_client::service=error".into()
+            "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error,ros2_client::service=error,rustdds::network::udp_listener=off".into()
         }),
     };
     let _ = env_logger::Builder::new().parse_filters(&filter).format_timestamp_micros().try_init();
@@ -287,32 +277,73 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         signal_hook::flag::register(sig, stop.clone()).map_err(dds("signal handler"))?;
     }
 
-    // Receiver thread: DDS samples into the command queue.
+    // Topic table shared by the recorder and the message counters.
+    let mut topics = vec![
+        TopicSpec::of::<hypoid_msgs::MeshForce>(&names.resolve("~/mesh_force")),
+        TopicSpec::of::<geometry_msgs::WrenchStamped>(&names.resolve("~/pinion_bearing_force")),
+        TopicSpec::of::<geometry_msgs::WrenchStamped>(&names.resolve("~/gear_bearing_force")),
+        TopicSpec::of::<hypoid_msgs::TransmissionError>(&names.resolve("~/transmission_error")),
+        TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&names.resolve("~/waveform")),
+        TopicSpec::of::<diagnostic_msgs::DiagnosticArray>(&names.resolve("/diagnostics")),
+        TopicSpec::of::<std_msgs::Float64>(&names.resolve("~/cmd/input_speed")),
+        TopicSpec::of::<std_msgs::Float64>(&names.resolve("~/cmd/input_torque")),
+    ];
+    if params.use_sim_time {
+        topics.push(TopicSpec::of::<rosgraph_msgs::Clock>(&names.resolve("/clock")));
+    }
+    let counts: Arc<Vec<AtomicU64>> = Arc::new(topics.iter().map(|_| AtomicU64::new(0)).collect());
+    let recorder = params.record_enabled.then(|| {
+        let path = if params.record_path.is_empty() { default_path() } else { params.record_path.clone().into() };
+        Arc::new(Recorder::start(
+            RecorderConfig {
+                path,
+                compression: params.record_compression,
+                max_bytes: params.record_max_bytes,
+                max_duration: params.record_max_duration,
+                flush_interval: Duration::from_secs(1),
+                queue: 16384,
+            },
+            topics.clone(),
+        ))
+    });
+
+    // Receiver thread: DDS samples into the command queue (and the recording).
     let (in_tx, in_rx) = mpsc::sync_channel::<Input>(CMD_QUEUE);
     let in_dropped = Arc::new(AtomicU64::new(0));
     let (rx_stop_tx, rx_stop_rx) = futures::channel::oneshot::channel::<()>();
     let rx_dropped = in_dropped.clone();
+    let (rx_rec, rx_counts) = (recorder.clone(), counts.clone());
     let rx_thread = std::thread::Builder::new()
         .name("ros-receiver".into())
         .spawn(move || {
-            let push = |i: Input| {
+            let push = |topic: usize, i: Input, payload: Vec<u8>| {
+                rx_counts[topic].fetch_add(1, Ordering::Relaxed);
+                if let Some(r) = &rx_rec {
+                    let now = now_ns();
+                    r.record(RecordItem { topic, log_time: now, publish_time: now, data: payload });
+                }
                 if in_tx.try_send(i).is_err() {
                     rx_dropped.fetch_add(1, Ordering::Relaxed);
                 }
             };
-            let speed = sub_speed.async_stream().map(|r| r.map(|(m, _)| Input::Speed(m.data)));
-            let torque = sub_torque.async_stream().map(|r| r.map(|(m, _)| Input::Torque(m.data)));
+            let speed =
+                sub_speed.async_stream().map(|r| r.map(|(m, _)| (TOPIC_SPEED, Input::Speed(m.data), cdr_payload(&m))));
+            let torque = sub_torque
+                .async_stream()
+                .map(|r| r.map(|(m, _)| (TOPIC_TORQUE, Input::Torque(m.data), cdr_payload(&m))));
             let streams: Vec<futures::stream::BoxStream<'_, _>> = match &sub_clock {
                 Some(c) => vec![
                     speed.boxed(),
                     torque.boxed(),
-                    c.async_stream().map(|r| r.map(|(m, _)| Input::Clock(m.clock.as_secs()))).boxed(),
+                    c.async_stream()
+                        .map(|r| r.map(|(m, _)| (TOPIC_CLOCK, Input::Clock(m.clock.as_secs()), cdr_payload(&m))))
+                        .boxed(),
                 ],
                 None => vec![speed.boxed(), torque.boxed()],
             };
             let all = futures::stream::select_all(streams).for_each(|r| {
                 match r {
-                    Ok(i) => push(i),
+                    Ok((topic, i, payload)) => push(topic, i, payload),
                     Err(e) => warn!("receive error: {e:?}"),
                 }
                 futures::future::ready(())
@@ -321,23 +352,48 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         })
         .map_err(dds("thread"))?;
 
-    // Publisher thread.
+    // Publisher thread: record (log time = now, publish time = header stamp), publish.
     let (out_tx, out_rx) = mpsc::sync_channel::<Out>(OUT_QUEUE);
     let publish_errors = Arc::new(AtomicU64::new(0));
     let pe = publish_errors.clone();
+    let (pub_rec, pub_counts) = (recorder.clone(), counts.clone());
     let pub_thread = std::thread::Builder::new()
         .name("ros-publisher".into())
         .spawn(move || {
             let mut limit = RateLimit::default();
+            let record = |topic: usize, stamp: &builtin_interfaces::Time, payload: Vec<u8>| {
+                if let Some(r) = &pub_rec {
+                    r.record(RecordItem { topic, log_time: now_ns(), publish_time: stamp_ns(stamp), data: payload });
+                }
+            };
             while let Ok(m) = out_rx.recv() {
-                let r = match m {
-                    Out::Mesh(x) => p_mesh.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::PinionBearing(x) => p_pb.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::GearBearing(x) => p_gb.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::Te(x) => p_te.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::Wave(x) => p_wave.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::Diag(x) => p_diag.publish(x).map_err(|e| format!("{e:?}")),
+                let (topic, r) = match m {
+                    Out::Mesh(x) => {
+                        record(0, &x.header.stamp, cdr_payload(&x));
+                        (0, p_mesh.publish(x).map_err(|e| format!("{e:?}")))
+                    }
+                    Out::PinionBearing(x) => {
+                        record(1, &x.header.stamp, cdr_payload(&x));
+                        (1, p_pb.publish(x).map_err(|e| format!("{e:?}")))
+                    }
+                    Out::GearBearing(x) => {
+                        record(2, &x.header.stamp, cdr_payload(&x));
+                        (2, p_gb.publish(x).map_err(|e| format!("{e:?}")))
+                    }
+                    Out::Te(x) => {
+                        record(3, &x.header.stamp, cdr_payload(&x));
+                        (3, p_te.publish(x).map_err(|e| format!("{e:?}")))
+                    }
+                    Out::Wave(x) => {
+                        record(4, &x.header.stamp, cdr_payload(&x));
+                        (4, p_wave.publish(x).map_err(|e| format!("{e:?}")))
+                    }
+                    Out::Diag(x) => {
+                        record(5, &x.header.stamp, cdr_payload(&x));
+                        (5, p_diag.publish(x).map_err(|e| format!("{e:?}")))
+                    }
                 };
+                pub_counts[topic].fetch_add(1, Ordering::Relaxed);
                 if let Err(e) = r {
                     pe.fetch_add(1, Ordering::Relaxed);
                     if let Some(n) = limit.pass(Duration::from_secs(1)) {
@@ -358,94 +414,60 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         if params.use_sim_time { ", use_sim_time" } else { "" }
     );
     set_realtime(params.realtime_priority);
-    let mut rt = RealTime::new(&params, pair, limits, out_tx, in_dropped, publish_errors, names.fqn())?;
+    let status = recorder.as_ref().map(|r| r.status.clone());
+    let mut rt = RealTime::new(&params, pair, limits, out_tx, in_dropped, publish_errors, status, names.fqn())?;
     rt.run(&in_rx, &stop);
-    let c = &rt.counters;
+    let (c, e) = (&rt.counters, &rt.engine.counters);
     info!(
         "shutting down after {:.3} s of model time: {} ticks, {} overruns, {} skipped ticks, {} rejected commands, {} dropped messages, {} solver failures",
-        rt.sim.time(),
-        c.ticks,
+        rt.engine.sim.time(),
+        e.ticks,
         c.overruns,
         c.skipped_ticks,
-        c.rejected_speed + c.rejected_torque,
+        e.rejected_speed + e.rejected_torque,
         c.dropped_out,
-        c.solver_failures
+        e.solver_failures
     );
     drop(rt);
     let _ = rx_stop_tx.send(());
     let _ = pub_thread.join();
     let _ = rx_thread.join();
+    // Every thread that recorded is gone: close the file with its summary and indexes.
+    if let Some(r) = recorder.and_then(|r| Arc::try_unwrap(r).ok()) {
+        let st = r.status.clone();
+        r.finish();
+        info!(
+            "recorded {} messages ({} bytes of payload, {} dropped) in {} file(s)",
+            st.written.load(Ordering::Relaxed),
+            st.bytes.load(Ordering::Relaxed),
+            st.dropped.load(Ordering::Relaxed),
+            st.files.load(Ordering::Relaxed)
+        );
+    }
+    let summary: Vec<String> =
+        topics.iter().zip(counts.iter()).map(|(t, n)| format!("{}={}", t.topic, n.load(Ordering::Relaxed))).collect();
+    info!("message counts: {}", summary.join(" "));
     // Dropping the node stops its spinner and tells peers the node's entities are gone.
     drop(node);
     let _ = spin_thread.join();
     Ok(())
 }
 
-/// A waveform block being filled.
-struct WaveBlock {
-    msg: hypoid_msgs::DynamicsWaveform,
-    capacity: usize,
-}
-
-impl WaveBlock {
-    fn new(capacity: usize, rate: f64) -> Self {
-        let v = || Vec::with_capacity(capacity);
-        WaveBlock {
-            msg: hypoid_msgs::DynamicsWaveform {
-                header: std_msgs::Header::default(),
-                sample_rate: rate,
-                first_index: 0,
-                mesh_force: v(),
-                dynamic_te: v(),
-                pinion_bearing_force_x: v(),
-                pinion_bearing_force_y: v(),
-                pinion_bearing_force_z: v(),
-                gear_bearing_force_x: v(),
-                gear_bearing_force_y: v(),
-                gear_bearing_force_z: v(),
-                contact: Vec::with_capacity(capacity),
-            },
-            capacity,
-        }
-    }
-    fn len(&self) -> usize {
-        self.msg.mesh_force.len()
-    }
-    fn push(&mut self, s: &Sample) {
-        let m = &mut self.msg;
-        m.mesh_force.push(s.mesh_force);
-        m.dynamic_te.push(s.dte);
-        m.pinion_bearing_force_x.push(s.pinion_bearing[0]);
-        m.pinion_bearing_force_y.push(s.pinion_bearing[1]);
-        m.pinion_bearing_force_z.push(s.pinion_bearing[2]);
-        m.gear_bearing_force_x.push(s.gear_bearing[0]);
-        m.gear_bearing_force_y.push(s.gear_bearing[1]);
-        m.gear_bearing_force_z.push(s.gear_bearing[2]);
-        m.contact.push(s.contact as u8);
-    }
-}
-
 /// The real-time loop's state.
 struct RealTime {
-    sim: Simulator,
+    engine: Engine,
     limits: Arc<SharedLimits>,
     out: SyncSender<Out>,
     period: f64,
-    sample_rate: f64,
     use_sim_time: bool,
-    block: WaveBlock,
-    /// Finished blocks of the current tick, in order (capacity kept across ticks).
-    done: std::collections::VecDeque<hypoid_msgs::DynamicsWaveform>,
-    next_index: u64,
-    /// Stamp of model time 0, s since the epoch (moves forward when the loop skips ahead).
-    stamp0: f64,
     times: TickTimes,
     /// Wake-up lateness after each deadline (tick jitter).
     jitter: TickTimes,
     counters: Counters,
     in_dropped: Arc<AtomicU64>,
     publish_errors: Arc<AtomicU64>,
-    warn_limit: [RateLimit; 3],
+    record: Option<Arc<RecorderStatus>>,
+    warn_limit: RateLimit,
     fqn: String,
     window: Window,
     contact_prev: [f64; 3],
@@ -453,15 +475,9 @@ struct RealTime {
 
 #[derive(Default)]
 struct Counters {
-    ticks: u64,
     overruns: u64,
     skipped_ticks: u64,
-    rejected_speed: u64,
-    rejected_torque: u64,
-    accepted_commands: u64,
     dropped_out: u64,
-    solver_failures: u64,
-    last_solver_error: Option<String>,
 }
 
 /// One diagnostics window.
@@ -471,16 +487,6 @@ struct Window {
     overruns: u64,
     failures: u64,
     rejected: u64,
-}
-
-fn wrench(stamp: builtin_interfaces::Time, frame: &str, f: [f64; 3]) -> geometry_msgs::WrenchStamped {
-    geometry_msgs::WrenchStamped {
-        header: std_msgs::Header { stamp, frame_id: frame.into() },
-        wrench: geometry_msgs::Wrench {
-            force: geometry_msgs::Vector3 { x: f[0], y: f[1], z: f[2] },
-            torque: geometry_msgs::Vector3::default(),
-        },
-    }
 }
 
 fn kv(key: &str, value: impl std::fmt::Display) -> diagnostic_msgs::KeyValue {
@@ -500,6 +506,7 @@ impl RealTime {
         out: SyncSender<Out>,
         in_dropped: Arc<AtomicU64>,
         publish_errors: Arc<AtomicU64>,
+        record: Option<Arc<RecorderStatus>>,
         fqn: String,
     ) -> Result<Self, NodeError> {
         let cfg = SimConfig {
@@ -511,23 +518,20 @@ impl RealTime {
         };
         let sim = Simulator::new(pair, cfg)
             .map_err(|e| ConfigError::Invalid { key: "initial_torque".into(), problem: e.to_string() })?;
+        let window = (p.publish_rate_hz.ceil() as usize).clamp(16, 20_000);
         Ok(RealTime {
-            sim,
+            engine: Engine::new(sim, p.sample_rate_hz, p.waveform_block, now_epoch()),
             limits,
             out,
             period: 1.0 / p.publish_rate_hz,
-            sample_rate: p.sample_rate_hz,
             use_sim_time: p.use_sim_time,
-            block: WaveBlock::new(p.waveform_block, p.sample_rate_hz),
-            done: std::collections::VecDeque::with_capacity(64),
-            next_index: 0,
-            stamp0: now_epoch(),
-            times: TickTimes::new((p.publish_rate_hz.ceil() as usize).clamp(16, 20_000)),
-            jitter: TickTimes::new((p.publish_rate_hz.ceil() as usize).clamp(16, 20_000)),
+            times: TickTimes::new(window),
+            jitter: TickTimes::new(window),
             counters: Counters::default(),
             in_dropped,
             publish_errors,
-            warn_limit: Default::default(),
+            record,
+            warn_limit: RateLimit::default(),
             fqn,
             window: Window { wall_start: Instant::now(), sim_start: 0.0, overruns: 0, failures: 0, rejected: 0 },
             contact_prev: [0.0; 3],
@@ -535,137 +539,52 @@ impl RealTime {
     }
 
     fn send(&mut self, m: Out) {
-        match self.out.try_send(m) {
-            Ok(()) => {}
-            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.counters.dropped_out += 1,
+        if self.out.try_send(m).is_err() {
+            self.counters.dropped_out += 1;
         }
     }
 
-    fn stamp(&self, t: f64) -> builtin_interfaces::Time {
-        builtin_interfaces::Time::from_secs(self.stamp0 + t)
-    }
-
-    fn apply(&mut self, i: Input) {
-        let l = self.limits.get();
-        match i {
-            Input::Speed(v) => {
-                if v.is_finite() && v.abs() <= l.max_speed {
-                    if self.sim.command_speed(v, l.max_acceleration).is_ok() {
-                        self.counters.accepted_commands += 1;
-                    }
-                } else {
-                    self.counters.rejected_speed += 1;
-                    if let Some(n) = self.warn_limit[0].pass(Duration::from_secs(1)) {
-                        warn!(
-                            "rejected speed command {v} rad/s (limit ±{} rad/s; {n} more rejected since last warning)",
-                            l.max_speed
-                        );
-                    }
-                }
-            }
-            Input::Torque(v) => {
-                if v.is_finite() && v > 0.0 && v <= l.max_torque && self.sim.set_torque(v).is_ok() {
-                    self.counters.accepted_commands += 1;
-                } else {
-                    self.counters.rejected_torque += 1;
-                    if let Some(n) = self.warn_limit[1].pass(Duration::from_secs(1)) {
-                        warn!("rejected torque command {v} N·m (must be in (0, {}] N·m; {n} more rejected since last warning)", l.max_torque);
-                    }
-                }
-            }
-            Input::Clock(_) => {}
-        }
-    }
-
-    /// Integrate to model time t and publish; the tick's work.
+    /// One tick: integrate to model time t and queue the messages.
     fn tick(&mut self, t: f64) {
         let started = Instant::now();
-        let stamp0 = self.stamp0;
-        let rate = self.sample_rate;
-        let block = &mut self.block;
-        let done = &mut self.done;
-        let next_index = &mut self.next_index;
-        let result = self.sim.advance(t, |s| {
-            if block.len() == 0 {
-                block.msg.first_index = *next_index;
-                block.msg.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + *next_index as f64 / rate);
-            }
-            block.push(s);
-            *next_index += 1;
-            if block.len() >= block.capacity {
-                let fresh = WaveBlock::new(block.capacity, rate);
-                done.push_back(std::mem::replace(block, fresh).msg);
+        let out = &self.out;
+        let dropped = &mut self.counters.dropped_out;
+        self.engine.tick(t, |m| {
+            if out.try_send(m).is_err() {
+                *dropped += 1;
             }
         });
-        match result {
-            Ok(()) => {
-                while let Some(m) = self.done.pop_front() {
-                    self.send(Out::Wave(m));
-                }
-                self.publish_scalars();
-            }
-            Err(e) => {
-                // Numbers from a failed span are not published: drop the block being
-                // filled and start again from static equilibrium.
-                self.counters.solver_failures += 1;
-                self.counters.last_solver_error = Some(e.to_string());
-                error!("solver failed ({e}); model reset to static equilibrium, samples of this tick discarded");
-                self.block = WaveBlock::new(self.block.capacity, rate);
-                self.done.clear();
-                self.sim.reset_to_equilibrium();
-            }
-        }
-        self.counters.ticks += 1;
         self.times.record(started.elapsed().as_secs_f64());
-    }
-
-    fn publish_scalars(&mut self) {
-        let s = self.sim.sample_now();
-        let stamp = self.stamp(s.t);
-        let header = std_msgs::Header { stamp: stamp.clone(), frame_id: String::new() };
-        let mesh_hz = self.sim.ode().mesh_frequency(s.t);
-        self.send(Out::Mesh(hypoid_msgs::MeshForce {
-            header: header.clone(),
-            force: s.mesh_force,
-            static_force: s.static_force,
-            stiffness: s.stiffness,
-            contact: s.contact as u8,
-            mesh_frequency: mesh_hz,
-            pinion_speed: s.speed,
-            pinion_torque: s.torque,
-        }));
-        self.send(Out::PinionBearing(wrench(stamp.clone(), "pinion_bearing", s.pinion_bearing)));
-        self.send(Out::GearBearing(wrench(stamp, "gear_bearing", s.gear_bearing)));
-        self.send(Out::Te(hypoid_msgs::TransmissionError {
-            header,
-            dynamic: s.dte,
-            loaded_static: s.lte,
-            relative: s.dte - s.lte,
-        }));
     }
 
     fn diagnostics(&mut self) {
         let now = Instant::now();
         let wall = now.duration_since(self.window.wall_start).as_secs_f64();
-        let sim_t = self.sim.time();
+        let sim = &self.engine.sim;
+        let sim_t = sim.time();
         let rtf = if wall > 0.0 { (sim_t - self.window.sim_start) / wall } else { 0.0 };
         let tick = self.times.take();
         let jit = self.jitter.take();
-        let ct = self.sim.contact_time();
+        let ct = sim.contact_time();
         let d: Vec<f64> = (0..3).map(|i| ct[i] - self.contact_prev[i]).collect();
         let total: f64 = d.iter().sum::<f64>().max(1e-12);
         let c = &self.counters;
-        let rejected = c.rejected_speed + c.rejected_torque;
-        let st = self.sim.stats();
+        let e = &self.engine.counters;
+        let rejected = e.rejected_speed + e.rejected_torque;
+        let st = sim.stats();
         let new_overruns = c.overruns - self.window.overruns;
-        let new_failures = c.solver_failures - self.window.failures;
+        let new_failures = e.solver_failures - self.window.failures;
         let new_rejected = rejected - self.window.rejected;
+        let rec_failed = self.record.as_ref().is_some_and(|r| r.failed.load(Ordering::Relaxed));
+        let rec_dropped = self.record.as_ref().map_or(0, |r| r.dropped.load(Ordering::Relaxed));
         let (level, message) = if new_failures > 0 {
             (
                 diagnostic_msgs::DiagnosticStatus::ERROR,
-                format!("solver failed: {}", c.last_solver_error.clone().unwrap_or_default()),
+                format!("solver failed: {}", e.last_solver_error.clone().unwrap_or_default()),
             )
-        } else if new_overruns > 0 || c.dropped_out > 0 || new_rejected > 0 {
+        } else if rec_failed {
+            (diagnostic_msgs::DiagnosticStatus::ERROR, "recording failed (see the node log); publishing goes on".into())
+        } else if new_overruns > 0 || c.dropped_out > 0 || new_rejected > 0 || rec_dropped > 0 {
             (
                 diagnostic_msgs::DiagnosticStatus::WARN,
                 format!("{new_overruns} overruns, {new_rejected} rejected commands in the last window"),
@@ -673,7 +592,7 @@ impl RealTime {
         } else {
             (diagnostic_msgs::DiagnosticStatus::OK, "running".to_string())
         };
-        let values = vec![
+        let mut values = vec![
             kv("real_time_factor", format!("{rtf:.4}")),
             kv("sim_time_s", format!("{sim_t:.6}")),
             kv("tick_compute_mean_us", format!("{:.2}", tick.mean_us)),
@@ -682,13 +601,13 @@ impl RealTime {
             kv("tick_jitter_mean_us", format!("{:.2}", jit.mean_us)),
             kv("tick_jitter_p99_us", format!("{:.2}", jit.p99_us)),
             kv("tick_jitter_max_us", format!("{:.2}", jit.max_us)),
-            kv("ticks", c.ticks),
+            kv("ticks", e.ticks),
             kv("overruns", c.overruns),
             kv("skipped_ticks", c.skipped_ticks),
             kv("rejected_commands", rejected),
-            kv("rejected_speed_commands", c.rejected_speed),
-            kv("rejected_torque_commands", c.rejected_torque),
-            kv("accepted_commands", c.accepted_commands),
+            kv("rejected_speed_commands", e.rejected_speed),
+            kv("rejected_torque_commands", e.rejected_torque),
+            kv("accepted_commands", e.accepted_commands),
             kv("dropped_commands", self.in_dropped.load(Ordering::Relaxed)),
             kv("dropped_messages", c.dropped_out),
             kv("publish_errors", self.publish_errors.load(Ordering::Relaxed)),
@@ -698,13 +617,22 @@ impl RealTime {
             kv("solver_steps", st.accepted),
             kv("solver_rejected_steps", st.rejected),
             kv("solver_contact_switches", st.events),
-            kv("solver_failures", c.solver_failures),
+            kv("solver_failures", e.solver_failures),
             kv("solver_health", if new_failures > 0 { "failed" } else { "ok" }),
-            kv("pinion_speed_rad_s", format!("{:.4}", self.sim.speed())),
-            kv("pinion_torque_nm", format!("{:.4}", self.sim.torque())),
+            kv("pinion_speed_rad_s", format!("{:.4}", sim.speed())),
+            kv("pinion_torque_nm", format!("{:.4}", sim.torque())),
         ];
+        if let Some(r) = &self.record {
+            values.push(kv("record_messages", r.written.load(Ordering::Relaxed)));
+            values.push(kv("record_bytes", r.bytes.load(Ordering::Relaxed)));
+            values.push(kv("record_dropped", rec_dropped));
+            values.push(kv("record_files", r.files.load(Ordering::Relaxed)));
+            values.push(kv("record_status", if rec_failed { "failed" } else { "ok" }));
+        } else {
+            values.push(kv("record_status", "off"));
+        }
         let msg = diagnostic_msgs::DiagnosticArray {
-            header: std_msgs::Header { stamp: self.stamp(sim_t), frame_id: String::new() },
+            header: std_msgs::Header { stamp: self.engine.stamp(sim_t), frame_id: String::new() },
             status: vec![diagnostic_msgs::DiagnosticStatus {
                 level,
                 name: format!("{}: real-time model", self.fqn.trim_start_matches('/')),
@@ -718,7 +646,7 @@ impl RealTime {
             wall_start: now,
             sim_start: sim_t,
             overruns: self.counters.overruns,
-            failures: self.counters.solver_failures,
+            failures: self.engine.counters.solver_failures,
             rejected,
         };
         self.send(Out::Diag(msg));
@@ -728,7 +656,10 @@ impl RealTime {
         loop {
             match rx.try_recv() {
                 Ok(Input::Clock(c)) => *clock = Some(c),
-                Ok(i) => self.apply(i),
+                Ok(i) => {
+                    let l = self.limits.get();
+                    self.engine.apply(i, &l)
+                }
                 Err(TryRecvError::Empty) => return true,
                 Err(TryRecvError::Disconnected) => return false,
             }
@@ -754,7 +685,7 @@ impl RealTime {
                     continue;
                 };
                 let c0 = *clock0.get_or_insert_with(|| {
-                    self.stamp0 = c;
+                    self.engine.stamp0 = c;
                     c
                 });
                 let target = c - c0;
@@ -777,10 +708,10 @@ impl RealTime {
                     if late > MAX_CATCH_UP {
                         let skipped = (late.as_secs_f64() / self.period).floor() as u64;
                         self.counters.skipped_ticks += skipped;
-                        self.stamp0 += skipped as f64 * self.period;
+                        self.engine.stamp0 += skipped as f64 * self.period;
                         anchor = now;
                         anchor_k = k;
-                        if let Some(n) = self.warn_limit[2].pass(Duration::from_secs(1)) {
+                        if let Some(n) = self.warn_limit.pass(Duration::from_secs(1)) {
                             warn!(
                                 "{} ms behind the wall clock: skipping ahead ({n} more since last warning)",
                                 late.as_millis()

@@ -39,6 +39,10 @@ pub struct NodeParams {
     pub record_enabled: bool,
     pub record_path: String,
     pub record_compression: Compression,
+    /// Split recordings at this many bytes (0: never).
+    pub record_max_bytes: u64,
+    /// Split recordings after this many seconds (0: never).
+    pub record_max_duration: f64,
     pub waveform_block: usize,
     /// SCHED_FIFO priority of the tick loop, 0 for normal scheduling.
     pub realtime_priority: i32,
@@ -137,6 +141,21 @@ impl NodeParams {
             record_enabled: r.bool("record.enabled")?,
             record_path: r.string("record.path")?.to_string(),
             record_compression,
+            record_max_bytes: match map.get("record.max_bytes") {
+                Some(config::ParamValue::Integer(n)) if *n >= 0 => *n as u64,
+                Some(config::ParamValue::Integer(n)) => {
+                    return Err(invalid("record.max_bytes", format!("must be ≥ 0, got {n}")))
+                }
+                Some(other) => {
+                    return Err(ConfigError::WrongType {
+                        key: "record.max_bytes".into(),
+                        expected: "an integer",
+                        found: other.type_name().into(),
+                    })
+                }
+                None => return Err(ConfigError::Missing { key: "record.max_bytes".into() }),
+            },
+            record_max_duration: r.non_negative("record.max_duration")?,
             waveform_block,
             control: config::step_control(map)?,
             model: config::model_params(map)?,

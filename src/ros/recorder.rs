@@ -10,9 +10,6 @@
 //! `max_duration`. A write error (unwritable path, full disk) is logged, counted and
 //! shown in the status; recording stops, the node goes on.
 
-use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
@@ -128,36 +125,16 @@ fn split_path(base: &Path, n: u64) -> PathBuf {
 }
 
 struct Open {
-    writer: mcap::Writer<BufWriter<File>>,
-    channels: Vec<u16>,
+    writer: super::bag::BagWriter,
     first_log: Option<u64>,
     bytes: u64,
 }
 
 fn open(cfg: &RecorderConfig, topics: &[TopicSpec], n: u64) -> Result<Open, String> {
     let path = split_path(&cfg.path, n);
-    let file = File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let compression = match cfg.compression {
-        Compression::Zstd => Some(mcap::Compression::Zstd),
-        Compression::Lz4 => Some(mcap::Compression::Lz4),
-        Compression::None => None,
-    };
-    let mut writer = mcap::WriteOptions::new()
-        .profile("ros2")
-        .library(concat!("hypoid_dynamics ", env!("CARGO_PKG_VERSION")))
-        .compression(compression)
-        .chunk_size(Some(4 * 1024 * 1024))
-        .create(BufWriter::new(file))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut meta = BTreeMap::new();
-    meta.insert("offered_qos_profiles".to_string(), OFFERED_QOS.to_string());
-    let mut channels = vec![];
-    for t in topics {
-        let sid = writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(|e| e.to_string())?;
-        channels.push(writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(|e| e.to_string())?);
-    }
+    let writer = super::bag::BagWriter::create(&path, cfg.compression, topics).map_err(|e| e.to_string())?;
     info!("recording to {}", path.display());
-    Ok(Open { writer, channels, first_log: None, bytes: 0 })
+    Ok(Open { writer, first_log: None, bytes: 0 })
 }
 
 impl Recorder {
@@ -237,7 +214,7 @@ fn run(cfg: RecorderConfig, topics: Vec<TopicSpec>, rx: Receiver<RecordItem>, st
                             .is_some_and(|f| item.log_time.saturating_sub(f) as f64 * 1e-9 >= cfg.max_duration))
             });
             if split {
-                if let Some(mut o) = cur.take() {
+                if let Some(o) = cur.take() {
                     if let Err(e) = o.writer.finish() {
                         fail(e.to_string());
                     }
@@ -255,16 +232,9 @@ fn run(cfg: RecorderConfig, topics: Vec<TopicSpec>, rx: Receiver<RecordItem>, st
                 };
             }
             if let Some(o) = cur.as_mut() {
-                let Some(&channel_id) = o.channels.get(item.topic) else { continue };
-                let s = &mut seq[item.topic];
+                let Some(s) = seq.get_mut(item.topic) else { continue };
                 *s = s.wrapping_add(1);
-                let header = mcap::records::MessageHeader {
-                    channel_id,
-                    sequence: *s,
-                    log_time: item.log_time,
-                    publish_time: item.publish_time,
-                };
-                match o.writer.write_to_known_channel(&header, &item.data) {
+                match o.writer.write(item.topic, *s, item.log_time, item.publish_time, &item.data) {
                     Ok(()) => {
                         o.first_log.get_or_insert(item.log_time);
                         o.bytes += item.data.len() as u64 + 31;
@@ -291,7 +261,7 @@ fn run(cfg: RecorderConfig, topics: Vec<TopicSpec>, rx: Receiver<RecordItem>, st
             }
         }
     }
-    if let Some(mut o) = cur {
+    if let Some(o) = cur {
         match o.writer.finish() {
             Ok(_) => info!("recording closed ({} messages)", st.written.load(Ordering::Relaxed)),
             Err(e) => fail(e.to_string()),

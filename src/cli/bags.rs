@@ -1,0 +1,123 @@
+//! `info`, `resim`, `recover`: the recording tools.
+
+use std::path::PathBuf;
+
+use super::{CliError, CliResult, ParamsArg};
+use crate::ros::bag::{self, BagError, BagWriter};
+use crate::ros::node_params::{Compression, NodeParams};
+use crate::ros::recorder::TopicSpec;
+use crate::ros::resim;
+
+fn bag_err(e: BagError) -> CliError {
+    CliError::runtime(e)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    /// The MCAP file.
+    bag: PathBuf,
+    /// One JSON document on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn info(a: InfoArgs) -> CliResult {
+    let i = bag::info(&a.bag).map_err(bag_err)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&i).map_err(CliError::runtime)?);
+        return Ok(());
+    }
+    let fmt_t = |ns: u64| {
+        humantime::format_rfc3339_nanos(std::time::UNIX_EPOCH + std::time::Duration::from_nanos(ns)).to_string()
+    };
+    println!("Files:             {}", i.path);
+    println!("Bag size:          {:.3} MiB", i.bytes as f64 / 1048576.0);
+    println!("Storage id:        mcap (profile {})", i.profile);
+    println!("Duration:          {:.6} s", i.duration_s);
+    println!("Start:             {}", fmt_t(i.start_ns));
+    println!("End:               {}", fmt_t(i.end_ns));
+    println!("Messages:          {}", i.messages);
+    println!(
+        "Chunks:            {} ({})",
+        i.chunks,
+        if i.compression.is_empty() { "none".into() } else { i.compression.join(", ") }
+    );
+    println!("Topic information:");
+    for (t, ty, n, enc) in &i.topics {
+        println!("  Topic: {t} | Type: {ty} | Count: {n} | Serialization Format: {enc}");
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ResimArgs {
+    /// Recording whose command topics drive the model.
+    bag: PathBuf,
+    /// Output MCAP file.
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    params: ParamsArg,
+    /// One JSON document on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn resim(a: ResimArgs) -> CliResult {
+    let map = a.params.map()?;
+    let p = NodeParams::from_map(&map)?;
+    let (msgs, _, _) = bag::read(&a.bag, true).map_err(bag_err)?;
+    let (fqn, start, end, cmds) =
+        resim::commands_of(&msgs).map_err(|e| CliError::runtime(format!("{}: {e}", a.bag.display())))?;
+    let duration = (end - start) as f64 * 1e-9;
+    let r = resim::run(&p, &fqn, start, duration, &cmds, &a.out).map_err(bag_err)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&r).map_err(CliError::runtime)?);
+    } else {
+        eprintln!(
+            "resimulated {:.3} s of {} from {} commands ({} rejected): {} messages in {}",
+            r.simulated_s,
+            fqn,
+            cmds.len(),
+            r.commands_rejected,
+            r.messages,
+            a.out.display()
+        );
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RecoverArgs {
+    /// A recording cut short (e.g. by SIGKILL) or damaged.
+    bag: PathBuf,
+    /// Where to write the readable part, with summary and indexes.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn recover(a: RecoverArgs) -> CliResult {
+    let (msgs, channels, damage) = bag::read(&a.bag, false).map_err(bag_err)?;
+    let topics: Vec<TopicSpec> = channels
+        .by_topic
+        .iter()
+        .map(|(t, (name, schema, _, _))| TopicSpec {
+            topic: t.clone(),
+            schema_name: name.clone(),
+            schema: schema.clone(),
+        })
+        .collect();
+    let mut w = BagWriter::create(&a.out, Compression::Zstd, &topics).map_err(bag_err)?;
+    let mut seq = vec![0u32; topics.len()];
+    for m in &msgs {
+        let i = topics.iter().position(|t| t.topic == m.topic).unwrap_or(0);
+        seq[i] = seq[i].wrapping_add(1);
+        w.write(i, seq[i], m.log_time, m.publish_time, &m.data).map_err(bag_err)?;
+    }
+    w.finish().map_err(bag_err)?;
+    match damage {
+        Some(d) => eprintln!("recovered {} messages up to the damage ({d}) into {}", msgs.len(), a.out.display()),
+        None => eprintln!("{} was intact: {} messages copied to {}", a.bag.display(), msgs.len(), a.out.display()),
+    }
+    Ok(())
+}

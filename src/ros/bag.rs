@@ -1,0 +1,240 @@
+//! Reading and writing ROS 2 MCAP files (the node's recordings, `resim` outputs).
+//!
+//! Reading is strict by default: the file must start and end with the MCAP magic and
+//! every chunk's CRC must match, so a truncated or corrupted file gives a clear error
+//! naming the file and how far it was readable, never a panic. `recover` reads leniently
+//! up to the first damage (the finished chunks of a recording cut by SIGKILL).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use super::node_params::Compression;
+use super::recorder::{TopicSpec, OFFERED_QOS};
+
+/// A recorded message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagMessage {
+    pub topic: String,
+    /// `pkg/msg/Type` of the channel's schema ("" if none).
+    pub schema_name: String,
+    pub log_time: u64,
+    pub publish_time: u64,
+    /// CDR payload with its encapsulation header.
+    pub data: Vec<u8>,
+}
+
+/// A bag that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum BagError {
+    #[error("{path}: cannot read: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: not an MCAP file (no MCAP magic at the start)")]
+    NotMcap { path: PathBuf },
+    #[error("{path}: truncated or corrupt after {messages} readable messages: {detail}")]
+    Corrupt { path: PathBuf, messages: usize, detail: String },
+    #[error("{path}: {detail}")]
+    Write { path: PathBuf, detail: String },
+}
+
+/// Channels and schemas of a bag, by topic.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Channels {
+    /// topic → (schema name, schema text, message encoding, metadata)
+    pub by_topic: BTreeMap<String, (String, String, String, BTreeMap<String, String>)>,
+}
+
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// Read all messages. `strict`: require the end magic and valid chunk CRCs; otherwise
+/// stop quietly at the first damage and return what was readable.
+pub fn read(path: &Path, strict: bool) -> Result<(Vec<BagMessage>, Channels, Option<String>), BagError> {
+    let buf = std::fs::read(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
+    if buf.len() < MAGIC.len() || &buf[..MAGIC.len()] != MAGIC {
+        return Err(BagError::NotMcap { path: path.into() });
+    }
+    let opts = if strict {
+        mcap::read::Options::ValidateChunkCrcs.into()
+    } else {
+        mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs
+    };
+    let stream = mcap::MessageStream::new_with_options(&buf, opts).map_err(|e| BagError::Corrupt {
+        path: path.into(),
+        messages: 0,
+        detail: e.to_string(),
+    })?;
+    let mut out = vec![];
+    let mut channels = Channels::default();
+    let mut damage = None;
+    for m in stream {
+        match m {
+            Ok(m) => {
+                let ch = &m.channel;
+                let schema_name = ch.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+                channels.by_topic.entry(ch.topic.clone()).or_insert_with(|| {
+                    let text =
+                        ch.schema.as_ref().map(|s| String::from_utf8_lossy(&s.data).into_owned()).unwrap_or_default();
+                    (schema_name.clone(), text, ch.message_encoding.clone(), ch.metadata.clone())
+                });
+                out.push(BagMessage {
+                    topic: ch.topic.clone(),
+                    schema_name,
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                    data: m.data.into_owned(),
+                });
+            }
+            Err(e) => {
+                if strict {
+                    return Err(BagError::Corrupt { path: path.into(), messages: out.len(), detail: e.to_string() });
+                }
+                damage = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    Ok((out, channels, damage))
+}
+
+/// Summary facts for `info`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Info {
+    pub path: String,
+    pub bytes: u64,
+    pub profile: String,
+    pub compression: Vec<String>,
+    pub chunks: usize,
+    pub messages: usize,
+    pub start_ns: u64,
+    pub end_ns: u64,
+    pub duration_s: f64,
+    /// (topic, type, count, encoding)
+    pub topics: Vec<(String, String, usize, String)>,
+}
+
+/// Facts about a bag (strictly read: a damaged bag is an error).
+pub fn info(path: &Path) -> Result<Info, BagError> {
+    let (msgs, channels, _) = read(path, true)?;
+    let buf = std::fs::read(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
+    let mut compression = vec![];
+    let mut chunks = 0;
+    let mut profile = String::new();
+    for rec in mcap::read::LinearReader::new(&buf).map_err(|e| BagError::Corrupt {
+        path: path.into(),
+        messages: 0,
+        detail: e.to_string(),
+    })? {
+        match rec {
+            Ok(mcap::records::Record::Header(h)) => profile = h.profile.clone(),
+            Ok(mcap::records::Record::Chunk { header, .. }) => {
+                chunks += 1;
+                let c = if header.compression.is_empty() { "none".to_string() } else { header.compression.clone() };
+                if !compression.contains(&c) {
+                    compression.push(c);
+                }
+            }
+            Ok(_) => {}
+            Err(e) => return Err(BagError::Corrupt { path: path.into(), messages: msgs.len(), detail: e.to_string() }),
+        }
+    }
+    let start = msgs.iter().map(|m| m.log_time).min().unwrap_or(0);
+    let end = msgs.iter().map(|m| m.log_time).max().unwrap_or(0);
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for m in &msgs {
+        *counts.entry(m.topic.as_str()).or_default() += 1;
+    }
+    let topics = channels
+        .by_topic
+        .iter()
+        .map(|(t, (ty, _, enc, _))| (t.clone(), ty.clone(), counts.get(t.as_str()).copied().unwrap_or(0), enc.clone()))
+        .collect();
+    Ok(Info {
+        path: path.display().to_string(),
+        bytes: buf.len() as u64,
+        profile,
+        compression,
+        chunks,
+        messages: msgs.len(),
+        start_ns: start,
+        end_ns: end,
+        duration_s: end.saturating_sub(start) as f64 * 1e-9,
+        topics,
+    })
+}
+
+/// A synchronous ROS 2 MCAP writer (profile `ros2`, `ros2msg` schemas, `cdr`).
+pub struct BagWriter {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
+}
+
+impl BagWriter {
+    pub fn create(path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
+        let werr = |d: String| BagError::Write { path: path.into(), detail: d };
+        let file = File::create(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
+        let compression = match compression {
+            Compression::Zstd => Some(mcap::Compression::Zstd),
+            Compression::Lz4 => Some(mcap::Compression::Lz4),
+            Compression::None => None,
+        };
+        let mut writer = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("hypoid_dynamics ", env!("CARGO_PKG_VERSION")))
+            .compression(compression)
+            .chunk_size(Some(4 * 1024 * 1024))
+            .create(BufWriter::new(file))
+            .map_err(|e| werr(e.to_string()))?;
+        let mut meta = BTreeMap::new();
+        meta.insert("offered_qos_profiles".to_string(), OFFERED_QOS.to_string());
+        let mut channels = vec![];
+        for t in topics {
+            let sid =
+                writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(|e| werr(e.to_string()))?;
+            channels.push(writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(|e| werr(e.to_string()))?);
+        }
+        Ok(BagWriter { path: path.into(), writer, channels })
+    }
+
+    /// Write a message on topic `topic` (index into the writer's topic list).
+    pub fn write(
+        &mut self,
+        topic: usize,
+        seq: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), BagError> {
+        let Some(&channel_id) = self.channels.get(topic) else {
+            return Err(BagError::Write { path: self.path.clone(), detail: format!("no topic #{topic}") });
+        };
+        let header = mcap::records::MessageHeader { channel_id, sequence: seq, log_time, publish_time };
+        self.writer
+            .write_to_known_channel(&header, data)
+            .map_err(|e| BagError::Write { path: self.path.clone(), detail: e.to_string() })
+    }
+
+    /// Finish the current chunk and flush it to the file.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        self.writer.flush().map_err(|e| BagError::Write { path: self.path.clone(), detail: e.to_string() })
+    }
+
+    /// Write the summary and indexes and close.
+    pub fn finish(mut self) -> Result<(), BagError> {
+        self.writer.finish().map(|_| ()).map_err(|e| BagError::Write { path: self.path.clone(), detail: e.to_string() })
+    }
+}
+
+/// Decode a CDR payload (with its 4-byte encapsulation header) as a message.
+pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, String> {
+    if data.len() < 4 {
+        return Err("payload shorter than the CDR encapsulation header".into());
+    }
+    let r = match data[1] {
+        1 => cdr_encoding::from_bytes::<M, byteorder::LittleEndian>(&data[4..]),
+        0 => cdr_encoding::from_bytes::<M, byteorder::BigEndian>(&data[4..]),
+        k => return Err(format!("unsupported CDR encapsulation kind {k}")),
+    };
+    r.map(|(m, _)| m).map_err(|e| e.to_string())
+}

@@ -1,0 +1,234 @@
+//! The model as the node runs it, tick by tick, independent of how time passes: the
+//! real-time loop (wall clock or /clock) and `resim` (as fast as possible, from a
+//! recording) both drive an `Engine`. Commands are validated here; each tick integrates
+//! to the tick's model time, fills waveform blocks from the fixed sample grid and emits
+//! the output messages.
+
+use std::time::Duration;
+
+use log::{error, warn};
+
+use super::msgs::{builtin_interfaces, geometry_msgs, hypoid_msgs, std_msgs};
+use super::node_params::Limits;
+use super::stats::RateLimit;
+use crate::physics::simulator::{Sample, Simulator};
+
+/// An incoming command or clock tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Input {
+    /// Pinion speed, rad/s.
+    Speed(f64),
+    /// Pinion torque, N·m.
+    Torque(f64),
+    /// /clock time, s.
+    Clock(f64),
+}
+
+/// An output message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Out {
+    Mesh(hypoid_msgs::MeshForce),
+    PinionBearing(geometry_msgs::WrenchStamped),
+    GearBearing(geometry_msgs::WrenchStamped),
+    Te(hypoid_msgs::TransmissionError),
+    Wave(hypoid_msgs::DynamicsWaveform),
+    Diag(super::msgs::diagnostic_msgs::DiagnosticArray),
+}
+
+/// A waveform block being filled.
+struct WaveBlock {
+    msg: hypoid_msgs::DynamicsWaveform,
+    capacity: usize,
+}
+
+impl WaveBlock {
+    fn new(capacity: usize, rate: f64) -> Self {
+        let v = || Vec::with_capacity(capacity);
+        WaveBlock {
+            msg: hypoid_msgs::DynamicsWaveform {
+                header: std_msgs::Header::default(),
+                sample_rate: rate,
+                first_index: 0,
+                mesh_force: v(),
+                dynamic_te: v(),
+                pinion_bearing_force_x: v(),
+                pinion_bearing_force_y: v(),
+                pinion_bearing_force_z: v(),
+                gear_bearing_force_x: v(),
+                gear_bearing_force_y: v(),
+                gear_bearing_force_z: v(),
+                contact: Vec::with_capacity(capacity),
+            },
+            capacity,
+        }
+    }
+    fn len(&self) -> usize {
+        self.msg.mesh_force.len()
+    }
+    fn push(&mut self, s: &Sample) {
+        let m = &mut self.msg;
+        m.mesh_force.push(s.mesh_force);
+        m.dynamic_te.push(s.dte);
+        m.pinion_bearing_force_x.push(s.pinion_bearing[0]);
+        m.pinion_bearing_force_y.push(s.pinion_bearing[1]);
+        m.pinion_bearing_force_z.push(s.pinion_bearing[2]);
+        m.gear_bearing_force_x.push(s.gear_bearing[0]);
+        m.gear_bearing_force_y.push(s.gear_bearing[1]);
+        m.gear_bearing_force_z.push(s.gear_bearing[2]);
+        m.contact.push(s.contact as u8);
+    }
+}
+
+/// Counters of commands and failures.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EngineCounters {
+    pub ticks: u64,
+    pub rejected_speed: u64,
+    pub rejected_torque: u64,
+    pub accepted_commands: u64,
+    pub solver_failures: u64,
+    pub last_solver_error: Option<String>,
+}
+
+/// The model, its waveform block and the message stamps.
+pub struct Engine {
+    pub sim: Simulator,
+    sample_rate: f64,
+    block: WaveBlock,
+    /// Finished blocks of the current tick, in order (capacity kept across ticks).
+    done: std::collections::VecDeque<hypoid_msgs::DynamicsWaveform>,
+    next_index: u64,
+    /// Stamp of model time 0, s since the epoch.
+    pub stamp0: f64,
+    pub counters: EngineCounters,
+    warn_limit: [RateLimit; 2],
+}
+
+fn wrench(stamp: builtin_interfaces::Time, frame: &str, f: [f64; 3]) -> geometry_msgs::WrenchStamped {
+    geometry_msgs::WrenchStamped {
+        header: std_msgs::Header { stamp, frame_id: frame.into() },
+        wrench: geometry_msgs::Wrench {
+            force: geometry_msgs::Vector3 { x: f[0], y: f[1], z: f[2] },
+            torque: geometry_msgs::Vector3::default(),
+        },
+    }
+}
+
+impl Engine {
+    pub fn new(sim: Simulator, sample_rate: f64, block: usize, stamp0: f64) -> Engine {
+        Engine {
+            sim,
+            sample_rate,
+            block: WaveBlock::new(block, sample_rate),
+            done: std::collections::VecDeque::with_capacity(64),
+            next_index: 0,
+            stamp0,
+            counters: EngineCounters::default(),
+            warn_limit: Default::default(),
+        }
+    }
+
+    /// Header stamp of model time t.
+    pub fn stamp(&self, t: f64) -> builtin_interfaces::Time {
+        builtin_interfaces::Time::from_secs(self.stamp0 + t)
+    }
+
+    /// Apply a command within the limits; NaN, ±Inf or out-of-range values are rejected,
+    /// counted and logged (rate-limited), and the previous command stays.
+    pub fn apply(&mut self, i: Input, l: &Limits) {
+        match i {
+            Input::Speed(v) => {
+                if v.is_finite() && v.abs() <= l.max_speed && self.sim.command_speed(v, l.max_acceleration).is_ok() {
+                    self.counters.accepted_commands += 1;
+                } else {
+                    self.counters.rejected_speed += 1;
+                    if let Some(n) = self.warn_limit[0].pass(Duration::from_secs(1)) {
+                        warn!(
+                            "rejected speed command {v} rad/s (limit ±{} rad/s; {n} more rejected since last warning)",
+                            l.max_speed
+                        );
+                    }
+                }
+            }
+            Input::Torque(v) => {
+                if v.is_finite() && v > 0.0 && v <= l.max_torque && self.sim.set_torque(v).is_ok() {
+                    self.counters.accepted_commands += 1;
+                } else {
+                    self.counters.rejected_torque += 1;
+                    if let Some(n) = self.warn_limit[1].pass(Duration::from_secs(1)) {
+                        warn!(
+                            "rejected torque command {v} N·m (must be in (0, {}] N·m; {n} more rejected since last warning)",
+                            l.max_torque
+                        );
+                    }
+                }
+            }
+            Input::Clock(_) => {}
+        }
+    }
+
+    /// Integrate to model time `t` and emit the tick's messages (finished waveform
+    /// blocks, then the scalar topics). On a solver failure nothing of the span is
+    /// emitted: the block being filled is dropped and the model restarts from static
+    /// equilibrium.
+    pub fn tick<F: FnMut(Out)>(&mut self, t: f64, mut emit: F) {
+        let stamp0 = self.stamp0;
+        let rate = self.sample_rate;
+        let block = &mut self.block;
+        let done = &mut self.done;
+        let next_index = &mut self.next_index;
+        let result = self.sim.advance(t, |s| {
+            if block.len() == 0 {
+                block.msg.first_index = *next_index;
+                block.msg.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + *next_index as f64 / rate);
+            }
+            block.push(s);
+            *next_index += 1;
+            if block.len() >= block.capacity {
+                let fresh = WaveBlock::new(block.capacity, rate);
+                done.push_back(std::mem::replace(block, fresh).msg);
+            }
+        });
+        self.counters.ticks += 1;
+        match result {
+            Ok(()) => {
+                while let Some(m) = self.done.pop_front() {
+                    emit(Out::Wave(m));
+                }
+                self.scalars(&mut emit);
+            }
+            Err(e) => {
+                self.counters.solver_failures += 1;
+                self.counters.last_solver_error = Some(e.to_string());
+                error!("solver failed ({e}); model reset to static equilibrium, samples of this tick discarded");
+                self.block = WaveBlock::new(self.block.capacity, rate);
+                self.done.clear();
+                self.sim.reset_to_equilibrium();
+            }
+        }
+    }
+
+    fn scalars<F: FnMut(Out)>(&mut self, emit: &mut F) {
+        let s = self.sim.sample_now();
+        let stamp = self.stamp(s.t);
+        let header = std_msgs::Header { stamp: stamp.clone(), frame_id: String::new() };
+        emit(Out::Mesh(hypoid_msgs::MeshForce {
+            header: header.clone(),
+            force: s.mesh_force,
+            static_force: s.static_force,
+            stiffness: s.stiffness,
+            contact: s.contact as u8,
+            mesh_frequency: self.sim.ode().mesh_frequency(s.t),
+            pinion_speed: s.speed,
+            pinion_torque: s.torque,
+        }));
+        emit(Out::PinionBearing(wrench(stamp.clone(), "pinion_bearing", s.pinion_bearing)));
+        emit(Out::GearBearing(wrench(stamp, "gear_bearing", s.gear_bearing)));
+        emit(Out::Te(hypoid_msgs::TransmissionError {
+            header,
+            dynamic: s.dte,
+            loaded_static: s.lte,
+            relative: s.dte - s.lte,
+        }));
+    }
+}

@@ -1,0 +1,158 @@
+//! Driving the node's engine from a list of timed commands as fast as possible, writing
+//! what the node would publish to an MCAP file: `resim` (commands from a recording) and
+//! `simulate --out x.mcap` (commands from the command line).
+//!
+//! Deterministic by construction: no wall clock is read. Model time 0 is the start of
+//! the input (its first log time); a command logged at t is applied at the first tick
+//! boundary at or after t, as the real-time node applies commands at the tick after they
+//! arrive; output log times equal their header stamps.
+
+use std::path::Path;
+
+use super::bag::{decode, BagError, BagMessage, BagWriter};
+use super::engine::{Engine, Input, Out};
+use super::msgs::{diagnostic_msgs, geometry_msgs, hypoid_msgs, std_msgs};
+use super::node_params::NodeParams;
+use super::recorder::{cdr_payload, stamp_ns, TopicSpec};
+use crate::physics::dynamics::GearPair;
+use crate::physics::simulator::{SimConfig, Simulator};
+
+/// A command at a time (s from the start).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timed {
+    pub t: f64,
+    pub input: Input,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct RunReport {
+    pub simulated_s: f64,
+    pub ticks: u64,
+    pub messages: u64,
+    pub commands_applied: u64,
+    pub commands_rejected: u64,
+    pub solver_failures: u64,
+}
+
+/// Output topics of a node named `fqn`, in `Out` order, then its command topics.
+pub fn topics(fqn: &str) -> Vec<TopicSpec> {
+    vec![
+        TopicSpec::of::<hypoid_msgs::MeshForce>(&format!("{fqn}/mesh_force")),
+        TopicSpec::of::<geometry_msgs::WrenchStamped>(&format!("{fqn}/pinion_bearing_force")),
+        TopicSpec::of::<geometry_msgs::WrenchStamped>(&format!("{fqn}/gear_bearing_force")),
+        TopicSpec::of::<hypoid_msgs::TransmissionError>(&format!("{fqn}/transmission_error")),
+        TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&format!("{fqn}/waveform")),
+        TopicSpec::of::<diagnostic_msgs::DiagnosticArray>("/diagnostics"),
+        TopicSpec::of::<std_msgs::Float64>(&format!("{fqn}/cmd/input_speed")),
+        TopicSpec::of::<std_msgs::Float64>(&format!("{fqn}/cmd/input_torque")),
+    ]
+}
+
+/// Commands of a recording: `(node fqn, start ns, end ns, commands)`. The node is named
+/// by the prefix of its `cmd/input_speed` or `cmd/input_torque` topic.
+pub fn commands_of(msgs: &[BagMessage]) -> Result<(String, u64, u64, Vec<Timed>), String> {
+    let start = msgs.iter().map(|m| m.log_time).min().ok_or("the recording holds no messages")?;
+    let end = msgs.iter().map(|m| m.log_time).max().unwrap_or(start);
+    let mut fqn = None;
+    let mut cmds = vec![];
+    for m in msgs {
+        let (prefix, speed) = if let Some(p) = m.topic.strip_suffix("/cmd/input_speed") {
+            (p, true)
+        } else if let Some(p) = m.topic.strip_suffix("/cmd/input_torque") {
+            (p, false)
+        } else {
+            continue;
+        };
+        fqn.get_or_insert_with(|| prefix.to_string());
+        let v: std_msgs::Float64 = decode(&m.data).map_err(|e| format!("{}: bad Float64 payload: {e}", m.topic))?;
+        let t = (m.log_time - start) as f64 * 1e-9;
+        cmds.push(Timed { t, input: if speed { Input::Speed(v.data) } else { Input::Torque(v.data) } });
+    }
+    cmds.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let fqn = fqn.ok_or("the recording has no cmd/input_speed or cmd/input_torque topic")?;
+    Ok((fqn, start, end, cmds))
+}
+
+/// Run the engine through `duration` seconds applying `cmds`, writing outputs (and the
+/// commands) to `out`. `stamp0_ns` is the stamp of model time 0.
+pub fn run(
+    p: &NodeParams,
+    fqn: &str,
+    stamp0_ns: u64,
+    duration: f64,
+    cmds: &[Timed],
+    out: &Path,
+) -> Result<RunReport, BagError> {
+    let pair = GearPair::new(&p.model).map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
+    let cfg = SimConfig {
+        kind: p.kind,
+        torque: p.initial_torque,
+        speed: p.initial_speed,
+        sample_rate: p.sample_rate_hz,
+        control: p.control,
+    };
+    let sim = Simulator::new(pair, cfg).map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
+    let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9);
+    let mut w = BagWriter::create(out, p.record_compression, &topics(fqn))?;
+    let mut seq = [0u32; 8];
+    let period = 1.0 / p.publish_rate_hz;
+    let mut next_cmd = 0;
+    let mut k: u64 = 0;
+    let mut messages = 0u64;
+    let mut err: Option<BagError> = None;
+    let ticks = (duration / period).floor() as u64;
+    while k < ticks {
+        // Commands up to this tick's start, recorded as received.
+        let t_start = k as f64 * period;
+        while next_cmd < cmds.len() && cmds[next_cmd].t <= t_start + 1e-12 {
+            let c = cmds[next_cmd];
+            let (topic, data) = match c.input {
+                Input::Speed(v) => (6, cdr_payload(&std_msgs::Float64 { data: v })),
+                Input::Torque(v) => (7, cdr_payload(&std_msgs::Float64 { data: v })),
+                Input::Clock(_) => (usize::MAX, vec![]),
+            };
+            if topic != usize::MAX {
+                let ns = stamp0_ns + (c.t * 1e9).round() as u64;
+                seq[topic] = seq[topic].wrapping_add(1);
+                w.write(topic, seq[topic], ns, ns, &data)?;
+                messages += 1;
+            }
+            engine.apply(c.input, &p.limits);
+            next_cmd += 1;
+        }
+        k += 1;
+        engine.tick(k as f64 * period, |m| {
+            if err.is_some() {
+                return;
+            }
+            let (topic, stamp, data) = match &m {
+                Out::Mesh(x) => (0, &x.header.stamp, cdr_payload(x)),
+                Out::PinionBearing(x) => (1, &x.header.stamp, cdr_payload(x)),
+                Out::GearBearing(x) => (2, &x.header.stamp, cdr_payload(x)),
+                Out::Te(x) => (3, &x.header.stamp, cdr_payload(x)),
+                Out::Wave(x) => (4, &x.header.stamp, cdr_payload(x)),
+                Out::Diag(x) => (5, &x.header.stamp, cdr_payload(x)),
+            };
+            let ns = stamp_ns(stamp);
+            seq[topic] = seq[topic].wrapping_add(1);
+            match w.write(topic, seq[topic], ns, ns, &data) {
+                Ok(()) => messages += 1,
+                Err(e) => err = Some(e),
+            }
+        });
+        if let Some(e) = err.take() {
+            return Err(e);
+        }
+    }
+    w.finish()?;
+    let c = &engine.counters;
+    Ok(RunReport {
+        simulated_s: engine.sim.time(),
+        ticks: c.ticks,
+        messages,
+        commands_applied: c.accepted_commands,
+        commands_rejected: c.rejected_speed + c.rejected_torque,
+        solver_failures: c.solver_failures,
+    })
+}

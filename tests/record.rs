@@ -1,0 +1,266 @@
+//! Recording (issue 4): the node's MCAP decoded by an independent reader (PyPI `mcap` +
+//! `mcap-ros2-support`), SIGKILL recovery, damaged files, deterministic resim.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("record");
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn start_node(domain: u32, bag: &Path, extra: &[&str]) -> Child {
+    bin()
+        .args(["node", "--ros-args", "-p"])
+        .arg(format!("record.path:={}", bag.display()))
+        .args(extra)
+        .envs(common::node_env(domain))
+        .env("RUST_LOG", "info,rustdds=error,rustdds::network::udp_listener=off,ros2_client=warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("node")
+}
+
+fn sigint_and_wait(mut child: Child) -> (Option<i32>, String) {
+    let _ = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
+    let deadline = Instant::now() + Duration::from_secs(15);
+    while Instant::now() < deadline {
+        if let Ok(Some(_)) = child.try_wait() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let out = child.wait_with_output().expect("output");
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// The independent reader's summary of a bag.
+fn decode(bag: &Path) -> Value {
+    let out =
+        Command::new(common::python()).arg(common::peer_dir().join("read_bag.py")).arg(bag).output().expect("python");
+    assert!(out.status.success(), "read_bag.py: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+/// `topic=count` pairs from the node's shutdown log line.
+fn node_counts(log: &str) -> Vec<(String, u64)> {
+    let line =
+        log.lines().find(|l| l.contains("message counts:")).unwrap_or_else(|| panic!("no counts in log:\n{log}"));
+    line.split("message counts:")
+        .nth(1)
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|kv| kv.split_once('=').and_then(|(k, v)| Some((k.to_string(), v.parse().ok()?))))
+        .collect()
+}
+
+#[test]
+fn node_recording_decodes_with_an_independent_reader() {
+    let domain = common::free_domain();
+    let bag = tmp("node.mcap");
+    let node = start_node(domain, &bag, &[]);
+    let r = common::run_peer(
+        domain,
+        [
+            "--node-fqn",
+            "/hypoid_dynamics",
+            "--wait-discovery",
+            "15",
+            "--duration",
+            "2.5",
+            "--speed",
+            "250",
+            "--torque",
+            "300",
+        ],
+        Duration::from_secs(60),
+    );
+    let (code, log) = sigint_and_wait(node);
+    assert_eq!(code, Some(0), "{log}");
+    let d = decode(&bag);
+    assert_eq!(d["profile"], "ros2");
+    let expect_types = [
+        ("/hypoid_dynamics/mesh_force", "hypoid_msgs/msg/MeshForce"),
+        ("/hypoid_dynamics/pinion_bearing_force", "geometry_msgs/msg/WrenchStamped"),
+        ("/hypoid_dynamics/gear_bearing_force", "geometry_msgs/msg/WrenchStamped"),
+        ("/hypoid_dynamics/transmission_error", "hypoid_msgs/msg/TransmissionError"),
+        ("/hypoid_dynamics/waveform", "hypoid_msgs/msg/DynamicsWaveform"),
+        ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
+        ("/hypoid_dynamics/cmd/input_speed", "std_msgs/msg/Float64"),
+        ("/hypoid_dynamics/cmd/input_torque", "std_msgs/msg/Float64"),
+    ];
+    for (topic, ty) in expect_types {
+        let t = &d["topics"][topic];
+        assert_eq!(t["type"], ty, "{topic}: {t}");
+        assert_eq!(t["schema_encoding"], "ros2msg");
+        assert_eq!(t["encoding"], "cdr");
+        assert!(t["qos"].as_str().unwrap_or("").contains("reliability: 1"), "{topic} QoS metadata");
+    }
+    // Counts equal the node's own counters, topic by topic.
+    for (topic, n) in node_counts(&log) {
+        assert_eq!(d["topics"][&topic]["count"].as_u64(), Some(n), "{topic}: bag vs node counter");
+    }
+    assert!(d["topics"]["/hypoid_dynamics/cmd/input_torque"]["count"].as_u64().unwrap_or(0) > 10);
+    // Spot checks: what the peer received is in the bag, stamp for stamp.
+    let mut bag_mesh: Vec<(i64, f64)> = d["mesh_force"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| Some((x[0].as_i64()?, x[1].as_f64()?))).collect())
+        .unwrap_or_default();
+    bag_mesh.sort_by_key(|x| x.0);
+    let stamps = common::f64s(&r["topics"]["mesh_force"]["stamp"]);
+    let forces = common::f64s(&r["topics"]["mesh_force"]["force"]);
+    assert!(stamps.len() > 500);
+    let mut matched = 0;
+    for i in (0..stamps.len()).step_by(97) {
+        // The peer reports stamps as f64 seconds (~0.2 µs resolution at today's epoch);
+        // ticks are 1 ms apart, so the nearest recorded stamp within 1 µs is the one.
+        let ns = (stamps[i] * 1e9).round() as i64;
+        let j = bag_mesh.partition_point(|x| x.0 < ns);
+        let near = [j.wrapping_sub(1), j].into_iter().filter_map(|k| bag_mesh.get(k)).min_by_key(|x| (x.0 - ns).abs());
+        let f = match near {
+            Some(&(s, f)) if (s - ns).abs() < 1000 => f,
+            _ => panic!("peer's mesh_force at {ns} ns not in the bag"),
+        };
+        assert!((f - forces[i]).abs() <= 1e-9 * f.abs(), "force at {ns}: bag {f} vs peer {}", forces[i]);
+        matched += 1;
+    }
+    assert!(matched > 5);
+    // publish time = header stamp; log time = when published (not before the stamp).
+    for x in d["mesh_force"].as_array().into_iter().flatten().step_by(50) {
+        assert_eq!(x[0].as_u64(), x[2].as_u64());
+        assert!(x[3].as_u64() >= x[2].as_u64());
+    }
+    // Waveform blocks contiguous in the recording.
+    let w = d["waveform"].as_array().cloned().unwrap_or_default();
+    for p in w.windows(2) {
+        assert_eq!(p[1][0].as_u64(), p[0][0].as_u64().zip(p[0][1].as_u64()).map(|(a, b)| a + b));
+    }
+}
+
+#[test]
+fn sigkill_loses_at_most_the_flush_interval() {
+    let domain = common::free_domain();
+    let bag = tmp("killed.mcap");
+    let mut node = start_node(domain, &bag, &[]);
+    std::thread::sleep(Duration::from_millis(3500));
+    let _ = Command::new("kill").arg("-KILL").arg(node.id().to_string()).status();
+    let killed_at =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).expect("clock").as_nanos() as u64;
+    let _ = node.wait();
+    // Not finished: strict tools refuse it with a clear message.
+    let info = bin().args(["info"]).arg(&bag).output().expect("info");
+    assert_eq!(info.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&info.stderr).contains("truncated or corrupt"),
+        "{}",
+        String::from_utf8_lossy(&info.stderr)
+    );
+    // The finished chunks are recoverable, and at most about a second is lost.
+    let fixed = tmp("recovered.mcap");
+    let rec = bin().args(["recover"]).arg(&bag).arg("--out").arg(&fixed).output().expect("recover");
+    assert!(rec.status.success(), "{}", String::from_utf8_lossy(&rec.stderr));
+    let d = decode(&fixed);
+    let mesh = d["mesh_force"].as_array().cloned().unwrap_or_default();
+    assert!(mesh.len() > 1000, "recovered mesh_force messages: {}", mesh.len());
+    let last_log = mesh.iter().filter_map(|x| x[3].as_u64()).max().unwrap_or(0);
+    let lost = (killed_at - last_log) as f64 * 1e-9;
+    assert!(lost < 1.3, "lost {lost:.3} s of recording at SIGKILL (flush interval 1 s)");
+}
+
+fn run(args: &[&str], bag: &Path) -> Output {
+    let mut c = bin();
+    c.args(&args[..1]).arg(bag).args(&args[1..]);
+    c.output().expect("run")
+}
+
+#[test]
+fn damaged_files_give_clear_errors() {
+    let good = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");
+    let bytes = std::fs::read(&good).expect("sample bag");
+    let truncated = tmp("truncated.mcap");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).expect("write");
+    let corrupt = tmp("corrupt.mcap");
+    let mut c = bytes.clone();
+    for b in &mut c[bytes.len() / 3..bytes.len() / 3 + 64] {
+        *b ^= 0x5a;
+    }
+    std::fs::write(&corrupt, &c).expect("write");
+    let text = tmp("not_mcap.mcap");
+    std::fs::write(&text, "this is not a bag\n").expect("write");
+    let out2 = tmp("resim_out.mcap");
+    let out2s = out2.display().to_string();
+    for (bag, needle) in
+        [(&truncated, "truncated or corrupt"), (&corrupt, "truncated or corrupt"), (&text, "not an MCAP file")]
+    {
+        for args in [vec!["info"], vec!["resim", "--out", &out2s]] {
+            let o = run(&args, bag);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{args:?} {}: {err}", bag.display());
+            assert!(err.contains(needle) && err.contains(&bag.display().to_string()), "{args:?}: {err}");
+            assert!(!err.contains("panicked"), "{err}");
+        }
+    }
+    // Mutations anywhere in a file: an error or a result, never a panic.
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let small = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/runup_1000_6000rpm_509Nm.mcap");
+    let base = std::fs::read(&small).expect("bag");
+    let m = tmp("mutant.mcap");
+    for _ in 0..12 {
+        let mut b = base.clone();
+        let cut = (next() as usize) % b.len();
+        match next() % 3 {
+            0 => b.truncate(cut),
+            1 => b[cut] ^= 1 << (next() % 8),
+            _ => {
+                for x in &mut b[cut..(cut + 16).min(base.len())] {
+                    *x = next() as u8;
+                }
+            }
+        }
+        std::fs::write(&m, &b).expect("write");
+        let o = run(&["info"], &m);
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.status.code() == Some(0) || o.status.code() == Some(1));
+    }
+}
+
+#[test]
+fn resim_is_deterministic() {
+    let input = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");
+    let (a, b) = (tmp("resim_a.mcap"), tmp("resim_b.mcap"));
+    for out in [&a, &b] {
+        let o = bin().args(["resim"]).arg(&input).arg("--out").arg(out).output().expect("resim");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let read = |p: &Path| hypoid_dynamics::ros::bag::read(p, true).expect("read").0;
+    let (ma, mb) = (read(&a), read(&b));
+    assert!(ma.len() > 10_000);
+    assert_eq!(ma.len(), mb.len());
+    let same = ma.iter().zip(&mb).all(|(x, y)| x.topic == y.topic && x.data == y.data && x.log_time == y.log_time);
+    assert!(same, "two resims differ");
+    // The commands are carried into the output.
+    let cmds = |v: &[hypoid_dynamics::ros::bag::BagMessage]| v.iter().filter(|m| m.topic.contains("/cmd/")).count();
+    assert_eq!(cmds(&read(&input)), cmds(&ma));
+    let d = decode(&a);
+    assert_eq!(d["topics"]["/hypoid_dynamics/mesh_force"]["type"], "hypoid_msgs/msg/MeshForce");
+}
