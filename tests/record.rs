@@ -206,7 +206,7 @@ fn damaged_files_give_clear_errors() {
     for (bag, needle) in
         [(&truncated, "truncated or corrupt"), (&corrupt, "truncated or corrupt"), (&text, "not an MCAP file")]
     {
-        for args in [vec!["info"], vec!["resim", "--out", &out2s]] {
+        for args in [vec!["info"], vec!["resim", "--out", &out2s], vec!["replay"]] {
             let o = run(&args, bag);
             let err = String::from_utf8_lossy(&o.stderr);
             assert_eq!(o.status.code(), Some(1), "{args:?} {}: {err}", bag.display());
@@ -263,4 +263,50 @@ fn resim_is_deterministic() {
     assert_eq!(cmds(&read(&input)), cmds(&ma));
     let d = decode(&a);
     assert_eq!(d["topics"]["/hypoid_dynamics/mesh_force"]["type"], "hypoid_msgs/msg/MeshForce");
+}
+
+#[test]
+fn replay_publishes_the_recording_to_a_dds_peer() {
+    let domain = common::free_domain();
+    let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/runup_1000_6000rpm_509Nm.mcap");
+    let peer =
+        common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "20", "--duration", "4"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let rep = bin().args(["replay"]).arg(&bag).envs(common::node_env(domain)).output().expect("replay");
+    assert!(rep.status.success(), "{}", String::from_utf8_lossy(&rep.stderr));
+    let r = peer.wait_json(Duration::from_secs(60));
+    let stamps = common::f64s(&r["topics"]["mesh_force"]["stamp"]);
+    let forces = common::f64s(&r["topics"]["mesh_force"]["force"]);
+    let (msgs, _, _) = hypoid_dynamics::ros::bag::read(&bag, true).expect("bag");
+    let recorded: Vec<&hypoid_dynamics::ros::bag::BagMessage> =
+        msgs.iter().filter(|m| m.topic == "/hypoid_dynamics/mesh_force").collect();
+    assert!(stamps.len() as f64 > 0.8 * recorded.len() as f64, "received {} of {}", stamps.len(), recorded.len());
+    // Values arrive as recorded (stamps near epoch 0 are exact in f64).
+    for (s, f) in stamps.iter().zip(&forces).step_by(101) {
+        let ns = (s * 1e9).round() as u64;
+        let m = recorded.iter().find(|m| m.publish_time == ns).unwrap_or_else(|| panic!("stamp {ns} not in the bag"));
+        let v: hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce =
+            hypoid_dynamics::ros::bag::decode(&m.data).expect("decode");
+        assert!((v.force - f).abs() <= 1e-12 * f.abs(), "{} vs {f}", v.force);
+    }
+    let w = r["topics"]["waveform"]["count"].as_u64().unwrap_or(0);
+    assert!(w > 200, "waveform blocks replayed: {w}");
+}
+
+#[test]
+fn unwritable_path_is_reported_and_publishing_goes_on() {
+    let domain = common::free_domain();
+    let node = start_node(domain, Path::new("/proc/no/such/dir/run.mcap"), &[]);
+    let r = common::run_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "2.5"],
+        Duration::from_secs(60),
+    );
+    let (code, log) = sigint_and_wait(node);
+    assert_eq!(code, Some(0), "{log}");
+    assert!(log.contains("recording stopped") && log.contains("/proc/no/such/dir/run.mcap"), "{log}");
+    assert!(r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0) > 1500, "publishing went on");
+    let last = &r["topics"]["diagnostics"]["last"]["status"][0];
+    assert_eq!(last["values"]["record_status"], "failed", "{last}");
+    assert_eq!(last["level"].as_u64(), Some(2), "diagnostics level ERROR: {last}");
 }

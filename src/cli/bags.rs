@@ -121,3 +121,48 @@ pub fn recover(a: RecoverArgs) -> CliResult {
     }
     Ok(())
 }
+
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The MCAP file.
+    bag: PathBuf,
+    /// Playback rate (2 = twice as fast).
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// Start again at the end, until interrupted.
+    #[arg(long = "loop")]
+    repeat: bool,
+    /// Only these topics.
+    #[arg(long, num_args = 1..)]
+    topics: Vec<String>,
+    /// Publish /clock from the recording's time.
+    #[arg(long)]
+    clock: bool,
+    /// Node name of the replayer.
+    #[arg(long, default_value = "hypoid_dynamics_replay")]
+    node_name: String,
+}
+
+pub fn replay(a: ReplayArgs) -> CliResult {
+    if !(a.rate.is_finite() && a.rate > 0.0) {
+        return Err(CliError::usage(format!("--rate must be > 0, got {}", a.rate)));
+    }
+    crate::ros::node::init_logging(None);
+    let domain = crate::ros::node::domain_id().map_err(|e| CliError::usage(e))?;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone()).map_err(CliError::runtime)?;
+    }
+    let cfg = crate::ros::replay::ReplayConfig {
+        rate: a.rate,
+        repeat: a.repeat,
+        topics: a.topics,
+        clock: a.clock,
+        node_name: a.node_name,
+        domain,
+        localhost_only: crate::ros::node::localhost_only(),
+    };
+    let n = crate::ros::replay::run(&a.bag, &cfg, &stop).map_err(CliError::runtime)?;
+    eprintln!("replayed {n} messages from {}", a.bag.display());
+    Ok(())
+}

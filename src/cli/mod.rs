@@ -68,6 +68,8 @@ enum Command {
     Info(bags::InfoArgs),
     /// Drive the model from a recording's command topics, as fast as possible, deterministically.
     Resim(bags::ResimArgs),
+    /// Publish a recording onto the ROS graph with its original timing (like `ros2 bag play`).
+    Replay(bags::ReplayArgs),
     /// Copy the readable part of a damaged or cut-short recording into a complete file.
     Recover(bags::RecoverArgs),
     /// Measure simulated seconds per wall second (linear and nonlinear model).
@@ -131,6 +133,7 @@ pub fn run() -> ExitCode {
         Command::Info(a) => bags::info(a),
         Command::Resim(a) => bags::resim(a),
         Command::Recover(a) => bags::recover(a),
+        Command::Replay(a) => bags::replay(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -8,5 +8,6 @@ pub mod msgs;
 pub mod node;
 pub mod node_params;
 pub mod recorder;
+pub mod replay;
 pub mod resim;
 pub mod stats;

@@ -133,7 +133,7 @@ fn validate_runtime(name: &str, value: &ParameterValue, limits: &Limits) -> Resu
     Ok(())
 }
 
-fn domain_id() -> Result<u16, NodeError> {
+pub fn domain_id() -> Result<u16, NodeError> {
     match std::env::var("ROS_DOMAIN_ID") {
         Err(_) => Ok(0),
         Ok(s) if s.trim().is_empty() => Ok(0),
@@ -143,12 +143,12 @@ fn domain_id() -> Result<u16, NodeError> {
 
 /// ROS 2's switches for keeping discovery on this host: Jazzy's
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` and the older `ROS_LOCALHOST_ONLY=1`.
-fn localhost_only() -> bool {
+pub fn localhost_only() -> bool {
     std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").is_ok_and(|v| v.eq_ignore_ascii_case("LOCALHOST"))
         || std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v.trim() == "1")
 }
 
-fn init_logging(level: Option<&str>) {
+pub fn init_logging(level: Option<&str>) {
     let lvl = level.map(|l| l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase());
     let filter = match lvl.as_deref() {
         Some(l) => format!("{l},rustdds=error,ros2_client::service=error,rustdds::network::udp_listener=off"),
