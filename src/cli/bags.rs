@@ -148,7 +148,7 @@ pub fn replay(a: ReplayArgs) -> CliResult {
         return Err(CliError::usage(format!("--rate must be > 0, got {}", a.rate)));
     }
     crate::ros::node::init_logging(None);
-    let domain = crate::ros::node::domain_id().map_err(|e| CliError::usage(e))?;
+    let domain = crate::ros::node::domain_id().map_err(CliError::usage)?;
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone()).map_err(CliError::runtime)?;
