@@ -27,7 +27,7 @@ fn recorder_at_default_rates() {
         let domain = common::free_domain();
         let bag = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bench_{compression}.mcap"));
         let _ = std::fs::remove_file(&bag);
-        let mut node = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+        let node = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
             .args(["node", "--ros-args", "-p"])
             .arg(format!("record.path:={}", bag.display()))
             .arg("-p")
