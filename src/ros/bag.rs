@@ -51,6 +51,16 @@ const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 /// stop quietly at the first damage and return what was readable.
 pub fn read(path: &Path, strict: bool) -> Result<(Vec<BagMessage>, Channels, Option<String>), BagError> {
     let buf = std::fs::read(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
+    read_bytes(&buf, path, strict)
+}
+
+/// [`read`] on bytes already in memory (`path` only names them in errors). The reading
+/// path the fuzz target exercises.
+pub fn read_bytes(
+    buf: &[u8],
+    path: &Path,
+    strict: bool,
+) -> Result<(Vec<BagMessage>, Channels, Option<String>), BagError> {
     if buf.len() < MAGIC.len() || &buf[..MAGIC.len()] != MAGIC {
         return Err(BagError::NotMcap { path: path.into() });
     }
@@ -59,7 +69,7 @@ pub fn read(path: &Path, strict: bool) -> Result<(Vec<BagMessage>, Channels, Opt
     } else {
         mcap::read::Options::IgnoreEndMagic | mcap::read::Options::ValidateChunkCrcs
     };
-    let stream = mcap::MessageStream::new_with_options(&buf, opts).map_err(|e| BagError::Corrupt {
+    let stream = mcap::MessageStream::new_with_options(buf, opts).map_err(|e| BagError::Corrupt {
         path: path.into(),
         messages: 0,
         detail: e.to_string(),
