@@ -8,4 +8,5 @@ pub mod analysis;
 pub mod cli;
 pub mod config;
 pub mod physics;
+pub mod plot;
 pub mod ros;

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod calibration;
+pub mod spectrum;
 pub mod sweep;
 pub mod table2;
 pub mod validation;

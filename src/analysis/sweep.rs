@@ -121,3 +121,47 @@ pub fn frequencies(from: f64, to: f64, step: f64) -> Vec<f64> {
     let s = if to >= from { step.abs() } else { -step.abs() };
     (0..=n).map(|i| from + s * i as f64).collect()
 }
+
+/// Where the up and down branches of a sweep part, and where each jumps.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Jumps {
+    /// Frequency (Hz) after the largest relative step in RMS mesh force along the up branch.
+    pub up_jump_hz: Option<f64>,
+    /// Same along the down branch.
+    pub down_jump_hz: Option<f64>,
+    /// First and last frequency where the branches differ by more than `tolerance`.
+    pub hysteresis_band: Option<(f64, f64)>,
+    /// Width of that band, Hz.
+    pub hysteresis_width_hz: f64,
+}
+
+/// Compare branches at common frequencies; a jump is a step of more than `jump_ratio`
+/// (e.g. 0.25 = 25 %) between neighbouring points.
+pub fn jumps(up: &[SweepPoint], down: &[SweepPoint], tolerance: f64, jump_ratio: f64) -> Jumps {
+    let big_step = |b: &[SweepPoint]| {
+        b.windows(2)
+            .map(|w| {
+                let (a, c) = (w[0].force_rms, w[1].force_rms);
+                ((c - a).abs() / a.max(c).max(1e-12), w[1].mesh_hz)
+            })
+            .filter(|(r, _)| *r > jump_ratio)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|x| x.1)
+    };
+    let differ: Vec<f64> = up
+        .iter()
+        .filter_map(|u| {
+            let d = down.iter().find(|d| (d.mesh_hz - u.mesh_hz).abs() < 1e-6)?;
+            ((u.force_rms - d.force_rms).abs() > tolerance * u.force_rms.max(d.force_rms)).then_some(u.mesh_hz)
+        })
+        .collect();
+    let band = (!differ.is_empty()).then(|| {
+        (differ.iter().copied().fold(f64::INFINITY, f64::min), differ.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+    });
+    Jumps {
+        up_jump_hz: big_step(up),
+        down_jump_hz: big_step(down),
+        hysteresis_band: band,
+        hysteresis_width_hz: band.map(|(a, b)| b - a).unwrap_or(0.0),
+    }
+}

@@ -16,6 +16,7 @@ mod bags;
 mod bench;
 mod calibrate;
 mod modes;
+mod nvh;
 mod simulate;
 mod validate;
 
@@ -72,6 +73,12 @@ enum Command {
     Replay(bags::ReplayArgs),
     /// Copy the readable part of a damaged or cut-short recording into a complete file.
     Recover(bags::RecoverArgs),
+    /// Steady-state response against mesh frequency, state carried between steps (jumps).
+    Sweep(nvh::SweepArgs),
+    /// FFT of the steady-state response at a speed, against frequency and mesh order.
+    Spectrum(nvh::SpectrumArgs),
+    /// Speed sweep drawn as an order colour map of a chosen output.
+    Waterfall(nvh::WaterfallArgs),
     /// Measure simulated seconds per wall second (linear and nonlinear model).
     Bench(bench::Args),
     /// Fit the inferred parameters that Table 2 determines (bending levers, km per torque).
@@ -134,6 +141,9 @@ pub fn run() -> ExitCode {
         Command::Resim(a) => bags::resim(a),
         Command::Recover(a) => bags::recover(a),
         Command::Replay(a) => bags::replay(a),
+        Command::Sweep(a) => nvh::sweep_cmd(a),
+        Command::Spectrum(a) => nvh::spectrum_cmd(a),
+        Command::Waterfall(a) => nvh::waterfall_cmd(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

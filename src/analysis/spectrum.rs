@@ -1,0 +1,130 @@
+//! Spectra of the steady-state response (Figs. 9 and 17 of the paper) and speed-sweep
+//! order maps (Fig. 18): FFT (rustfft) over a whole number of mesh cycles, so the mesh
+//! harmonics fall exactly on bins and need no window.
+
+use rustfft::{num_complex::Complex, FftPlanner};
+
+use crate::physics::dynamics::GearPair;
+use crate::physics::integrator::SolverError;
+use crate::physics::simulator::{Sample, SimConfig, Simulator};
+
+/// Which output to analyse.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Output {
+    /// Dynamic mesh force, N.
+    MeshForce,
+    /// Dynamic transmission error, m.
+    Dte,
+    /// Magnitude of the pinion bearing force, N.
+    PinionBearing,
+    /// Magnitude of the gear bearing force, N.
+    GearBearing,
+}
+
+impl Output {
+    pub fn parse(s: &str) -> Option<Output> {
+        Some(match s {
+            "mesh_force" => Output::MeshForce,
+            "dte" => Output::Dte,
+            "pinion_bearing" => Output::PinionBearing,
+            "gear_bearing" => Output::GearBearing,
+            _ => return None,
+        })
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Output::MeshForce => "mesh_force",
+            Output::Dte => "dte",
+            Output::PinionBearing => "pinion_bearing",
+            Output::GearBearing => "gear_bearing",
+        }
+    }
+    pub fn unit(self) -> &'static str {
+        match self {
+            Output::Dte => "m",
+            _ => "N",
+        }
+    }
+    pub fn of(self, s: &Sample) -> f64 {
+        let mag = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        match self {
+            Output::MeshForce => s.mesh_force,
+            Output::Dte => s.dte,
+            Output::PinionBearing => mag(&s.pinion_bearing),
+            Output::GearBearing => mag(&s.gear_bearing),
+        }
+    }
+}
+
+/// A single-sided amplitude spectrum.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Spectrum {
+    pub mesh_hz: f64,
+    /// Bin frequencies, Hz.
+    pub frequency_hz: Vec<f64>,
+    /// Amplitude at each bin (units of the output; the mean at 0 Hz).
+    pub amplitude: Vec<f64>,
+}
+
+impl Spectrum {
+    /// Amplitude at mesh order k (exact bin).
+    pub fn at_order(&self, k: f64) -> f64 {
+        let df = self.frequency_hz.get(1).copied().unwrap_or(1.0);
+        let i = (k * self.mesh_hz / df).round() as usize;
+        self.amplitude.get(i).copied().unwrap_or(0.0)
+    }
+}
+
+/// Amplitude spectrum of uniformly sampled `x` at `rate` Hz.
+pub fn amplitude_spectrum(x: &[f64], rate: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len();
+    let mut buf: Vec<Complex<f64>> = x.iter().map(|v| Complex::new(*v, 0.0)).collect();
+    FftPlanner::new().plan_fft_forward(n.max(1)).process(&mut buf);
+    let half = n / 2 + 1;
+    let f = (0..half).map(|k| k as f64 * rate / n as f64).collect();
+    let a = (0..half).map(|k| buf[k].norm() / n as f64 * if k == 0 { 1.0 } else { 2.0 }).collect();
+    (f, a)
+}
+
+/// Steady-state spectrum at a mesh frequency: settle, then record `cycles` mesh cycles
+/// at `per_cycle` samples per cycle.
+pub fn steady_spectrum(
+    pair: &GearPair,
+    sim: SimConfig,
+    mesh_hz: f64,
+    output: Output,
+    settle_cycles: f64,
+    cycles: usize,
+    per_cycle: usize,
+) -> Result<Spectrum, SolverError> {
+    let z1 = pair.params.blank.pinion_teeth as f64;
+    let rate = mesh_hz * per_cycle as f64;
+    let cfg = SimConfig { speed: std::f64::consts::TAU * mesh_hz / z1, sample_rate: rate, ..sim };
+    let mut s =
+        Simulator::new(pair.clone(), cfg).map_err(|e| SolverError::OutOfRange { t: 0.0, what: e.to_string() })?;
+    let t0 = settle_cycles.ceil() / mesh_hz;
+    s.advance(t0, |_| {})?;
+    let _ = s.set_sample_rate(rate);
+    let n = cycles * per_cycle;
+    let mut x = Vec::with_capacity(n + 1);
+    s.advance(t0 + (n as f64 - 0.5) / rate, |smp| x.push(output.of(smp)))?;
+    x.truncate(n);
+    let (frequency_hz, amplitude) = amplitude_spectrum(&x, rate);
+    Ok(Spectrum { mesh_hz, frequency_hz, amplitude })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn amplitude_of_a_tone_on_a_bin() {
+        let rate = 1000.0;
+        let x: Vec<f64> =
+            (0..1000).map(|i| 2.0 + 3.0 * (std::f64::consts::TAU * 50.0 * i as f64 / rate).cos()).collect();
+        let (f, a) = amplitude_spectrum(&x, rate);
+        assert!((f[50] - 50.0).abs() < 1e-12);
+        assert!((a[50] - 3.0).abs() < 1e-9 && (a[0] - 2.0).abs() < 1e-9);
+        assert!(a[49] < 1e-9);
+    }
+}

@@ -1,0 +1,462 @@
+//! `sweep`, `spectrum`, `waterfall`: the paper's frequency-domain results from the
+//! command line, as CSV, JSON and PNG/SVG plots.
+
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+use super::{parse_list, CliError, CliResult, ParamsArg};
+use crate::analysis::spectrum::{steady_spectrum, Output};
+use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
+use crate::config;
+use crate::physics::dynamics::GearPair;
+use crate::physics::simulator::SimConfig;
+use crate::plot::{color_map, line_chart, Series, PALETTE};
+
+fn progress(quiet: bool) -> MultiProgress {
+    let target = if quiet || !std::io::stderr().is_terminal() {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    MultiProgress::with_draw_target(target)
+}
+
+fn bar(m: &MultiProgress, len: usize, what: String) -> ProgressBar {
+    let b = m.add(ProgressBar::new(len as u64));
+    if let Ok(s) = ProgressStyle::with_template("{msg:>28} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})") {
+        b.set_style(s.progress_chars("=> "));
+    }
+    b.set_message(what);
+    b
+}
+
+fn out_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))
+}
+
+fn write(path: &Path, text: &str) -> CliResult {
+    std::fs::write(path, text).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))
+}
+
+fn sim_config(map: &config::ParamMap, model: &Option<String>, torque: f64) -> Result<SimConfig, CliError> {
+    let kind = match model {
+        Some(m) => config::parse_model_kind("--model", m)?,
+        None => config::model_kind(map)?,
+    };
+    Ok(SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control: config::step_control(map)? })
+}
+
+fn positive(name: &str, v: f64) -> CliResult {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(CliError::usage(format!("{name} must be a finite number > 0, got {v}")))
+    }
+}
+
+/// (torque N·m, direction, points) of one sweep branch.
+type Branch = (f64, &'static str, Vec<SweepPoint>);
+/// (file stem, title, y label, value, log scale) of one sweep plot.
+type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f64, bool);
+
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    params: ParamsArg,
+    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel).
+    #[arg(long)]
+    torque: String,
+    /// First mesh frequency, Hz.
+    #[arg(long)]
+    from: f64,
+    /// Last mesh frequency, Hz.
+    #[arg(long)]
+    to: f64,
+    /// Step, Hz.
+    #[arg(long)]
+    step: f64,
+    /// up, down or both.
+    #[arg(long, default_value = "both")]
+    direction: String,
+    /// nlti or lti (default: the `model` parameter).
+    #[arg(long)]
+    model: Option<String>,
+    /// Mesh cycles to settle at each step.
+    #[arg(long, default_value_t = 150.0)]
+    settle_cycles: f64,
+    /// Mesh cycles recorded at each step.
+    #[arg(long, default_value_t = 50.0)]
+    record_cycles: f64,
+    /// Output directory (CSV, JSON, PNG, SVG).
+    #[arg(long, default_value = "sweep_out")]
+    out: PathBuf,
+    /// One JSON document on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn sweep_cmd(a: SweepArgs) -> CliResult {
+    let (map, p) = a.params.model()?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    let torques = parse_list(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
+    for (n, v) in [
+        ("--from", a.from),
+        ("--to", a.to),
+        ("--step", a.step),
+        ("--settle-cycles", a.settle_cycles),
+        ("--record-cycles", a.record_cycles),
+    ] {
+        positive(n, v)?;
+    }
+    let dirs: Vec<&'static str> = match a.direction.as_str() {
+        "up" => vec!["up"],
+        "down" => vec!["down"],
+        "both" => vec!["up", "down"],
+        o => return Err(CliError::usage(format!("--direction must be up, down or both, got `{o}`"))),
+    };
+    let (lo, hi) = (a.from.min(a.to), a.from.max(a.to));
+    let mp = progress(a.quiet || a.json);
+    let mut jobs = vec![];
+    for &t in &torques {
+        for &d in &dirs {
+            let f = if d == "up" { frequencies(lo, hi, a.step) } else { frequencies(hi, lo, a.step) };
+            jobs.push((t, d, f));
+        }
+    }
+    let results: Vec<Result<Branch, CliError>> = jobs
+        .into_par_iter()
+        .map(|(t, d, f)| {
+            let b = bar(&mp, f.len(), format!("{t} N·m {d}"));
+            let cfg = SweepConfig {
+                sim: sim_config(&map, &a.model, t)?,
+                mesh_hz: f,
+                settle_cycles: a.settle_cycles,
+                record_cycles: a.record_cycles,
+                samples_per_cycle: 32.0,
+            };
+            let r =
+                sweep(&pair, &cfg, |_| b.inc(1)).map_err(|e| CliError::runtime(format!("solver at {t} N·m: {e}")))?;
+            b.finish();
+            Ok((t, d, r))
+        })
+        .collect();
+    let results: Vec<Branch> = results.into_iter().collect::<Result<_, _>>()?;
+    out_dir(&a.out)?;
+    let mut csv = String::from(
+        "torque [N*m],direction,mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-]\n",
+    );
+    for (t, d, pts) in &results {
+        for p in pts {
+            let _ = writeln!(
+                csv,
+                "{t},{d},{},{},{},{},{:e},{},{},{},{}",
+                p.mesh_hz,
+                p.force_mean,
+                p.force_rms,
+                p.force_pp,
+                p.dte_rms,
+                p.pinion_bearing_rms,
+                p.gear_bearing_rms,
+                p.separated_fraction,
+                p.back_fraction
+            );
+        }
+    }
+    write(&a.out.join("sweep.csv"), &csv)?;
+    let mut per_torque = vec![];
+    for &t in &torques {
+        let get = |d: &str| results.iter().find(|r| r.0 == t && r.1 == d).map(|r| r.2.clone()).unwrap_or_default();
+        let (up, down) = (get("up"), get("down"));
+        let j = jumps(&up, &down, 0.05, 0.25);
+        let sep_band = up
+            .iter()
+            .chain(&down)
+            .filter(|p| p.separated_fraction > 0.0)
+            .map(|p| p.mesh_hz)
+            .fold(None, |acc: Option<(f64, f64)>, f| Some(acc.map_or((f, f), |(a, b)| (a.min(f), b.max(f)))));
+        per_torque.push(serde_json::json!({
+            "torque_nm": t, "up": up, "down": down, "jumps": j,
+            "separated_band_hz": sep_band,
+            "max_back_side_fraction": up.iter().chain(&down).map(|p| p.back_fraction).fold(0.0, f64::max),
+        }));
+        if !a.json {
+            eprintln!(
+                "{t} N·m: separation {}; jump up at {}, down at {}; hysteresis {}",
+                sep_band.map(|(x, y)| format!("in {x:.0}–{y:.0} Hz")).unwrap_or_else(|| "none".into()),
+                j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
+                j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
+                j.hysteresis_band
+                    .map(|(x, y)| format!("{x:.0}–{y:.0} Hz ({:.0} Hz wide)", y - x))
+                    .unwrap_or_else(|| "none".into()),
+            );
+        }
+    }
+    let doc = serde_json::json!({ "sweeps": per_torque });
+    write(&a.out.join("sweep.json"), &doc.to_string())?;
+    let plots: [PlotSpec; 5] = [
+        ("mesh_force_rms", "Dynamic mesh force", "RMS mesh force [N]", |p| p.force_rms, true),
+        ("dte_rms", "Dynamic transmission error", "RMS DTE [m]", |p| p.dte_rms, true),
+        ("pinion_bearing_rms", "Pinion bearing force", "RMS pinion bearing force [N]", |p| p.pinion_bearing_rms, true),
+        ("gear_bearing_rms", "Gear bearing force", "RMS gear bearing force [N]", |p| p.gear_bearing_rms, true),
+        ("separated_fraction", "Tooth separation", "time separated [fraction]", |p| p.separated_fraction, false),
+    ];
+    let mut files = vec![a.out.join("sweep.csv"), a.out.join("sweep.json")];
+    for (stem, title, ylab, f, log) in plots {
+        let data: Vec<(String, Vec<(f64, f64)>)> = results
+            .iter()
+            .map(|(t, d, pts)| (format!("{t} N·m, sweep {d}"), pts.iter().map(|p| (p.mesh_hz, f(p))).collect()))
+            .collect();
+        let series: Vec<Series> = data
+            .iter()
+            .enumerate()
+            .map(|(i, (l, pts))| Series { label: l, points: pts, color: PALETTE[i % PALETTE.len()] })
+            .collect();
+        let title = format!("{title} vs mesh frequency ({})", a.model.clone().unwrap_or_else(|| "nlti".into()));
+        files.extend(
+            line_chart(&a.out.join(stem), &title, "mesh frequency [Hz]", ylab, &series, log)
+                .map_err(CliError::runtime)?,
+        );
+    }
+    if a.json {
+        println!("{doc}");
+    } else {
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SpectrumArgs {
+    #[command(flatten)]
+    params: ParamsArg,
+    /// Pinion torque, N·m.
+    #[arg(long)]
+    torque: f64,
+    /// Mesh frequency, Hz (or give --speed / --speed-rpm).
+    #[arg(long)]
+    mesh_hz: Option<f64>,
+    /// Pinion speed, rad/s.
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Pinion speed, rpm.
+    #[arg(long)]
+    speed_rpm: Option<f64>,
+    /// mesh_force, dte, pinion_bearing or gear_bearing.
+    #[arg(long, default_value = "mesh_force")]
+    output: String,
+    /// nlti or lti.
+    #[arg(long)]
+    model: Option<String>,
+    /// Mesh cycles analysed.
+    #[arg(long, default_value_t = 64)]
+    cycles: usize,
+    /// Mesh cycles to settle first.
+    #[arg(long, default_value_t = 300.0)]
+    settle_cycles: f64,
+    /// Output directory.
+    #[arg(long, default_value = "spectrum_out")]
+    out: PathBuf,
+    /// One JSON document on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn mesh_hz_of(z1: f64, mesh: Option<f64>, speed: Option<f64>, rpm: Option<f64>) -> Result<f64, CliError> {
+    let f = match (mesh, speed, rpm) {
+        (Some(f), None, None) => f,
+        (None, Some(s), None) => z1 * s / std::f64::consts::TAU,
+        (None, None, Some(r)) => z1 * r / 60.0,
+        _ => return Err(CliError::usage("give exactly one of --mesh-hz, --speed, --speed-rpm")),
+    };
+    positive("mesh frequency", f)?;
+    Ok(f)
+}
+
+pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
+    let (map, p) = a.params.model()?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    positive("--torque", a.torque)?;
+    let z1 = p.blank.pinion_teeth as f64;
+    let f = mesh_hz_of(z1, a.mesh_hz, a.speed, a.speed_rpm)?;
+    let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
+    if a.cycles < 4 {
+        return Err(CliError::usage("--cycles must be ≥ 4"));
+    }
+    let sim = sim_config(&map, &a.model, a.torque)?;
+    let s = steady_spectrum(&pair, sim, f, output, a.settle_cycles, a.cycles, 128)
+        .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
+    out_dir(&a.out)?;
+    let mut csv = format!("frequency [Hz],mesh_order [-],amplitude [{}]\n", output.unit());
+    for (fr, am) in s.frequency_hz.iter().zip(&s.amplitude) {
+        let _ = writeln!(csv, "{fr},{},{am:e}", fr / f);
+    }
+    write(&a.out.join("spectrum.csv"), &csv)?;
+    let orders: Vec<(f64, f64)> = (1..=8).map(|k| (k as f64, s.at_order(k as f64))).collect();
+    let fmax = (8.5 * f).min(*s.frequency_hz.last().unwrap_or(&f));
+    let pts: Vec<(f64, f64)> =
+        s.frequency_hz.iter().zip(&s.amplitude).skip(1).filter(|(fr, _)| **fr <= fmax).map(|(a, b)| (*a, *b)).collect();
+    let ord: Vec<(f64, f64)> = pts.iter().map(|(fr, am)| (fr / f, *am)).collect();
+    let unit = output.unit();
+    let title = format!("{} spectrum at {f:.1} Hz mesh, {} N·m", output.name(), a.torque);
+    let mut files = vec![a.out.join("spectrum.csv")];
+    let series = [Series { label: output.name(), points: &pts, color: PALETTE[0] }];
+    files.extend(
+        line_chart(
+            &a.out.join("spectrum_frequency"),
+            &title,
+            "frequency [Hz]",
+            &format!("amplitude [{unit}]"),
+            &series,
+            true,
+        )
+        .map_err(CliError::runtime)?,
+    );
+    let series = [Series { label: output.name(), points: &ord, color: PALETTE[1] }];
+    files.extend(
+        line_chart(
+            &a.out.join("spectrum_order"),
+            &title,
+            "mesh order [-]",
+            &format!("amplitude [{unit}]"),
+            &series,
+            true,
+        )
+        .map_err(CliError::runtime)?,
+    );
+    let doc = serde_json::json!({
+        "mesh_hz": f, "torque_nm": a.torque, "output": output.name(), "unit": unit,
+        "mean": s.amplitude.first(), "orders": orders.iter().map(|(k, v)| serde_json::json!({"order": k, "amplitude": v})).collect::<Vec<_>>(),
+    });
+    write(&a.out.join("spectrum.json"), &doc.to_string())?;
+    if a.json {
+        println!("{doc}");
+    } else {
+        for (k, v) in &orders {
+            eprintln!("order {k}: {v:.4e} {unit}");
+        }
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct WaterfallArgs {
+    #[command(flatten)]
+    params: ParamsArg,
+    /// Pinion torque, N·m.
+    #[arg(long)]
+    torque: f64,
+    /// Lowest pinion speed, rpm.
+    #[arg(long)]
+    from_rpm: f64,
+    /// Highest pinion speed, rpm.
+    #[arg(long)]
+    to_rpm: f64,
+    /// Number of speeds.
+    #[arg(long, default_value_t = 60)]
+    steps: usize,
+    /// mesh_force, dte, pinion_bearing or gear_bearing.
+    #[arg(long, default_value = "pinion_bearing")]
+    output: String,
+    /// nlti or lti.
+    #[arg(long)]
+    model: Option<String>,
+    /// Highest mesh order drawn.
+    #[arg(long, default_value_t = 4.0)]
+    max_order: f64,
+    /// Output directory.
+    #[arg(long, default_value = "waterfall_out")]
+    out: PathBuf,
+    /// One JSON document on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
+    let (map, p) = a.params.model()?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    for (n, v) in
+        [("--torque", a.torque), ("--from-rpm", a.from_rpm), ("--to-rpm", a.to_rpm), ("--max-order", a.max_order)]
+    {
+        positive(n, v)?;
+    }
+    if a.steps < 2 {
+        return Err(CliError::usage("--steps must be ≥ 2"));
+    }
+    let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
+    let z1 = p.blank.pinion_teeth as f64;
+    let sim = sim_config(&map, &a.model, a.torque)?;
+    let rpms: Vec<f64> =
+        (0..a.steps).map(|i| a.from_rpm + (a.to_rpm - a.from_rpm) * i as f64 / (a.steps - 1) as f64).collect();
+    let mp = progress(a.quiet || a.json);
+    let b = bar(&mp, rpms.len(), format!("{} N·m waterfall", a.torque));
+    let per_order = 8usize; // bins per mesh order: 8 mesh cycles analysed per bin width
+    let spectra: Vec<Result<Vec<f64>, CliError>> = rpms
+        .par_iter()
+        .map(|rpm| {
+            let f = z1 * rpm / 60.0;
+            let s = steady_spectrum(&pair, sim, f, output, 200.0, per_order * 8, 64)
+                .map_err(|e| CliError::runtime(format!("solver at {rpm} rpm: {e}")))?;
+            b.inc(1);
+            let n = (a.max_order * per_order as f64 * 8.0 / 8.0).round() as usize;
+            Ok((0..=n).map(|k| s.at_order(k as f64 / per_order as f64)).collect())
+        })
+        .collect();
+    b.finish();
+    let spectra: Vec<Vec<f64>> = spectra.into_iter().collect::<Result<_, _>>()?;
+    out_dir(&a.out)?;
+    let orders: Vec<f64> = (0..spectra[0].len()).map(|k| k as f64 / per_order as f64).collect();
+    let mut csv =
+        format!("speed [rpm],mesh_frequency [Hz],mesh_order [-],frequency [Hz],amplitude [{}]\n", output.unit());
+    for (rpm, sp) in rpms.iter().zip(&spectra) {
+        let f = z1 * rpm / 60.0;
+        for (o, v) in orders.iter().zip(sp) {
+            let _ = writeln!(csv, "{rpm},{f},{o},{},{v:e}", o * f);
+        }
+    }
+    write(&a.out.join("waterfall.csv"), &csv)?;
+    let db: Vec<Vec<f64>> =
+        spectra.iter().map(|sp| sp.iter().map(|v| 20.0 * v.max(1e-300).log10()).collect()).collect();
+    // Skip order 0 (the mean) in the map: it would set the colour scale.
+    let z: Vec<Vec<f64>> = db.iter().map(|c| c[1..].to_vec()).collect();
+    let title = format!("{} waterfall, {} N·m", output.name(), a.torque);
+    let zl = format!("dB re 1 {}", output.unit());
+    let files = color_map(
+        &a.out.join("waterfall_order"),
+        &title,
+        "pinion speed [rpm]",
+        "mesh order [-]",
+        &rpms,
+        &orders[1..],
+        &z,
+        &zl,
+    )
+    .map_err(CliError::runtime)?;
+    let doc = serde_json::json!({
+        "torque_nm": a.torque, "output": output.name(), "unit": output.unit(), "speeds_rpm": rpms, "orders": orders,
+        "amplitude": spectra,
+    });
+    write(&a.out.join("waterfall.json"), &doc.to_string())?;
+    if a.json {
+        println!("{doc}");
+    } else {
+        for f in files.iter().chain([a.out.join("waterfall.csv")].iter()) {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
