@@ -33,6 +33,8 @@ fn lti_sweep_equals_frequency_domain() {
         settle_cycles: 400.0,
         record_cycles: 40.0,
         samples_per_cycle: 64.0,
+        lte_harmonics: None,
+        stiffness: None,
     };
     let pts = sweep(&pair, &cfg, |_| {}).expect("sweep");
     let mesh = pair.mesh.at_torque(torque);

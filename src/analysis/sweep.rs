@@ -18,6 +18,10 @@ pub struct SweepConfig {
     pub record_cycles: f64,
     /// Samples per mesh cycle while recording.
     pub samples_per_cycle: f64,
+    /// Keep only the first n LTE harmonics (Fig. 15: the fundamental only).
+    pub lte_harmonics: Option<usize>,
+    /// A constant mesh stiffness, N/m, instead of the load-dependent one (Fig. 11).
+    pub stiffness: Option<f64>,
 }
 
 /// Steady-state figures of one step.
@@ -83,6 +87,15 @@ pub fn sweep<P: FnMut(usize)>(
     let to_speed = |f: f64| std::f64::consts::TAU * f / z1;
     let mut sim = Simulator::new(pair.clone(), SimConfig { speed: to_speed(first), ..cfg.sim })
         .map_err(|e| SolverError::OutOfRange { t: 0.0, what: e.to_string() })?;
+    if let Some(n) = cfg.lte_harmonics {
+        sim.override_lte(Some(pair.mesh.at_torque(cfg.sim.torque).lte.truncated(n)));
+    }
+    if cfg.stiffness.is_some() {
+        sim.override_stiffness(cfg.stiffness);
+    }
+    if cfg.lte_harmonics.is_some() || cfg.stiffness.is_some() {
+        sim.reset_to_equilibrium();
+    }
     let mut out = Vec::with_capacity(cfg.mesh_hz.len());
     for (i, &f) in cfg.mesh_hz.iter().enumerate() {
         sim.set_speed(to_speed(f)).map_err(|e| SolverError::OutOfRange { t: sim.time(), what: e.to_string() })?;
@@ -125,7 +138,8 @@ pub fn frequencies(from: f64, to: f64, step: f64) -> Vec<f64> {
 /// Where the up and down branches of a sweep part, and where each jumps.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Jumps {
-    /// Frequency (Hz) after the largest relative step in RMS mesh force along the up branch.
+    /// Frequency (Hz) after the largest relative step in RMS mesh force along the up
+    /// branch among neighbours of which one separates (None without separation).
     pub up_jump_hz: Option<f64>,
     /// Same along the down branch.
     pub down_jump_hz: Option<f64>,
@@ -136,10 +150,12 @@ pub struct Jumps {
 }
 
 /// Compare branches at common frequencies; a jump is a step of more than `jump_ratio`
-/// (e.g. 0.25 = 25 %) between neighbouring points.
+/// (e.g. 0.25 = 25 %) between neighbouring points where the teeth separate at one of
+/// them (a nonlinear jump, not the flank of a linear resonance).
 pub fn jumps(up: &[SweepPoint], down: &[SweepPoint], tolerance: f64, jump_ratio: f64) -> Jumps {
     let big_step = |b: &[SweepPoint]| {
         b.windows(2)
+            .filter(|w| w[0].separated_fraction > 0.0 || w[1].separated_fraction > 0.0)
             .map(|w| {
                 let (a, c) = (w[0].force_rms, w[1].force_rms);
                 ((c - a).abs() / a.max(c).max(1e-12), w[1].mesh_hz)

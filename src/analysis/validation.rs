@@ -433,6 +433,8 @@ pub fn separation_sweep(pair: &GearPair, torque: f64, control: StepControl) -> R
         settle_cycles: 150.0,
         record_cycles: 50.0,
         samples_per_cycle: 32.0,
+        lte_harmonics: None,
+        stiffness: None,
     };
     let up = sweep(pair, &mk(1000.0, 1900.0), |_| {})?;
     let down = sweep(pair, &mk(1900.0, 1000.0), |_| {})?;

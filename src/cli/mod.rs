@@ -15,6 +15,7 @@ use crate::physics::params::ModelParams;
 mod bags;
 mod bench;
 mod calibrate;
+mod figures;
 mod modes;
 mod nvh;
 mod simulate;

@@ -88,6 +88,12 @@ pub struct SweepArgs {
     /// Mesh cycles to settle at each step.
     #[arg(long, default_value_t = 150.0)]
     settle_cycles: f64,
+    /// Keep only the first N LTE harmonics (Fig. 15: 1 = the fundamental only).
+    #[arg(long)]
+    harmonics: Option<usize>,
+    /// Constant mesh stiffness km, N/m, for every torque (Fig. 11; default: load-dependent).
+    #[arg(long)]
+    km: Option<f64>,
     /// Mesh cycles recorded at each step.
     #[arg(long, default_value_t = 50.0)]
     record_cycles: f64,
@@ -115,6 +121,12 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     ] {
         positive(n, v)?;
     }
+    if let Some(k) = a.km {
+        positive("--km", k)?;
+    }
+    if a.harmonics == Some(0) {
+        return Err(CliError::usage("--harmonics must be ≥ 1"));
+    }
     let dirs: Vec<&'static str> = match a.direction.as_str() {
         "up" => vec!["up"],
         "down" => vec!["down"],
@@ -140,6 +152,8 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 settle_cycles: a.settle_cycles,
                 record_cycles: a.record_cycles,
                 samples_per_cycle: 32.0,
+                lte_harmonics: a.harmonics,
+                stiffness: a.km,
             };
             let r =
                 sweep(&pair, &cfg, |_| b.inc(1)).map_err(|e| CliError::runtime(format!("solver at {t} N·m: {e}")))?;
