@@ -139,6 +139,7 @@ fn interoperates_with_cyclone_dds() {
     assert!(f.len() > 1000, "mesh_force samples after 1.5 s: {}", f.len());
     let w0 = torque / lambda1(torque);
     let mean = f.iter().sum::<f64>() / f.len() as f64;
+    eprintln!("measured: mean mesh force {mean:.3} N vs W0 {w0:.3} N ({:+.4} %)", 100.0 * (mean - w0) / w0);
     assert!((mean - w0).abs() < 0.01 * w0, "mean mesh force {mean} vs W0 {w0}");
     assert!(w0s.iter().all(|s| (s - w0).abs() < 1e-6 * w0), "static_force is W0");
 
@@ -159,6 +160,10 @@ fn interoperates_with_cyclone_dds() {
     let tail: Vec<f64> = blocks.iter().rev().take(128).rev().flat_map(|b| common::f64s(&b["mesh_force"])).collect();
     let (fdom, bin) = dominant_frequency(&tail, rate);
     let fmesh = 10.0 * speed / std::f64::consts::TAU;
+    eprintln!(
+        "measured: waveform dominant {fdom:.3} Hz vs mesh {fmesh:.3} Hz (bin {bin:.3} Hz), {} blocks",
+        blocks.len()
+    );
     assert!((fdom - fmesh).abs() <= bin, "dominant {fdom} Hz vs mesh {fmesh} Hz (bin {bin} Hz)");
 
     // The NaN command was rejected, counted, and outputs went on.

@@ -178,6 +178,7 @@ fn sigkill_loses_at_most_the_flush_interval() {
     assert!(mesh.len() > 1000, "recovered mesh_force messages: {}", mesh.len());
     let last_log = mesh.iter().filter_map(|x| x[3].as_u64()).max().unwrap_or(0);
     let lost = (killed_at - last_log) as f64 * 1e-9;
+    eprintln!("measured: {} mesh_force messages recovered, {lost:.3} s lost at SIGKILL", mesh.len());
     assert!(lost < 1.3, "lost {lost:.3} s of recording at SIGKILL (flush interval 1 s)");
 }
 
