@@ -200,6 +200,12 @@ fn damaged_files_give_clear_errors() {
         *b ^= 0x5a;
     }
     std::fs::write(&corrupt, &c).expect("write");
+    // Found by the fuzz target: a record length that overflows inside the mcap crate.
+    let overflow = tmp("overflow.mcap");
+    let mut ov = b"\x89MCAP0\r\n".to_vec();
+    ov.extend([0xffu8; 16]);
+    ov.push(0x0a);
+    std::fs::write(&overflow, &ov).expect("write");
     let text = tmp("not_mcap.mcap");
     std::fs::write(&text, "this is not a bag\n").expect("write");
     let out2 = tmp("resim_out.mcap");

@@ -49,18 +49,35 @@ const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// Read all messages. `strict`: require the end magic and valid chunk CRCs; otherwise
 /// stop quietly at the first damage and return what was readable.
-pub fn read(path: &Path, strict: bool) -> Result<(Vec<BagMessage>, Channels, Option<String>), BagError> {
+pub fn read(path: &Path, strict: bool) -> ReadResult {
     let buf = std::fs::read(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
     read_bytes(&buf, path, strict)
 }
 
+/// What [`read`] returns: messages, channels, and the damage that stopped a lenient read.
+pub type ReadResult = Result<(Vec<BagMessage>, Channels, Option<String>), BagError>;
+
 /// [`read`] on bytes already in memory (`path` only names them in errors). The reading
 /// path the fuzz target exercises.
-pub fn read_bytes(
-    buf: &[u8],
-    path: &Path,
-    strict: bool,
-) -> Result<(Vec<BagMessage>, Channels, Option<String>), BagError> {
+///
+/// The mcap crate (0.26) can panic on malformed lengths (an arithmetic overflow in its
+/// linear reader, found by `fuzz/fuzz_targets/bag_read.rs`); such a panic is caught here
+/// and reported as a corrupt file, so bad input never crashes the tools.
+pub fn read_bytes(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
+    let prev = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_unchecked(buf, path, strict)));
+    std::panic::set_hook(prev);
+    r.unwrap_or_else(|_| {
+        Err(BagError::Corrupt {
+            path: path.into(),
+            messages: 0,
+            detail: "malformed record lengths (the MCAP reader gave up)".into(),
+        })
+    })
+}
+
+fn read_unchecked(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
     if buf.len() < MAGIC.len() || &buf[..MAGIC.len()] != MAGIC {
         return Err(BagError::NotMcap { path: path.into() });
     }
