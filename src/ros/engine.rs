@@ -35,6 +35,22 @@ pub enum Out {
     Diag(super::msgs::diagnostic_msgs::DiagnosticArray),
 }
 
+impl Out {
+    /// Index in the topic table ([`super::recorder::topic_table`]), header stamp and
+    /// CDR payload: what recording needs.
+    pub fn record_parts(&self) -> (usize, &builtin_interfaces::Time, Vec<u8>) {
+        use super::recorder::cdr_payload;
+        match self {
+            Out::Mesh(x) => (0, &x.header.stamp, cdr_payload(x)),
+            Out::PinionBearing(x) => (1, &x.header.stamp, cdr_payload(x)),
+            Out::GearBearing(x) => (2, &x.header.stamp, cdr_payload(x)),
+            Out::Te(x) => (3, &x.header.stamp, cdr_payload(x)),
+            Out::Wave(x) => (4, &x.header.stamp, cdr_payload(x)),
+            Out::Diag(x) => (5, &x.header.stamp, cdr_payload(x)),
+        }
+    }
+}
+
 /// A waveform block being filled.
 struct WaveBlock {
     msg: hypoid_msgs::DynamicsWaveform,

@@ -36,13 +36,13 @@ use super::msgs::{
 };
 use super::node_params::{merged_map, Limits, NodeParams, RUNTIME_SETTABLE};
 use super::recorder::{
-    cdr_payload, default_path, now_ns, stamp_ns, RecordItem, Recorder, RecorderConfig, RecorderStatus, TopicSpec,
+    cdr_payload, default_path, now_ns, stamp_ns, topic_table, RecordItem, Recorder, RecorderConfig, RecorderStatus,
 };
 use super::stats::{RateLimit, TickTimes};
 use crate::config::{ConfigError, ParamValue};
 use crate::physics::backlash::Contact;
 use crate::physics::dynamics::GearPair;
-use crate::physics::simulator::{SimConfig, Simulator};
+use crate::physics::simulator::Simulator;
 
 /// Late by more than this, the loop skips ahead instead of catching up.
 pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
@@ -278,18 +278,9 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     }
 
     // Topic table shared by the recorder and the message counters.
-    let mut topics = vec![
-        TopicSpec::of::<hypoid_msgs::MeshForce>(&names.resolve("~/mesh_force")),
-        TopicSpec::of::<geometry_msgs::WrenchStamped>(&names.resolve("~/pinion_bearing_force")),
-        TopicSpec::of::<geometry_msgs::WrenchStamped>(&names.resolve("~/gear_bearing_force")),
-        TopicSpec::of::<hypoid_msgs::TransmissionError>(&names.resolve("~/transmission_error")),
-        TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&names.resolve("~/waveform")),
-        TopicSpec::of::<diagnostic_msgs::DiagnosticArray>(&names.resolve("/diagnostics")),
-        TopicSpec::of::<std_msgs::Float64>(&names.resolve("~/cmd/input_speed")),
-        TopicSpec::of::<std_msgs::Float64>(&names.resolve("~/cmd/input_torque")),
-    ];
-    if params.use_sim_time {
-        topics.push(TopicSpec::of::<rosgraph_msgs::Clock>(&names.resolve("/clock")));
+    let mut topics = topic_table(|n| names.resolve(n));
+    if !params.use_sim_time {
+        topics.truncate(TOPIC_CLOCK);
     }
     let counts: Arc<Vec<AtomicU64>> = Arc::new(topics.iter().map(|_| AtomicU64::new(0)).collect());
     let recorder = params.record_enabled.then(|| {
@@ -367,31 +358,15 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
                 }
             };
             while let Ok(m) = out_rx.recv() {
-                let (topic, r) = match m {
-                    Out::Mesh(x) => {
-                        record(0, &x.header.stamp, cdr_payload(&x));
-                        (0, p_mesh.publish(x).map_err(|e| format!("{e:?}")))
-                    }
-                    Out::PinionBearing(x) => {
-                        record(1, &x.header.stamp, cdr_payload(&x));
-                        (1, p_pb.publish(x).map_err(|e| format!("{e:?}")))
-                    }
-                    Out::GearBearing(x) => {
-                        record(2, &x.header.stamp, cdr_payload(&x));
-                        (2, p_gb.publish(x).map_err(|e| format!("{e:?}")))
-                    }
-                    Out::Te(x) => {
-                        record(3, &x.header.stamp, cdr_payload(&x));
-                        (3, p_te.publish(x).map_err(|e| format!("{e:?}")))
-                    }
-                    Out::Wave(x) => {
-                        record(4, &x.header.stamp, cdr_payload(&x));
-                        (4, p_wave.publish(x).map_err(|e| format!("{e:?}")))
-                    }
-                    Out::Diag(x) => {
-                        record(5, &x.header.stamp, cdr_payload(&x));
-                        (5, p_diag.publish(x).map_err(|e| format!("{e:?}")))
-                    }
+                let (topic, stamp, payload) = m.record_parts();
+                record(topic, stamp, payload);
+                let r = match m {
+                    Out::Mesh(x) => p_mesh.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::PinionBearing(x) => p_pb.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::GearBearing(x) => p_gb.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::Te(x) => p_te.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::Wave(x) => p_wave.publish(x).map_err(|e| format!("{e:?}")),
+                    Out::Diag(x) => p_diag.publish(x).map_err(|e| format!("{e:?}")),
                 };
                 pub_counts[topic].fetch_add(1, Ordering::Relaxed);
                 if let Err(e) = r {
@@ -509,14 +484,7 @@ impl RealTime {
         record: Option<Arc<RecorderStatus>>,
         fqn: String,
     ) -> Result<Self, NodeError> {
-        let cfg = SimConfig {
-            kind: p.kind,
-            torque: p.initial_torque,
-            speed: p.initial_speed,
-            sample_rate: p.sample_rate_hz,
-            control: p.control,
-        };
-        let sim = Simulator::new(pair, cfg)
+        let sim = Simulator::new(pair, p.sim_config())
             .map_err(|e| ConfigError::Invalid { key: "initial_torque".into(), problem: e.to_string() })?;
         let window = (p.publish_rate_hz.ceil() as usize).clamp(16, 20_000);
         Ok(RealTime {

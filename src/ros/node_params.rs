@@ -163,6 +163,19 @@ impl NodeParams {
     }
 }
 
+impl NodeParams {
+    /// The model's start: initial operating point, sample rate and solver settings.
+    pub fn sim_config(&self) -> crate::physics::simulator::SimConfig {
+        crate::physics::simulator::SimConfig {
+            kind: self.kind,
+            torque: self.initial_torque,
+            speed: self.initial_speed,
+            sample_rate: self.sample_rate_hz,
+            control: self.control,
+        }
+    }
+}
+
 /// Defaults, then each params file (its `/**` and node sections), then `-p` overrides.
 pub fn merged_map(
     files: &[std::path::PathBuf],

@@ -46,6 +46,23 @@ impl TopicSpec {
     }
 }
 
+/// The node's topic table, in [`super::engine::Out`] order, then the command topics and
+/// (index 8) /clock. `resolve` turns `~/x` and `/x` names into the recorded ones.
+pub fn topic_table(resolve: impl Fn(&str) -> String) -> Vec<TopicSpec> {
+    use super::msgs::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs};
+    vec![
+        TopicSpec::of::<hypoid_msgs::MeshForce>(&resolve("~/mesh_force")),
+        TopicSpec::of::<geometry_msgs::WrenchStamped>(&resolve("~/pinion_bearing_force")),
+        TopicSpec::of::<geometry_msgs::WrenchStamped>(&resolve("~/gear_bearing_force")),
+        TopicSpec::of::<hypoid_msgs::TransmissionError>(&resolve("~/transmission_error")),
+        TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&resolve("~/waveform")),
+        TopicSpec::of::<diagnostic_msgs::DiagnosticArray>(&resolve("/diagnostics")),
+        TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_speed")),
+        TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_torque")),
+        TopicSpec::of::<rosgraph_msgs::Clock>(&resolve("/clock")),
+    ]
+}
+
 /// A message to record.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordItem {

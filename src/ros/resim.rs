@@ -10,12 +10,12 @@
 use std::path::Path;
 
 use super::bag::{decode, BagError, BagMessage, BagWriter};
-use super::engine::{Engine, Input, Out};
-use super::msgs::{diagnostic_msgs, geometry_msgs, hypoid_msgs, std_msgs};
+use super::engine::{Engine, Input};
+use super::msgs::std_msgs;
 use super::node_params::NodeParams;
 use super::recorder::{cdr_payload, stamp_ns, TopicSpec};
 use crate::physics::dynamics::GearPair;
-use crate::physics::simulator::{SimConfig, Simulator};
+use crate::physics::simulator::Simulator;
 
 /// A command at a time (s from the start).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,18 +35,12 @@ pub struct RunReport {
     pub solver_failures: u64,
 }
 
-/// Output topics of a node named `fqn`, in `Out` order, then its command topics.
+/// The topic table of a node named `fqn` (no remaps).
 pub fn topics(fqn: &str) -> Vec<TopicSpec> {
-    vec![
-        TopicSpec::of::<hypoid_msgs::MeshForce>(&format!("{fqn}/mesh_force")),
-        TopicSpec::of::<geometry_msgs::WrenchStamped>(&format!("{fqn}/pinion_bearing_force")),
-        TopicSpec::of::<geometry_msgs::WrenchStamped>(&format!("{fqn}/gear_bearing_force")),
-        TopicSpec::of::<hypoid_msgs::TransmissionError>(&format!("{fqn}/transmission_error")),
-        TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&format!("{fqn}/waveform")),
-        TopicSpec::of::<diagnostic_msgs::DiagnosticArray>("/diagnostics"),
-        TopicSpec::of::<std_msgs::Float64>(&format!("{fqn}/cmd/input_speed")),
-        TopicSpec::of::<std_msgs::Float64>(&format!("{fqn}/cmd/input_torque")),
-    ]
+    super::recorder::topic_table(|rel| match rel.strip_prefix("~/") {
+        Some(r) => format!("{fqn}/{r}"),
+        None => rel.to_string(),
+    })
 }
 
 /// Commands of a recording: `(node fqn, start ns, end ns, commands)`. The node is named
@@ -85,14 +79,8 @@ pub fn run(
     out: &Path,
 ) -> Result<RunReport, BagError> {
     let pair = GearPair::new(&p.model).map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
-    let cfg = SimConfig {
-        kind: p.kind,
-        torque: p.initial_torque,
-        speed: p.initial_speed,
-        sample_rate: p.sample_rate_hz,
-        control: p.control,
-    };
-    let sim = Simulator::new(pair, cfg).map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
+    let sim = Simulator::new(pair, p.sim_config())
+        .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
     let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9);
     let mut w = BagWriter::create(out, p.record_compression, &topics(fqn))?;
     let mut seq = [0u32; 8];
@@ -126,14 +114,7 @@ pub fn run(
             if err.is_some() {
                 return;
             }
-            let (topic, stamp, data) = match &m {
-                Out::Mesh(x) => (0, &x.header.stamp, cdr_payload(x)),
-                Out::PinionBearing(x) => (1, &x.header.stamp, cdr_payload(x)),
-                Out::GearBearing(x) => (2, &x.header.stamp, cdr_payload(x)),
-                Out::Te(x) => (3, &x.header.stamp, cdr_payload(x)),
-                Out::Wave(x) => (4, &x.header.stamp, cdr_payload(x)),
-                Out::Diag(x) => (5, &x.header.stamp, cdr_payload(x)),
-            };
+            let (topic, stamp, data) = m.record_parts();
             let ns = stamp_ns(stamp);
             seq[topic] = seq[topic].wrapping_add(1);
             match w.write(topic, seq[topic], ns, ns, &data) {
