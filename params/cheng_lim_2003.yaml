@@ -31,7 +31,7 @@
     solver:
       rtol: 1.0e-6                   # relative tolerance of the adaptive DP5(4) pair
       atol: 1.0e-11                  # absolute tolerance, m (rad for shaft twist)
-      max_step: 5.0e-5               # s; bounds the step so no contact switch is stepped over
+      max_step: 1.0e-4               # s; bounds the step (guards are checked at its middle and end) so no contact switch is stepped over
       fixed_step: 0.0                # s; > 0 selects the fixed-step (hard real-time) mode
 
     gear_set:
