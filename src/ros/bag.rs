@@ -77,9 +77,53 @@ pub fn read_bytes(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
     })
 }
 
+/// Walk the top-level record framing (opcode, u64 length) and the Header record's two
+/// strings before the mcap crate sees the file: that reader reserves memory from length
+/// fields it has not bounded (a 2.9 GB reservation from a 43-byte file, found by the fuzz
+/// target). Returns the offset of the first record that does not fit, if any.
+fn framing_damage(buf: &[u8]) -> Option<usize> {
+    let mut at = MAGIC.len();
+    let rd32 = |b: &[u8], i: usize| b.get(i..i + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as u64);
+    let mut first = true;
+    while at + 9 <= buf.len() {
+        let op = buf[at];
+        let len = u64::from_le_bytes(buf[at + 1..at + 9].try_into().ok()?);
+        let body = at + 9;
+        if len > (buf.len() - body) as u64 {
+            return Some(at);
+        }
+        if first && op == 0x01 {
+            // Header: profile (u32 length + bytes), library (u32 length + bytes).
+            let p = rd32(buf, body)?;
+            let l = rd32(buf, body + 4 + p as usize);
+            if 4 + p > len || l.is_none_or(|l| 8 + p + l > len) {
+                return Some(at);
+            }
+        }
+        first = false;
+        if op == 0x0F {
+            // Footer: the end magic follows.
+            return None;
+        }
+        at = body + len as usize;
+    }
+    None
+}
+
 fn read_unchecked(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
     if buf.len() < MAGIC.len() || &buf[..MAGIC.len()] != MAGIC {
         return Err(BagError::NotMcap { path: path.into() });
+    }
+    if let Some(at) = framing_damage(buf) {
+        if strict || at == MAGIC.len() {
+            return Err(BagError::Corrupt {
+                path: path.into(),
+                messages: 0,
+                detail: format!("record at byte {at} is longer than the file"),
+            });
+        }
+        // Lenient: read the intact prefix only.
+        return read_unchecked_prefix(&buf[..at], path);
     }
     let opts = if strict {
         mcap::read::Options::ValidateChunkCrcs.into()
@@ -122,6 +166,11 @@ fn read_unchecked(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
         }
     }
     Ok((out, channels, damage))
+}
+
+fn read_unchecked_prefix(buf: &[u8], path: &Path) -> ReadResult {
+    let (m, c, _) = read_unchecked(buf, path, false)?;
+    Ok((m, c, Some("truncated record".into())))
 }
 
 /// Summary facts for `info`.
