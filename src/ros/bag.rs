@@ -77,14 +77,13 @@ pub fn read_bytes(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
     })
 }
 
-/// Walk the top-level record framing (opcode, u64 length) and the Header record's two
+/// Walk the top-level record framing (opcode, u64 length) and every Header record's two
 /// strings before the mcap crate sees the file: that reader reserves memory from length
 /// fields it has not bounded (a 2.9 GB reservation from a 43-byte file, found by the fuzz
 /// target). Returns the offset of the first record that does not fit, if any.
 fn framing_damage(buf: &[u8]) -> Option<usize> {
     let mut at = MAGIC.len();
     let rd32 = |b: &[u8], i: usize| b.get(i..i + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as u64);
-    let mut first = true;
     while at + 9 <= buf.len() {
         let op = buf[at];
         let len = u64::from_le_bytes(buf[at + 1..at + 9].try_into().ok()?);
@@ -92,7 +91,7 @@ fn framing_damage(buf: &[u8]) -> Option<usize> {
         if len > (buf.len() - body) as u64 {
             return Some(at);
         }
-        if first && op == 0x01 {
+        if op == 0x01 {
             // Header: profile (u32 length + bytes), library (u32 length + bytes).
             let p = rd32(buf, body)?;
             let l = rd32(buf, body + 4 + p as usize);
@@ -100,7 +99,6 @@ fn framing_damage(buf: &[u8]) -> Option<usize> {
                 return Some(at);
             }
         }
-        first = false;
         if op == 0x0F {
             // Footer: the end magic follows.
             return None;
