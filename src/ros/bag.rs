@@ -218,6 +218,20 @@ pub fn info(path: &Path) -> Result<Info, BagError> {
     for m in &msgs {
         *counts.entry(m.topic.as_str()).or_default() += 1;
     }
+    // Channels that carried no message are listed too (from the summary).
+    let mut channels = channels;
+    let prev = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let summary = std::panic::catch_unwind(|| mcap::Summary::read(&buf).ok().flatten()).ok().flatten();
+    std::panic::set_hook(prev);
+    if let Some(summary) = summary {
+        for ch in summary.channels.values() {
+            channels.by_topic.entry(ch.topic.clone()).or_insert_with(|| {
+                let name = ch.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+                (name, String::new(), ch.message_encoding.clone(), ch.metadata.clone())
+            });
+        }
+    }
     let topics = channels
         .by_topic
         .iter()
