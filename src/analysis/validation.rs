@@ -444,13 +444,6 @@ pub fn separation_sweep(pair: &GearPair, torque: f64, control: StepControl) -> R
     let sep: Vec<f64> = all.filter(|p| p.separated_fraction > 0.0).map(|p| p.mesh_hz).collect();
     let separated_band = (!sep.is_empty())
         .then(|| (sep.iter().copied().fold(f64::INFINITY, f64::min), sep.iter().copied().fold(0.0, f64::max)));
-    let differ: Vec<f64> = up
-        .iter()
-        .filter_map(|u| {
-            let d = down.iter().find(|d| (d.mesh_hz - u.mesh_hz).abs() < 1e-6)?;
-            ((u.force_rms - d.force_rms).abs() > 0.05 * u.force_rms.max(d.force_rms)).then_some(u.mesh_hz)
-        })
-        .collect();
-    let hysteresis_band = (!differ.is_empty()).then(|| (differ[0], differ[differ.len() - 1]));
+    let hysteresis_band = super::sweep::jumps(&up, &down, 0.05, 0.25).hysteresis_band;
     Ok(SeparationResult { torque, up, down, max_separated, max_back, separated_band, hysteresis_band })
 }
