@@ -77,13 +77,78 @@ pub fn read_bytes(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
     })
 }
 
-/// Walk the top-level record framing (opcode, u64 length) and every Header record's two
-/// strings before the mcap crate sees the file: that reader reserves memory from length
-/// fields it has not bounded (a 2.9 GB reservation from a 43-byte file, found by the fuzz
-/// target). Returns the offset of the first record that does not fit, if any.
+/// A field of a record body, for the length checks of [`framing_damage`].
+#[derive(Clone, Copy)]
+enum Field {
+    Fixed(usize),
+    /// u32 length + bytes (strings and u32-prefixed byte arrays).
+    Prefixed,
+    /// u32 byte length + (string, string) entries.
+    StrMap,
+}
+
+/// Leading fields of the top-level records that carry lengths (MCAP spec).
+fn layout(op: u8) -> &'static [Field] {
+    use Field::*;
+    match op {
+        0x01 => &[Prefixed, Prefixed],                     // Header
+        0x03 => &[Fixed(2), Prefixed, Prefixed, Prefixed], // Schema
+        0x04 => &[Fixed(4), Prefixed, Prefixed, StrMap],   // Channel
+        0x06 => &[Fixed(28), Prefixed],                    // Chunk
+        0x09 => &[Fixed(16), Prefixed, Prefixed],          // Attachment
+        0x0A => &[Fixed(40), Prefixed, Prefixed],          // AttachmentIndex
+        0x0C => &[Prefixed, StrMap],                       // Metadata
+        0x0D => &[Fixed(16), Prefixed],                    // MetadataIndex
+        _ => &[],
+    }
+}
+
+fn u32_at(b: &[u8], i: usize) -> Option<usize> {
+    b.get(i..i + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as usize)
+}
+
+/// True when every length in `fields` fits inside `body`.
+fn fields_fit(body: &[u8], fields: &[Field]) -> bool {
+    let mut at = 0usize;
+    for f in fields {
+        match f {
+            Field::Fixed(n) => at += n,
+            Field::Prefixed => match u32_at(body, at) {
+                Some(n) if at + 4 + n <= body.len() => at += 4 + n,
+                _ => return false,
+            },
+            Field::StrMap => {
+                let Some(n) = u32_at(body, at) else { return false };
+                let end = at + 4 + n;
+                if end > body.len() {
+                    return false;
+                }
+                let mut p = at + 4;
+                while p < end {
+                    for _ in 0..2 {
+                        match u32_at(body, p) {
+                            Some(k) if p + 4 + k <= end => p += 4 + k,
+                            _ => return false,
+                        }
+                    }
+                }
+                at = end;
+            }
+        }
+        if at > body.len() {
+            return false;
+        }
+    }
+    true
+}
+
+/// Walk the top-level record framing (opcode, u64 length) and the length fields of the
+/// records that carry them, before the mcap crate sees the file: that reader reserves
+/// memory from length fields it has not bounded (e.g. 2.9 GB for a 43-byte file, found
+/// by the fuzz target). Records inside compressed chunks are not checked here. Returns
+/// the offset of the first record that does not fit, if any.
 fn framing_damage(buf: &[u8]) -> Option<usize> {
     let mut at = MAGIC.len();
-    let rd32 = |b: &[u8], i: usize| b.get(i..i + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as u64);
     while at + 9 <= buf.len() {
         let op = buf[at];
         let len = u64::from_le_bytes(buf[at + 1..at + 9].try_into().ok()?);
@@ -91,19 +156,15 @@ fn framing_damage(buf: &[u8]) -> Option<usize> {
         if len > (buf.len() - body) as u64 {
             return Some(at);
         }
-        if op == 0x01 {
-            // Header: profile (u32 length + bytes), library (u32 length + bytes).
-            let p = rd32(buf, body)?;
-            let l = rd32(buf, body + 4 + p as usize);
-            if 4 + p > len || l.is_none_or(|l| 8 + p + l > len) {
-                return Some(at);
-            }
+        let end = body + len as usize;
+        if !fields_fit(&buf[body..end], layout(op)) {
+            return Some(at);
         }
-        if op == 0x0F {
+        if op == 0x02 {
             // Footer: the end magic follows.
             return None;
         }
-        at = body + len as usize;
+        at = end;
     }
     None
 }
