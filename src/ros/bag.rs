@@ -85,6 +85,8 @@ enum Field {
     Prefixed,
     /// u32 byte length + (string, string) entries.
     StrMap,
+    /// u32 byte length + fixed-size entries.
+    Opaque,
 }
 
 /// Leading fields of the top-level records that carry lengths (MCAP spec).
@@ -95,6 +97,9 @@ fn layout(op: u8) -> &'static [Field] {
         0x03 => &[Fixed(2), Prefixed, Prefixed, Prefixed], // Schema
         0x04 => &[Fixed(4), Prefixed, Prefixed, StrMap],   // Channel
         0x06 => &[Fixed(28), Prefixed],                    // Chunk
+        0x07 => &[Fixed(2), Opaque],                       // MessageIndex
+        0x08 => &[Fixed(32), Opaque, Fixed(8), Prefixed],  // ChunkIndex
+        0x0B => &[Fixed(42), Opaque],                      // Statistics
         0x09 => &[Fixed(16), Prefixed, Prefixed],          // Attachment
         0x0A => &[Fixed(40), Prefixed, Prefixed],          // AttachmentIndex
         0x0C => &[Prefixed, StrMap],                       // Metadata
@@ -114,6 +119,10 @@ fn fields_fit(body: &[u8], fields: &[Field]) -> bool {
         match f {
             Field::Fixed(n) => at += n,
             Field::Prefixed => match u32_at(body, at) {
+                Some(n) if at + 4 + n <= body.len() => at += 4 + n,
+                _ => return false,
+            },
+            Field::Opaque => match u32_at(body, at) {
                 Some(n) if at + 4 + n <= body.len() => at += 4 + n,
                 _ => return false,
             },
