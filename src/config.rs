@@ -250,6 +250,17 @@ impl<'a> Reader<'a> {
             other => Err(Self::wrong(key, "an integer", other)),
         }
     }
+    /// An integer within `range` (inclusive).
+    pub fn int_in(&self, key: &str, range: std::ops::RangeInclusive<i64>) -> Result<i64, ConfigError> {
+        match self.get(key)? {
+            ParamValue::Integer(i) if range.contains(i) => Ok(*i),
+            ParamValue::Integer(i) => Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be in {}..={}, got {i}", range.start(), range.end()),
+            }),
+            other => Err(Self::wrong(key, "an integer", other)),
+        }
+    }
     pub fn bool(&self, key: &str) -> Result<bool, ConfigError> {
         match self.get(key)? {
             ParamValue::Bool(b) => Ok(*b),

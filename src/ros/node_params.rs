@@ -95,34 +95,8 @@ impl NodeParams {
             "none" => Compression::None,
             other => return Err(invalid("record.compression", format!("must be zstd, lz4 or none, got `{other}`"))),
         };
-        let waveform_block = match map.get("waveform_block_size") {
-            Some(config::ParamValue::Integer(n)) if *n >= 1 && *n <= 65536 => *n as usize,
-            Some(config::ParamValue::Integer(n)) => {
-                return Err(invalid("waveform_block_size", format!("must be in 1..=65536, got {n}")))
-            }
-            Some(other) => {
-                return Err(ConfigError::WrongType {
-                    key: "waveform_block_size".into(),
-                    expected: "an integer",
-                    found: other.type_name().into(),
-                })
-            }
-            None => return Err(ConfigError::Missing { key: "waveform_block_size".into() }),
-        };
-        let realtime_priority = match map.get("realtime_priority") {
-            Some(config::ParamValue::Integer(n)) if (0..=99).contains(n) => *n as i32,
-            Some(config::ParamValue::Integer(n)) => {
-                return Err(invalid("realtime_priority", format!("must be in 0..=99, got {n}")))
-            }
-            Some(other) => {
-                return Err(ConfigError::WrongType {
-                    key: "realtime_priority".into(),
-                    expected: "an integer",
-                    found: other.type_name().into(),
-                })
-            }
-            None => return Err(ConfigError::Missing { key: "realtime_priority".into() }),
-        };
+        let waveform_block = r.int_in("waveform_block_size", 1..=65536)? as usize;
+        let realtime_priority = r.int_in("realtime_priority", 0..=99)? as i32;
         let scalar_best_effort = match r.string("scalar_qos")? {
             "reliable" => false,
             "best_effort" => true,
@@ -141,20 +115,7 @@ impl NodeParams {
             record_enabled: r.bool("record.enabled")?,
             record_path: r.string("record.path")?.to_string(),
             record_compression,
-            record_max_bytes: match map.get("record.max_bytes") {
-                Some(config::ParamValue::Integer(n)) if *n >= 0 => *n as u64,
-                Some(config::ParamValue::Integer(n)) => {
-                    return Err(invalid("record.max_bytes", format!("must be ≥ 0, got {n}")))
-                }
-                Some(other) => {
-                    return Err(ConfigError::WrongType {
-                        key: "record.max_bytes".into(),
-                        expected: "an integer",
-                        found: other.type_name().into(),
-                    })
-                }
-                None => return Err(ConfigError::Missing { key: "record.max_bytes".into() }),
-            },
+            record_max_bytes: r.int_in("record.max_bytes", 0..=i64::MAX)? as u64,
             record_max_duration: r.non_negative("record.max_duration")?,
             waveform_block,
             control: config::step_control(map)?,
