@@ -15,7 +15,7 @@
     realtime_priority: 0             # 1..99: run the tick loop SCHED_FIFO at this priority (needs CAP_SYS_NICE); 0: normal
     scalar_qos: reliable             # reliable | best_effort for the 1 kHz scalar topics (waveform, diagnostics stay reliable)
     use_sim_time: false
-    model: nlti                      # nlti | lti
+    model: nlti                      # nltv (time-varying mesh tables) | nlti (mean-point mesh, backlash) | lti (linear)
     initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded
     initial_torque: 226.0            # N·m on the pinion until commanded
     limits:
@@ -77,6 +77,29 @@
     mesh:
       backlash: 1.0e-4      # m along the line of action [inferred] (0.1 mm, usual axle value)
       friction: 0.0         # μ; the paper's results use 0
+      # Time-varying mesh (model nltv). A mesh table file (CSV, format in the README and
+      # `hypoid_dynamics mesh-tables --help`) from your own loaded tooth contact analysis,
+      # or "" for the default tables built from the blank data and `contact` below
+      # (`hypoid_dynamics mesh-tables --out F` writes them).
+      tables: ""
+      contact:
+        nodes: 64                      # roll-angle nodes per mesh cycle
+        cutter_radius: 0.1143          # m [T1] gear cutter nominal radius: the tooth trace's arc
+        # [inferred] lengthwise travel of a pair's contact point per mesh cycle: 1/4 of the
+        # face width, so a pair's path covers 35–45 % of the face (a localized bearing).
+        lengthwise_travel: 0.012       # m
+        # [inferred] loaded contact ratio εL = light + (heavy − light)·T/(T + torque):
+        # 1.35 at 113 N·m … 1.71 at 790 N·m, so 1 or 2 pairs share the load (Fig. 7) and
+        # a single pair carries it longer at light load (larger variation, Fig. 6).
+        contact_ratio_light: 1.1
+        contact_ratio_heavy: 1.9
+        contact_ratio_torque: 250.0    # N·m
+        # [inferred] coast flank pressure angle: Table 1's pinion blade angle (the drive
+        # flank uses the mean of both blade angles); hypoid flanks are asymmetric.
+        coast_pressure_angle: 0.3491   # rad (20°)
+        # [inferred] coast-flank stiffness over drive km (smaller pressure angle, shorter
+        # contact): used only in back-side contact.
+        coast_stiffness_ratio: 0.9
       # Per torque level: km [fitted to Table 2's top mode at 113/226/509 N·m; 790 N·m
       # inferred from Fig. 5's plateau above 500 N·m], LTE Fourier coefficients of §2
       # along the line of action, m [inferred: fundamental falling with load and the

@@ -9,7 +9,10 @@ use crate::physics::dynamics::ModelKind;
 use crate::physics::geometry::GearBlank;
 use crate::physics::integrator::StepControl;
 use crate::physics::lte::MAX_HARMONICS;
-use crate::physics::params::{DampingParams, LteSeries, MeshLevel, MeshParams, ModelParams, SystemParams};
+use crate::physics::mesh_table::MeshTables;
+use crate::physics::params::{
+    ContactPathParams, DampingParams, LteSeries, MeshLevel, MeshParams, ModelParams, SystemParams,
+};
 
 /// The built-in default parameter file.
 pub const DEFAULT_PARAMS_YAML: &str = include_str!("../params/cheng_lim_2003.yaml");
@@ -372,7 +375,42 @@ fn mesh(r: &Reader, map: &ParamMap) -> Result<MeshParams, ConfigError> {
             problem: format!("two levels at {} N·m", w[0].torque),
         });
     }
-    Ok(MeshParams { backlash, friction, levels })
+    let contact = ContactPathParams {
+        nodes: r.int_in("mesh.contact.nodes", 8..=4096)? as usize,
+        cutter_radius: r.positive("mesh.contact.cutter_radius")?,
+        lengthwise_travel: r.non_negative("mesh.contact.lengthwise_travel")?,
+        contact_ratio_light: contact_ratio(r, "mesh.contact.contact_ratio_light")?,
+        contact_ratio_heavy: contact_ratio(r, "mesh.contact.contact_ratio_heavy")?,
+        contact_ratio_torque: r.positive("mesh.contact.contact_ratio_torque")?,
+        coast_pressure_angle: r.positive("mesh.contact.coast_pressure_angle")?,
+        coast_stiffness_ratio: r.positive("mesh.contact.coast_stiffness_ratio")?,
+    };
+    if contact.coast_pressure_angle >= 0.8 {
+        return Err(ConfigError::Invalid {
+            key: "mesh.contact.coast_pressure_angle".into(),
+            problem: format!("must be < 0.8 rad, got {}", contact.coast_pressure_angle),
+        });
+    }
+    Ok(MeshParams { backlash, friction, levels, tables: None, contact })
+}
+
+fn contact_ratio(r: &Reader, key: &str) -> Result<f64, ConfigError> {
+    let v = r.f64(key)?;
+    if !(v > 1.0 && v < 3.0) {
+        return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be in (1, 3), got {v}") });
+    }
+    Ok(v)
+}
+
+/// `mesh.tables`: a mesh table file ("" = the default tables built from the blank data).
+fn mesh_tables(r: &Reader, z1: u32) -> Result<Option<std::sync::Arc<MeshTables>>, ConfigError> {
+    let path = r.string("mesh.tables")?;
+    if path.is_empty() {
+        return Ok(None);
+    }
+    crate::mesh_file::read_tables(std::path::Path::new(path), z1)
+        .map(|t| Some(std::sync::Arc::new(t)))
+        .map_err(|e| ConfigError::Invalid { key: "mesh.tables".into(), problem: e.to_string() })
 }
 
 /// The physical model's parameters from a flat map.
@@ -388,6 +426,8 @@ pub fn model_params(map: &ParamMap) -> Result<ModelParams, ConfigError> {
         },
         mesh: mesh(&r, map)?,
     };
+    let mut p = p;
+    p.mesh.tables = mesh_tables(&r, p.blank.pinion_teeth)?;
     crate::physics::geometry::mean_point_mesh(&p.blank)
         .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
     Ok(p)
@@ -402,11 +442,10 @@ pub fn parse_model_kind(key: &str, s: &str) -> Result<ModelKind, ConfigError> {
     match s {
         "nlti" => Ok(ModelKind::Nlti),
         "lti" => Ok(ModelKind::Lti),
-        "nltv" => Err(ConfigError::Invalid {
-            key: key.into(),
-            problem: "`nltv` (time-varying mesh tables) is not available yet; use nlti or lti".into(),
-        }),
-        other => Err(ConfigError::Invalid { key: key.into(), problem: format!("must be nlti or lti, got `{other}`") }),
+        "nltv" => Ok(ModelKind::Nltv),
+        other => {
+            Err(ConfigError::Invalid { key: key.into(), problem: format!("must be nltv, nlti or lti, got `{other}`") })
+        }
     }
 }
 

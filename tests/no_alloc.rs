@@ -33,11 +33,17 @@ use hypoid_dynamics::physics::simulator::{SimConfig, Simulator};
 
 #[test]
 fn advance_does_not_allocate() {
+    for kind in [ModelKind::Nlti, ModelKind::Nltv] {
+        run(kind);
+    }
+}
+
+fn run(kind: ModelKind) {
     let map = config::default_map();
     let pair = GearPair::new(&config::model_params(&map).expect("params")).expect("geometry");
     let control = config::step_control(&map).expect("solver");
     let speed = std::f64::consts::TAU * 1440.0 / 10.0;
-    let cfg = SimConfig { kind: ModelKind::Nlti, torque: 113.0, speed, sample_rate: 25600.0, control };
+    let cfg = SimConfig { kind, torque: 113.0, speed, sample_rate: 25600.0, control };
     let mut sim = Simulator::new(pair, cfg).expect("sim");
     sim.advance(0.05, |_| {}).expect("warm up");
     let mut n = 0u64;
@@ -55,7 +61,7 @@ fn advance_does_not_allocate() {
     }
     let after = ALLOCS.load(Ordering::SeqCst);
     COUNT_HERE.with(|c| c.set(false));
-    assert_eq!(after - before, 0, "allocations in the stepping loop");
+    assert_eq!(after - before, 0, "allocations in the stepping loop ({kind:?})");
     assert_eq!(n, 5120, "0.2 s at 25.6 kHz");
     assert!(sim.stats().events > 10, "the run should switch contact: {:?}", sim.stats());
 }

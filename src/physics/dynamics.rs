@@ -20,14 +20,43 @@
 //! W0 = T1/Λ1 the equivalent normal load of §3 (Λl = λl + μ·τl; the paper's λ − μτ in its
 //! sign of τ), so the rigid-body mode carries no net torque and the gear set turns at the
 //! commanded pinion speed; the mesh phase integrates that speed.
+//!
+//! Time-varying mesh (NLTV, §4.3): n, λ, the friction vectors, km and eL are taken from
+//! [`super::mesh_table`] at the instantaneous mesh phase and the commanded torque. Then
+//! - δd = n(1)(φ)·x1 − n(2)(φ)·x2 + a2, and δ̇d includes ωm·(dn(1)/dφ·x1 − dn(2)/dφ·x2):
+//!   the exact rate of the paper's δd with its time-varying h (eq. (9) uses δ̇d);
+//! - a2 keeps the paper's definition with the instantaneous λ, and its equation is
+//!   ä2 = λ1(φ)·θ̈1 − λ2(φ)·θ̈2: the terms in λ̇·θ̇ and λ̈·θ are dropped, as the paper's
+//!   transformation of §4.1 does (they are products of the small vibratory rotation and
+//!   the small variation of λ);
+//! - W0 = T1/Λ1(φ) follows the instantaneous ratio as §3 says; the load torque is the
+//!   constant T2 = T1·Λ̄2/Λ̄1 with cycle means, so the rigid-body mode carries no net
+//!   torque over a cycle;
+//! - cm = 2ζm·sqrt(k̄m·me(λ̄)) from the cycle means (a constant damper: the paper's cm
+//!   has no time dependence).
+//!
+//! Back-side contact meets the coast flank, with its own vectors nc, λc and stiffness kc.
+//! Its penetration is measured along the coast line of action,
+//!   s_b = nc(1)·x1 − nc(2)·x2 + κ·(a2 − ε0 + b_c),   κ = λc1/λ1,   ε0 = eL − W0/km,
+//! i.e. the coast-flank approach λc1·θ1 − λc2·θ2 = κ·a2 (exact while λc2/λc1 = λ2/λ1,
+//! which the conjugate ratio makes true to round-off for the mean point) counted from
+//! where the coast flanks touch, b_c behind the unloaded drive contact ε0. With the
+//! coast flank the mirror image of the drive flank (the time-invariant model), κ = −1,
+//! nc = −n and s_b = −(s + b_c): the back branch of the time-invariant law. Friction
+//! acts along the sliding direction with the magnitude of the normal force on whichever
+//! flank is engaged (it does not reverse with the flank: sliding does not).
+
+use std::sync::Arc;
 
 use nalgebra::{SVector, Vector3};
 
-use super::backlash::{Contact, MeshLaw};
+use super::backlash::{Contact, Deflection, MeshLaw};
 use super::bearing::Support;
+use super::contact_path;
 use super::geometry::{mean_point_mesh, GeometryError};
 use super::integrator::HybridOde;
 use super::mesh::{LoadedMesh, MeshModel};
+use super::mesh_table::{ch, Flank, MeshTables, TvMesh};
 use super::params::ModelParams;
 
 /// Number of states (9 displacements, 9 velocities).
@@ -48,14 +77,25 @@ pub const COORDINATES: [(&str, &str); 9] = [
     ("a3", "rad"),
 ];
 
-/// Which physics: linear (no backlash) or nonlinear with backlash; both with the
-/// time-invariant (mean-point) mesh vectors of this module.
+/// Which physics (§4.2–4.3 of the paper).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum ModelKind {
-    /// Linear time-invariant: the drive-side law everywhere, no separation.
+    /// Linear time-invariant: mean-point mesh, the drive-side law everywhere, no separation.
     Lti,
-    /// Nonlinear time-invariant: three-branch backlash law.
+    /// Nonlinear time-invariant: mean-point mesh, three-branch backlash law.
     Nlti,
+    /// Nonlinear time-varying: mesh tables over roll angle and torque, backlash, coast flank.
+    Nltv,
+}
+
+impl ModelKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Lti => "lti",
+            ModelKind::Nlti => "nlti",
+            ModelKind::Nltv => "nltv",
+        }
+    }
 }
 
 /// The geared rotor system built from its parameters.
@@ -63,6 +103,8 @@ pub enum ModelKind {
 pub struct GearPair {
     pub params: ModelParams,
     pub mesh: MeshModel,
+    /// Tables of the time-varying model: the params' own, or built from the blank data.
+    pub tables: Arc<MeshTables>,
     pub pinion: Support,
     pub gear: Support,
     /// kt1, kt2: shaft torsional stiffnesses, N·m/rad.
@@ -74,6 +116,11 @@ pub struct GearPair {
 impl GearPair {
     pub fn new(params: &ModelParams) -> Result<GearPair, GeometryError> {
         let geometry = mean_point_mesh(&params.blank)?;
+        let mesh = MeshModel::new(geometry, &params.mesh);
+        let tables = match &params.mesh.tables {
+            Some(t) => t.clone(),
+            None => Arc::new(contact_path::default_tables(params, &mesh)?),
+        };
         let s = &params.system;
         let z = params.damping.support;
         let pinion = Support::new(s.pinion_mass, s.pinion_lateral_stiffness(), s.axial_support_stiffness, z);
@@ -85,40 +132,41 @@ impl GearPair {
             2.0 * zt * (kt.0 * pair(s.driver_inertia, s.pinion_inertia)).sqrt(),
             2.0 * zt * (kt.1 * pair(s.gear_inertia, s.load_inertia)).sqrt(),
         );
-        Ok(GearPair { params: params.clone(), mesh: MeshModel::new(geometry, &params.mesh), pinion, gear, kt, ct })
+        Ok(GearPair { params: params.clone(), mesh, tables, pinion, gear, kt, ct })
     }
 
     /// Equivalent torsional mesh mass me = 1/(λ1²/I1 + λ2²/I2), kg.
-    pub fn mesh_mass(&self, m: &LoadedMesh) -> f64 {
+    pub fn mesh_mass(&self, lambda1: f64, lambda2: f64) -> f64 {
         let s = &self.params.system;
-        1.0 / (m.lambda1 * m.lambda1 / s.pinion_inertia + m.lambda2 * m.lambda2 / s.gear_inertia)
+        1.0 / (lambda1 * lambda1 / s.pinion_inertia + lambda2 * lambda2 / s.gear_inertia)
     }
 
     /// Mesh damping cm = 2ζm·sqrt(km·me), N·s/m.
-    pub fn mesh_damping(&self, m: &LoadedMesh) -> f64 {
-        2.0 * self.params.damping.mesh * (m.km * self.mesh_mass(m)).sqrt()
+    pub fn mesh_damping(&self, km: f64, lambda1: f64, lambda2: f64) -> f64 {
+        2.0 * self.params.damping.mesh * (km * self.mesh_mass(lambda1, lambda2)).sqrt()
     }
 
-    /// The right-hand side at an operating point.
+    /// The right-hand side at an operating point. For `Nltv` this allocates the blended
+    /// tables; later changes go through [`GearPairOde::set_mesh`] and
+    /// [`GearPairOde::set_phase`], which do not.
     pub fn ode(&self, kind: ModelKind, mesh: LoadedMesh, phase: PhaseSegment) -> GearPairOde {
         let s = &self.params.system;
-        let mu = self.params.mesh.friction * phase.omega0.signum();
-        let big_l1 = mesh.lambda1 + mu * mesh.tau1;
-        let big_l2 = mesh.lambda2 + mu * mesh.tau2;
-        let w0 = mesh.torque / big_l1;
-        GearPairOde {
+        let tv = (kind == ModelKind::Nltv).then(|| TvMesh::new(self.tables.clone(), mesh.torque));
+        let mut ode = GearPairOde {
             kind,
-            law: MeshLaw { km: mesh.km, cm: self.mesh_damping(&mesh), backlash: self.params.mesh.backlash },
+            law: MeshLaw { km: mesh.km, kc: mesh.km, cm: 0.0 },
             mesh,
             phase,
             z1: self.params.blank.pinion_teeth as f64,
-            w0,
+            mu: 0.0,
+            backlash: self.params.mesh.backlash,
+            w0: 0.0,
             t1: mesh.torque,
-            t2: w0 * big_l2,
-            f1: mesh.n1 + mesh.slide1 * mu,
-            f2: mesh.n2 + mesh.slide2 * mu,
-            big_l1,
-            big_l2,
+            t2: 0.0,
+            f1: Vector3::zeros(),
+            f2: Vector3::zeros(),
+            big_l1: 0.0,
+            big_l2: 0.0,
             inv_m1: 1.0 / s.pinion_mass,
             inv_m2: 1.0 / s.gear_mass,
             inv_i: [1.0 / s.driver_inertia, 1.0 / s.pinion_inertia, 1.0 / s.gear_inertia, 1.0 / s.load_inertia],
@@ -126,7 +174,12 @@ impl GearPair {
             gear: self.gear,
             kt: self.kt,
             ct: self.ct,
-        }
+            tv,
+            lte_override: false,
+            km_override: None,
+        };
+        ode.set_mesh(self, mesh, false, None);
+        ode
     }
 }
 
@@ -162,16 +215,23 @@ impl PhaseSegment {
 }
 
 /// The right-hand side of the reduced equations at one operating point: everything the
-/// stepping loop needs, precomputed, no allocation.
-#[derive(Debug, Clone, Copy)]
+/// stepping loop needs, precomputed. Changing the operating point does not allocate.
+#[derive(Debug, Clone)]
 pub struct GearPairOde {
     pub kind: ModelKind,
+    /// km, kc and cm; in NLTV km and kc here are cycle means (the instant's are in
+    /// [`MeshInstant`]).
     pub law: MeshLaw,
+    /// Mean-point mesh at the torque (NLTI, LTI), and the LTE series.
     pub mesh: LoadedMesh,
     pub phase: PhaseSegment,
     /// Pinion teeth z1 (mesh phase = z1 × pinion angle).
     pub z1: f64,
-    /// W0 = T1/Λ1, N.
+    /// μ signed with the direction of rotation.
+    mu: f64,
+    /// b_c, m.
+    backlash: f64,
+    /// Nominal W0 = T1/Λ̄1, N (instantaneous in NLTV: [`MeshInstant::w0`]).
     pub w0: f64,
     /// Driver torque T1, N·m.
     pub t1: f64,
@@ -188,6 +248,55 @@ pub struct GearPairOde {
     gear: Support,
     kt: (f64, f64),
     ct: (f64, f64),
+    /// The blended tables (NLTV only).
+    tv: Option<TvMesh>,
+    /// NLTV: take eL from `mesh.lte` instead of the tables.
+    lte_override: bool,
+    /// NLTV: a constant km (N/m) instead of the tables' (both flanks).
+    km_override: Option<f64>,
+}
+
+/// The drive-flank mesh at one instant (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshInstant {
+    pub n1: Vector3<f64>,
+    pub n2: Vector3<f64>,
+    /// dn/dφ, per rad of mesh phase.
+    pub dn1: Vector3<f64>,
+    pub dn2: Vector3<f64>,
+    /// λy(1), λy(2), m.
+    pub lambda1: f64,
+    pub lambda2: f64,
+    /// Λl = λl + μτl, m.
+    pub big_l1: f64,
+    pub big_l2: f64,
+    /// n + μ·v: direction of the contact force with friction.
+    pub f1: Vector3<f64>,
+    pub f2: Vector3<f64>,
+    /// km, N/m.
+    pub km: f64,
+    /// eL, m, and deL/dφ, m/rad.
+    pub el: f64,
+    pub del: f64,
+    /// W0 = T1/Λ1, N.
+    pub w0: f64,
+}
+
+/// The coast flank at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoastInstant {
+    pub n1: Vector3<f64>,
+    pub n2: Vector3<f64>,
+    pub dn1: Vector3<f64>,
+    pub dn2: Vector3<f64>,
+    /// κ = λc1/λ1.
+    pub kappa: f64,
+    pub big_l1: f64,
+    pub big_l2: f64,
+    pub f1: Vector3<f64>,
+    pub f2: Vector3<f64>,
+    /// kc, N/m.
+    pub kc: f64,
 }
 
 /// Mesh quantities at one instant.
@@ -197,10 +306,10 @@ pub struct MeshKinematics {
     pub dte: f64,
     /// eL, m.
     pub el: f64,
-    /// s = δd − eL + W0/km, m.
-    pub s: f64,
-    /// ṡ, m/s.
-    pub sd: f64,
+    /// Deflections of both flanks (m, m/s); the coast part only when asked for.
+    pub d: Deflection,
+    /// The drive flank at this instant.
+    pub m: MeshInstant,
 }
 
 #[inline]
@@ -208,7 +317,50 @@ fn v3(y: &State, i: usize) -> Vector3<f64> {
     Vector3::new(y[i], y[i + 1], y[i + 2])
 }
 
+#[inline]
+fn vv(o: &[(f64, f64)], i: usize) -> (Vector3<f64>, Vector3<f64>) {
+    (Vector3::new(o[i].0, o[i + 1].0, o[i + 2].0), Vector3::new(o[i].1, o[i + 1].1, o[i + 2].1))
+}
+
 impl GearPairOde {
+    /// New operating point: mesh (torque, km, LTE) and, for NLTV, whether eL and km are
+    /// overridden. No allocation.
+    pub fn set_mesh(&mut self, pair: &GearPair, mesh: LoadedMesh, lte_override: bool, km_override: Option<f64>) {
+        self.mesh = mesh;
+        self.t1 = mesh.torque;
+        self.mu = pair.params.mesh.friction * self.phase.omega0.signum();
+        self.lte_override = lte_override;
+        self.km_override = km_override;
+        let mu = self.mu;
+        let (lambda1, lambda2, tau1, tau2, km, kc) = match &mut self.tv {
+            Some(tv) => {
+                tv.retorque(mesh.torque);
+                let (d, c) = (&tv.drive.mean, &tv.coast.mean);
+                let km = km_override.unwrap_or(d[ch::KM]);
+                let kc = km_override.unwrap_or(c[ch::KM]);
+                (d[ch::L1], d[ch::L2], d[ch::T1], d[ch::T2], km, kc)
+            }
+            None => (mesh.lambda1, mesh.lambda2, mesh.tau1, mesh.tau2, mesh.km, mesh.km),
+        };
+        self.big_l1 = lambda1 + mu * tau1;
+        self.big_l2 = lambda2 + mu * tau2;
+        self.w0 = mesh.torque / self.big_l1;
+        self.t2 = self.w0 * self.big_l2;
+        self.f1 = mesh.n1 + mesh.slide1 * mu;
+        self.f2 = mesh.n2 + mesh.slide2 * mu;
+        self.law = MeshLaw { km, kc, cm: pair.mesh_damping(km, lambda1, lambda2) };
+    }
+
+    /// New phase law (speed segment); μ follows the direction of rotation. No allocation.
+    pub fn set_phase(&mut self, pair: &GearPair, phase: PhaseSegment) {
+        let flip = phase.omega0.signum() != self.phase.omega0.signum();
+        self.phase = phase;
+        if flip {
+            let (m, lo, ko) = (self.mesh, self.lte_override, self.km_override);
+            self.set_mesh(pair, m, lo, ko);
+        }
+    }
+
     /// Mesh phase φ = z1·θ(t), rad.
     #[inline]
     pub fn mesh_phase(&self, t: f64) -> f64 {
@@ -220,14 +372,118 @@ impl GearPairOde {
         self.z1 * self.phase.speed(t) / std::f64::consts::TAU
     }
 
+    /// The drive flank at time t.
     #[inline]
-    pub fn kinematics(&self, t: f64, y: &State) -> MeshKinematics {
-        let m = &self.mesh;
-        let dte = m.n1.dot(&v3(y, 0)) - m.n2.dot(&v3(y, 3)) + y[7];
-        let dte_rate = m.n1.dot(&v3(y, 9)) - m.n2.dot(&v3(y, 12)) + y[16];
-        let ms = m.at_phase(self.mesh_phase(t));
+    pub fn instant(&self, t: f64) -> MeshInstant {
+        let phase = self.mesh_phase(t);
+        let Some(tv) = &self.tv else {
+            let m = &self.mesh;
+            let (el, del) = m.lte.eval(phase);
+            return MeshInstant {
+                n1: m.n1,
+                n2: m.n2,
+                dn1: Vector3::zeros(),
+                dn2: Vector3::zeros(),
+                lambda1: m.lambda1,
+                lambda2: m.lambda2,
+                big_l1: self.big_l1,
+                big_l2: self.big_l2,
+                f1: self.f1,
+                f2: self.f2,
+                km: self.law.km,
+                el,
+                del,
+                w0: self.w0,
+            };
+        };
+        let mu = self.mu;
+        let mut o = [(0.0, 0.0); ch::ALL];
+        let n = if mu != 0.0 { ch::ALL } else { ch::FRICTIONLESS };
+        tv.eval(Flank::Drive, phase, &mut o[..n]);
+        let (n1, dn1) = vv(&o, ch::N1);
+        let (n2, dn2) = vv(&o, ch::N2);
+        let (lambda1, lambda2) = (o[ch::L1].0, o[ch::L2].0);
+        let (el, del) = if self.lte_override { self.mesh.lte.eval(phase) } else { o[ch::EL] };
+        let km = self.km_override.unwrap_or(o[ch::KM].0);
+        let (mut f1, mut f2, mut big_l1, mut big_l2) = (n1, n2, lambda1, lambda2);
+        if mu != 0.0 {
+            f1 = n1 + vv(&o, ch::V1).0 * mu;
+            f2 = n2 + vv(&o, ch::V2).0 * mu;
+            big_l1 = lambda1 + mu * o[ch::T1].0;
+            big_l2 = lambda2 + mu * o[ch::T2].0;
+        }
+        MeshInstant { n1, n2, dn1, dn2, lambda1, lambda2, big_l1, big_l2, f1, f2, km, el, del, w0: self.t1 / big_l1 }
+    }
+
+    /// The coast flank at time t (the mirrored drive flank in the time-invariant models).
+    #[inline]
+    pub fn coast(&self, t: f64, m: &MeshInstant) -> CoastInstant {
+        let Some(tv) = &self.tv else {
+            let mesh = &self.mesh;
+            let mu = self.mu;
+            return CoastInstant {
+                n1: -m.n1,
+                n2: -m.n2,
+                dn1: Vector3::zeros(),
+                dn2: Vector3::zeros(),
+                kappa: -1.0,
+                big_l1: -m.lambda1 + mu * mesh.tau1,
+                big_l2: -m.lambda2 + mu * mesh.tau2,
+                f1: -m.n1 + mesh.slide1 * mu,
+                f2: -m.n2 + mesh.slide2 * mu,
+                kc: m.km,
+            };
+        };
+        let mu = self.mu;
+        let mut o = [(0.0, 0.0); ch::ALL];
+        let n = if mu != 0.0 { ch::ALL } else { ch::FRICTIONLESS };
+        tv.eval(Flank::Coast, self.mesh_phase(t), &mut o[..n]);
+        let (n1, dn1) = vv(&o, ch::N1);
+        let (n2, dn2) = vv(&o, ch::N2);
+        let (l1, l2) = (o[ch::L1].0, o[ch::L2].0);
+        let (mut f1, mut f2, mut big_l1, mut big_l2) = (n1, n2, l1, l2);
+        if mu != 0.0 {
+            f1 = n1 + vv(&o, ch::V1).0 * mu;
+            f2 = n2 + vv(&o, ch::V2).0 * mu;
+            big_l1 = l1 + mu * o[ch::T1].0;
+            big_l2 = l2 + mu * o[ch::T2].0;
+        }
+        let kc = self.km_override.unwrap_or(o[ch::KM].0);
+        CoastInstant { n1, n2, dn1, dn2, kappa: l1 / m.lambda1, big_l1, big_l2, f1, f2, kc }
+    }
+
+    /// δd, eL and the deflections at (t, y); `coast` also measures the coast flank.
+    #[inline]
+    fn kinematics_with(&self, t: f64, y: &State, m: &MeshInstant, coast: Option<&CoastInstant>) -> MeshKinematics {
+        let (x1, x2, v1, v2) = (v3(y, 0), v3(y, 3), v3(y, 9), v3(y, 12));
         let wm = self.z1 * self.phase.speed(t);
-        MeshKinematics { dte, el: ms.el, s: dte - ms.el + self.w0 / self.law.km, sd: dte_rate - ms.del_dphase * wm }
+        let dte = m.n1.dot(&x1) - m.n2.dot(&x2) + y[7];
+        let mut dte_rate = m.n1.dot(&v1) - m.n2.dot(&v2) + y[16];
+        if self.tv.is_some() {
+            dte_rate += wm * (m.dn1.dot(&x1) - m.dn2.dot(&x2));
+        }
+        let s = dte - m.el + m.w0 / m.km;
+        let sd = dte_rate - m.del * wm;
+        let d = match (coast, self.tv.is_some()) {
+            (None, _) => Deflection { s, sd, sb: 0.0, sbd: 0.0 },
+            (Some(_), false) => Deflection::mirrored(s, sd, self.backlash),
+            (Some(c), true) => {
+                let eps0 = m.el - m.w0 / m.km;
+                let sb = c.n1.dot(&x1) - c.n2.dot(&x2) + c.kappa * (y[7] - eps0 + self.backlash);
+                let sbd = c.n1.dot(&v1) - c.n2.dot(&v2)
+                    + wm * (c.dn1.dot(&x1) - c.dn2.dot(&x2))
+                    + c.kappa * (y[16] - m.del * wm);
+                Deflection { s, sd, sb, sbd }
+            }
+        };
+        MeshKinematics { dte, el: m.el, d, m: *m }
+    }
+
+    /// δd, eL and both flanks' deflections at (t, y).
+    pub fn kinematics(&self, t: f64, y: &State) -> (MeshKinematics, CoastInstant) {
+        let m = self.instant(t);
+        let c = self.coast(t, &m);
+        (self.kinematics_with(t, y, &m, Some(&c)), c)
     }
 
     /// The mesh force law's state for the model kind.
@@ -235,26 +491,34 @@ impl GearPairOde {
     fn effective(&self, mode: Contact) -> Contact {
         match self.kind {
             ModelKind::Lti => Contact::DriveSide,
-            ModelKind::Nlti => mode,
+            ModelKind::Nlti | ModelKind::Nltv => mode,
         }
     }
 
-    /// Mesh force, N.
     #[inline]
-    pub fn mesh_force(&self, k: &MeshKinematics, mode: Contact) -> f64 {
-        self.law.force(self.effective(mode), k.s, k.sd)
+    fn law_at(&self, m: &MeshInstant, kc: f64) -> MeshLaw {
+        MeshLaw { km: m.km, kc, cm: self.law.cm }
+    }
+
+    /// Dynamic mesh force along the drive line of action, N (negative on the coast flank).
+    pub fn mesh_force(&self, k: &MeshKinematics, c: &CoastInstant, mode: Contact) -> f64 {
+        let law = self.law_at(&k.m, c.kc);
+        match self.effective(mode) {
+            Contact::BackSide => -law.force(Contact::BackSide, &k.d),
+            m => law.force(m, &k.d),
+        }
     }
 
     /// Static equilibrium at time t (mean force W0, δd = eL): a start without transient
     /// from the mean load.
     pub fn equilibrium(&self, t: f64) -> State {
-        let f = self.w0;
-        let x1 = -(self.f1 * f).component_div(&self.pinion.k);
-        let x2 = (self.f2 * f).component_div(&self.gear.k);
+        let m = self.instant(t);
+        let f = m.w0;
+        let x1 = -(m.f1 * f).component_div(&self.pinion.k);
+        let x2 = (m.f2 * f).component_div(&self.gear.k);
         let a1 = -self.t1 / self.kt.0;
-        let a3 = f * self.big_l2 / self.kt.1;
-        let el = self.mesh.at_phase(self.mesh_phase(t)).el;
-        let a2 = el - self.mesh.n1.dot(&x1) + self.mesh.n2.dot(&x2);
+        let a3 = self.t2 / self.kt.1;
+        let a2 = m.el - m.n1.dot(&x1) + m.n2.dot(&x2);
         let mut y = State::zeros();
         y.fixed_rows_mut::<3>(0).copy_from(&x1);
         y.fixed_rows_mut::<3>(3).copy_from(&x2);
@@ -276,17 +540,32 @@ impl HybridOde<STATES> for GearPairOde {
 
     #[inline]
     fn rhs(&self, t: f64, y: &State, mode: Contact) -> State {
-        let k = self.kinematics(t, y);
-        let f = self.mesh_force(&k, mode);
+        let mode = self.effective(mode);
+        let m = self.instant(t);
+        // Force on the gear (+) and pinion (−) as p·(direction), moments as p·Λ.
+        let (p1, p2, q1, q2) = match mode {
+            Contact::DriveSide => {
+                let k = self.kinematics_with(t, y, &m, None);
+                let f = self.law_at(&m, m.km).force(Contact::DriveSide, &k.d);
+                (m.f1 * f, m.f2 * f, f * m.big_l1, f * m.big_l2)
+            }
+            Contact::BackSide => {
+                let c = self.coast(t, &m);
+                let k = self.kinematics_with(t, y, &m, Some(&c));
+                let f = self.law_at(&m, c.kc).force(Contact::BackSide, &k.d);
+                (c.f1 * f, c.f2 * f, f * c.big_l1, f * c.big_l2)
+            }
+            Contact::Separated => (Vector3::zeros(), Vector3::zeros(), 0.0, 0.0),
+        };
         let (x1, v1, x2, v2) = (v3(y, 0), v3(y, 9), v3(y, 3), v3(y, 12));
-        let acc1 = -(self.pinion.k.component_mul(&x1) + self.pinion.c.component_mul(&v1) + self.f1 * f) * self.inv_m1;
-        let acc2 = -(self.gear.k.component_mul(&x2) + self.gear.c.component_mul(&v2) - self.f2 * f) * self.inv_m2;
+        let acc1 = -(self.pinion.k.component_mul(&x1) + self.pinion.c.component_mul(&v1) + p1) * self.inv_m1;
+        let acc2 = -(self.gear.k.component_mul(&x2) + self.gear.c.component_mul(&v2) - p2) * self.inv_m2;
         let shaft1 = self.kt.0 * y[6] + self.ct.0 * y[15];
         let shaft2 = self.kt.1 * y[8] + self.ct.1 * y[17];
         let [ie, i1, i2, io] = self.inv_i;
         let th_e = (self.t1 + shaft1) * ie;
-        let th_1 = (-shaft1 - f * self.big_l1) * i1;
-        let th_2 = (-shaft2 + f * self.big_l2) * i2;
+        let th_1 = (-shaft1 - q1) * i1;
+        let th_2 = (-shaft2 + q2) * i2;
         let th_o = (-self.t2 + shaft2) * io;
         let mut d = State::zeros();
         for i in 0..9 {
@@ -299,7 +578,7 @@ impl HybridOde<STATES> for GearPairOde {
         d[13] = acc2.y;
         d[14] = acc2.z;
         d[15] = th_1 - th_e;
-        d[16] = self.mesh.lambda1 * th_1 - self.mesh.lambda2 * th_2;
+        d[16] = m.lambda1 * th_1 - m.lambda2 * th_2;
         d[17] = th_2 - th_o;
         d
     }
@@ -308,9 +587,15 @@ impl HybridOde<STATES> for GearPairOde {
     fn guard(&self, t: f64, y: &State, mode: Contact) -> f64 {
         match self.kind {
             ModelKind::Lti => f64::INFINITY,
-            ModelKind::Nlti => {
-                let k = self.kinematics(t, y);
-                self.law.guard(mode, k.s, k.sd)
+            ModelKind::Nlti | ModelKind::Nltv => {
+                let m = self.instant(t);
+                if mode == Contact::DriveSide {
+                    let k = self.kinematics_with(t, y, &m, None);
+                    return self.law_at(&m, m.km).guard(mode, &k.d);
+                }
+                let c = self.coast(t, &m);
+                let k = self.kinematics_with(t, y, &m, Some(&c));
+                self.law_at(&m, c.kc).guard(mode, &k.d)
             }
         }
     }
@@ -318,9 +603,9 @@ impl HybridOde<STATES> for GearPairOde {
     fn classify(&self, t: f64, y: &State) -> Contact {
         match self.kind {
             ModelKind::Lti => Contact::DriveSide,
-            ModelKind::Nlti => {
-                let k = self.kinematics(t, y);
-                self.law.classify(k.s, k.sd)
+            ModelKind::Nlti | ModelKind::Nltv => {
+                let (k, c) = self.kinematics(t, y);
+                self.law_at(&k.m, c.kc).classify(&k.d)
             }
         }
     }

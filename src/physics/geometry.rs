@@ -66,6 +66,15 @@ pub struct MeanPointMesh {
     pub point: Vector3<f64>,
     /// Unit flank normal n (direction of the force of the pinion on the gear), gear-set frame.
     pub normal: Vector3<f64>,
+    /// Unit normal of the pitch plane at P, pointing from the pinion cone into the gear cone.
+    pub pitch_normal: Vector3<f64>,
+    /// Unit tooth-trace direction at P in the pitch plane (along the relative velocity).
+    pub trace: Vector3<f64>,
+    /// Unit in-pitch-plane flank direction ν = ±m × τ, oriented so that n = cos αn·ν +
+    /// sin αn·m is the drive flank normal (the coast flank has −ν).
+    pub in_plane: Vector3<f64>,
+    /// Pinion axis origin O1 (gear-set frame), m; the gear axis passes through the origin.
+    pub pinion_origin: Vector3<f64>,
     /// Unit sliding direction: velocity of the pinion surface relative to the gear at P
     /// in forward drive, gear-set frame.
     pub sliding: Vector3<f64>,
@@ -256,9 +265,9 @@ fn build(b: &GearBlank, delta2: f64, rm2: f64, t: &Trial) -> Result<MeanPointMes
         if nu.dot(&v1) < 0.0 {
             nu = -nu;
         }
-        (e1, v1, ca * nu + sa * t.m)
+        (e1, v1, ca * nu + sa * t.m, nu)
     };
-    let (e1, v1, n) = {
+    let (e1, v1, n, nu) = {
         let f = flank(1.0);
         if f.2.x < 0.0 {
             f
@@ -287,6 +296,10 @@ fn build(b: &GearBlank, delta2: f64, rm2: f64, t: &Trial) -> Result<MeanPointMes
     Ok(MeanPointMesh {
         point: t.point,
         normal: n,
+        pitch_normal: t.m,
+        trace: t.tau,
+        in_plane: nu,
+        pinion_origin: o1,
         sliding,
         pinion_axis: e1,
         gear_axis: e2,

@@ -3,11 +3,14 @@
 
 pub mod backlash;
 pub mod bearing;
+pub mod contact_path;
 pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
 pub mod lte;
 pub mod mesh;
+pub mod mesh_table;
 pub mod modal;
 pub mod params;
 pub mod simulator;
+pub mod spline;

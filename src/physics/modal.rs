@@ -106,7 +106,7 @@ pub fn linear_model(pair: &GearPair, mesh: &LoadedMesh) -> LinearModel {
         0.0,
         0.0,
     ]);
-    let cm = pair.mesh_damping(mesh);
+    let cm = pair.mesh_damping(mesh.km, mesh.lambda1, mesh.lambda2);
     let hh = h * h.transpose();
     LinearModel { mass: m, stiffness: k + hh * mesh.km, damping: c + hh * cm, h, km: mesh.km, cm }
 }

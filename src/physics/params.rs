@@ -3,7 +3,10 @@
 //! Values from Table 1 of the paper and the inferred ones are told apart in
 //! `params/cheng_lim_2003.yaml`; here they are plain numbers.
 
+use std::sync::Arc;
+
 use super::geometry::GearBlank;
+use super::mesh_table::MeshTables;
 
 /// Inertia, mass and stiffness data (Table 1, "System Parameters"), plus the inferred
 /// bending levers.
@@ -94,6 +97,32 @@ pub struct MeshParams {
     pub friction: f64,
     /// Levels sorted by increasing torque (at least one).
     pub levels: Vec<MeshLevel>,
+    /// Tables of the time-varying model (from a file); None: built from the blank data
+    /// by [`super::contact_path`] with `contact`.
+    pub tables: Option<Arc<MeshTables>>,
+    /// Inputs of the default tables.
+    pub contact: ContactPathParams,
+}
+
+/// Inputs of the default time-varying mesh tables ([`super::contact_path`]). All inferred
+/// except the cutter radius (Table 1); the params file says how each was chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactPathParams {
+    /// Roll-angle nodes per mesh cycle.
+    pub nodes: usize,
+    /// Radius of the tooth trace (gear cutter nominal radius), m.
+    pub cutter_radius: f64,
+    /// Lengthwise travel of a tooth pair's contact point per mesh cycle, m.
+    pub lengthwise_travel: f64,
+    /// Loaded contact ratio εL(T) = light + (heavy − light)·T/(T + torque_scale).
+    pub contact_ratio_light: f64,
+    pub contact_ratio_heavy: f64,
+    /// N·m.
+    pub contact_ratio_torque: f64,
+    /// Normal pressure angle of the coast flank, rad.
+    pub coast_pressure_angle: f64,
+    /// Coast-flank stiffness over drive-flank km.
+    pub coast_stiffness_ratio: f64,
 }
 
 /// Everything the physics model needs.

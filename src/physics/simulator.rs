@@ -22,9 +22,9 @@ pub struct Sample {
     pub t: f64,
     /// Dynamic mesh force along the line of action, N.
     pub mesh_force: f64,
-    /// W0, N.
+    /// W0 = T1/Λ1 at this instant, N.
     pub static_force: f64,
-    /// km, N/m.
+    /// Instantaneous km of the drive flank, N/m.
     pub stiffness: f64,
     /// Dynamic transmission error δd, m.
     pub dte: f64,
@@ -218,7 +218,8 @@ impl Simulator {
             omega0: self.ode.phase.speed(t),
             alpha: self.ode.phase.alpha,
         };
-        self.ode = self.pair.ode(self.ode.kind, mesh, seg);
+        self.ode.set_phase(&self.pair, seg);
+        self.ode.set_mesh(&self.pair, mesh, self.lte_override.is_some(), self.km_override);
         self.integ.invalidate();
     }
 
@@ -253,8 +254,7 @@ impl Simulator {
     fn start_segment(&mut self, omega0: f64, alpha: f64) {
         let t = self.integ.t;
         let theta0 = self.ode.phase.angle(t);
-        let mesh = self.ode.mesh;
-        self.ode = self.pair.ode(self.ode.kind, mesh, PhaseSegment { t0: t, theta0, omega0, alpha });
+        self.ode.set_phase(&self.pair, PhaseSegment { t0: t, theta0, omega0, alpha });
         self.integ.invalidate();
     }
 
@@ -273,12 +273,9 @@ impl Simulator {
                 stop = stop.min(t_reach);
             }
             self.emit_pending(&mut on_sample);
-            let ode = self.ode;
-            let dt = self.sample_dt;
-            let t0s = self.sample_t0;
-            let next = &mut self.next_sample;
-            let ct = &mut self.contact_time;
-            self.integ.advance(&ode, stop, |dense, a, b, mode| {
+            let Simulator { ode, integ, sample_dt, sample_t0, next_sample: next, contact_time: ct, .. } = self;
+            let (dt, t0s, ode) = (*sample_dt, *sample_t0, &*ode);
+            integ.advance(ode, stop, |dense, a, b, mode| {
                 ct[mode as usize] += b - a;
                 loop {
                     let ts = t0s + *next as f64 * dt;
@@ -286,7 +283,7 @@ impl Simulator {
                         break;
                     }
                     if ts > a {
-                        on_sample(&sample_of(&ode, ts, &dense.eval(ts), mode));
+                        on_sample(&sample_of(ode, ts, &dense.eval(ts), mode));
                     }
                     *next += 1;
                 }
@@ -333,15 +330,15 @@ impl Simulator {
 /// Outputs of a state.
 #[inline]
 pub fn sample_of(ode: &GearPairOde, t: f64, y: &State, mode: super::backlash::Contact) -> Sample {
-    let k = ode.kinematics(t, y);
-    let f = ode.mesh_force(&k, mode);
+    let (k, c) = ode.kinematics(t, y);
+    let f = ode.mesh_force(&k, &c, mode);
     let (pb, gb): (Vector3<f64>, Vector3<f64>) = ode.bearing_forces(y);
     let contact = if ode.kind == ModelKind::Lti { Contact::DriveSide } else { mode };
     Sample {
         t,
         mesh_force: f,
-        static_force: ode.w0,
-        stiffness: ode.law.km,
+        static_force: k.m.w0,
+        stiffness: k.m.km,
         dte: k.dte,
         lte: k.el,
         pinion_bearing: [pb.x, pb.y, pb.z],

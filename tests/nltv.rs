@@ -1,0 +1,225 @@
+//! The time-varying mesh model (NLTV): its tables, its agreement with the time-invariant
+//! model when the tables are constant, and the default tables' properties.
+
+use std::sync::Arc;
+
+use hypoid_dynamics::config;
+use hypoid_dynamics::physics::backlash::Contact;
+use hypoid_dynamics::physics::contact_path;
+use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
+use hypoid_dynamics::physics::mesh_table::{ch, Flank, MeshRow, MeshTables, TvMesh};
+use hypoid_dynamics::physics::params::ModelParams;
+use hypoid_dynamics::physics::simulator::{Sample, SimConfig, Simulator};
+
+fn params() -> ModelParams {
+    config::default_params().expect("params")
+}
+
+/// Tables that are constant in roll angle: the mean-point vectors and each level's km.
+fn constant_tables(p: &ModelParams) -> MeshTables {
+    let g = hypoid_dynamics::physics::geometry::mean_point_mesh(&p.blank).expect("geometry");
+    let arr = |v: &nalgebra::Vector6<f64>| [v[0], v[1], v[2], v[3], v[4], v[5]];
+    let period = std::f64::consts::TAU / p.blank.pinion_teeth as f64;
+    let mut rows = vec![];
+    for l in &p.mesh.levels {
+        for i in 0..64 {
+            rows.push(MeshRow {
+                flank: Flank::Drive,
+                torque: l.torque,
+                roll_angle: period * i as f64 / 64.0,
+                h1: arr(&g.h1),
+                h2: arr(&g.h2),
+                g1: arr(&g.g1),
+                g2: arr(&g.g2),
+                km: l.stiffness,
+                el: 0.0,
+                pairs: 1,
+                line: 0,
+            });
+        }
+    }
+    MeshTables::from_rows(rows, p.blank.pinion_teeth, 2).expect("constant tables")
+}
+
+fn run(p: &ModelParams, kind: ModelKind, torque: f64, mesh_hz: f64, t_end: f64, perturb: f64) -> Vec<Sample> {
+    let lte_of = torque;
+    let pair = GearPair::new(p).expect("pair");
+    let lte = pair.mesh.at_torque(lte_of).lte;
+    let control = config::step_control(&config::default_map()).expect("solver");
+    let speed = std::f64::consts::TAU * mesh_hz / p.blank.pinion_teeth as f64;
+    let mut sim =
+        Simulator::new(pair, SimConfig { kind, torque, speed, sample_rate: 20_000.0, control }).expect("simulator");
+    sim.override_lte(Some(lte));
+    sim.reset_to_equilibrium();
+    if perturb != 0.0 {
+        let y = *sim.state() * (1.0 + perturb);
+        sim.set_state(y);
+    }
+    let mut out = vec![];
+    sim.advance(t_end, |s| out.push(*s)).expect("advance");
+    out
+}
+
+#[test]
+fn constant_tables_reproduce_the_time_invariant_model() {
+    let mut p = params();
+    p.mesh.tables = Some(Arc::new(constant_tables(&p)));
+    // 150 N·m sits between two levels (km interpolated); 1440 Hz separates at light load.
+    // LTE ×8 of the 113 N·m level drives the mesh into back-side contact too.
+    let scaled = |k: f64| {
+        let mut q = p.clone();
+        for l in &mut q.mesh.levels {
+            l.lte.cos.iter_mut().chain(l.lte.sin.iter_mut()).for_each(|c| *c *= k);
+        }
+        q
+    };
+    let (medium, strong) = (scaled(2.0), scaled(8.0));
+    for (p, torque, hz, want_back) in [(&medium, 150.0, 1440.0, false), (&strong, 113.0, 1450.0, true)] {
+        let a = run(p, ModelKind::Nlti, torque, hz, 0.05, 0.0);
+        let b = run(p, ModelKind::Nltv, torque, hz, 0.05, 0.0);
+        // The time-invariant model against itself from a state perturbed by 1e-15: how
+        // fast round-off grows in this motion (impacts make it grow).
+        let c = run(p, ModelKind::Nlti, torque, hz, 0.05, 1e-15);
+        assert_eq!(a.len(), b.len());
+        let scale = a.iter().map(|s| s.mesh_force.abs()).fold(0.0, f64::max);
+        let dte_scale = a.iter().map(|s| s.dte.abs()).fold(0.0, f64::max);
+        let (mut worst, mut growth) = ((0.0f64, 0.0f64), 0.0f64);
+        for ((x, y), z) in a.iter().zip(&b).zip(&c) {
+            assert_eq!(x.contact, y.contact, "contact state at t = {}", x.t);
+            worst.0 = worst.0.max((x.mesh_force - y.mesh_force).abs() / scale);
+            worst.1 = worst.1.max((x.dte - y.dte).abs() / dte_scale);
+            growth = growth.max((x.mesh_force - z.mesh_force).abs() / scale);
+        }
+        let separated = a.iter().filter(|s| s.contact == Contact::Separated).count();
+        let back = a.iter().filter(|s| s.contact == Contact::BackSide).count();
+        println!(
+            "{torque} N·m {hz} Hz: separated {separated}, back side {back} of {} samples; NLTV − NLTI worst relative \
+             difference: force {:.2e}, DTE {:.2e}; NLTI vs itself perturbed by 1e-15: {growth:.2e}",
+            a.len(),
+            worst.0,
+            worst.1
+        );
+        assert!(separated > 0, "the case should separate");
+        assert_eq!(back > 0, want_back, "back-side contact");
+        // Agreement to 1e-12, or to the growth of round-off itself where impacts amplify it.
+        let bound = 1e-12f64.max(10.0 * growth);
+        assert!(
+            worst.0 < bound && worst.1 < bound,
+            "NLTV with constant tables differs from NLTI: {worst:?} (bound {bound:.1e})"
+        );
+    }
+}
+
+#[test]
+fn default_tables_have_the_papers_qualitative_features() {
+    let p = params();
+    let pair = GearPair::new(&p).expect("pair");
+    let t = &pair.tables;
+    assert!(!t.coast_mirrored);
+    assert!(t.knots.len() >= 64);
+    assert_eq!(t.drive.torques, vec![113.0, 226.0, 509.0, 790.0]);
+    let u = p.blank.gear_teeth as f64 / p.blank.pinion_teeth as f64;
+    let mut spread = vec![];
+    for (k, level) in p.mesh.levels.iter().enumerate() {
+        // km's cycle mean is the level's (Table 2 calibration).
+        let mean_km = t.drive.means[k][ch::KM];
+        assert!((mean_km / level.stiffness - 1.0).abs() < 1e-3, "{mean_km} vs {}", level.stiffness);
+        // One and two pairs alternate (Fig. 7).
+        let pairs = &t.drive.pairs[k];
+        assert!(pairs.contains(&1) && pairs.contains(&2) && pairs.iter().all(|&n| n == 1 || n == 2));
+        let rows: Vec<&MeshRow> =
+            t.rows.iter().filter(|r| r.flank == Flank::Drive && r.torque == level.torque).collect();
+        for r in &rows {
+            // Conjugacy holds at every node: λ2/λ1 = z2/z1.
+            assert!((r.h2[4] / r.h1[4] - u).abs() < 1e-9, "ratio {}", r.h2[4] / r.h1[4]);
+        }
+        let l1: Vec<f64> = rows.iter().map(|r| r.h1[4]).collect();
+        let (lo, hi) = l1.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        spread.push(hi - lo);
+    }
+    println!("λy(1) peak-to-peak per level: {spread:?} m");
+    // Larger variation at light load (Fig. 6).
+    assert!(spread[0] > 1.2 * spread[2], "{spread:?}");
+    // Coast flank: its own (smaller) pressure angle, negative radii, softer.
+    let c = t.rows.iter().find(|r| r.flank == Flank::Coast).expect("coast rows");
+    assert!(c.h1[4] < 0.0 && c.h2[4] < 0.0);
+    assert!((t.coast.means[0][ch::KM] / t.drive.means[0][ch::KM] - p.mesh.contact.coast_stiffness_ratio).abs() < 1e-9);
+    let _ = contact_path::contact_ratio(&p.mesh.contact, 113.0);
+}
+
+#[test]
+fn blended_tables_interpolate_torque_linearly_and_wrap_smoothly() {
+    let p = params();
+    let pair = GearPair::new(&p).expect("pair");
+    let mut tv = TvMesh::new(pair.tables.clone(), 113.0);
+    let z1 = p.blank.pinion_teeth as f64;
+    let mut a = [(0.0, 0.0); ch::ALL];
+    let mut b = [(0.0, 0.0); ch::ALL];
+    let mut m = [(0.0, 0.0); ch::ALL];
+    // Exact at the nodes (to the round-off of turning a roll angle into a mesh phase and back).
+    for (i, r) in pair.tables.rows.iter().filter(|r| r.flank == Flank::Drive && r.torque == 113.0).enumerate() {
+        tv.eval(Flank::Drive, r.roll_angle * z1, &mut a);
+        assert!((a[ch::KM].0 / r.km - 1.0).abs() < 1e-15, "node {i}");
+        assert!((a[ch::L1].0 / r.h1[4] - 1.0).abs() < 1e-15, "node {i}");
+        assert!((a[ch::EL].0 - r.el).abs() < 1e-15 * 1e-6, "node {i}");
+    }
+    // C1 across the wrap of the cycle (phase 2π ≡ 0).
+    let tau = std::f64::consts::TAU;
+    tv.eval(Flank::Drive, tau - 1e-9, &mut a);
+    tv.eval(Flank::Drive, tau + 1e-9, &mut b);
+    for c in 0..ch::ALL {
+        let scale = a[c].0.abs().max(1e-9);
+        assert!((a[c].0 - b[c].0).abs() < 1e-6 * scale, "channel {c} value");
+        assert!((a[c].1 - b[c].1).abs() < 1e-4 * scale.max(a[c].1.abs()), "channel {c} slope {} {}", a[c].1, b[c].1);
+    }
+    // Torque: halfway between 226 and 509 N·m is the mean of the two.
+    tv.retorque(226.0);
+    tv.eval(Flank::Drive, 1.234, &mut a);
+    tv.retorque(509.0);
+    tv.eval(Flank::Drive, 1.234, &mut b);
+    tv.retorque(0.5 * (226.0 + 509.0));
+    tv.eval(Flank::Drive, 1.234, &mut m);
+    for c in 0..ch::ALL {
+        assert!((m[c].0 - 0.5 * (a[c].0 + b[c].0)).abs() <= 1e-12 * a[c].0.abs().max(1e-6));
+    }
+}
+
+#[test]
+fn nltv_statics_and_friction() {
+    // At low speed the mean mesh force is the mean of W0 = T1/Λ1(φ), with and without μ.
+    for mu in [0.0, 0.05] {
+        let mut p = params();
+        p.mesh.friction = mu;
+        let pair = GearPair::new(&p).expect("pair");
+        let control = config::step_control(&config::default_map()).expect("solver");
+        let speed = std::f64::consts::TAU * 20.0 / 10.0;
+        let mut sim = Simulator::new(
+            pair,
+            SimConfig { kind: ModelKind::Nltv, torque: 509.0, speed, sample_rate: 2000.0, control },
+        )
+        .expect("simulator");
+        sim.advance(0.5, |_| {}).expect("settle");
+        let mut f = vec![];
+        let mut w0 = vec![];
+        sim.advance(1.5, |s| {
+            f.push(s.mesh_force);
+            w0.push(s.static_force);
+        })
+        .expect("advance");
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let rel = (mean(&f) / mean(&w0) - 1.0).abs();
+        println!(
+            "μ = {mu}: mean mesh force {:.3} N, mean W0 {:.3} N, relative difference {rel:.2e}",
+            mean(&f),
+            mean(&w0)
+        );
+        assert!(rel < 2e-3, "μ = {mu}: {rel}");
+        if mu > 0.0 {
+            // Friction changes W0 = T1/(λ1 + μτ1): a different mean from the frictionless one.
+            let p0 = params();
+            let t0 = GearPair::new(&p0).expect("pair").tables.clone();
+            let lam = t0.drive.means[2][ch::L1];
+            assert!((mean(&w0) - 509.0 / lam).abs() > 1.0, "friction had no effect on W0");
+        }
+    }
+}
