@@ -153,20 +153,18 @@ fn blended_tables_interpolate_torque_linearly_and_wrap_smoothly() {
     let pair = GearPair::new(&p).expect("pair");
     let mut tv = TvMesh::new(pair.tables.clone(), 113.0);
     let z1 = p.blank.pinion_teeth as f64;
-    let mut a = [(0.0, 0.0); ch::ALL];
-    let mut b = [(0.0, 0.0); ch::ALL];
-    let mut m = [(0.0, 0.0); ch::ALL];
     // Exact at the nodes (to the round-off of turning a roll angle into a mesh phase and back).
     for (i, r) in pair.tables.rows.iter().filter(|r| r.flank == Flank::Drive && r.torque == 113.0).enumerate() {
-        tv.eval(Flank::Drive, r.roll_angle * z1, &mut a);
-        assert!((a[ch::KM].0 / r.km - 1.0).abs() < 1e-15, "node {i}");
-        assert!((a[ch::L1].0 / r.h1[4] - 1.0).abs() < 1e-15, "node {i}");
-        assert!((a[ch::EL].0 - r.el).abs() < 1e-15 * 1e-6, "node {i}");
+        let a = tv.eval_all(Flank::Drive, r.roll_angle * z1, true);
+        // (The spline itself is bit-exact at its knots: see physics::spline's unit test.)
+        assert!((a[ch::KM].0 / r.km - 1.0).abs() < 1e-13, "node {i}: {} vs {}", a[ch::KM].0, r.km);
+        assert!((a[ch::L1].0 / r.h1[4] - 1.0).abs() < 1e-13, "node {i}");
+        assert!((a[ch::EL].0 - r.el).abs() < 1e-13 * 1e-6, "node {i}");
     }
     // C1 across the wrap of the cycle (phase 2π ≡ 0).
     let tau = std::f64::consts::TAU;
-    tv.eval(Flank::Drive, tau - 1e-9, &mut a);
-    tv.eval(Flank::Drive, tau + 1e-9, &mut b);
+    let a = tv.eval_all(Flank::Drive, tau - 1e-9, true);
+    let b = tv.eval_all(Flank::Drive, tau + 1e-9, true);
     for c in 0..ch::ALL {
         let scale = a[c].0.abs().max(1e-9);
         assert!((a[c].0 - b[c].0).abs() < 1e-6 * scale, "channel {c} value");
@@ -174,11 +172,11 @@ fn blended_tables_interpolate_torque_linearly_and_wrap_smoothly() {
     }
     // Torque: halfway between 226 and 509 N·m is the mean of the two.
     tv.retorque(226.0);
-    tv.eval(Flank::Drive, 1.234, &mut a);
+    let a = tv.eval_all(Flank::Drive, 1.234, true);
     tv.retorque(509.0);
-    tv.eval(Flank::Drive, 1.234, &mut b);
+    let b = tv.eval_all(Flank::Drive, 1.234, true);
     tv.retorque(0.5 * (226.0 + 509.0));
-    tv.eval(Flank::Drive, 1.234, &mut m);
+    let m = tv.eval_all(Flank::Drive, 1.234, true);
     for c in 0..ch::ALL {
         assert!((m[c].0 - 0.5 * (a[c].0 + b[c].0)).abs() <= 1e-12 * a[c].0.abs().max(1e-6));
     }

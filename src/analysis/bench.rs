@@ -16,11 +16,15 @@ pub struct Case {
     pub mesh_hz: f64,
 }
 
-/// The two cases of the physics-core issue: linear, and nonlinear at 113 N·m near the
-/// top-mode resonance where the teeth separate (many contact switches).
-pub const CASES: [Case; 2] = [
+/// The cases of the physics-core issue (linear; nonlinear at 113 N·m near the top-mode
+/// resonance where the teeth separate, many contact switches) and the same two
+/// operating points with the time-varying mesh, plus the paper's Fig. 8 point.
+pub const CASES: [Case; 5] = [
     Case { name: "lti_226Nm_1000Hz", kind: ModelKind::Lti, torque: 226.0, mesh_hz: 1000.0 },
     Case { name: "nlti_113Nm_1440Hz_separating", kind: ModelKind::Nlti, torque: 113.0, mesh_hz: 1440.0 },
+    Case { name: "nltv_113Nm_1440Hz_separating", kind: ModelKind::Nltv, torque: 113.0, mesh_hz: 1440.0 },
+    Case { name: "nltv_509Nm_340Hz", kind: ModelKind::Nltv, torque: 509.0, mesh_hz: 340.0 },
+    Case { name: "nltv_226Nm_1000Hz", kind: ModelKind::Nltv, torque: 226.0, mesh_hz: 1000.0 },
 ];
 
 /// One timed run after a settling run that is not timed.

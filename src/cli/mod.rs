@@ -16,6 +16,7 @@ mod bags;
 mod bench;
 mod calibrate;
 mod figures;
+mod mesh_tables;
 mod modes;
 mod nvh;
 mod simulate;
@@ -84,6 +85,8 @@ enum Command {
     Bench(bench::Args),
     /// Fit the inferred parameters that Table 2 determines (bending levers, km per torque).
     Calibrate(calibrate::Args),
+    /// Write (or check) the time-varying mesh tables of the NLTV model; plot them.
+    MeshTables(mesh_tables::Args),
 }
 
 /// `--params FILE` shared by the subcommands.
@@ -136,6 +139,7 @@ pub fn run() -> ExitCode {
         Command::Modes(a) => modes::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::MeshTables(a) => mesh_tables::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Info(a) => bags::info(a),

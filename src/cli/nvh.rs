@@ -82,7 +82,7 @@ pub struct SweepArgs {
     /// up, down or both.
     #[arg(long, default_value = "both")]
     direction: String,
-    /// nlti or lti (default: the `model` parameter).
+    /// nltv, nlti or lti (default: the `model` parameter).
     #[arg(long)]
     model: Option<String>,
     /// Mesh cycles to settle at each step.
@@ -110,6 +110,7 @@ pub struct SweepArgs {
 
 pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     let (map, p) = a.params.model()?;
+    let kind_name = sim_config(&map, &a.model, 1.0)?.kind.name();
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let torques = parse_list(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
     for (n, v) in [
@@ -232,7 +233,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             .enumerate()
             .map(|(i, (l, pts))| Series { label: l, points: pts, color: PALETTE[i % PALETTE.len()] })
             .collect();
-        let title = format!("{title} vs mesh frequency ({})", a.model.clone().unwrap_or_else(|| "nlti".into()));
+        let title = format!("{title} vs mesh frequency ({})", kind_name);
         files.extend(
             line_chart(&a.out.join(stem), &title, "mesh frequency [Hz]", ylab, &series, log)
                 .map_err(CliError::runtime)?,
@@ -267,7 +268,7 @@ pub struct SpectrumArgs {
     /// mesh_force, dte, pinion_bearing or gear_bearing.
     #[arg(long, default_value = "mesh_force")]
     output: String,
-    /// nlti or lti.
+    /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
     /// Mesh cycles analysed.
@@ -383,7 +384,7 @@ pub struct WaterfallArgs {
     /// mesh_force, dte, pinion_bearing or gear_bearing.
     #[arg(long, default_value = "pinion_bearing")]
     output: String,
-    /// nlti or lti.
+    /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
     /// Highest mesh order drawn.

@@ -34,7 +34,7 @@ pub struct Args {
     /// Output sample rate, Hz (default: the `sample_rate_hz` parameter).
     #[arg(long)]
     sample_rate: Option<f64>,
-    /// Model: nlti or lti (default: the `model` parameter).
+    /// Model: nltv, nlti or lti (default: the `model` parameter).
     #[arg(long)]
     model: Option<String>,
     /// Output file: .csv (the sampled outputs), or .mcap (what the node would publish,

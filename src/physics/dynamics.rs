@@ -397,9 +397,7 @@ impl GearPairOde {
             };
         };
         let mu = self.mu;
-        let mut o = [(0.0, 0.0); ch::ALL];
-        let n = if mu != 0.0 { ch::ALL } else { ch::FRICTIONLESS };
-        tv.eval(Flank::Drive, phase, &mut o[..n]);
+        let o = tv.eval_all(Flank::Drive, phase, mu != 0.0);
         let (n1, dn1) = vv(&o, ch::N1);
         let (n2, dn2) = vv(&o, ch::N2);
         let (lambda1, lambda2) = (o[ch::L1].0, o[ch::L2].0);
@@ -435,9 +433,7 @@ impl GearPairOde {
             };
         };
         let mu = self.mu;
-        let mut o = [(0.0, 0.0); ch::ALL];
-        let n = if mu != 0.0 { ch::ALL } else { ch::FRICTIONLESS };
-        tv.eval(Flank::Coast, self.mesh_phase(t), &mut o[..n]);
+        let o = tv.eval_all(Flank::Coast, self.mesh_phase(t), mu != 0.0);
         let (n1, dn1) = vv(&o, ch::N1);
         let (n2, dn2) = vv(&o, ch::N2);
         let (l1, l2) = (o[ch::L1].0, o[ch::L2].0);

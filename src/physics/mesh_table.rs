@@ -115,7 +115,7 @@ fn channels_of(r: &MeshRow) -> [f64; ch::ALL] {
 pub struct FlankTable {
     /// Torque levels, N·m, increasing.
     pub torques: Vec<f64>,
-    pub levels: Vec<PeriodicSpline>,
+    pub levels: Vec<PeriodicSpline<{ ch::ALL }>>,
     /// Tooth pairs in contact per level and node.
     pub pairs: Vec<Vec<u32>>,
     /// Cycle means of the channels per level (trapezoidal over the periodic grid).
@@ -337,7 +337,7 @@ impl MeshTables {
             let n = knots.len();
             let mut t = FlankTable { torques: vec![], levels: vec![], pairs: vec![], means: vec![] };
             for (_, torque, rows) in gs {
-                let vals: Vec<f64> = rows.iter().flat_map(channels_of).collect();
+                let vals: Vec<[f64; ch::ALL]> = rows.iter().map(channels_of).collect();
                 let mut mean = [0.0; ch::ALL];
                 for i in 0..n {
                     let h = if i + 1 < n {
@@ -351,7 +351,7 @@ impl MeshTables {
                     }
                 }
                 t.torques.push(torque);
-                t.levels.push(PeriodicSpline::new(&knots, ch::ALL, vals));
+                t.levels.push(PeriodicSpline::new(&knots, vals));
                 t.pairs.push(rows.iter().map(|r| r.pairs).collect());
                 t.means.push(mean);
             }
@@ -393,7 +393,7 @@ pub fn level_weights(torques: &[f64], torque: f64) -> (usize, usize, f64) {
 /// One flank blended to the current torque: what the stepping loop evaluates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActiveFlank {
-    pub spline: PeriodicSpline,
+    pub spline: PeriodicSpline<{ ch::ALL }>,
     /// Cycle means of the channels at this torque.
     pub mean: [f64; ch::ALL],
 }
@@ -438,20 +438,31 @@ impl TvMesh {
         self.torque = torque;
     }
 
-    /// Channels `0..out.len()` of a flank at mesh phase φ (rad), slopes per rad of φ.
+    /// The first N channels of a flank at mesh phase φ (rad); slopes per rad of φ.
     #[inline]
-    pub fn eval(&self, flank: Flank, phase: f64, out: &mut [ValueSlope]) {
+    pub fn eval<const N: usize>(&self, flank: Flank, phase: f64) -> [ValueSlope; N] {
         let t = &self.tables;
-        let z1 = t.z1 as f64;
-        let loc = t.knots.locate(phase / z1);
+        let inv_z1 = 1.0 / t.z1 as f64;
+        let loc = t.knots.locate(phase * inv_z1);
         let f = match flank {
             Flank::Drive => &self.drive,
             Flank::Coast => &self.coast,
         };
-        f.spline.eval_into(&t.knots, loc, 0, out);
-        for o in out.iter_mut() {
-            o.1 /= z1;
+        let mut o = f.spline.eval::<N>(loc);
+        for v in o.iter_mut() {
+            v.1 *= inv_z1;
         }
+        o
+    }
+
+    /// All channels (with friction) or the frictionless ones, padded to all.
+    #[inline]
+    pub fn eval_all(&self, flank: Flank, phase: f64, friction: bool) -> [ValueSlope; ch::ALL] {
+        if friction {
+            return self.eval::<{ ch::ALL }>(flank, phase);
+        }
+        let f = self.eval::<{ ch::FRICTIONLESS }>(flank, phase);
+        std::array::from_fn(|c| if c < ch::FRICTIONLESS { f[c] } else { (0.0, 0.0) })
     }
 }
 
@@ -494,15 +505,13 @@ pub(crate) mod tests {
         let t = MeshTables::from_rows(sample_rows(10, 16, &[100.0, 500.0]), 10, 2).unwrap();
         assert!(t.coast_mirrored);
         let mut tv = TvMesh::new(Arc::new(t), 300.0);
-        let mut d = [(0.0, 0.0); ch::ALL];
-        let mut c = [(0.0, 0.0); ch::ALL];
-        tv.eval(Flank::Drive, 0.0, &mut d);
-        tv.eval(Flank::Coast, 0.0, &mut c);
+        let d = tv.eval_all(Flank::Drive, 0.0, true);
+        let c = tv.eval_all(Flank::Coast, 0.0, true);
         assert!((d[ch::KM].0 - (4e8 + 300.0 * 1e5)).abs() < 1e-3);
         assert_eq!(c[ch::L1].0, -d[ch::L1].0);
         assert_eq!(c[ch::KM].0, d[ch::KM].0);
         tv.retorque(1000.0);
-        tv.eval(Flank::Drive, 0.0, &mut d);
+        let d = tv.eval_all(Flank::Drive, 0.0, true);
         assert!((d[ch::KM].0 - (4e8 + 500.0 * 1e5)).abs() < 1e-3, "clamped above the last level");
         // Slope per rad of mesh phase: km = … + 1e7·0.1·sin(φ) → 1e6 at φ = 0.
         assert!((d[ch::KM].1 - 1e6).abs() < 1e6 * 0.01, "{}", d[ch::KM].1);

@@ -17,15 +17,14 @@
 
 use nalgebra::DMatrix;
 
-/// Channels × knots of a periodic cubic spline.
+/// C channels × knots of a periodic cubic spline (fixed-size rows so that evaluation
+/// compiles to straight-line arithmetic without bounds checks).
 #[derive(Debug, Clone, PartialEq)]
-pub struct PeriodicSpline {
-    /// Number of channels C.
-    pub channels: usize,
-    /// Node values, knot-major: y[i·C + c].
-    y: Vec<f64>,
-    /// Second derivatives at the nodes, same layout.
-    m: Vec<f64>,
+pub struct PeriodicSpline<const C: usize> {
+    /// Node values per knot.
+    y: Vec<[f64; C]>,
+    /// Second derivatives at the nodes.
+    m: Vec<[f64; C]>,
 }
 
 /// Knots of a periodic grid: strictly increasing, spanning less than one period.
@@ -33,7 +32,8 @@ pub struct PeriodicSpline {
 pub struct Knots {
     x: Vec<f64>,
     period: f64,
-    /// Some(h) when the knots are uniform (to 1e-12 of h): direct interval index.
+    inv_period: f64,
+    /// Some(1/h) when the knots are uniform (to 1e-12 of h): direct interval index.
     uniform: Option<f64>,
 }
 
@@ -47,8 +47,9 @@ impl Knots {
             return None;
         }
         let h = period / n as f64;
-        let uniform = x.iter().enumerate().all(|(i, &xi)| (xi - x[0] - i as f64 * h).abs() <= 1e-12 * h).then_some(h);
-        Some(Knots { x, period, uniform })
+        let uniform =
+            x.iter().enumerate().all(|(i, &xi)| (xi - x[0] - i as f64 * h).abs() <= 1e-12 * h).then_some(1.0 / h);
+        Some(Knots { x, period, inv_period: 1.0 / period, uniform })
     }
 
     pub fn len(&self) -> usize {
@@ -79,12 +80,16 @@ impl Knots {
     #[inline]
     pub fn locate(&self, x: f64) -> (usize, f64, f64) {
         let n = self.x.len();
-        let mut u = (x - self.x[0]).rem_euclid(self.period);
-        if u >= self.period {
-            u = 0.0;
+        let d = x - self.x[0];
+        let mut u = d - (d * self.inv_period).floor() * self.period;
+        if !(0.0..self.period).contains(&u) {
+            u = u.rem_euclid(self.period);
+            if u >= self.period {
+                u = 0.0;
+            }
         }
         let i = match self.uniform {
-            Some(h) => ((u / h) as usize).min(n - 1),
+            Some(inv_h) => ((u * inv_h) as usize).min(n - 1),
             None => {
                 let xa = self.x[0] + u;
                 self.x.partition_point(|&k| k <= xa).saturating_sub(1)
@@ -99,11 +104,12 @@ impl Knots {
 /// Value and first derivative (per unit of the abscissa) of one channel.
 pub type ValueSlope = (f64, f64);
 
-impl PeriodicSpline {
-    /// The interpolating periodic spline of `values` (knot-major, `channels` per knot).
-    pub fn new(knots: &Knots, channels: usize, values: Vec<f64>) -> PeriodicSpline {
+impl<const C: usize> PeriodicSpline<C> {
+    /// The interpolating periodic spline of `values` (one row of C channels per knot).
+    pub fn new(knots: &Knots, values: Vec<[f64; C]>) -> PeriodicSpline<C> {
         let n = knots.len();
-        assert_eq!(values.len(), n * channels, "spline data size");
+        assert_eq!(values.len(), n, "spline data size");
+        let channels = C;
         let mut a = DMatrix::<f64>::zeros(n, n);
         for i in 0..n {
             let hp = knots.h((i + n - 1) % n);
@@ -118,53 +124,48 @@ impl PeriodicSpline {
             let (ip, inx) = ((i + n - 1) % n, (i + 1) % n);
             let (hp, hi) = (knots.h(ip), knots.h(i));
             for c in 0..channels {
-                let (y0, y1, y2) = (values[ip * channels + c], values[i * channels + c], values[inx * channels + c]);
+                let (y0, y1, y2) = (values[ip][c], values[i][c], values[inx][c]);
                 rhs[(i, c)] = 6.0 * ((y2 - y1) / hi - (y1 - y0) / hp);
             }
         }
         // The cyclic matrix is strictly diagonally dominant, hence never singular.
         let sol = lu.solve(&rhs).unwrap_or_else(|| DMatrix::zeros(n, channels));
-        let mut m = vec![0.0; n * channels];
-        for i in 0..n {
-            for c in 0..channels {
-                m[i * channels + c] = sol[(i, c)];
-            }
-        }
-        PeriodicSpline { channels, y: values, m }
+        let m = (0..n).map(|i| std::array::from_fn(|c| sol[(i, c)])).collect();
+        PeriodicSpline { y: values, m }
     }
 
     /// Node value of channel c at knot i.
     pub fn node(&self, i: usize, c: usize) -> f64 {
-        self.y[i * self.channels + c]
+        self.y[i][c]
     }
 
-    /// Overwrite self with (1 − w)·a + w·b (same knots and channel count). No allocation.
-    pub fn blend_from(&mut self, a: &PeriodicSpline, b: &PeriodicSpline, w: f64) {
-        for (o, (p, q)) in self.y.iter_mut().zip(a.y.iter().zip(&b.y)) {
-            *o = p + w * (q - p);
-        }
-        for (o, (p, q)) in self.m.iter_mut().zip(a.m.iter().zip(&b.m)) {
-            *o = p + w * (q - p);
+    /// Overwrite self with (1 − w)·a + w·b (same knots). No allocation.
+    pub fn blend_from(&mut self, a: &PeriodicSpline<C>, b: &PeriodicSpline<C>, w: f64) {
+        for (dst, src) in [(&mut self.y, (&a.y, &b.y)), (&mut self.m, (&a.m, &b.m))] {
+            for (o, (p, q)) in dst.iter_mut().zip(src.0.iter().zip(src.1)) {
+                for c in 0..C {
+                    o[c] = p[c] + w * (q[c] - p[c]);
+                }
+            }
         }
     }
 
-    /// Channels `first..first + out.len()` at located position `loc` (from
-    /// [`Knots::locate`]) into `out` as (value, slope).
+    /// The first N ≤ C channels at located position `loc` (from [`Knots::locate`]) as
+    /// (value, slope per unit of the abscissa).
     #[inline]
-    pub fn eval_into(&self, knots: &Knots, loc: (usize, f64, f64), first: usize, out: &mut [ValueSlope]) {
+    pub fn eval<const N: usize>(&self, loc: (usize, f64, f64)) -> [ValueSlope; N] {
         let (i, t, h) = loc;
-        let j = if i + 1 < knots.len() { i + 1 } else { 0 };
-        let c = self.channels;
+        let j = if i + 1 < self.y.len() { i + 1 } else { 0 };
         let s = 1.0 - t;
         let h6 = h * h / 6.0;
+        let inv_h = 1.0 / h;
         let (wa, wb) = (h6 * (s * s * s - s), h6 * (t * t * t - t));
         let (da, db) = (-(3.0 * s * s - 1.0) * h / 6.0, (3.0 * t * t - 1.0) * h / 6.0);
-        let (yi, yj, mi, mj) = (&self.y[i * c..], &self.y[j * c..], &self.m[i * c..], &self.m[j * c..]);
-        for (k, o) in out.iter_mut().enumerate() {
-            let ch = first + k;
-            let (y0, y1, m0, m1) = (yi[ch], yj[ch], mi[ch], mj[ch]);
-            *o = (s * y0 + t * y1 + wa * m0 + wb * m1, (y1 - y0) / h + da * m0 + db * m1);
-        }
+        let (yi, yj, mi, mj) = (&self.y[i], &self.y[j], &self.m[i], &self.m[j]);
+        std::array::from_fn(|c| {
+            let (y0, y1, m0, m1) = (yi[c], yj[c], mi[c], mj[c]);
+            (s * y0 + t * y1 + wa * m0 + wb * m1, (y1 - y0) * inv_h + da * m0 + db * m1)
+        })
     }
 }
 
@@ -179,10 +180,8 @@ mod tests {
         Knots::new(x, TAU).unwrap()
     }
 
-    fn eval(s: &PeriodicSpline, k: &Knots, x: f64, c: usize) -> ValueSlope {
-        let mut o = [(0.0, 0.0)];
-        s.eval_into(k, k.locate(x), c, &mut o);
-        o[0]
+    fn eval<const C: usize>(s: &PeriodicSpline<C>, k: &Knots, x: f64, c: usize) -> ValueSlope {
+        s.eval::<C>(k.locate(x))[c]
     }
 
     #[test]
@@ -190,8 +189,8 @@ mod tests {
         for jitter in [0.0, 1.0] {
             let k = grid(64, jitter);
             let f = |x: f64| (x.sin() + 0.3 * (3.0 * x).cos(), 1e-6 * (2.0 * x).sin() + 5.0);
-            let vals: Vec<f64> = k.nodes().iter().flat_map(|&x| [f(x).0, f(x).1]).collect();
-            let s = PeriodicSpline::new(&k, 2, vals);
+            let vals: Vec<[f64; 2]> = k.nodes().iter().map(|&x| [f(x).0, f(x).1]).collect();
+            let s = PeriodicSpline::new(&k, vals);
             for (i, &x) in k.nodes().iter().enumerate() {
                 assert_eq!(eval(&s, &k, x, 0).0, s.node(i, 0));
                 assert!((eval(&s, &k, x, 1).0 - f(x).1).abs() <= 1e-15 * 5.0);
@@ -219,20 +218,17 @@ mod tests {
     #[test]
     fn constant_data_is_reproduced_and_blend_is_the_spline_of_the_blend() {
         let k = grid(16, 1.0);
-        let s = PeriodicSpline::new(&k, 1, vec![0.123456789; 16]);
+        let s = PeriodicSpline::new(&k, vec![[0.123456789]; 16]);
         for q in 0..100 {
             let (v, d) = eval(&s, &k, q as f64 * 0.1, 0);
             assert!((v - 0.123456789).abs() < 1e-16 && d.abs() < 1e-14);
         }
-        let a = PeriodicSpline::new(&k, 1, (0..16).map(|i| (i as f64).sin()).collect());
-        let b = PeriodicSpline::new(&k, 1, (0..16).map(|i| (i as f64 * 0.5).cos()).collect());
+        let a = PeriodicSpline::new(&k, (0..16).map(|i| [(i as f64).sin()]).collect());
+        let b = PeriodicSpline::new(&k, (0..16).map(|i| [(i as f64 * 0.5).cos()]).collect());
         let mut mix = a.clone();
         mix.blend_from(&a, &b, 0.3);
-        let direct = PeriodicSpline::new(
-            &k,
-            1,
-            (0..16).map(|i| 0.7 * (i as f64).sin() + 0.3 * (i as f64 * 0.5).cos()).collect(),
-        );
+        let direct =
+            PeriodicSpline::new(&k, (0..16).map(|i| [0.7 * (i as f64).sin() + 0.3 * (i as f64 * 0.5).cos()]).collect());
         for q in 0..100 {
             let x = q as f64 * 0.07;
             assert!((eval(&mix, &k, x, 0).0 - eval(&direct, &k, x, 0).0).abs() < 1e-13);
