@@ -221,3 +221,32 @@ fn nltv_statics_and_friction() {
         }
     }
 }
+
+#[test]
+fn nltv_spectrum_carries_the_mesh_harmonics_at_509_nm_without_separation() {
+    // Fig. 9: the time-varying mesh adds mesh harmonics the LTE series does not have
+    // (it has three), and at 509 N·m the teeth stay in contact (Fig. 10).
+    use hypoid_dynamics::analysis::spectrum::{steady_spectrum, Output};
+    let p = params();
+    let pair = GearPair::new(&p).expect("pair");
+    let control = config::step_control(&config::default_map()).expect("solver");
+    let spectrum = |kind| {
+        let sim = SimConfig { kind, torque: 509.0, speed: 100.0, sample_rate: 1000.0, control };
+        steady_spectrum(&pair, sim, 340.0, Output::MeshForce, 300.0, 32, 64).expect("spectrum")
+    };
+    let (tv, ti) = (spectrum(ModelKind::Nltv), spectrum(ModelKind::Nlti));
+    let high =
+        |s: &hypoid_dynamics::analysis::spectrum::Spectrum| (4..=6).map(|k| s.at_order(k as f64)).fold(0.0, f64::max);
+    println!(
+        "orders 1–6 NLTV {:?}\norders 1–6 NLTI {:?}",
+        (1..=6).map(|k| tv.at_order(k as f64).round()).collect::<Vec<_>>(),
+        (1..=6).map(|k| ti.at_order(k as f64)).collect::<Vec<_>>()
+    );
+    assert!(high(&ti) < 1.0, "NLTI has only the LTE's three harmonics: {}", high(&ti));
+    assert!(high(&tv) > 50.0, "NLTV shows mesh harmonics above the third: {}", high(&tv));
+    assert!(tv.at_order(1.0) > ti.at_order(1.0), "the time-varying mesh responds more (Fig. 8)");
+    // No separation: the mesh force never reaches zero.
+    let sim = SimConfig { kind: ModelKind::Nltv, torque: 509.0, speed: 100.0, sample_rate: 1000.0, control };
+    let s = hypoid_dynamics::analysis::spectrum::steady_samples(&pair, sim, 340.0, 300.0, 32, 64).expect("samples");
+    assert!(s.iter().all(|x| x.contact == Contact::DriveSide && x.mesh_force > 0.0));
+}

@@ -97,6 +97,23 @@ pub fn steady_spectrum(
     cycles: usize,
     per_cycle: usize,
 ) -> Result<Spectrum, SolverError> {
+    let rate = mesh_hz * per_cycle as f64;
+    let x: Vec<f64> =
+        steady_samples(pair, sim, mesh_hz, settle_cycles, cycles, per_cycle)?.iter().map(|s| output.of(s)).collect();
+    let (frequency_hz, amplitude) = amplitude_spectrum(&x, rate);
+    Ok(Spectrum { mesh_hz, frequency_hz, amplitude })
+}
+
+/// `cycles` whole mesh cycles of steady-state samples, `per_cycle` to a cycle, after
+/// `settle_cycles` (rounded up to whole cycles, so the first sample is at mesh phase 0).
+pub fn steady_samples(
+    pair: &GearPair,
+    sim: SimConfig,
+    mesh_hz: f64,
+    settle_cycles: f64,
+    cycles: usize,
+    per_cycle: usize,
+) -> Result<Vec<crate::physics::simulator::Sample>, SolverError> {
     let z1 = pair.params.blank.pinion_teeth as f64;
     let rate = mesh_hz * per_cycle as f64;
     let cfg = SimConfig { speed: std::f64::consts::TAU * mesh_hz / z1, sample_rate: rate, ..sim };
@@ -107,10 +124,9 @@ pub fn steady_spectrum(
     let _ = s.set_sample_rate(rate);
     let n = cycles * per_cycle;
     let mut x = Vec::with_capacity(n + 1);
-    s.advance(t0 + (n as f64 - 0.5) / rate, |smp| x.push(output.of(smp)))?;
+    s.advance(t0 + (n as f64 - 0.5) / rate, |smp| x.push(*smp))?;
     x.truncate(n);
-    let (frequency_hz, amplitude) = amplitude_spectrum(&x, rate);
-    Ok(Spectrum { mesh_hz, frequency_hz, amplitude })
+    Ok(x)
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use crate::physics::integrator::StepControl;
 use crate::physics::simulator::SimConfig;
 use crate::plot::{color_map, line_chart, Series, PALETTE};
 
-struct Case {
+pub(super) struct Case {
     label: String,
     torque: f64,
     kind: ModelKind,
@@ -23,7 +23,7 @@ struct Case {
     up: bool,
 }
 
-fn run_cases(
+pub(super) fn run_cases(
     pair: &GearPair,
     control: StepControl,
     cases: &[Case],
@@ -52,7 +52,7 @@ fn run_cases(
         .collect()
 }
 
-fn plot(
+pub(super) fn plot(
     dir: &Path,
     stem: &str,
     title: &str,
@@ -72,14 +72,21 @@ fn plot(
     Ok(format!("![{title}](figures/{stem}.png)"))
 }
 
-fn peak(r: &[SweepPoint], lo: f64, hi: f64) -> (f64, f64) {
+pub(super) fn peak(r: &[SweepPoint], lo: f64, hi: f64) -> (f64, f64) {
     r.iter()
         .filter(|p| p.mesh_hz >= lo && p.mesh_hz <= hi)
         .map(|p| (p.mesh_hz, p.force_rms))
         .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a })
 }
 
-fn case(label: &str, torque: f64, kind: ModelKind, harmonics: Option<usize>, km: Option<f64>, up: bool) -> Case {
+pub(super) fn case(
+    label: &str,
+    torque: f64,
+    kind: ModelKind,
+    harmonics: Option<usize>,
+    km: Option<f64>,
+    up: bool,
+) -> Case {
     Case { label: label.into(), torque, kind, harmonics, km, up }
 }
 
@@ -300,11 +307,6 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
     let _ = writeln!(
         w,
         "\n## Fig. 18: waterfall of the pinion bearing force, 509 N·m\n\n![waterfall](figures/fig18_waterfall.png)\n"
-    );
-    let _ = writeln!(
-        w,
-        "Not reproduced from the paper: the time-varying (NLTV) mesh of Figs. 8–10 — the mesh vectors here are the \
-         mean-point ones (time-varying tables are a later issue).\n"
     );
     Ok(())
 }

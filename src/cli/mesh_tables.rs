@@ -86,7 +86,7 @@ pub fn summary(t: &MeshTables) -> Vec<LevelSummary> {
     out
 }
 
-fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
+pub(super) fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
     type Quantity = (&'static str, &'static str, &'static str, fn(&MeshRow) -> f64);
     let quantities: [Quantity; 4] = [

@@ -16,6 +16,7 @@ mod bags;
 mod bench;
 mod calibrate;
 mod figures;
+mod figures_nltv;
 mod mesh_tables;
 mod modes;
 mod nvh;

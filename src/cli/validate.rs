@@ -180,6 +180,7 @@ pub fn run(a: Args) -> CliResult {
     }
     let fig_dir = a.out.parent().map(|d| d.join("figures")).unwrap_or_else(|| "figures".into());
     super::figures::figures(&pair, control, &fig_dir, &mut md)?;
+    super::figures_nltv::nltv_figures(&pair, control, &fig_dir, &mut md)?;
     if let Some(dir) = a.out.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
