@@ -227,9 +227,12 @@ fn params_file_and_overrides_change_behaviour() {
 }
 
 #[test]
-fn namespace_and_node_remaps() {
+fn namespace_and_node_remaps_with_the_time_varying_model() {
     let domain = common::free_domain();
-    let node = Node::start(domain, &["-r", "__ns:=/bench", "-r", "__node:=axle", "-p", "record.enabled:=false"]);
+    let node = Node::start(
+        domain,
+        &["-r", "__ns:=/bench", "-r", "__node:=axle", "-p", "record.enabled:=false", "-p", "model:=nltv"],
+    );
     let r = common::run_peer(
         domain,
         ["--node-fqn", "/bench/axle", "--wait-discovery", "15", "--duration", "1.5", "--torque", "200"],
@@ -240,6 +243,18 @@ fn namespace_and_node_remaps() {
     assert!(r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0) > 100, "{}", r["discovery"]);
     let seen = r["nodes_seen"].as_array().cloned().unwrap_or_default();
     assert!(seen.iter().any(|n| n == "/bench/axle"), "{seen:?}");
+    // NLTV: W0 = T1/λy(1)(φ) follows the mesh phase; the mean force still carries the torque.
+    let tq = col(&r, "mesh_force", "pinion_torque");
+    let last = tq.last().copied().unwrap_or(0.0);
+    let keep =
+        |v: Vec<f64>| -> Vec<f64> { v.into_iter().zip(&tq).filter(|(_, t)| **t == last).map(|(x, _)| x).collect() };
+    let w0 = keep(col(&r, "mesh_force", "static_force"));
+    let f = keep(col(&r, "mesh_force", "force"));
+    assert!(w0.len() > 100, "samples at the last torque {last}: {}", w0.len());
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (lo, hi) = w0.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(hi - lo > 0.01 * mean(&w0), "static_force should vary with the mesh phase in NLTV: {lo}..{hi}");
+    assert!((mean(&f) / mean(&w0) - 1.0).abs() < 0.05, "mean force {} vs mean W0 {}", mean(&f), mean(&w0));
 }
 
 #[test]
