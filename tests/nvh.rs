@@ -84,6 +84,25 @@ fn sweep_spectrum_waterfall_write_their_files() {
     assert!(csv.starts_with("torque [N*m],direction,mesh_frequency [Hz]"));
     assert_eq!(csv.lines().count(), 1 + 2 * 11);
 
+    // Fig. 10's comparison in one command: several models side by side.
+    let d = tmp("sweep_models");
+    let o = Command::new(bin)
+        .args(["sweep", "--torque", "509", "--from", "330", "--to", "350", "--step", "10", "--direction", "up"])
+        .args(["--model", "nltv,nlti,lti", "--quiet", "--json", "--out"])
+        .arg(&d)
+        .output()
+        .expect("sweep");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let models: Vec<&str> =
+        v["sweeps"].as_array().expect("sweeps").iter().filter_map(|s| s["model"].as_str()).collect();
+    assert_eq!(models, ["nltv", "nlti", "lti"]);
+    let rms = |i: usize| v["sweeps"][i]["up"][1]["force_rms"].as_f64().unwrap_or(0.0);
+    assert!(rms(0) > rms(1), "NLTV above NLTI at 340 Hz, 509 N·m: {} vs {}", rms(0), rms(1));
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).expect("csv");
+    assert!(csv.lines().next().is_some_and(|h| h.ends_with(",model")));
+    assert_eq!(csv.lines().filter(|l| l.ends_with(",nltv")).count(), 3);
+
     let d = tmp("spectrum");
     let o = Command::new(bin)
         .args(["spectrum", "--torque", "226", "--mesh-hz", "580", "--output", "dte", "--json", "--out"])

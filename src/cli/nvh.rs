@@ -12,7 +12,7 @@ use super::{parse_list, CliError, CliResult, ParamsArg};
 use crate::analysis::spectrum::{steady_spectrum, Output};
 use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
 use crate::config;
-use crate::physics::dynamics::GearPair;
+use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::simulator::SimConfig;
 use crate::plot::{color_map, line_chart, Series, PALETTE};
 
@@ -58,8 +58,8 @@ fn positive(name: &str, v: f64) -> CliResult {
     }
 }
 
-/// (torque N·m, direction, points) of one sweep branch.
-type Branch = (f64, &'static str, Vec<SweepPoint>);
+/// (model, torque N·m, direction, points) of one sweep branch.
+type Branch = (ModelKind, f64, &'static str, Vec<SweepPoint>);
 /// (file stem, title, y label, value, log scale) of one sweep plot.
 type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f64, bool);
 
@@ -82,7 +82,8 @@ pub struct SweepArgs {
     /// up, down or both.
     #[arg(long, default_value = "both")]
     direction: String,
-    /// nltv, nlti or lti (default: the `model` parameter).
+    /// nltv, nlti or lti, or a comma-separated list of them swept side by side (Fig. 10:
+    /// `nltv,nlti,lti`; default: the `model` parameter).
     #[arg(long)]
     model: Option<String>,
     /// Mesh cycles to settle at each step.
@@ -110,7 +111,13 @@ pub struct SweepArgs {
 
 pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     let (map, p) = a.params.model()?;
-    let kind_name = sim_config(&map, &a.model, 1.0)?.kind.name();
+    let kinds: Vec<ModelKind> = match &a.model {
+        Some(list) => {
+            list.split(',').map(|m| config::parse_model_kind("--model", m.trim())).collect::<Result<_, _>>()?
+        }
+        None => vec![config::model_kind(&map)?],
+    };
+    let kind_name = kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let torques = parse_list(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
     for (n, v) in [
@@ -137,18 +144,21 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     let (lo, hi) = (a.from.min(a.to), a.from.max(a.to));
     let mp = progress(a.quiet || a.json);
     let mut jobs = vec![];
-    for &t in &torques {
-        for &d in &dirs {
-            let f = if d == "up" { frequencies(lo, hi, a.step) } else { frequencies(hi, lo, a.step) };
-            jobs.push((t, d, f));
+    for &k in &kinds {
+        for &t in &torques {
+            for &d in &dirs {
+                let f = if d == "up" { frequencies(lo, hi, a.step) } else { frequencies(hi, lo, a.step) };
+                jobs.push((k, t, d, f));
+            }
         }
     }
+    let several = kinds.len() > 1;
     let results: Vec<Result<Branch, CliError>> = jobs
         .into_par_iter()
-        .map(|(t, d, f)| {
-            let b = bar(&mp, f.len(), format!("{t} N·m {d}"));
+        .map(|(k, t, d, f)| {
+            let b = bar(&mp, f.len(), format!("{} {t} N·m {d}", k.name()));
             let cfg = SweepConfig {
-                sim: sim_config(&map, &a.model, t)?,
+                sim: SimConfig { kind: k, ..sim_config(&map, &None, t)? },
                 mesh_hz: f,
                 settle_cycles: a.settle_cycles,
                 record_cycles: a.record_cycles,
@@ -159,19 +169,19 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             let r =
                 sweep(&pair, &cfg, |_| b.inc(1)).map_err(|e| CliError::runtime(format!("solver at {t} N·m: {e}")))?;
             b.finish();
-            Ok((t, d, r))
+            Ok((k, t, d, r))
         })
         .collect();
     let results: Vec<Branch> = results.into_iter().collect::<Result<_, _>>()?;
     out_dir(&a.out)?;
     let mut csv = String::from(
-        "torque [N*m],direction,mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-]\n",
+        "torque [N*m],direction,mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-],model\n",
     );
-    for (t, d, pts) in &results {
+    for (k, t, d, pts) in &results {
         for p in pts {
             let _ = writeln!(
                 csv,
-                "{t},{d},{},{},{},{},{:e},{},{},{},{}",
+                "{t},{d},{},{},{},{},{:e},{},{},{},{},{}",
                 p.mesh_hz,
                 p.force_mean,
                 p.force_rms,
@@ -180,14 +190,17 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 p.pinion_bearing_rms,
                 p.gear_bearing_rms,
                 p.separated_fraction,
-                p.back_fraction
+                p.back_fraction,
+                k.name()
             );
         }
     }
     write(&a.out.join("sweep.csv"), &csv)?;
     let mut per_torque = vec![];
-    for &t in &torques {
-        let get = |d: &str| results.iter().find(|r| r.0 == t && r.1 == d).map(|r| r.2.clone()).unwrap_or_default();
+    for (&k, &t) in kinds.iter().flat_map(|k| torques.iter().map(move |t| (k, t))) {
+        let get = |d: &str| {
+            results.iter().find(|r| r.0 == k && r.1 == t && r.2 == d).map(|r| r.3.clone()).unwrap_or_default()
+        };
         let (up, down) = (get("up"), get("down"));
         let j = jumps(&up, &down, 0.05, 0.25);
         let sep_band = up
@@ -197,13 +210,14 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             .map(|p| p.mesh_hz)
             .fold(None, |acc: Option<(f64, f64)>, f| Some(acc.map_or((f, f), |(a, b)| (a.min(f), b.max(f)))));
         per_torque.push(serde_json::json!({
-            "torque_nm": t, "up": up, "down": down, "jumps": j,
+            "model": k.name(), "torque_nm": t, "up": up, "down": down, "jumps": j,
             "separated_band_hz": sep_band,
             "max_back_side_fraction": up.iter().chain(&down).map(|p| p.back_fraction).fold(0.0, f64::max),
         }));
         if !a.json {
             eprintln!(
-                "{t} N·m: separation {}; jump up at {}, down at {}; hysteresis {}",
+                "{} {t} N·m: separation {}; jump up at {}, down at {}; hysteresis {}",
+                k.name(),
                 sep_band.map(|(x, y)| format!("in {x:.0}–{y:.0} Hz")).unwrap_or_else(|| "none".into()),
                 j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
                 j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
@@ -226,7 +240,14 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     for (stem, title, ylab, f, log) in plots {
         let data: Vec<(String, Vec<(f64, f64)>)> = results
             .iter()
-            .map(|(t, d, pts)| (format!("{t} N·m, sweep {d}"), pts.iter().map(|p| (p.mesh_hz, f(p))).collect()))
+            .map(|(k, t, d, pts)| {
+                let label = if several {
+                    format!("{} {t} N·m, sweep {d}", k.name().to_uppercase())
+                } else {
+                    format!("{t} N·m, sweep {d}")
+                };
+                (label, pts.iter().map(|p| (p.mesh_hz, f(p))).collect())
+            })
             .collect();
         let series: Vec<Series> = data
             .iter()
