@@ -17,10 +17,10 @@
     use_sim_time: false
     model: nlti                      # nltv (time-varying mesh tables) | nlti (mean-point mesh, backlash) | lti (linear)
     initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded
-    initial_torque: 226.0            # N·m on the pinion until commanded
+    initial_torque: 226.0            # N·m on the pinion until commanded (< 0: coast)
     limits:
       max_speed: 1000.0              # rad/s (9549 rpm)
-      max_torque: 1000.0             # N·m
+      max_torque: 1000.0             # N·m; commands in [−max, max] (< 0: coast driving)
       max_acceleration: 1000.0       # rad/s²
     record:
       enabled: true

@@ -127,7 +127,7 @@ fn bad_params_name_the_key_and_exit_2() {
 #[test]
 fn bad_arguments_exit_2_without_panic() {
     for args in [
-        vec!["simulate", "--torque", "-5", "--speed", "100", "--duration", "0.01"],
+        vec!["simulate", "--torque", "inf", "--speed", "100", "--duration", "0.01"],
         vec!["simulate", "--torque", "nan", "--speed", "100", "--duration", "0.01"],
         vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "0"],
         vec!["modes", "--torque", "abc"],

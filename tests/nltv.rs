@@ -250,3 +250,69 @@ fn nltv_spectrum_carries_the_mesh_harmonics_at_509_nm_without_separation() {
     let s = hypoid_dynamics::analysis::spectrum::steady_samples(&pair, sim, 340.0, 300.0, 32, 64).expect("samples");
     assert!(s.iter().all(|x| x.contact == Contact::DriveSide && x.mesh_force > 0.0));
 }
+
+fn run_plain(p: &ModelParams, kind: ModelKind, torque: f64, mesh_hz: f64, t_end: f64) -> Vec<Sample> {
+    let pair = GearPair::new(p).expect("pair");
+    let control = config::step_control(&config::default_map()).expect("solver");
+    let speed = std::f64::consts::TAU * mesh_hz / p.blank.pinion_teeth as f64;
+    let mut sim =
+        Simulator::new(pair, SimConfig { kind, torque, speed, sample_rate: 20_000.0, control }).expect("simulator");
+    let mut out = vec![];
+    sim.advance(t_end, |s| out.push(*s)).expect("advance");
+    out
+}
+
+#[test]
+fn coast_driving_mirrors_drive_when_the_coast_flank_is_the_mirror_image() {
+    // NLTI's coast flank is the drive flank mirrored, with the same LTE: driving with −T
+    // must give exactly the negated response of +T, the flanks' roles swapped.
+    let p = params();
+    for (torque, hz) in [(226.0, 1000.0), (113.0, 1440.0)] {
+        let a = run_plain(&p, ModelKind::Nlti, torque, hz, 0.05);
+        let b = run_plain(&p, ModelKind::Nlti, -torque, hz, 0.05);
+        let scale = a.iter().map(|s| s.mesh_force.abs()).fold(0.0, f64::max);
+        let swapped = |c: Contact| match c {
+            Contact::DriveSide => Contact::BackSide,
+            Contact::BackSide => Contact::DriveSide,
+            Contact::Separated => Contact::Separated,
+        };
+        let mut worst = 0.0f64;
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(swapped(x.contact), y.contact, "t = {}", x.t);
+            worst = worst.max((x.mesh_force + y.mesh_force).abs() / scale);
+            worst = worst.max((x.dte + y.dte).abs() / 1e-5);
+            worst = worst.max((x.pinion_bearing[0] + y.pinion_bearing[0]).abs() / scale);
+        }
+        let separated = a.iter().filter(|s| s.contact == Contact::Separated).count();
+        println!("±{torque} N·m at {hz} Hz: worst mirror mismatch {worst:.2e} ({separated} separated samples)");
+        assert!(worst < 1e-9, "{worst}");
+        assert!(b[10].mesh_force < 0.0 && b[10].static_force < 0.0, "coast load is negative along the drive line");
+    }
+}
+
+#[test]
+fn coast_driving_loads_the_coast_flank_with_its_own_characteristics() {
+    let p = params();
+    let pair = GearPair::new(&p).expect("pair");
+    let c0 = pair.tables.coast.means[2][ch::L1];
+    let d0 = pair.tables.drive.means[2][ch::L1];
+    // At low speed the coast flank carries 509 N·m: contact BACK_SIDE throughout, mean
+    // force = mean of −W0 = T1/λc1(φ) along the drive line, different from the drive
+    // flank's because the coast flank has its own radii.
+    let s = run_plain(&p, ModelKind::Nltv, -509.0, 20.0, 1.0);
+    let tail = &s[s.len() / 2..];
+    assert!(tail.iter().all(|x| x.contact == Contact::BackSide), "coast flank engaged");
+    let mean = |f: &dyn Fn(&Sample) -> f64| tail.iter().map(f).sum::<f64>() / tail.len() as f64;
+    let (f, w) = (mean(&|x| x.mesh_force), mean(&|x| x.static_force));
+    println!(
+        "coast 509 N·m: mean force {f:.1} N, mean static {w:.1} N; 509/λ̄c1 = {:.1} N, 509/λ̄1 = {:.1} N",
+        509.0 / c0,
+        509.0 / d0
+    );
+    assert!((f / w - 1.0).abs() < 2e-3, "{f} vs {w}");
+    assert!((w - 509.0 / c0).abs() < 0.01 * w.abs(), "static force from the coast radii");
+    assert!((w.abs() - 509.0 / d0).abs() > 100.0, "not the drive flank's W0");
+    // The DTE follows the coast flank's LTE: δd − eL stays small at rest.
+    let rel = mean(&|x| (x.dte - x.lte).abs());
+    assert!(rel < 0.2 * tail.iter().map(|x| x.lte.abs()).fold(0.0, f64::max).max(1e-9) + 1e-6, "{rel}");
+}

@@ -109,6 +109,16 @@ impl ParamsArg {
     }
 }
 
+/// Parse a comma-separated list of pinion torques, N·m (finite; < 0 is coast).
+pub fn parse_torques(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|x| match x.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(format!("`{x}` is not a finite number")),
+        })
+        .collect()
+}
+
 /// Parse a comma-separated list of positive numbers.
 pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
     s.split(',')

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use super::{parse_list, CliError, CliResult, ParamsArg};
+use super::{parse_torques, CliError, CliResult, ParamsArg};
 use crate::analysis::spectrum::{steady_spectrum, Output};
 use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
 use crate::config;
@@ -50,6 +50,14 @@ fn sim_config(map: &config::ParamMap, model: &Option<String>, torque: f64) -> Re
     Ok(SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control: config::step_control(map)? })
 }
 
+fn finite(name: &str, v: f64) -> CliResult {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(CliError::usage(format!("{name} must be a finite number, got {v}")))
+    }
+}
+
 fn positive(name: &str, v: f64) -> CliResult {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -67,8 +75,8 @@ type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f6
 pub struct SweepArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel).
-    #[arg(long)]
+    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel; < 0: coast).
+    #[arg(long, allow_negative_numbers = true)]
     torque: String,
     /// First mesh frequency, Hz.
     #[arg(long)]
@@ -119,7 +127,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     };
     let kind_name = kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    let torques = parse_list(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
+    let torques = parse_torques(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
     for (n, v) in [
         ("--from", a.from),
         ("--to", a.to),
@@ -275,7 +283,7 @@ pub struct SpectrumArgs {
     #[command(flatten)]
     params: ParamsArg,
     /// Pinion torque, N·m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Mesh frequency, Hz (or give --speed / --speed-rpm).
     #[arg(long)]
@@ -320,7 +328,7 @@ fn mesh_hz_of(z1: f64, mesh: Option<f64>, speed: Option<f64>, rpm: Option<f64>) 
 pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
     let (map, p) = a.params.model()?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    positive("--torque", a.torque)?;
+    finite("--torque", a.torque)?;
     let z1 = p.blank.pinion_teeth as f64;
     let f = mesh_hz_of(z1, a.mesh_hz, a.speed, a.speed_rpm)?;
     let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
@@ -391,7 +399,7 @@ pub struct WaterfallArgs {
     #[command(flatten)]
     params: ParamsArg,
     /// Pinion torque, N·m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Lowest pinion speed, rpm.
     #[arg(long)]
@@ -424,10 +432,9 @@ pub struct WaterfallArgs {
 
 pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     let (map, p) = a.params.model()?;
+    finite("--torque", a.torque)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    for (n, v) in
-        [("--torque", a.torque), ("--from-rpm", a.from_rpm), ("--to-rpm", a.to_rpm), ("--max-order", a.max_order)]
-    {
+    for (n, v) in [("--from-rpm", a.from_rpm), ("--to-rpm", a.to_rpm), ("--max-order", a.max_order)] {
         positive(n, v)?;
     }
     if a.steps < 2 {

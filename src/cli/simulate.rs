@@ -13,8 +13,8 @@ use crate::physics::simulator::{SimConfig, Simulator};
 pub struct Args {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque, N·m.
-    #[arg(long)]
+    /// Pinion torque, N·m (< 0: coast, the coast flank carries the load).
+    #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Pinion speed, rad/s.
     #[arg(long, conflicts_with = "speed_rpm", required_unless_present = "speed_rpm")]
@@ -80,7 +80,7 @@ fn to_mcap(
     p.initial_torque = a.torque;
     p.sample_rate_hz = sample_rate;
     p.limits.max_speed = p.limits.max_speed.max(speed.abs()).max(ramp.unwrap_or(0.0).abs());
-    p.limits.max_torque = p.limits.max_torque.max(a.torque);
+    p.limits.max_torque = p.limits.max_torque.max(a.torque.abs());
     let mut cmds = vec![Timed { t: 0.0, input: Input::Torque(a.torque) }, Timed { t: 0.0, input: Input::Speed(speed) }];
     if let (Some(r), Some(acc)) = (ramp, accel) {
         p.limits.max_acceleration = acc;

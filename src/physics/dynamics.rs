@@ -177,6 +177,7 @@ impl GearPair {
             tv,
             lte_override: false,
             km_override: None,
+            coast_loaded: false,
         };
         ode.set_mesh(self, mesh, false, None);
         ode
@@ -254,6 +255,8 @@ pub struct GearPairOde {
     lte_override: bool,
     /// NLTV: a constant km (N/m) instead of the tables' (both flanks).
     km_override: Option<f64>,
+    /// T1 < 0: the coast flank carries the load.
+    coast_loaded: bool,
 }
 
 /// The drive-flank mesh at one instant (SI).
@@ -297,14 +300,20 @@ pub struct CoastInstant {
     pub f2: Vector3<f64>,
     /// kc, N/m.
     pub kc: f64,
+    /// Coast-flank LTE eLc, m, and its slope per rad of mesh phase.
+    pub el: f64,
+    pub del: f64,
+    /// W0 = T1/Λc1 (the coast flank's static load when it carries the torque), N.
+    pub w0: f64,
 }
 
 /// Mesh quantities at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshKinematics {
-    /// δd, m.
+    /// DTE of the loaded flank, m: δd, or in coast driving the coast approach δc/κ (in
+    /// the drive sign, so a mirror-image coast flank gives δd).
     pub dte: f64,
-    /// eL, m.
+    /// eL along the drive line of action, m (in coast driving the coast flank's LTE, eLc/κ).
     pub el: f64,
     /// Deflections of both flanks (m, m/s); the coast part only when asked for.
     pub d: Deflection,
@@ -331,21 +340,36 @@ impl GearPairOde {
         self.mu = pair.params.mesh.friction * self.phase.omega0.signum();
         self.lte_override = lte_override;
         self.km_override = km_override;
+        self.coast_loaded = mesh.torque < 0.0;
         let mu = self.mu;
-        let (lambda1, lambda2, tau1, tau2, km, kc) = match &mut self.tv {
+        // Cycle means of both flanks: λ1, λ2, τ1, τ2 of the drive, then of the coast flank.
+        let (lambda1, lambda2, tau1, tau2, km, kc, coast) = match &mut self.tv {
             Some(tv) => {
-                tv.retorque(mesh.torque);
+                tv.retorque(mesh.torque.abs());
                 let (d, c) = (&tv.drive.mean, &tv.coast.mean);
                 let km = km_override.unwrap_or(d[ch::KM]);
                 let kc = km_override.unwrap_or(c[ch::KM]);
-                (d[ch::L1], d[ch::L2], d[ch::T1], d[ch::T2], km, kc)
+                (d[ch::L1], d[ch::L2], d[ch::T1], d[ch::T2], km, kc, (c[ch::L1], c[ch::L2], c[ch::T1], c[ch::T2]))
             }
-            None => (mesh.lambda1, mesh.lambda2, mesh.tau1, mesh.tau2, mesh.km, mesh.km),
+            None => (
+                mesh.lambda1,
+                mesh.lambda2,
+                mesh.tau1,
+                mesh.tau2,
+                mesh.km,
+                mesh.km,
+                (-mesh.lambda1, -mesh.lambda2, mesh.tau1, mesh.tau2),
+            ),
         };
         self.big_l1 = lambda1 + mu * tau1;
         self.big_l2 = lambda2 + mu * tau2;
-        self.w0 = mesh.torque / self.big_l1;
-        self.t2 = self.w0 * self.big_l2;
+        let (loaded_l1, loaded_l2) = if self.coast_loaded {
+            (coast.0 + mu * coast.2, coast.1 + mu * coast.3)
+        } else {
+            (self.big_l1, self.big_l2)
+        };
+        self.w0 = mesh.torque / loaded_l1;
+        self.t2 = self.w0 * loaded_l2;
         self.f1 = mesh.n1 + mesh.slide1 * mu;
         self.f2 = mesh.n2 + mesh.slide2 * mu;
         self.law = MeshLaw { km, kc, cm: pair.mesh_damping(km, lambda1, lambda2) };
@@ -430,6 +454,9 @@ impl GearPairOde {
                 f1: -m.n1 + mesh.slide1 * mu,
                 f2: -m.n2 + mesh.slide2 * mu,
                 kc: m.km,
+                el: m.el,
+                del: m.del,
+                w0: self.t1 / (-m.lambda1 + mu * mesh.tau1),
             };
         };
         let mu = self.mu;
@@ -445,10 +472,26 @@ impl GearPairOde {
             big_l2 = l2 + mu * o[ch::T2].0;
         }
         let kc = self.km_override.unwrap_or(o[ch::KM].0);
-        CoastInstant { n1, n2, dn1, dn2, kappa: l1 / m.lambda1, big_l1, big_l2, f1, f2, kc }
+        let (el, del) = if self.lte_override { (m.el, m.del) } else { o[ch::EL] };
+        CoastInstant {
+            n1,
+            n2,
+            dn1,
+            dn2,
+            kappa: l1 / m.lambda1,
+            big_l1,
+            big_l2,
+            f1,
+            f2,
+            kc,
+            el,
+            del,
+            w0: self.t1 / big_l1,
+        }
     }
 
-    /// δd, eL and the deflections at (t, y); `coast` also measures the coast flank.
+    /// δd, eL and the deflections at (t, y); `coast` also measures the coast flank (it
+    /// must be given when the coast flank carries the load).
     #[inline]
     fn kinematics_with(&self, t: f64, y: &State, m: &MeshInstant, coast: Option<&CoastInstant>) -> MeshKinematics {
         let (x1, x2, v1, v2) = (v3(y, 0), v3(y, 3), v3(y, 9), v3(y, 12));
@@ -457,6 +500,21 @@ impl GearPairOde {
         let mut dte_rate = m.n1.dot(&v1) - m.n2.dot(&v2) + y[16];
         if self.tv.is_some() {
             dte_rate += wm * (m.dn1.dot(&x1) - m.dn2.dot(&x2));
+        }
+        if let (true, Some(c)) = (self.coast_loaded, coast) {
+            let (dc, mut dc_rate) = (c.n1.dot(&x1) - c.n2.dot(&x2) + c.kappa * y[7], c.n1.dot(&v1) - c.n2.dot(&v2));
+            if self.tv.is_some() {
+                dc_rate += wm * (c.dn1.dot(&x1) - c.dn2.dot(&x2));
+            }
+            dc_rate += c.kappa * y[16];
+            let sb = dc - c.el + c.w0 / c.kc;
+            let sbd = dc_rate - c.del * wm;
+            let eps0c = c.el - c.w0 / c.kc;
+            let s = dte - eps0c / c.kappa - self.backlash;
+            let sd = dte_rate - c.del * wm / c.kappa;
+            // DTE and eL of the loaded (coast) flank, in the drive flank's sign: δc/κ, eLc/κ.
+            let d = Deflection { s, sd, sb, sbd };
+            return MeshKinematics { dte: dc / c.kappa, el: c.el / c.kappa, d, m: *m };
         }
         let s = dte - m.el + m.w0 / m.km;
         let sd = dte_rate - m.del * wm;
@@ -482,10 +540,12 @@ impl GearPairOde {
         (self.kinematics_with(t, y, &m, Some(&c)), c)
     }
 
-    /// The mesh force law's state for the model kind.
+    /// The mesh force law's state for the model kind (the linear model stays on the
+    /// loaded flank).
     #[inline]
-    fn effective(&self, mode: Contact) -> Contact {
+    pub fn effective(&self, mode: Contact) -> Contact {
         match self.kind {
+            ModelKind::Lti if self.coast_loaded => Contact::BackSide,
             ModelKind::Lti => Contact::DriveSide,
             ModelKind::Nlti | ModelKind::Nltv => mode,
         }
@@ -509,12 +569,22 @@ impl GearPairOde {
     /// from the mean load.
     pub fn equilibrium(&self, t: f64) -> State {
         let m = self.instant(t);
-        let f = m.w0;
-        let x1 = -(m.f1 * f).component_div(&self.pinion.k);
-        let x2 = (m.f2 * f).component_div(&self.gear.k);
+        let (f, f1, f2) = if self.coast_loaded {
+            let c = self.coast(t, &m);
+            (c.w0, c.f1, c.f2)
+        } else {
+            (m.w0, m.f1, m.f2)
+        };
+        let x1 = -(f1 * f).component_div(&self.pinion.k);
+        let x2 = (f2 * f).component_div(&self.gear.k);
         let a1 = -self.t1 / self.kt.0;
         let a3 = self.t2 / self.kt.1;
-        let a2 = m.el - m.n1.dot(&x1) + m.n2.dot(&x2);
+        let a2 = if self.coast_loaded {
+            let c = self.coast(t, &m);
+            (c.el - c.n1.dot(&x1) + c.n2.dot(&x2)) / c.kappa
+        } else {
+            m.el - m.n1.dot(&x1) + m.n2.dot(&x2)
+        };
         let mut y = State::zeros();
         y.fixed_rows_mut::<3>(0).copy_from(&x1);
         y.fixed_rows_mut::<3>(3).copy_from(&x2);
@@ -522,6 +592,16 @@ impl GearPairOde {
         y[7] = a2;
         y[8] = a3;
         y
+    }
+
+    /// The static load of the flank that carries the torque, signed along the drive line
+    /// of action (N): W0 in drive, −W0 of the coast flank in coast driving.
+    pub fn static_force(&self, k: &MeshKinematics, c: &CoastInstant) -> f64 {
+        if self.coast_loaded {
+            -c.w0
+        } else {
+            k.m.w0
+        }
     }
 
     /// Support forces of pinion and gear in their own frames, N.
@@ -541,7 +621,8 @@ impl HybridOde<STATES> for GearPairOde {
         // Force on the gear (+) and pinion (−) as p·(direction), moments as p·Λ.
         let (p1, p2, q1, q2) = match mode {
             Contact::DriveSide => {
-                let k = self.kinematics_with(t, y, &m, None);
+                let c = if self.coast_loaded { Some(self.coast(t, &m)) } else { None };
+                let k = self.kinematics_with(t, y, &m, c.as_ref());
                 let f = self.law_at(&m, m.km).force(Contact::DriveSide, &k.d);
                 (m.f1 * f, m.f2 * f, f * m.big_l1, f * m.big_l2)
             }
@@ -585,7 +666,7 @@ impl HybridOde<STATES> for GearPairOde {
             ModelKind::Lti => f64::INFINITY,
             ModelKind::Nlti | ModelKind::Nltv => {
                 let m = self.instant(t);
-                if mode == Contact::DriveSide {
+                if mode == Contact::DriveSide && !self.coast_loaded {
                     let k = self.kinematics_with(t, y, &m, None);
                     return self.law_at(&m, m.km).guard(mode, &k.d);
                 }
@@ -598,7 +679,7 @@ impl HybridOde<STATES> for GearPairOde {
 
     fn classify(&self, t: f64, y: &State) -> Contact {
         match self.kind {
-            ModelKind::Lti => Contact::DriveSide,
+            ModelKind::Lti => self.effective(Contact::DriveSide),
             ModelKind::Nlti | ModelKind::Nltv => {
                 let (k, c) = self.kinematics(t, y);
                 self.law_at(&k.m, c.kc).classify(&k.d)

@@ -107,6 +107,8 @@ impl MeshModel {
     }
 
     fn interpolate(&self, torque: f64) -> (f64, Lte) {
+        // Levels are load magnitudes: coast torque (< 0) uses |T1|.
+        let torque = torque.abs();
         let l = &self.levels;
         if l.len() == 1 || torque <= l[0].0 {
             return (l[0].1, l[0].2);

@@ -91,9 +91,6 @@ fn check_torque(torque: f64) -> Result<(), CommandError> {
     if !torque.is_finite() {
         return Err(CommandError::NotFinite { what: "torque", value: torque });
     }
-    if torque <= 0.0 {
-        return Err(CommandError::OutOfRange { what: "torque", value: torque, range: "> 0 N·m (drive)" });
-    }
     Ok(())
 }
 
@@ -115,7 +112,7 @@ impl Simulator {
         let mesh = pair.mesh.at_torque(cfg.torque);
         let ode = pair.ode(cfg.kind, mesh, PhaseSegment::constant(0.0, 0.0, cfg.speed));
         let y = ode.equilibrium(0.0);
-        let integ = Integrator::new(0.0, y, Contact::DriveSide, cfg.control);
+        let integ = Integrator::new(0.0, y, initial_mode(&ode, 0.0, &y), cfg.control);
         Ok(Simulator {
             pair,
             ode,
@@ -162,9 +159,7 @@ impl Simulator {
 
     /// Replace the state (e.g. carried over from another run) and restart the solver.
     pub fn set_state(&mut self, y: State) {
-        let mode = if self.ode.kind == ModelKind::Lti {
-            Contact::DriveSide
-        } else {
+        let mode = {
             use super::integrator::HybridOde;
             self.ode.classify(self.integ.t, &y)
         };
@@ -185,7 +180,8 @@ impl Simulator {
     /// Put the state back to static equilibrium at the current time.
     pub fn reset_to_equilibrium(&mut self) {
         let y = self.ode.equilibrium(self.integ.t);
-        self.integ.reset_state(y, Contact::DriveSide);
+        let mode = initial_mode(&self.ode, self.integ.t, &y);
+        self.integ.reset_state(y, mode);
     }
 
     /// Use this LTE instead of the torque levels' (validation runs); None to go back.
@@ -327,17 +323,31 @@ impl Simulator {
     }
 }
 
+/// The contact state of a static equilibrium: the loaded flank (classification right at
+/// the equilibrium would be ambiguous only at zero load).
+fn initial_mode(ode: &GearPairOde, t: f64, y: &State) -> Contact {
+    use super::integrator::HybridOde;
+    match ode.kind {
+        ModelKind::Lti => ode.effective(Contact::DriveSide),
+        _ => match ode.classify(t, y) {
+            Contact::Separated if ode.t1 < 0.0 => Contact::BackSide,
+            Contact::Separated if ode.t1 > 0.0 => Contact::DriveSide,
+            c => c,
+        },
+    }
+}
+
 /// Outputs of a state.
 #[inline]
 pub fn sample_of(ode: &GearPairOde, t: f64, y: &State, mode: super::backlash::Contact) -> Sample {
     let (k, c) = ode.kinematics(t, y);
     let f = ode.mesh_force(&k, &c, mode);
     let (pb, gb): (Vector3<f64>, Vector3<f64>) = ode.bearing_forces(y);
-    let contact = if ode.kind == ModelKind::Lti { Contact::DriveSide } else { mode };
+    let contact = ode.effective(mode);
     Sample {
         t,
         mesh_force: f,
-        static_force: k.m.w0,
+        static_force: ode.static_force(&k, &c),
         stiffness: k.m.km,
         dte: k.dte,
         lte: k.el,

@@ -167,13 +167,13 @@ impl Engine {
                 }
             }
             Input::Torque(v) => {
-                if v.is_finite() && v > 0.0 && v <= l.max_torque && self.sim.set_torque(v).is_ok() {
+                if v.is_finite() && v.abs() <= l.max_torque && self.sim.set_torque(v).is_ok() {
                     self.counters.accepted_commands += 1;
                 } else {
                     self.counters.rejected_torque += 1;
                     if let Some(n) = self.warn_limit[1].pass(Duration::from_secs(1)) {
                         warn!(
-                            "rejected torque command {v} N·m (must be in (0, {}] N·m; {n} more rejected since last warning)",
+                            "rejected torque command {v} N·m (limit ±{} N·m, negative = coast; {n} more rejected since last warning)",
                             l.max_torque
                         );
                     }

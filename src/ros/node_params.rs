@@ -12,7 +12,7 @@ use crate::physics::params::ModelParams;
 pub struct Limits {
     /// |pinion speed| limit, rad/s.
     pub max_speed: f64,
-    /// Pinion torque limit, N·m (commands must be in (0, max_torque]).
+    /// Pinion torque limit, N·m (commands must be in [−max_torque, max_torque]; < 0 is coast).
     pub max_torque: f64,
     /// Pinion acceleration limit, rad/s².
     pub max_acceleration: f64,
@@ -82,11 +82,11 @@ impl NodeParams {
                 format!("|{initial_speed}| exceeds limits.max_speed {}", limits.max_speed),
             ));
         }
-        let initial_torque = r.positive("initial_torque")?;
-        if initial_torque > limits.max_torque {
+        let initial_torque = r.f64("initial_torque")?;
+        if !initial_torque.is_finite() || initial_torque.abs() > limits.max_torque {
             return Err(invalid(
                 "initial_torque",
-                format!("{initial_torque} exceeds limits.max_torque {}", limits.max_torque),
+                format!("|{initial_torque}| exceeds limits.max_torque {}", limits.max_torque),
             ));
         }
         let record_compression = match r.string("record.compression")? {
