@@ -70,7 +70,11 @@
       gear_bending_lever: 0.374727       # m [fitted]
 
     damping:
-      mesh: 0.035     # [inferred] mesh damping ratio; literature 0.02–0.10
+      # [inferred] mesh damping ratio: the low end of the literature's 0.02–0.10. With it
+      # 113 N·m separates near the top mode with a jump and hysteresis (the paper: jump
+      # near 1250 Hz) while 509 and 790 N·m stay in contact, as in the paper; 0.035 gave
+      # separation but no measurable hysteresis.
+      mesh: 0.02
       support: 0.02   # [inferred] bearing damping ratio; the paper: 0.01–0.02
       shaft: 0.02     # [inferred] shaft torsion damping ratio; the paper: 0.01–0.02
 

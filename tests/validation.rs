@@ -4,7 +4,7 @@
 use hypoid_dynamics::analysis::table2::compare;
 use hypoid_dynamics::analysis::validation::*;
 use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::GearPair;
+use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
 
 fn pair() -> GearPair {
     GearPair::new(&config::default_params().expect("default params")).expect("geometry")
@@ -77,11 +77,20 @@ fn table2_within_five_percent_with_shared_coordinates() {
 }
 
 #[test]
-fn separation_at_light_load_only() {
+fn separation_and_jumps_at_light_load_only() {
+    // The paper: at 113 N·m the teeth separate near the top mode with a jump (softening:
+    // the upper branch on the way down), no back-side contact; none at 509 or 790 N·m.
     let p = pair();
-    let light = separation_sweep(&p, 113.0, control()).expect("solver");
-    assert!(light.max_separated > 0.01, "no separation at 113 N·m: {}", light.max_separated);
-    assert_eq!(light.max_back, 0.0, "back-side contact at 113 N·m");
-    let heavy = separation_sweep(&p, 509.0, control()).expect("solver");
-    assert_eq!(heavy.max_separated, 0.0, "separation at 509 N·m");
+    for kind in [ModelKind::Nlti, ModelKind::Nltv] {
+        let light = separation_sweep(&p, kind, 113.0, control()).expect("solver");
+        println!("{kind:?} 113 N·m: separated {:?}, hysteresis {:?}", light.separated_band, light.hysteresis_band);
+        assert!(light.max_separated > 0.01, "{kind:?}: no separation at 113 N·m: {}", light.max_separated);
+        assert_eq!(light.max_back, 0.0, "{kind:?}: back-side contact at 113 N·m");
+        let (lo, hi) = light.hysteresis_band.expect("up and down branches differ at 113 N·m");
+        assert!(hi - lo >= 20.0, "{kind:?}: hysteresis band {lo}–{hi} Hz");
+        for heavy in [509.0, 790.0] {
+            let r = separation_sweep(&p, kind, heavy, control()).expect("solver");
+            assert_eq!(r.max_separated, 0.0, "{kind:?}: separation at {heavy} N·m");
+        }
+    }
 }

@@ -426,9 +426,14 @@ pub struct SeparationResult {
     pub hysteresis_band: Option<(f64, f64)>,
 }
 
-pub fn separation_sweep(pair: &GearPair, torque: f64, control: StepControl) -> Result<SeparationResult, SolverError> {
+pub fn separation_sweep(
+    pair: &GearPair,
+    kind: ModelKind,
+    torque: f64,
+    control: StepControl,
+) -> Result<SeparationResult, SolverError> {
     let mk = |from: f64, to: f64| SweepConfig {
-        sim: SimConfig { kind: ModelKind::Nlti, torque, speed: 0.0, sample_rate: 1000.0, control },
+        sim: SimConfig { kind, torque, speed: 0.0, sample_rate: 1000.0, control },
         mesh_hz: frequencies(from, to, 10.0),
         settle_cycles: 150.0,
         record_cycles: 50.0,

@@ -164,9 +164,12 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
     );
     let _ = writeln!(
         w,
-        "The separation band lies near our mode 9 (1450 Hz at 113 N·m, fitted to Table 2), about 200 Hz above the \
-         paper's 1250 Hz jump; with our inferred damping the softening is mild and the up and down branches nearly \
-         coincide, so the paper's clear hysteresis is not reproduced.\n"
+        "Paper: the jump near 1250 Hz at 113 N·m, the upper branch reached on the way down (softening), no \
+         back-side contact, no separation at 509 and 790 N·m. Ours (NLTI, numbers above): the down-sweep jump at {}, \
+         the up-sweep jump at {}. Our mode 9 at 113 N·m is fitted to Table 2 (1450 Hz); the jump sits below it as \
+         a softening system's does. The NLTV model's jumps are in the separation section above.\n",
+        j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "none".into()),
+        j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "none".into()),
     );
 
     // Fig. 11: the same km for all loads.

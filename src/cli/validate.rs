@@ -8,7 +8,7 @@ use crate::analysis::calibration::calibrate;
 use crate::analysis::table2::compare;
 use crate::analysis::validation::*;
 use crate::config;
-use crate::physics::dynamics::GearPair;
+use crate::physics::dynamics::{GearPair, ModelKind};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -152,14 +152,21 @@ pub fn run(a: Args) -> CliResult {
     }
 
     eprintln!("separation sweeps ...");
-    let _ = writeln!(w, "\n## Tooth separation across the top mode (NLTI, stepped sweeps 1000–1900 Hz, 10 Hz steps)\n");
+    let _ = writeln!(w, "\n## Tooth separation across the top mode (stepped sweeps 1000–1900 Hz, 10 Hz steps)\n");
     let _ = writeln!(
         w,
         "State carried between steps; 150 mesh cycles to settle, 50 recorded. The paper sees separation and a jump near \
          1250 Hz at 113 N·m and none at 509 N·m.\n"
     );
-    for torque in [113.0, 509.0] {
-        let r = separation_sweep(&pair, torque, control).map_err(solver_err)?;
+    for (kind, torque) in [
+        (ModelKind::Nlti, 113.0),
+        (ModelKind::Nltv, 113.0),
+        (ModelKind::Nlti, 509.0),
+        (ModelKind::Nltv, 509.0),
+        (ModelKind::Nlti, 790.0),
+        (ModelKind::Nltv, 790.0),
+    ] {
+        let r = separation_sweep(&pair, kind, torque, control).map_err(solver_err)?;
         let band = r.separated_band.map(|(a, b)| format!("{a:.0}–{b:.0} Hz")).unwrap_or_else(|| "none".into());
         let peak = |v: &[crate::analysis::sweep::SweepPoint]| {
             v.iter()
@@ -172,10 +179,12 @@ pub fn run(a: Args) -> CliResult {
         let hyst = r.hysteresis_band.map(|(a, b)| format!("{a:.0}–{b:.0} Hz")).unwrap_or_else(|| "none".into());
         let _ = writeln!(
             w,
-            "- {torque} N·m: separated in {band}, largest separated fraction {:.3}, back-side fraction {:.3}; \
+            "- {} {torque} N·m: separated in {band}, largest separated fraction {:.3}, back-side fraction {:.3}; \
              up and down branches differ (> 5 % in RMS force) in {hyst}; \
              peak RMS mesh force {ru:.0} N at {fu:.0} Hz (up) and {rd:.0} N at {fd:.0} Hz (down).",
-            r.max_separated, r.max_back
+            kind.name().to_uppercase(),
+            r.max_separated,
+            r.max_back
         );
     }
     let fig_dir = a.out.parent().map(|d| d.join("figures")).unwrap_or_else(|| "figures".into());
