@@ -280,4 +280,37 @@ mod tests {
         let t = parse_tables(&write_rows(&rows, ""), "m.csv", 10).unwrap();
         assert_eq!(t.knots.len(), 8);
     }
+
+    #[test]
+    fn mutated_files_never_panic() {
+        // Random byte edits, deletions and truncations of a valid file: every outcome is
+        // Ok or a clear error, never a panic (a small deterministic LCG, no test crate).
+        let base = text().into_bytes();
+        let mut x: u64 = 0x9e3779b97f4a7c15;
+        let mut next = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 33) as usize
+        };
+        let alphabet = b"0123456789.,-e+#\nabcNnIi ";
+        for _ in 0..2000 {
+            let mut b = base.clone();
+            for _ in 0..1 + next() % 4 {
+                if b.is_empty() {
+                    break;
+                }
+                let i = next() % b.len();
+                match next() % 3 {
+                    0 => b[i] = alphabet[next() % alphabet.len()],
+                    1 => {
+                        b.remove(i);
+                    }
+                    _ => b.truncate(i.max(1)),
+                }
+            }
+            let t = String::from_utf8_lossy(&b);
+            if let Err(e) = parse_tables(&t, "m.csv", 10) {
+                assert!(e.to_string().starts_with("m.csv: line"), "{e}");
+            }
+        }
+    }
 }

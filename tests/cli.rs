@@ -117,6 +117,27 @@ fn bad_params_name_the_key_and_exit_2() {
         "missing",
     );
     assert_param_error(&run_modes_with("unknown.yaml", "system:\n  pinion_mas: 12.0"), "system.pinion_mas", "unknown");
+    // A mesh table file with a bad value: the params error names the key, the file, the
+    // line and the column.
+    let good = bin().args(["mesh-tables", "--out"]).arg(tmp("good_mesh.csv")).output().expect("run");
+    assert!(good.status.success(), "{}", stderr(&good));
+    let text = std::fs::read_to_string(tmp("good_mesh.csv")).expect("read");
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let header = lines.iter().position(|l| l.starts_with("flank,")).expect("header");
+    let mut cells: Vec<String> = lines[header + 3].split(',').map(String::from).collect();
+    cells[27] = "-4e8".into(); // km
+    lines[header + 3] = cells.join(",");
+    let bad = tmp("bad_mesh.csv");
+    std::fs::write(&bad, lines.join("\n")).expect("write");
+    let o = run_modes_with("tables.yaml", &format!("mesh:\n  tables: {}", bad.display()));
+    assert_param_error(&o, "mesh.tables", &format!("bad_mesh.csv: line {}, column km", header + 4));
+    let o = run_modes_with("no_tables.yaml", "mesh:\n  tables: /nonexistent/mesh.csv");
+    assert_param_error(&o, "mesh.tables", "cannot read");
+    // The written default tables load back as a user's file, and check passes.
+    let o = bin().args(["mesh-tables", "--json", "--check"]).arg(tmp("good_mesh.csv")).output().expect("run");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = bin().args(["mesh-tables", "--check"]).arg(&bad).output().expect("run");
+    assert_eq!(o.status.code(), Some(1), "a bad table file fails the check: {}", stderr(&o));
     let broken = tmp("broken.yaml");
     std::fs::write(&broken, "/**:\n  ros__parameters:\n    system: [unclosed\n").expect("write");
     let o = bin().args(["modes", "--params"]).arg(&broken).output().expect("run");
