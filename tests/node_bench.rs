@@ -22,11 +22,12 @@ fn node_at_default_rates() {
     let seconds: f64 = std::env::var("BENCH_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(20.0);
     let best_effort = std::env::var("BENCH_BEST_EFFORT").is_ok_and(|v| v == "1");
     let rt_prio = std::env::var("BENCH_RT_PRIORITY").unwrap_or_else(|_| "0".into());
+    let model = format!("model:={}", std::env::var("BENCH_MODEL").unwrap_or_else(|_| "nlti".into()));
     let domain = common::free_domain();
     let qos = if best_effort { "scalar_qos:=best_effort" } else { "scalar_qos:=reliable" };
     let prio = format!("realtime_priority:={rt_prio}");
     let mut node = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
-        .args(["node", "--ros-args", "-p", "record.enabled:=false", "-p", qos, "-p", &prio])
+        .args(["node", "--ros-args", "-p", "record.enabled:=false", "-p", qos, "-p", &prio, "-p", &model])
         .envs(common::node_env(domain))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
