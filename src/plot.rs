@@ -33,7 +33,8 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(230, 159, 0),
 ];
 
-fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+/// Axis range of the values; `headroom` leaves space above the data for the legend.
+fn range(vals: impl Iterator<Item = f64>, log: bool, headroom: bool) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite() && (!log || *v > 0.0)) {
         lo = lo.min(v);
@@ -42,11 +43,30 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     if !lo.is_finite() {
         return (if log { 1e-3 } else { 0.0 }, 1.0);
     }
+    let top = if headroom { 3.0 } else { 1.0 };
     if log {
-        (lo / 1.5, hi * 1.5)
+        (lo / 1.5, hi * 1.5 * top)
     } else {
         let pad = ((hi - lo) * 0.05).max(1e-12 * hi.abs().max(1.0));
-        (lo - pad, hi + pad)
+        (lo - pad, hi + top * pad)
+    }
+}
+
+/// Legend corner over the lower of the two upper corners of the data, so it hides less.
+fn legend_corner(series: &[Series], x0: f64, x1: f64) -> SeriesLabelPosition {
+    let top = |a: f64, b: f64| {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0 >= a && p.0 <= b && p.1.is_finite())
+            .map(|p| p.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let w = x1 - x0;
+    if top(x1 - 0.3 * w, x1) > top(x0, x0 + 0.3 * w) {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::UpperRight
     }
 }
 
@@ -62,8 +82,9 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), false);
-    let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), log_y);
+    let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), false, false);
+    let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), log_y, true);
+    let corner = legend_corner(series, x0, x1);
     let mut b = ChartBuilder::on(&root);
     b.caption(title, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(84);
     macro_rules! body {
@@ -93,7 +114,7 @@ where
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 15))
-                .position(SeriesLabelPosition::UpperRight)
+                .position(corner.clone())
                 .draw()
                 .map_err(|e| e.to_string())?;
         }};
