@@ -285,6 +285,22 @@ pub struct MeshInstant {
     pub w0: f64,
 }
 
+/// One flank from the tables at one instant (see `GearPairOde::flank_values`).
+struct FlankValues {
+    n1: Vector3<f64>,
+    n2: Vector3<f64>,
+    dn1: Vector3<f64>,
+    dn2: Vector3<f64>,
+    l1: f64,
+    l2: f64,
+    f1: Vector3<f64>,
+    f2: Vector3<f64>,
+    big_l1: f64,
+    big_l2: f64,
+    km: f64,
+    el: (f64, f64),
+}
+
 /// The coast flank at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoastInstant {
@@ -396,6 +412,26 @@ impl GearPairOde {
         self.z1 * self.phase.speed(t) / std::f64::consts::TAU
     }
 
+    /// A flank's tabulated values at mesh phase φ, with friction folded into the force
+    /// directions and radii (f = n + μv, Λ = λ + μτ) and km overridden if asked.
+    #[inline]
+    fn flank_values(&self, tv: &TvMesh, flank: Flank, phase: f64) -> FlankValues {
+        let mu = self.mu;
+        let o = tv.eval_all(flank, phase, mu != 0.0);
+        let (n1, dn1) = vv(&o, ch::N1);
+        let (n2, dn2) = vv(&o, ch::N2);
+        let (l1, l2) = (o[ch::L1].0, o[ch::L2].0);
+        let (mut f1, mut f2, mut big_l1, mut big_l2) = (n1, n2, l1, l2);
+        if mu != 0.0 {
+            f1 = n1 + vv(&o, ch::V1).0 * mu;
+            f2 = n2 + vv(&o, ch::V2).0 * mu;
+            big_l1 = l1 + mu * o[ch::T1].0;
+            big_l2 = l2 + mu * o[ch::T2].0;
+        }
+        let km = self.km_override.unwrap_or(o[ch::KM].0);
+        FlankValues { n1, n2, dn1, dn2, l1, l2, f1, f2, big_l1, big_l2, km, el: o[ch::EL] }
+    }
+
     /// The drive flank at time t.
     #[inline]
     pub fn instant(&self, t: f64) -> MeshInstant {
@@ -420,20 +456,10 @@ impl GearPairOde {
                 w0: self.w0,
             };
         };
-        let mu = self.mu;
-        let o = tv.eval_all(Flank::Drive, phase, mu != 0.0);
-        let (n1, dn1) = vv(&o, ch::N1);
-        let (n2, dn2) = vv(&o, ch::N2);
-        let (lambda1, lambda2) = (o[ch::L1].0, o[ch::L2].0);
-        let (el, del) = if self.lte_override { self.mesh.lte.eval(phase) } else { o[ch::EL] };
-        let km = self.km_override.unwrap_or(o[ch::KM].0);
-        let (mut f1, mut f2, mut big_l1, mut big_l2) = (n1, n2, lambda1, lambda2);
-        if mu != 0.0 {
-            f1 = n1 + vv(&o, ch::V1).0 * mu;
-            f2 = n2 + vv(&o, ch::V2).0 * mu;
-            big_l1 = lambda1 + mu * o[ch::T1].0;
-            big_l2 = lambda2 + mu * o[ch::T2].0;
-        }
+        let v = self.flank_values(tv, Flank::Drive, phase);
+        let (n1, n2, dn1, dn2, lambda1, lambda2) = (v.n1, v.n2, v.dn1, v.dn2, v.l1, v.l2);
+        let (el, del) = if self.lte_override { self.mesh.lte.eval(phase) } else { v.el };
+        let (f1, f2, big_l1, big_l2, km) = (v.f1, v.f2, v.big_l1, v.big_l2, v.km);
         MeshInstant { n1, n2, dn1, dn2, lambda1, lambda2, big_l1, big_l2, f1, f2, km, el, del, w0: self.t1 / big_l1 }
     }
 
@@ -459,20 +485,10 @@ impl GearPairOde {
                 w0: self.t1 / (-m.lambda1 + mu * mesh.tau1),
             };
         };
-        let mu = self.mu;
-        let o = tv.eval_all(Flank::Coast, self.mesh_phase(t), mu != 0.0);
-        let (n1, dn1) = vv(&o, ch::N1);
-        let (n2, dn2) = vv(&o, ch::N2);
-        let (l1, l2) = (o[ch::L1].0, o[ch::L2].0);
-        let (mut f1, mut f2, mut big_l1, mut big_l2) = (n1, n2, l1, l2);
-        if mu != 0.0 {
-            f1 = n1 + vv(&o, ch::V1).0 * mu;
-            f2 = n2 + vv(&o, ch::V2).0 * mu;
-            big_l1 = l1 + mu * o[ch::T1].0;
-            big_l2 = l2 + mu * o[ch::T2].0;
-        }
-        let kc = self.km_override.unwrap_or(o[ch::KM].0);
-        let (el, del) = if self.lte_override { (m.el, m.del) } else { o[ch::EL] };
+        let v = self.flank_values(tv, Flank::Coast, self.mesh_phase(t));
+        let (n1, n2, dn1, dn2, l1, f1, f2, big_l1, big_l2, kc) =
+            (v.n1, v.n2, v.dn1, v.dn2, v.l1, v.f1, v.f2, v.big_l1, v.big_l2, v.km);
+        let (el, del) = if self.lte_override { (m.el, m.del) } else { v.el };
         CoastInstant {
             n1,
             n2,
