@@ -316,3 +316,19 @@ fn coast_driving_loads_the_coast_flank_with_its_own_characteristics() {
     let rel = mean(&|x| (x.dte - x.lte).abs());
     assert!(rel < 0.2 * tail.iter().map(|x| x.lte.abs()).fold(0.0, f64::max).max(1e-9) + 1e-6, "{rel}");
 }
+
+#[test]
+fn written_tables_load_back_to_the_same_simulation() {
+    // `mesh-tables --out` then `mesh.tables: FILE` must be the built-in default exactly.
+    let p = params();
+    let pair = GearPair::new(&p).expect("pair");
+    let text = hypoid_dynamics::mesh_file::write_rows(&pair.tables.rows, "round trip");
+    let loaded = hypoid_dynamics::mesh_file::parse_tables(&text, "rt.csv", p.blank.pinion_teeth).expect("parse");
+    assert_eq!(&loaded.drive, &pair.tables.drive);
+    assert_eq!(&loaded.coast, &pair.tables.coast);
+    let mut q = p.clone();
+    q.mesh.tables = Some(Arc::new(loaded));
+    let a = run_plain(&p, ModelKind::Nltv, 113.0, 1440.0, 0.02);
+    let b = run_plain(&q, ModelKind::Nltv, 113.0, 1440.0, 0.02);
+    assert_eq!(a, b);
+}
