@@ -10,12 +10,11 @@
 //! tridiagonal system
 //!   h_{i−1}·M_{i−1} + 2(h_{i−1} + h_i)·M_i + h_i·M_{i+1}
 //!     = 6·((y_{i+1} − y_i)/h_i − (y_i − y_{i−1})/h_{i−1})   (indices mod n),
-//! solved once per table by LU (n is at most a few hundred), which gives a C2 curve.
+//! solved per table in O(n) (cyclic Thomas with a Sherman–Morrison correction), which
+//! gives a C2 curve.
 //! Blending two splines on the same knots with weights (1 − w, w) is again the spline of
 //! the blended data (the construction is linear in y), which is how torque
 //! interpolation stays exact and allocation-free.
-
-use nalgebra::DMatrix;
 
 /// C channels × knots of a periodic cubic spline (fixed-size rows so that evaluation
 /// compiles to straight-line arithmetic without bounds checks).
@@ -101,6 +100,53 @@ impl Knots {
     }
 }
 
+/// Solves the cyclic tridiagonal system sub_i·x_{i−1} + diag_i·x_i + sup_i·x_{i+1} = r_i
+/// (indices mod n, n ≥ 3) for C right-hand sides in O(n·C): Thomas' algorithm with the
+/// Sherman–Morrison correction for the two corner entries (Press et al., *Numerical
+/// Recipes*, §2.7). The spline's matrix is strictly diagonally dominant, so no pivoting.
+fn cyclic_solve<const C: usize>(sub: &[f64], diag: &[f64], sup: &[f64], r: Vec<[f64; C]>) -> Vec<[f64; C]> {
+    let n = diag.len();
+    let (alpha, beta) = (sup[n - 1], sub[0]); // corners: row n−1 → x_0, row 0 → x_{n−1}
+    let gamma = -diag[0];
+    let mut b = diag.to_vec();
+    b[0] -= gamma;
+    b[n - 1] -= alpha * beta / gamma;
+    // Thomas on the tridiagonal part for r and for u = (γ, 0, …, 0, α).
+    let mut cp = vec![0.0; n];
+    let mut x = r;
+    let mut z = vec![0.0; n];
+    z[0] = gamma;
+    z[n - 1] = alpha;
+    let mut piv = b[0];
+    cp[0] = sup[0] / piv;
+    x[0].iter_mut().for_each(|v| *v /= piv);
+    z[0] /= piv;
+    for i in 1..n {
+        piv = b[i] - sub[i] * cp[i - 1];
+        cp[i] = if i + 1 < n { sup[i] / piv } else { 0.0 };
+        let prev = x[i - 1];
+        for (v, p) in x[i].iter_mut().zip(prev) {
+            *v = (*v - sub[i] * p) / piv;
+        }
+        z[i] = (z[i] - sub[i] * z[i - 1]) / piv;
+    }
+    for i in (0..n - 1).rev() {
+        let next = x[i + 1];
+        for (v, q) in x[i].iter_mut().zip(next) {
+            *v -= cp[i] * q;
+        }
+        z[i] -= cp[i] * z[i + 1];
+    }
+    let denom = 1.0 + z[0] + beta * z[n - 1] / gamma;
+    let (x0, xl) = (x[0], x[n - 1]);
+    for (xi, zi) in x.iter_mut().zip(&z) {
+        for c in 0..C {
+            xi[c] -= zi * (x0[c] + beta * xl[c] / gamma) / denom;
+        }
+    }
+    x
+}
+
 /// Value and first derivative (per unit of the abscissa) of one channel.
 pub type ValueSlope = (f64, f64);
 
@@ -109,28 +155,19 @@ impl<const C: usize> PeriodicSpline<C> {
     pub fn new(knots: &Knots, values: Vec<[f64; C]>) -> PeriodicSpline<C> {
         let n = knots.len();
         assert_eq!(values.len(), n, "spline data size");
-        let channels = C;
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        for i in 0..n {
-            let hp = knots.h((i + n - 1) % n);
-            let hi = knots.h(i);
-            a[(i, (i + n - 1) % n)] += hp;
-            a[(i, i)] += 2.0 * (hp + hi);
-            a[(i, (i + 1) % n)] += hi;
-        }
-        let lu = a.lu();
-        let mut rhs = DMatrix::<f64>::zeros(n, channels);
-        for i in 0..n {
-            let (ip, inx) = ((i + n - 1) % n, (i + 1) % n);
-            let (hp, hi) = (knots.h(ip), knots.h(i));
-            for c in 0..channels {
-                let (y0, y1, y2) = (values[ip][c], values[i][c], values[inx][c]);
-                rhs[(i, c)] = 6.0 * ((y2 - y1) / hi - (y1 - y0) / hp);
-            }
-        }
-        // The cyclic matrix is strictly diagonally dominant, hence never singular.
-        let sol = lu.solve(&rhs).unwrap_or_else(|| DMatrix::zeros(n, channels));
-        let m = (0..n).map(|i| std::array::from_fn(|c| sol[(i, c)])).collect();
+        // Row i: h_{i−1}·M_{i−1} + 2(h_{i−1} + h_i)·M_i + h_i·M_{i+1} = r_i, cyclic.
+        let sub: Vec<f64> = (0..n).map(|i| knots.h((i + n - 1) % n)).collect();
+        let sup: Vec<f64> = (0..n).map(|i| knots.h(i)).collect();
+        let diag: Vec<f64> = (0..n).map(|i| 2.0 * (sub[i] + sup[i])).collect();
+        let rhs: Vec<[f64; C]> = (0..n)
+            .map(|i| {
+                let (ip, inx) = ((i + n - 1) % n, (i + 1) % n);
+                std::array::from_fn(|c| {
+                    6.0 * ((values[inx][c] - values[i][c]) / sup[i] - (values[i][c] - values[ip][c]) / sub[i])
+                })
+            })
+            .collect();
+        let m = cyclic_solve(&sub, &diag, &sup, rhs);
         PeriodicSpline { y: values, m }
     }
 
@@ -233,6 +270,34 @@ mod tests {
             let x = q as f64 * 0.07;
             assert!((eval(&mix, &k, x, 0).0 - eval(&direct, &k, x, 0).0).abs() < 1e-13);
         }
+    }
+
+    #[test]
+    fn cyclic_solver_matches_a_dense_solve_and_scales() {
+        let k = grid(37, 1.0);
+        let vals: Vec<[f64; 1]> = k.nodes().iter().map(|x| [(3.0 * x).sin() + 0.1 * x.cos()]).collect();
+        let s = PeriodicSpline::new(&k, vals.clone());
+        let n = k.len();
+        let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+        let mut r = nalgebra::DVector::<f64>::zeros(n);
+        for i in 0..n {
+            let (ip, inx) = ((i + n - 1) % n, (i + 1) % n);
+            let (hp, hi) = (k.h(ip), k.h(i));
+            a[(i, ip)] += hp;
+            a[(i, i)] += 2.0 * (hp + hi);
+            a[(i, inx)] += hi;
+            r[i] = 6.0 * ((vals[inx][0] - vals[i][0]) / hi - (vals[i][0] - vals[ip][0]) / hp);
+        }
+        let m = a.lu().solve(&r).expect("dense solve");
+        for i in 0..n {
+            assert!((s.m[i][0] - m[i]).abs() < 1e-9 * m.amax(), "{i}: {} vs {}", s.m[i][0], m[i]);
+        }
+        // A large table builds quickly (O(n)): 20 000 knots.
+        let big = Knots::new((0..20_000).map(|i| i as f64 * TAU / 20_000.0).collect(), TAU).unwrap();
+        let t0 = std::time::Instant::now();
+        let b = PeriodicSpline::new(&big, big.nodes().iter().map(|x| [x.sin()]).collect());
+        assert!((b.eval::<1>(big.locate(1.0))[0].0 - 1f64.sin()).abs() < 1e-12);
+        println!("20 000 knots: {:?}", t0.elapsed());
     }
 
     #[test]
