@@ -5,7 +5,6 @@ use std::sync::Arc;
 
 use hypoid_dynamics::config;
 use hypoid_dynamics::physics::backlash::Contact;
-use hypoid_dynamics::physics::contact_path;
 use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
 use hypoid_dynamics::physics::mesh_table::{ch, Flank, MeshRow, MeshTables, TvMesh};
 use hypoid_dynamics::physics::params::ModelParams;
@@ -41,11 +40,21 @@ fn constant_tables(p: &ModelParams) -> MeshTables {
     MeshTables::from_rows(rows, p.blank.pinion_teeth, 2).expect("constant tables")
 }
 
-fn run(p: &ModelParams, kind: ModelKind, torque: f64, mesh_hz: f64, t_end: f64, perturb: f64) -> Vec<Sample> {
+/// `fixed`: Some(h) for the fixed-step solver (identical steps in both runs compared).
+fn run(
+    p: &ModelParams,
+    kind: ModelKind,
+    torque: f64,
+    mesh_hz: f64,
+    t_end: f64,
+    perturb: f64,
+    fixed: Option<f64>,
+) -> Vec<Sample> {
     let lte_of = torque;
     let pair = GearPair::new(p).expect("pair");
     let lte = pair.mesh.at_torque(lte_of).lte;
-    let control = config::step_control(&config::default_map()).expect("solver");
+    let mut control = config::step_control(&config::default_map()).expect("solver");
+    control.fixed = fixed;
     let speed = std::f64::consts::TAU * mesh_hz / p.blank.pinion_teeth as f64;
     let mut sim =
         Simulator::new(pair, SimConfig { kind, torque, speed, sample_rate: 20_000.0, control }).expect("simulator");
@@ -74,12 +83,17 @@ fn constant_tables_reproduce_the_time_invariant_model() {
         q
     };
     let (medium, strong) = (scaled(2.0), scaled(8.0));
-    for (p, torque, hz, want_back) in [(&medium, 150.0, 1440.0, false), (&strong, 113.0, 1450.0, true)] {
-        let a = run(p, ModelKind::Nlti, torque, hz, 0.05, 0.0);
-        let b = run(p, ModelKind::Nltv, torque, hz, 0.05, 0.0);
+    // The adaptive solver in a regular separating motion; the fixed-step solver where
+    // back-side impacts make the motion sensitive (so both runs take the same steps and
+    // only the right-hand sides' round-off differs).
+    for (p, torque, hz, want_back, fixed) in
+        [(&medium, 150.0, 1440.0, false, None), (&strong, 113.0, 1450.0, true, Some(1e-6))]
+    {
+        let a = run(p, ModelKind::Nlti, torque, hz, 0.05, 0.0, fixed);
+        let b = run(p, ModelKind::Nltv, torque, hz, 0.05, 0.0, fixed);
         // The time-invariant model against itself from a state perturbed by 1e-15: how
         // fast round-off grows in this motion (impacts make it grow).
-        let c = run(p, ModelKind::Nlti, torque, hz, 0.05, 1e-15);
+        let c = run(p, ModelKind::Nlti, torque, hz, 0.05, 1e-15, fixed);
         assert_eq!(a.len(), b.len());
         let scale = a.iter().map(|s| s.mesh_force.abs()).fold(0.0, f64::max);
         let dte_scale = a.iter().map(|s| s.dte.abs()).fold(0.0, f64::max);
@@ -144,7 +158,6 @@ fn default_tables_have_the_papers_qualitative_features() {
     let c = t.rows.iter().find(|r| r.flank == Flank::Coast).expect("coast rows");
     assert!(c.h1[4] < 0.0 && c.h2[4] < 0.0);
     assert!((t.coast.means[0][ch::KM] / t.drive.means[0][ch::KM] - p.mesh.contact.coast_stiffness_ratio).abs() < 1e-9);
-    let _ = contact_path::contact_ratio(&p.mesh.contact, 113.0);
 }
 
 #[test]
@@ -211,7 +224,12 @@ fn nltv_statics_and_friction() {
             mean(&f),
             mean(&w0)
         );
-        assert!(rel < 2e-3, "μ = {mu}: {rel}");
+        assert!(rel < 2e-4, "μ = {mu}: {rel}");
+        // W0 is instantaneous: its mean differs from T1 over the mean radius.
+        let pair = GearPair::new(&p).expect("pair");
+        let m = &pair.tables.drive.means[2];
+        let w_of_means = 509.0 / (m[ch::L1] + mu * m[ch::T1]);
+        assert!((mean(&w0) / w_of_means - 1.0).abs() > 3e-4, "{} vs {w_of_means}", mean(&w0));
         if mu > 0.0 {
             // Friction changes W0 = T1/(λ1 + μτ1): a different mean from the frictionless one.
             let p0 = params();
@@ -252,8 +270,20 @@ fn nltv_spectrum_carries_the_mesh_harmonics_at_509_nm_without_separation() {
 }
 
 fn run_plain(p: &ModelParams, kind: ModelKind, torque: f64, mesh_hz: f64, t_end: f64) -> Vec<Sample> {
+    run_plain_with(p, kind, torque, mesh_hz, t_end, None)
+}
+
+fn run_plain_with(
+    p: &ModelParams,
+    kind: ModelKind,
+    torque: f64,
+    mesh_hz: f64,
+    t_end: f64,
+    fixed: Option<f64>,
+) -> Vec<Sample> {
     let pair = GearPair::new(p).expect("pair");
-    let control = config::step_control(&config::default_map()).expect("solver");
+    let mut control = config::step_control(&config::default_map()).expect("solver");
+    control.fixed = fixed;
     let speed = std::f64::consts::TAU * mesh_hz / p.blank.pinion_teeth as f64;
     let mut sim =
         Simulator::new(pair, SimConfig { kind, torque, speed, sample_rate: 20_000.0, control }).expect("simulator");
@@ -265,11 +295,14 @@ fn run_plain(p: &ModelParams, kind: ModelKind, torque: f64, mesh_hz: f64, t_end:
 #[test]
 fn coast_driving_mirrors_drive_when_the_coast_flank_is_the_mirror_image() {
     // NLTI's coast flank is the drive flank mirrored, with the same LTE: driving with −T
-    // must give exactly the negated response of +T, the flanks' roles swapped.
+    // must give the mirror image of +T about the middle of the backlash (δd → −δd − b_c),
+    // forces negated, the flanks' roles swapped.
     let p = params();
+    let bc = p.mesh.backlash;
     for (torque, hz) in [(226.0, 1000.0), (113.0, 1440.0)] {
-        let a = run_plain(&p, ModelKind::Nlti, torque, hz, 0.05);
-        let b = run_plain(&p, ModelKind::Nlti, -torque, hz, 0.05);
+        // Fixed steps: the adaptive error norm sees |a2| and |−a2 − b_c| differently.
+        let a = run_plain_with(&p, ModelKind::Nlti, torque, hz, 0.05, Some(1e-6));
+        let b = run_plain_with(&p, ModelKind::Nlti, -torque, hz, 0.05, Some(1e-6));
         let scale = a.iter().map(|s| s.mesh_force.abs()).fold(0.0, f64::max);
         let swapped = |c: Contact| match c {
             Contact::DriveSide => Contact::BackSide,
@@ -280,12 +313,14 @@ fn coast_driving_mirrors_drive_when_the_coast_flank_is_the_mirror_image() {
         for (x, y) in a.iter().zip(&b) {
             assert_eq!(swapped(x.contact), y.contact, "t = {}", x.t);
             worst = worst.max((x.mesh_force + y.mesh_force).abs() / scale);
-            worst = worst.max((x.dte + y.dte).abs() / 1e-5);
+            worst = worst.max((x.dte + y.dte + bc).abs() / bc);
+            worst = worst.max((x.lte + y.lte + bc).abs() / bc);
             worst = worst.max((x.pinion_bearing[0] + y.pinion_bearing[0]).abs() / scale);
         }
         let separated = a.iter().filter(|s| s.contact == Contact::Separated).count();
         println!("±{torque} N·m at {hz} Hz: worst mirror mismatch {worst:.2e} ({separated} separated samples)");
         assert!(worst < 1e-9, "{worst}");
+        assert!(a.iter().any(|x| x.contact == Contact::DriveSide), "the +T run rests on the drive flank");
         assert!(b[10].mesh_force < 0.0 && b[10].static_force < 0.0, "coast load is negative along the drive line");
     }
 }
@@ -309,12 +344,18 @@ fn coast_driving_loads_the_coast_flank_with_its_own_characteristics() {
         509.0 / c0,
         509.0 / d0
     );
-    assert!((f / w - 1.0).abs() < 2e-3, "{f} vs {w}");
+    assert!((f / w - 1.0).abs() < 2e-4, "{f} vs {w}");
     assert!((w - 509.0 / c0).abs() < 0.01 * w.abs(), "static force from the coast radii");
     assert!((w.abs() - 509.0 / d0).abs() > 100.0, "not the drive flank's W0");
-    // The DTE follows the coast flank's LTE: δd − eL stays small at rest.
+    // The DTE follows the coast flank's loaded TE: δ − eL stays a small fraction of eL's
+    // variation at this low speed (a sign error would make it about as large).
+    let (lo, hi) = tail.iter().fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x.lte), b.max(x.lte)));
     let rel = mean(&|x| (x.dte - x.lte).abs());
-    assert!(rel < 0.2 * tail.iter().map(|x| x.lte.abs()).fold(0.0, f64::max).max(1e-9) + 1e-6, "{rel}");
+    println!("coast: mean |dte − lte| {rel:.3e} m, eL peak-to-peak {:.3e} m", hi - lo);
+    assert!(hi - lo > 1e-7 && rel < 0.1 * (hi - lo), "{rel} vs {}", hi - lo);
+    // At rest under coast the pinion has crossed the backlash: DTE ≈ −b_c − W0/kc.
+    let dte_mean = mean(&|x| x.dte);
+    assert!(dte_mean < -p.mesh.backlash, "DTE {dte_mean} m: the coast flank is b_c behind the drive flank");
 }
 
 #[test]
@@ -331,4 +372,38 @@ fn written_tables_load_back_to_the_same_simulation() {
     let a = run_plain(&p, ModelKind::Nltv, 113.0, 1440.0, 0.02);
     let b = run_plain(&q, ModelKind::Nltv, 113.0, 1440.0, 0.02);
     assert_eq!(a, b);
+}
+
+#[test]
+fn a_torque_reversal_crosses_the_backlash() {
+    // Drive → coast at t = 0.05 s: the drive flank unloads, the pinion travels through the
+    // backlash (separated), then the coast flank takes the load, for both models.
+    let p = params();
+    for kind in [ModelKind::Nlti, ModelKind::Nltv] {
+        let pair = GearPair::new(&p).expect("pair");
+        let control = config::step_control(&config::default_map()).expect("solver");
+        let speed = std::f64::consts::TAU * 300.0 / 10.0;
+        let mut sim = Simulator::new(pair, SimConfig { kind, torque: 226.0, speed, sample_rate: 20_000.0, control })
+            .expect("sim");
+        sim.advance(0.05, |_| {}).expect("drive");
+        assert_eq!(sim.contact(), Contact::DriveSide);
+        let dte_drive = sim.sample_now().dte;
+        sim.set_torque(-226.0).expect("coast");
+        let mut s = vec![];
+        sim.advance(0.3, |x| s.push(*x)).expect("coast");
+        let first_back = s.iter().position(|x| x.contact == Contact::BackSide).expect("reaches the coast flank");
+        let separated = s[..first_back].iter().filter(|x| x.contact == Contact::Separated).count();
+        let travel_s = s[first_back].t - 0.05;
+        let tail = &s[s.len() - 2000..];
+        let mean_f = tail.iter().map(|x| x.mesh_force).sum::<f64>() / tail.len() as f64;
+        let mean_w = tail.iter().map(|x| x.static_force).sum::<f64>() / tail.len() as f64;
+        let dte_coast = tail.iter().map(|x| x.dte).sum::<f64>() / tail.len() as f64;
+        println!(
+            "{kind:?}: {separated} separated samples, coast flank reached after {:.2} ms; DTE {dte_drive:.3e} → {dte_coast:.3e} m; last 0.1 s mean force {mean_f:.0} N (static {mean_w:.0} N)",
+            travel_s * 1e3
+        );
+        assert!(separated > 0, "the pinion must cross the backlash before the coast flank is hit");
+        assert!(dte_drive - dte_coast > p.mesh.backlash, "the DTE moves through the backlash");
+        assert!((mean_f / mean_w - 1.0).abs() < 0.05, "the coast flank carries the load: {mean_f} vs {mean_w}");
+    }
 }

@@ -35,14 +35,21 @@
 //! - cm = 2ζm·sqrt(k̄m·me(λ̄)) from the cycle means (a constant damper: the paper's cm
 //!   has no time dependence).
 //!
-//! Back-side contact meets the coast flank, with its own vectors nc, λc and stiffness kc.
-//! Its penetration is measured along the coast line of action,
-//!   s_b = nc(1)·x1 − nc(2)·x2 + κ·(a2 − ε0 + b_c),   κ = λc1/λ1,   ε0 = eL − W0/km,
+//! The backlash window. Each flank touches at its unloaded position ε0 = eL − W0/k (§3:
+//! km = W0/(eL − ε0)), taken with its cycle mean removed so that the window does not
+//! move when the load changes (the params' LTE series have zero mean at every load, so
+//! their ε0 means would shift by W0/km): along the drive line of action the drive flank
+//! touches at P_d = ε0d − ⟨ε0d⟩ and the coast flank at P_c = ε0c/κ − ⟨ε0c/κ⟩ − b_c, both
+//! computed with |T1| so a torque reversal crosses the backlash. The drive deflection is
+//! s = δd − P_d (at rest s = W0/km, so eq. (9)'s drive branch is unchanged); the coast
+//! flank's, measured along its own line of action, is
+//!   s_b = δc − κ·P_c,   δc = nc(1)·x1 − nc(2)·x2 + κ·a2,   κ = λc1/λ1,
 //! i.e. the coast-flank approach λc1·θ1 − λc2·θ2 = κ·a2 (exact while λc2/λc1 = λ2/λ1,
-//! which the conjugate ratio makes true to round-off for the mean point) counted from
-//! where the coast flanks touch, b_c behind the unloaded drive contact ε0. With the
-//! coast flank the mirror image of the drive flank (the time-invariant model), κ = −1,
-//! nc = −n and s_b = −(s + b_c): the back branch of the time-invariant law. Friction
+//! which the conjugate ratio makes true to round-off). δd is thus measured from the
+//! drive flank's mean unloaded contact: at rest under drive it is the static deflection
+//! W0/km plus the LTE variation. The time-invariant model's coast flank is the drive
+//! flank mirrored (κ = −1, nc = −n, the same LTE along its own line), so driving with −T
+//! gives the mirror image of +T about δd = −b_c/2. Friction
 //! acts along the sliding direction with the magnitude of the normal force on whichever
 //! flank is engaged (it does not reverse with the flank: sliding does not).
 
@@ -178,6 +185,8 @@ impl GearPair {
             lte_override: false,
             km_override: None,
             coast_loaded: false,
+            ref_d: 0.0,
+            ref_c: 0.0,
         };
         ode.set_mesh(self, mesh, false, None);
         ode
@@ -257,6 +266,10 @@ pub struct GearPairOde {
     km_override: Option<f64>,
     /// T1 < 0: the coast flank carries the load.
     coast_loaded: bool,
+    /// Cycle means of the unloaded positions ε0 of the drive flank and (in the drive
+    /// measure, ε0c/κ) of the coast flank, m: removed so the backlash window stays put.
+    ref_d: f64,
+    ref_c: f64,
 }
 
 /// The drive-flank mesh at one instant (SI).
@@ -389,6 +402,30 @@ impl GearPairOde {
         self.f1 = mesh.n1 + mesh.slide1 * mu;
         self.f2 = mesh.n2 + mesh.slide2 * mu;
         self.law = MeshLaw { km, kc, cm: pair.mesh_damping(km, lambda1, lambda2) };
+        self.set_references();
+    }
+
+    /// ref_d, ref_c: cycle means of ε0 = eL − |T1|/(|Λ|·k) per flank (no allocation).
+    fn set_references(&mut self) {
+        let ta = self.t1.abs();
+        let mu = self.mu;
+        let lte_mean = self.mesh.lte.mean;
+        let Some(tv) = &self.tv else {
+            let m = &self.mesh;
+            self.ref_d = lte_mean - ta / (self.big_l1.abs() * m.km);
+            self.ref_c = -(lte_mean - ta / ((-m.lambda1 + mu * m.tau1).abs() * m.km));
+            return;
+        };
+        let km_of = |v: f64| self.km_override.unwrap_or(v);
+        let el_of = |v: f64| if self.lte_override { lte_mean } else { v };
+        self.ref_d = tv.cycle_mean(Flank::Drive, |r| {
+            el_of(r[ch::EL]) - ta / ((r[ch::L1] + mu * r[ch::T1]).abs() * km_of(r[ch::KM]))
+        });
+        let d = &tv.drive;
+        self.ref_c = tv.cycle_mean_indexed(Flank::Coast, |i, r| {
+            let kappa = r[ch::L1] / d.spline.node(i, ch::L1);
+            (el_of(r[ch::EL]) - ta / ((r[ch::L1] + mu * r[ch::T1]).abs() * km_of(r[ch::KM]))) / kappa
+        });
     }
 
     /// New phase law (speed segment); μ follows the direction of rotation. No allocation.
@@ -506,6 +543,18 @@ impl GearPairOde {
         }
     }
 
+    /// Where each flank touches, along the drive line of action (m, the origin of δd):
+    /// the unloaded positions ε0 = eL − W0/k of §3 with their cycle means removed, the
+    /// coast flank a backlash b_c behind. They depend on the load magnitude only, not on
+    /// its sign, so a torque reversal crosses the backlash.
+    #[inline]
+    fn touch_positions(&self, m: &MeshInstant, c: Option<&CoastInstant>) -> (f64, Option<f64>) {
+        let ta = self.t1.abs();
+        let pd = m.el - ta / (m.big_l1.abs() * m.km) - self.ref_d;
+        let pc = c.map(|c| (c.el - ta / (c.big_l1.abs() * c.kc)) / c.kappa - self.ref_c - self.backlash);
+        (pd, pc)
+    }
+
     /// δd, eL and the deflections at (t, y); `coast` also measures the coast flank (it
     /// must be given when the coast flank carries the load).
     #[inline]
@@ -517,36 +566,25 @@ impl GearPairOde {
         if self.tv.is_some() {
             dte_rate += wm * (m.dn1.dot(&x1) - m.dn2.dot(&x2));
         }
-        if let (true, Some(c)) = (self.coast_loaded, coast) {
-            let (dc, mut dc_rate) = (c.n1.dot(&x1) - c.n2.dot(&x2) + c.kappa * y[7], c.n1.dot(&v1) - c.n2.dot(&v2));
-            if self.tv.is_some() {
-                dc_rate += wm * (c.dn1.dot(&x1) - c.dn2.dot(&x2));
-            }
-            dc_rate += c.kappa * y[16];
-            let sb = dc - c.el + c.w0 / c.kc;
-            let sbd = dc_rate - c.del * wm;
-            let eps0c = c.el - c.w0 / c.kc;
-            let s = dte - eps0c / c.kappa - self.backlash;
-            let sd = dte_rate - c.del * wm / c.kappa;
-            // DTE and eL of the loaded (coast) flank, in the drive flank's sign: δc/κ, eLc/κ.
-            let d = Deflection { s, sd, sb, sbd };
-            return MeshKinematics { dte: dc / c.kappa, el: c.el / c.kappa, d, m: *m };
-        }
-        let s = dte - m.el + m.w0 / m.km;
+        let (pd, pc) = self.touch_positions(m, coast);
+        let s = dte - pd;
         let sd = dte_rate - m.del * wm;
-        let d = match (coast, self.tv.is_some()) {
-            (None, _) => Deflection { s, sd, sb: 0.0, sbd: 0.0 },
-            (Some(_), false) => Deflection::mirrored(s, sd, self.backlash),
-            (Some(c), true) => {
-                let eps0 = m.el - m.w0 / m.km;
-                let sb = c.n1.dot(&x1) - c.n2.dot(&x2) + c.kappa * (y[7] - eps0 + self.backlash);
-                let sbd = c.n1.dot(&v1) - c.n2.dot(&v2)
-                    + wm * (c.dn1.dot(&x1) - c.dn2.dot(&x2))
-                    + c.kappa * (y[16] - m.del * wm);
-                Deflection { s, sd, sb, sbd }
-            }
+        let (Some(c), Some(pc)) = (coast, pc) else {
+            let el = pd + m.w0 / m.km;
+            return MeshKinematics { dte, el, d: Deflection { s, sd, sb: 0.0, sbd: 0.0 }, m: *m };
         };
-        MeshKinematics { dte, el: m.el, d, m: *m }
+        let dc = c.n1.dot(&x1) - c.n2.dot(&x2) + c.kappa * y[7];
+        let mut dc_rate = c.n1.dot(&v1) - c.n2.dot(&v2) + c.kappa * y[16];
+        if self.tv.is_some() {
+            dc_rate += wm * (c.dn1.dot(&x1) - c.dn2.dot(&x2));
+        }
+        let d = Deflection { s, sd, sb: dc - c.kappa * pc, sbd: dc_rate - c.del * wm };
+        if self.coast_loaded {
+            // DTE and loaded TE of the loaded (coast) flank, in the drive flank's sign.
+            let el = pc + c.w0 / (c.kc * c.kappa);
+            return MeshKinematics { dte: dc / c.kappa, el, d, m: *m };
+        }
+        MeshKinematics { dte, el: pd + m.w0 / m.km, d, m: *m }
     }
 
     /// δd, eL and both flanks' deflections at (t, y).
@@ -585,21 +623,17 @@ impl GearPairOde {
     /// from the mean load.
     pub fn equilibrium(&self, t: f64) -> State {
         let m = self.instant(t);
-        let (f, f1, f2) = if self.coast_loaded {
-            let c = self.coast(t, &m);
-            (c.w0, c.f1, c.f2)
-        } else {
-            (m.w0, m.f1, m.f2)
-        };
+        let c = self.coast(t, &m);
+        let (f, f1, f2) = if self.coast_loaded { (c.w0, c.f1, c.f2) } else { (m.w0, m.f1, m.f2) };
         let x1 = -(f1 * f).component_div(&self.pinion.k);
         let x2 = (f2 * f).component_div(&self.gear.k);
         let a1 = -self.t1 / self.kt.0;
         let a3 = self.t2 / self.kt.1;
-        let a2 = if self.coast_loaded {
-            let c = self.coast(t, &m);
-            (c.el - c.n1.dot(&x1) + c.n2.dot(&x2)) / c.kappa
-        } else {
-            m.el - m.n1.dot(&x1) + m.n2.dot(&x2)
+        let (pd, pc) = self.touch_positions(&m, Some(&c));
+        // The loaded flank deflected by its static load: s = W0/km, or s_b = W0/kc.
+        let a2 = match (self.coast_loaded, pc) {
+            (true, Some(pc)) => (c.kappa * pc + c.w0 / c.kc - c.n1.dot(&x1) + c.n2.dot(&x2)) / c.kappa,
+            _ => pd + m.w0 / m.km - m.n1.dot(&x1) + m.n2.dot(&x2),
         };
         let mut y = State::zeros();
         y.fixed_rows_mut::<3>(0).copy_from(&x1);

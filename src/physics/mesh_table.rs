@@ -455,6 +455,28 @@ impl TvMesh {
         o
     }
 
+    /// Cycle mean of f(node values) over the knots of a flank (trapezoidal, periodic).
+    pub fn cycle_mean(&self, flank: Flank, f: impl Fn(&[f64; ch::ALL]) -> f64) -> f64 {
+        self.cycle_mean_indexed(flank, |_, r| f(r))
+    }
+
+    /// The same with the knot index (to pair a coast node with the drive node).
+    pub fn cycle_mean_indexed(&self, flank: Flank, f: impl Fn(usize, &[f64; ch::ALL]) -> f64) -> f64 {
+        let k = &self.tables.knots;
+        let sp = match flank {
+            Flank::Drive => &self.drive.spline,
+            Flank::Coast => &self.coast.spline,
+        };
+        let (n, x, p) = (k.len(), k.nodes(), k.period());
+        let mut sum = 0.0;
+        for i in 0..n {
+            let j = (i + 1) % n;
+            let h = if j == 0 { x[0] + p - x[i] } else { x[j] - x[i] };
+            sum += 0.5 * h * (f(i, sp.row(i)) + f(j, sp.row(j)));
+        }
+        sum / p
+    }
+
     /// All channels (with friction) or the frictionless ones, padded to all.
     #[inline]
     pub fn eval_all(&self, flank: Flank, phase: f64, friction: bool) -> [ValueSlope; ch::ALL] {

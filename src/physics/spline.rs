@@ -176,6 +176,11 @@ impl<const C: usize> PeriodicSpline<C> {
         self.y[i][c]
     }
 
+    /// All channels at knot i.
+    pub fn row(&self, i: usize) -> &[f64; C] {
+        &self.y[i]
+    }
+
     /// Overwrite self with (1 − w)·a + w·b (same knots). No allocation.
     pub fn blend_from(&mut self, a: &PeriodicSpline<C>, b: &PeriodicSpline<C>, w: f64) {
         for (dst, src) in [(&mut self.y, (&a.y, &b.y)), (&mut self.m, (&a.m, &b.m))] {
