@@ -126,8 +126,14 @@ impl GearPair {
         let mesh = MeshModel::new(geometry, &params.mesh);
         let tables = match &params.mesh.tables {
             Some(t) => t.clone(),
-            None => Arc::new(contact_path::default_tables(params, &mesh)?),
+            None => Arc::new(contact_path::default_tables(params, &mesh).map_err(|e| {
+                GeometryError::OutOfRange(format!(
+                    "mesh.contact.*: the default mesh tables cannot be built ({e}); check lengthwise_travel \
+                     against the face width and cutter_radius"
+                ))
+            })?),
         };
+        check_tables(&tables, params)?;
         let s = &params.system;
         let z = params.damping.support;
         let pinion = Support::new(s.pinion_mass, s.pinion_lateral_stiffness(), s.axial_support_stiffness, z);
@@ -191,6 +197,29 @@ impl GearPair {
         ode.set_mesh(self, mesh, false, None);
         ode
     }
+}
+
+/// Tables must fit the gear set and keep Λ = λ + μτ away from zero for either sense of
+/// rotation (W0 = T1/Λ).
+fn check_tables(t: &MeshTables, params: &ModelParams) -> Result<(), GeometryError> {
+    if t.z1 != params.blank.pinion_teeth {
+        return Err(GeometryError::OutOfRange(format!(
+            "mesh tables are for z1 = {} teeth, the gear set has {}",
+            t.z1, params.blank.pinion_teeth
+        )));
+    }
+    let mu = params.mesh.friction;
+    for r in &t.rows {
+        for (l, tau, name) in [(r.h1[4], r.g1[4], "λy(1)"), (r.h2[4], r.g2[4], "λy(2)")] {
+            if (l.abs() - mu * tau.abs()) <= 0.1 * l.abs() {
+                return Err(GeometryError::OutOfRange(format!(
+                    "mesh tables line {}: with mesh.friction {mu} the friction radius τ = {tau} m nearly cancels {name} = {l} m",
+                    r.line
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Nominal pinion rotation over a segment of constant angular acceleration:
@@ -294,7 +323,8 @@ pub struct MeshInstant {
     /// eL, m, and deL/dφ, m/rad.
     pub el: f64,
     pub del: f64,
-    /// W0 = T1/Λ1, N.
+    /// T1/Λ1, N: the drive flank's static load when it carries the torque (T1 ≥ 0); not
+    /// meaningful in coast driving (see [`CoastInstant::w0`]).
     pub w0: f64,
 }
 
@@ -332,7 +362,7 @@ pub struct CoastInstant {
     /// Coast-flank LTE eLc, m, and its slope per rad of mesh phase.
     pub el: f64,
     pub del: f64,
-    /// W0 = T1/Λc1 (the coast flank's static load when it carries the torque), N.
+    /// T1/Λc1, N: the coast flank's static load when it carries the torque (T1 < 0).
     pub w0: f64,
 }
 
@@ -428,7 +458,9 @@ impl GearPairOde {
         });
     }
 
-    /// New phase law (speed segment); μ follows the direction of rotation. No allocation.
+    /// New phase law (speed segment). μ takes the sign of the speed at the segment's start
+    /// (a ramp through zero keeps it until the ramp ends; zero speed counts as forward).
+    /// No allocation.
     pub fn set_phase(&mut self, pair: &GearPair, phase: PhaseSegment) {
         let flip = phase.omega0.signum() != self.phase.omega0.signum();
         self.phase = phase;

@@ -22,13 +22,15 @@ pub struct Sample {
     pub t: f64,
     /// Dynamic mesh force along the line of action, N.
     pub mesh_force: f64,
-    /// W0 = T1/Λ1 at this instant, N.
+    /// Static load of the loaded flank at this instant, N, signed along the drive line of
+    /// action: T1/Λ1 in drive, −T1/Λc1 (< 0) in coast driving.
     pub static_force: f64,
     /// Instantaneous km of the drive flank, N/m.
     pub stiffness: f64,
-    /// Dynamic transmission error δd, m.
+    /// Dynamic transmission error, m: δd from the drive flank's mean unloaded contact; in
+    /// coast driving the coast flank's approach δc/κ (drive sign, same origin).
     pub dte: f64,
-    /// Loaded static transmission error eL, m.
+    /// Loaded static transmission error of the loaded flank (its value of `dte` at rest), m.
     pub lte: f64,
     /// Pinion support force in S1 (x, y, z), N.
     pub pinion_bearing: [f64; 3],
