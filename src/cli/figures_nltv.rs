@@ -161,14 +161,9 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         tv.peak_to_peak / ti.peak_to_peak
     );
     for k in 0..6 {
-        let _ = writeln!(
-            w,
-            "| order {} amplitude [N] | {:.1} | {:.1} | {:.1} |",
-            k + 1,
-            tv.orders[k],
-            ti.orders[k],
-            tv.orders[k] / ti.orders[k].max(1e-300)
-        );
+        // Below 0.01 N the time-invariant amplitude is round-off: no ratio.
+        let ratio = if ti.orders[k] > 0.01 { format!("{:.1}", tv.orders[k] / ti.orders[k]) } else { "—".into() };
+        let _ = writeln!(w, "| order {} amplitude [N] | {:.1} | {:.2} | {ratio} |", k + 1, tv.orders[k], ti.orders[k]);
     }
     let _ = writeln!(
         w,
