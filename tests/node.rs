@@ -235,7 +235,10 @@ fn namespace_and_node_remaps_with_the_time_varying_model() {
     );
     let r = common::run_peer(
         domain,
-        ["--node-fqn", "/bench/axle", "--wait-discovery", "15", "--duration", "1.5", "--torque", "200"],
+        // Drive at 200 N·m, then coast at −200 N·m (the coast flank takes the load).
+        ["--node-fqn", "/bench/axle", "--wait-discovery", "15", "--duration", "2.5", "--torque", "200"]
+            .into_iter()
+            .chain(["--torque-at", "1.0=-200"]),
         Duration::from_secs(60),
     );
     let (code, log) = node.stop();
@@ -251,6 +254,11 @@ fn namespace_and_node_remaps_with_the_time_varying_model() {
     let w0 = keep(col(&r, "mesh_force", "static_force"));
     let f = keep(col(&r, "mesh_force", "force"));
     assert!(w0.len() > 100, "samples at the last torque {last}: {}", w0.len());
+    assert_eq!(last, -200.0, "the coast command was accepted");
+    assert!(w0.iter().all(|&x| x < 0.0), "coast: static force negative along the drive line");
+    let contact = keep(col(&r, "mesh_force", "contact"));
+    let back = contact.iter().filter(|&&c| c == 2.0).count() as f64 / contact.len() as f64;
+    assert!(back > 0.9, "coast flank engaged (BACK_SIDE) {back}");
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let (lo, hi) = w0.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
     assert!(hi - lo > 0.01 * mean(&w0), "static_force should vary with the mesh phase in NLTV: {lo}..{hi}");
