@@ -92,7 +92,7 @@ pub(super) fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf
     let quantities: [Quantity; 4] = [
         ("lambda1", "pinion directional rotation radius λy(1)", "λy(1) [mm]", |r| r.h1[4] * 1e3),
         ("lambda2", "gear directional rotation radius λy(2)", "λy(2) [mm]", |r| r.h2[4] * 1e3),
-        ("km", "mesh stiffness km", "km [N/m]", |r| r.km),
+        ("km", "mesh stiffness km", "km [1e8 N/m]", |r| r.km / 1e8),
         ("pairs", "tooth pairs in contact", "pairs [-]", |r| r.pairs as f64),
     ];
     let mut files = vec![];
