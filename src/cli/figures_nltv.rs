@@ -169,9 +169,9 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         w,
         "\nPaper: the time-varying mesh gives a somewhat larger mesh load than the time-invariant one, and its \
          spectrum carries the mesh harmonics. Ours: larger by {:.1}× in RMS, with orders 4–8 present \
-         ({:.0} N at order 5) where the time-invariant response has only the three LTE harmonics. The excess is \
-         set by how much λy(1) varies over the cycle — W0 = T1/λy(1) follows it — and so by the inferred contact \
-         travel: with half the lengthwise travel (`mesh.contact.lengthwise_travel` {:.3} m) the NLTV RMS is \
+         ({:.0} N at order 5) where the time-invariant response has only the three LTE harmonics. The excess \
+         grows with how much λy(1) varies over the cycle (W0 = T1/λy(1) follows it; km varies too), and so with \
+         the inferred contact travel: with half the lengthwise travel (`mesh.contact.lengthwise_travel` {:.3} m) the NLTV RMS is \
          {:.1} N, {:.1}× NLTI. The paper's \"slightly higher\" suggests a smaller variation of its CAPP vectors \
          than our default tables have.\n",
         tv.rms / ti.rms,
