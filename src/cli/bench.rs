@@ -3,7 +3,8 @@
 use super::{CliError, CliResult, ParamsArg};
 use crate::analysis::bench::{run_case, CASES};
 use crate::config;
-use crate::physics::dynamics::GearPair;
+use crate::physics::dynamics::{GearPair, ModelKind};
+use crate::physics::simulator::SimConfig;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -18,9 +19,40 @@ pub struct Args {
     /// Output sample rate, Hz.
     #[arg(long, default_value_t = 25600.0)]
     sample_rate: f64,
+    /// Also time the sweep: 100–2000 Hz in 5 Hz steps, up and down, 113 N·m
+    /// (the two branches in parallel, as `sweep` runs them), per model.
+    #[arg(long)]
+    sweep: bool,
     /// One JSON document on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// Wall seconds of an up-and-down stepped sweep at 113 N·m, branches in parallel.
+fn time_sweep(
+    pair: &GearPair,
+    kind: ModelKind,
+    control: crate::physics::integrator::StepControl,
+) -> Result<f64, CliError> {
+    use crate::analysis::sweep::{frequencies, sweep, SweepConfig};
+    use rayon::prelude::*;
+    let start = std::time::Instant::now();
+    [frequencies(100.0, 2000.0, 5.0), frequencies(2000.0, 100.0, 5.0)]
+        .into_par_iter()
+        .map(|f| {
+            let cfg = SweepConfig {
+                sim: SimConfig { kind, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
+                mesh_hz: f,
+                settle_cycles: 150.0,
+                record_cycles: 50.0,
+                samples_per_cycle: 32.0,
+                lte_harmonics: None,
+                stiffness: None,
+            };
+            sweep(pair, &cfg, |_| {}).map(|_| ()).map_err(|e| CliError::runtime(format!("solver: {e}")))
+        })
+        .collect::<Result<Vec<()>, CliError>>()?;
+    Ok(start.elapsed().as_secs_f64())
 }
 
 pub fn run(a: Args) -> CliResult {
@@ -59,8 +91,26 @@ pub fn run(a: Args) -> CliResult {
         }
         doc.push(serde_json::json!({"case": case, "median_realtime_factor": median, "runs": runs}));
     }
+    let mut sweeps = vec![];
+    if a.sweep {
+        for kind in [ModelKind::Nltv, ModelKind::Nlti] {
+            let mut w: Vec<f64> = (0..a.repeat).map(|_| time_sweep(&pair, kind, control)).collect::<Result<_, _>>()?;
+            w.sort_by(f64::total_cmp);
+            if !a.json {
+                println!(
+                    "sweep_{}_113Nm_100-2000Hz_5Hz_up+down  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs)",
+                    kind.name(),
+                    w[w.len() / 2],
+                    w[0],
+                    w[w.len() - 1],
+                    a.repeat
+                );
+            }
+            sweeps.push(serde_json::json!({"model": kind.name(), "wall_s": w}));
+        }
+    }
     if a.json {
-        println!("{}", serde_json::json!({ "sample_rate_hz": a.sample_rate, "cases": doc }));
+        println!("{}", serde_json::json!({ "sample_rate_hz": a.sample_rate, "cases": doc, "sweeps": sweeps }));
     }
     Ok(())
 }
