@@ -620,7 +620,7 @@ impl GearPairOde {
     }
 
     /// δd, eL and both flanks' deflections at (t, y).
-    pub fn kinematics(&self, t: f64, y: &State) -> (MeshKinematics, CoastInstant) {
+    fn kinematics(&self, t: f64, y: &State) -> (MeshKinematics, CoastInstant) {
         let m = self.instant(t);
         let c = self.coast(t, &m);
         (self.kinematics_with(t, y, &m, Some(&c)), c)
@@ -642,13 +642,25 @@ impl GearPairOde {
         MeshLaw { km: m.km, kc, cm: self.law.cm }
     }
 
-    /// Dynamic mesh force along the drive line of action, N (negative on the coast flank).
-    pub fn mesh_force(&self, k: &MeshKinematics, c: &CoastInstant, mode: Contact) -> f64 {
-        let law = self.law_at(&k.m, c.kc);
-        match self.effective(mode) {
+    /// Kinematics, dynamic mesh force along the drive line of action (N, negative on the
+    /// coast flank) and the loaded flank's static load (N, signed the same way) at (t, y)
+    /// in state `mode`. The coast flank is evaluated only when it is engaged or loaded.
+    #[inline]
+    pub fn outputs(&self, t: f64, y: &State, mode: Contact) -> (MeshKinematics, f64, f64) {
+        let m = self.instant(t);
+        let mode = self.effective(mode);
+        let c = (self.coast_loaded || mode == Contact::BackSide).then(|| self.coast(t, &m));
+        let k = self.kinematics_with(t, y, &m, c.as_ref());
+        let law = self.law_at(&m, c.as_ref().map_or(m.km, |c| c.kc));
+        let force = match mode {
             Contact::BackSide => -law.force(Contact::BackSide, &k.d),
-            m => law.force(m, &k.d),
-        }
+            other => law.force(other, &k.d),
+        };
+        let static_force = match (&c, self.coast_loaded) {
+            (Some(c), true) => -c.w0,
+            _ => m.w0,
+        };
+        (k, force, static_force)
     }
 
     /// Static equilibrium at time t (mean force W0, δd = eL): a start without transient
@@ -674,16 +686,6 @@ impl GearPairOde {
         y[7] = a2;
         y[8] = a3;
         y
-    }
-
-    /// The static load of the flank that carries the torque, signed along the drive line
-    /// of action (N): W0 in drive, −W0 of the coast flank in coast driving.
-    pub fn static_force(&self, k: &MeshKinematics, c: &CoastInstant) -> f64 {
-        if self.coast_loaded {
-            -c.w0
-        } else {
-            k.m.w0
-        }
     }
 
     /// Support forces of pinion and gear in their own frames, N.

@@ -342,14 +342,13 @@ fn initial_mode(ode: &GearPairOde, t: f64, y: &State) -> Contact {
 /// Outputs of a state.
 #[inline]
 pub fn sample_of(ode: &GearPairOde, t: f64, y: &State, mode: super::backlash::Contact) -> Sample {
-    let (k, c) = ode.kinematics(t, y);
-    let f = ode.mesh_force(&k, &c, mode);
+    let (k, f, static_force) = ode.outputs(t, y, mode);
     let (pb, gb): (Vector3<f64>, Vector3<f64>) = ode.bearing_forces(y);
     let contact = ode.effective(mode);
     Sample {
         t,
         mesh_force: f,
-        static_force: ode.static_force(&k, &c),
+        static_force,
         stiffness: k.m.km,
         dte: k.dte,
         lte: k.el,
