@@ -348,19 +348,25 @@ fn replay_publishes_the_recording_to_a_dds_peer() {
 }
 
 #[test]
-fn unwritable_path_is_reported_and_publishing_goes_on() {
+fn unwritable_path_is_a_bad_parameter_at_start_up() {
     let domain = common::free_domain();
     let node = start_node(domain, Path::new("/proc/no/such/dir/run.mcap"), &[]);
-    let r = common::run_peer(
-        domain,
-        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "2.5"],
-        Duration::from_secs(60),
-    );
-    let (code, log) = sigint_and_wait(node);
-    assert_eq!(code, Some(0), "{log}");
-    assert!(log.contains("recording stopped") && log.contains("/proc/no/such/dir/run.mcap"), "{log}");
-    assert!(r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0) > 1500, "publishing went on");
-    let last = &r["topics"]["diagnostics"]["last"]["status"][0];
-    assert_eq!(last["values"]["record_status"], "failed", "{last}");
-    assert_eq!(last["level"].as_u64(), Some(2), "diagnostics level ERROR: {last}");
+    let out = node.wait_with_output().expect("node");
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{log}");
+    assert!(log.contains("record.path") && log.contains("/proc/no/such/dir/run.mcap"), "{log}");
+    assert!(log.contains("cannot create"), "{log}");
+}
+
+#[test]
+fn an_existing_file_is_never_overwritten() {
+    let domain = common::free_domain();
+    let bag = tmp("existing.mcap");
+    std::fs::write(&bag, b"precious").expect("write");
+    let node = start_node(domain, &bag, &[]);
+    let out = node.wait_with_output().expect("node");
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{log}");
+    assert!(log.contains("record.path") && log.contains("never overwrites"), "{log}");
+    assert_eq!(std::fs::read(&bag).ok().as_deref(), Some(&b"precious"[..]), "the file is untouched");
 }

@@ -36,6 +36,8 @@ pub enum BagError {
     Corrupt { path: PathBuf, messages: usize, detail: String },
     #[error("{path}: {detail}")]
     Write { path: PathBuf, detail: String },
+    #[error("{path}: cannot create: {source}")]
+    Create { path: PathBuf, source: std::io::Error },
 }
 
 /// Channels and schemas of a bag, by topic.
@@ -328,10 +330,37 @@ pub struct BagWriter {
     channels: Vec<u16>,
 }
 
+/// An error with its causes: the mcap crate's I/O error says only "I/O error from
+/// writing", the OS text ("No space left on device") is in its source.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
 impl BagWriter {
     pub fn create(path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
+        let file = File::create(path).map_err(|e| BagError::Create { path: path.into(), source: e })?;
+        Self::on_file(file, path, compression, topics)
+    }
+
+    /// Create `path` only if nothing is there: a recording never overwrites a file.
+    pub fn create_new(path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|e| BagError::Create { path: path.into(), source: e })?;
+        Self::on_file(file, path, compression, topics)
+    }
+
+    fn on_file(file: File, path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
         let werr = |d: String| BagError::Write { path: path.into(), detail: d };
-        let file = File::create(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
         let compression = match compression {
             Compression::Zstd => Some(mcap::Compression::Zstd),
             Compression::Lz4 => Some(mcap::Compression::Lz4),
@@ -343,14 +372,14 @@ impl BagWriter {
             .compression(compression)
             .chunk_size(Some(4 * 1024 * 1024))
             .create(BufWriter::new(file))
-            .map_err(|e| werr(e.to_string()))?;
+            .map_err(|e| werr(error_chain(&e)))?;
         let mut meta = BTreeMap::new();
         meta.insert("offered_qos_profiles".to_string(), OFFERED_QOS.to_string());
         let mut channels = vec![];
         for t in topics {
             let sid =
-                writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(|e| werr(e.to_string()))?;
-            channels.push(writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(|e| werr(e.to_string()))?);
+                writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(|e| werr(error_chain(&e)))?;
+            channels.push(writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(|e| werr(error_chain(&e)))?);
         }
         Ok(BagWriter { path: path.into(), writer, channels })
     }
@@ -370,17 +399,20 @@ impl BagWriter {
         let header = mcap::records::MessageHeader { channel_id, sequence: seq, log_time, publish_time };
         self.writer
             .write_to_known_channel(&header, data)
-            .map_err(|e| BagError::Write { path: self.path.clone(), detail: e.to_string() })
+            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
     }
 
     /// Finish the current chunk and flush it to the file.
     pub fn flush(&mut self) -> Result<(), BagError> {
-        self.writer.flush().map_err(|e| BagError::Write { path: self.path.clone(), detail: e.to_string() })
+        self.writer.flush().map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
     }
 
     /// Write the summary and indexes and close.
     pub fn finish(mut self) -> Result<(), BagError> {
-        self.writer.finish().map(|_| ()).map_err(|e| BagError::Write { path: self.path.clone(), detail: e.to_string() })
+        self.writer
+            .finish()
+            .map(|_| ())
+            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
     }
 }
 

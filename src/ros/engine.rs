@@ -36,6 +36,18 @@ pub enum Out {
 }
 
 impl Out {
+    /// Index in the topic table ([`super::recorder::topic_table`]).
+    pub fn topic(&self) -> usize {
+        match self {
+            Out::Mesh(_) => 0,
+            Out::PinionBearing(_) => 1,
+            Out::GearBearing(_) => 2,
+            Out::Te(_) => 3,
+            Out::Wave(_) => 4,
+            Out::Diag(_) => 5,
+        }
+    }
+
     /// Index in the topic table ([`super::recorder::topic_table`]), header stamp and
     /// CDR payload: what recording needs.
     pub fn record_parts(&self) -> (usize, &builtin_interfaces::Time, Vec<u8>) {

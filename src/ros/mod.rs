@@ -11,3 +11,4 @@ pub mod recorder;
 pub mod replay;
 pub mod resim;
 pub mod stats;
+pub mod watchdog;

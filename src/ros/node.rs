@@ -4,12 +4,24 @@
 //! - the real-time loop (this thread) owns the model. It sleeps to absolute deadlines
 //!   t_k = t_0 + k/publish_rate on the monotonic clock, so the schedule never drifts;
 //!   each tick it drains the command queue, integrates the model from tick to tick,
-//!   fills waveform blocks from the fixed sample grid and hands finished messages to a
-//!   bounded queue. It never calls into DDS: a full queue drops the message and counts
-//!   it, the loop goes on.
-//! - a publisher thread takes messages off that queue and writes them to DDS;
+//!   fills waveform blocks from the fixed sample grid and hands the tick's messages, as
+//!   one shared batch, to two bounded queues: the recorder's and the publisher's. It
+//!   never calls into DDS: a full queue drops the batch and counts it, the loop goes on.
+//!   The recording therefore holds what the model produced whatever DDS does.
+//! - a publisher thread takes batches off its queue and writes them to DDS. The
+//!   vendored rustdds never blocks a KEEP_LAST writer (vendor/rustdds/PATCHES.md), so
+//!   one reader that stops acknowledging cannot hold up a topic, another topic,
+//!   /diagnostics or the recorder; it loses reliable delivery of samples older than
+//!   the history depth ([`super::recorder::HISTORY_DEPTH`]);
 //! - a receiver thread turns DDS samples (commands, /clock) into queue entries;
 //! - the ros2-client spinner thread (discovery, parameter services, graph).
+//!
+//! Hand-offs are per tick, not per message: one batch per tick to the publisher, and the
+//! recorder drains its queue every 10 ms without being woken.
+//!
+//! A watchdog (once a second, in the loop) checks that rustdds' event-loop and
+//! discovery threads are alive. If DDS has died, the node logs an ERROR, closes the
+//! recording and exits with status 1: it never runs on as a silent zombie.
 //!
 //! When behind: up to `MAX_CATCH_UP` late, ticks run back to back (catch up); beyond
 //! that the schedule is re-anchored at the present (skip ahead): the model's time stays
@@ -31,12 +43,10 @@ use ros2_client::{Context, Name, NodeName, NodeOptions, ParameterValue, QosProfi
 
 use super::args::{Names, RosArgs};
 use super::engine::{Engine, Input, Out};
-use super::msgs::{
-    builtin_interfaces, diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, type_name,
-};
+use super::msgs::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, type_name};
 use super::node_params::{merged_map, Limits, NodeParams, RUNTIME_SETTABLE};
 use super::recorder::{
-    cdr_payload, default_path, now_ns, stamp_ns, topic_table, RecordItem, Recorder, RecorderConfig, RecorderStatus,
+    cdr_payload, default_path, now_ns, topic_table, unused_path, RecordItem, Recorder, RecorderConfig, RecorderStatus,
 };
 use super::stats::{RateLimit, TickTimes};
 use crate::config::{ConfigError, ParamValue};
@@ -46,8 +56,8 @@ use crate::physics::simulator::Simulator;
 
 /// Late by more than this, the loop skips ahead instead of catching up.
 pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
-/// Capacity of the outgoing message queue.
-const OUT_QUEUE: usize = 4096;
+/// Capacity of the publisher's queue, in ticks (batches).
+const OUT_QUEUE: usize = 1024;
 /// Capacity of the command queue.
 const CMD_QUEUE: usize = 1024;
 /// Indices of the command topics in the topic table.
@@ -160,7 +170,8 @@ pub fn init_logging(level: Option<&str>) {
 }
 
 fn qos() -> QosProfile {
-    QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: 10 })
+    let depth = super::recorder::HISTORY_DEPTH as usize;
+    QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth })
 }
 
 /// Switch the calling thread to SCHED_FIFO at `priority`; a warning if not permitted.
@@ -192,6 +203,40 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     let pair = GearPair::new(&params.model)
         .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
     let domain = domain_id()?;
+
+    // Topic table shared by the recorder and the message counters.
+    let mut topics = topic_table(|n| names.resolve(n));
+    if !params.use_sim_time {
+        topics.truncate(TOPIC_CLOCK);
+    }
+    // The first file is created here, so a path that cannot be written is a bad
+    // parameter (exit 2) before anything runs; an existing file is never overwritten.
+    let recorder = if params.record_enabled {
+        let (path, explicit) = if params.record_path.is_empty() {
+            (unused_path(&default_path()), false)
+        } else {
+            (std::path::PathBuf::from(&params.record_path), true)
+        };
+        let cfg = RecorderConfig {
+            path,
+            compression: params.record_compression,
+            max_bytes: params.record_max_bytes,
+            max_duration: params.record_max_duration,
+            flush_interval: Duration::from_secs(1),
+            queue: 16384,
+        };
+        let r = Recorder::start(cfg, topics.clone()).map_err(|e| ConfigError::Invalid {
+            key: "record.path".into(),
+            problem: if explicit {
+                format!("{e} (a recording never overwrites a file: choose another path or remove it)")
+            } else {
+                e
+            },
+        })?;
+        Some(Arc::new(r))
+    } else {
+        None
+    };
 
     let mut builder = rustdds::DomainParticipantBuilder::new(domain);
     if localhost_only() {
@@ -239,6 +284,9 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     let t_wave = topic(&mut node, "~/waveform", type_name::<hypoid_msgs::DynamicsWaveform>())?;
     let t_diag = topic(&mut node, "/diagnostics", type_name::<diagnostic_msgs::DiagnosticArray>())?;
     let t_clock = topic(&mut node, "/clock", type_name::<rosgraph_msgs::Clock>())?;
+    if !super::watchdog::dds_threads_alive().unwrap_or(true) {
+        return Err(NodeError::Dds("rustdds' threads are not running".into()));
+    }
 
     let sub_speed = node.create_subscription::<std_msgs::Float64>(&t_speed, None).map_err(dds("subscription"))?;
     let sub_torque = node.create_subscription::<std_msgs::Float64>(&t_torque, None).map_err(dds("subscription"))?;
@@ -248,7 +296,10 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         None
     };
     let scalar_qos = if params.scalar_best_effort {
-        Some(QosProfile::default().history(ros2_client::qos::History::KeepLast { depth: 10 }))
+        Some(
+            QosProfile::default()
+                .history(ros2_client::qos::History::KeepLast { depth: super::recorder::HISTORY_DEPTH as usize }),
+        )
     } else {
         None
     };
@@ -277,32 +328,14 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         signal_hook::flag::register(sig, stop.clone()).map_err(dds("signal handler"))?;
     }
 
-    // Topic table shared by the recorder and the message counters.
-    let mut topics = topic_table(|n| names.resolve(n));
-    if !params.use_sim_time {
-        topics.truncate(TOPIC_CLOCK);
-    }
     let counts: Arc<Vec<AtomicU64>> = Arc::new(topics.iter().map(|_| AtomicU64::new(0)).collect());
-    let recorder = params.record_enabled.then(|| {
-        let path = if params.record_path.is_empty() { default_path() } else { params.record_path.clone().into() };
-        Arc::new(Recorder::start(
-            RecorderConfig {
-                path,
-                compression: params.record_compression,
-                max_bytes: params.record_max_bytes,
-                max_duration: params.record_max_duration,
-                flush_interval: Duration::from_secs(1),
-                queue: 16384,
-            },
-            topics.clone(),
-        ))
-    });
 
     // Receiver thread: DDS samples into the command queue (and the recording).
     let (in_tx, in_rx) = mpsc::sync_channel::<Input>(CMD_QUEUE);
     let in_dropped = Arc::new(AtomicU64::new(0));
+    let malformed = Arc::new(AtomicU64::new(0));
     let (rx_stop_tx, rx_stop_rx) = futures::channel::oneshot::channel::<()>();
-    let rx_dropped = in_dropped.clone();
+    let (rx_dropped, rx_malformed) = (in_dropped.clone(), malformed.clone());
     let (rx_rec, rx_counts) = (recorder.clone(), counts.clone());
     let rx_thread = std::thread::Builder::new()
         .name("ros-receiver".into())
@@ -332,10 +365,18 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
                 ],
                 None => vec![speed.boxed(), torque.boxed()],
             };
+            let mut limit = RateLimit::default();
             let all = futures::stream::select_all(streams).for_each(|r| {
                 match r {
                     Ok((topic, i, payload)) => push(topic, i, payload),
-                    Err(e) => warn!("receive error: {e:?}"),
+                    Err(e) => {
+                        // A body that does not decode (wrong layout under our type
+                        // name): counted in /diagnostics, logged at most once a second.
+                        rx_malformed.fetch_add(1, Ordering::Relaxed);
+                        if let Some(n) = limit.pass(Duration::from_secs(1)) {
+                            warn!("malformed command dropped ({n} more since the last warning): {e:?}");
+                        }
+                    }
                 }
                 futures::future::ready(())
             });
@@ -343,36 +384,33 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         })
         .map_err(dds("thread"))?;
 
-    // Publisher thread: record (log time = now, publish time = header stamp), publish.
-    let (out_tx, out_rx) = mpsc::sync_channel::<Out>(OUT_QUEUE);
+    // Publisher thread: one batch per tick, each message written to DDS. Recording is
+    // not done here: the loop hands the same batch to the recorder.
+    let (out_tx, out_rx) = mpsc::sync_channel::<Batch>(OUT_QUEUE);
     let publish_errors = Arc::new(AtomicU64::new(0));
     let pe = publish_errors.clone();
-    let (pub_rec, pub_counts) = (recorder.clone(), counts.clone());
     let pub_thread = std::thread::Builder::new()
         .name("ros-publisher".into())
         .spawn(move || {
             let mut limit = RateLimit::default();
-            let record = |topic: usize, stamp: &builtin_interfaces::Time, payload: Vec<u8>| {
-                if let Some(r) = &pub_rec {
-                    r.record(RecordItem { topic, log_time: now_ns(), publish_time: stamp_ns(stamp), data: payload });
-                }
-            };
-            while let Ok(m) = out_rx.recv() {
-                let (topic, stamp, payload) = m.record_parts();
-                record(topic, stamp, payload);
-                let r = match m {
-                    Out::Mesh(x) => p_mesh.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::PinionBearing(x) => p_pb.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::GearBearing(x) => p_gb.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::Te(x) => p_te.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::Wave(x) => p_wave.publish(x).map_err(|e| format!("{e:?}")),
-                    Out::Diag(x) => p_diag.publish(x).map_err(|e| format!("{e:?}")),
-                };
-                pub_counts[topic].fetch_add(1, Ordering::Relaxed);
-                if let Err(e) = r {
-                    pe.fetch_add(1, Ordering::Relaxed);
-                    if let Some(n) = limit.pass(Duration::from_secs(1)) {
-                        warn!("publish failed ({n} more suppressed): {e}");
+            while let Ok(batch) = out_rx.recv() {
+                for m in batch.iter() {
+                    let r = match m.clone() {
+                        Out::Mesh(x) => p_mesh.publish(x).map_err(|e| format!("{e:?}")),
+                        Out::PinionBearing(x) => p_pb.publish(x).map_err(|e| format!("{e:?}")),
+                        Out::GearBearing(x) => p_gb.publish(x).map_err(|e| format!("{e:?}")),
+                        Out::Te(x) => p_te.publish(x).map_err(|e| format!("{e:?}")),
+                        Out::Wave(x) => p_wave.publish(x).map_err(|e| format!("{e:?}")),
+                        Out::Diag(x) => p_diag.publish(x).map_err(|e| format!("{e:?}")),
+                    };
+                    match r {
+                        Ok(()) => {}
+                        Err(e) => {
+                            pe.fetch_add(1, Ordering::Relaxed);
+                            if let Some(n) = limit.pass(Duration::from_secs(1)) {
+                                warn!("publish failed ({n} more suppressed): {e}");
+                            }
+                        }
                     }
                 }
             }
@@ -380,18 +418,36 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         .map_err(dds("thread"))?;
 
     info!(
-        "node {} on ROS_DOMAIN_ID {domain}: {} Hz topics, {} Hz waveform in blocks of {}, model {:?}{}",
+        "node {} on ROS_DOMAIN_ID {domain}: {} Hz topics, {} Hz waveform in blocks of {}, model {}{}",
         names.fqn(),
         params.publish_rate_hz,
         params.sample_rate_hz,
         params.waveform_block,
-        params.kind,
-        if params.use_sim_time { ", use_sim_time" } else { "" }
+        format!("{:?}", params.kind).to_ascii_uppercase(),
+        if params.use_sim_time { ", use_sim_time (waiting for /clock)" } else { "" }
     );
+    if let Some(r) = &recorder {
+        info!(
+            "recording every topic to {} ({}, about {:.1} MB per minute at these rates; split at {} bytes{})",
+            r.path.display(),
+            format!("{:?}", params.record_compression).to_ascii_lowercase(),
+            super::recorder::estimated_bytes_per_s(&params) * 60.0 / 1e6,
+            params.record_max_bytes,
+            if params.record_max_bytes == 0 { ", i.e. never" } else { "" }
+        );
+    }
     set_realtime(params.realtime_priority);
-    let status = recorder.as_ref().map(|r| r.status.clone());
-    let mut rt = RealTime::new(&params, pair, limits, out_tx, in_dropped, publish_errors, status, names.fqn())?;
-    rt.run(&in_rx, &stop);
+    let shared = Shared {
+        in_dropped,
+        malformed,
+        publish_errors,
+        counts: counts.clone(),
+        recorder: recorder.clone(),
+        spinner: spin_thread,
+        publisher: pub_thread,
+    };
+    let mut rt = RealTime::new(&params, pair, limits, out_tx, shared, names.fqn())?;
+    let end = rt.run(&in_rx, &stop);
     let (c, e) = (&rt.counters, &rt.engine.counters);
     info!(
         "shutting down after {:.3} s of model time: {} ticks, {} overruns, {} skipped ticks, {} rejected commands, {} dropped messages, {} solver failures",
@@ -403,7 +459,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         c.dropped_out,
         e.solver_failures
     );
-    drop(rt);
+    let Shared { spinner: spin_thread, publisher: pub_thread, .. } = rt.into_shared();
     let _ = rx_stop_tx.send(());
     let _ = pub_thread.join();
     let _ = rx_thread.join();
@@ -422,25 +478,58 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     let summary: Vec<String> =
         topics.iter().zip(counts.iter()).map(|(t, n)| format!("{}={}", t.topic, n.load(Ordering::Relaxed))).collect();
     info!("message counts: {}", summary.join(" "));
+    if let RunEnd::DdsDead(why) = end {
+        // Dropping DDS objects whose threads are gone can wait on them for minutes:
+        // leave them to the process exit.
+        std::mem::forget(node);
+        std::mem::forget(context);
+        error!("exiting: {why}");
+        return Err(NodeError::Dds(why));
+    }
     // Dropping the node stops its spinner and tells peers the node's entities are gone.
     drop(node);
     let _ = spin_thread.join();
     Ok(())
 }
 
+/// One tick's messages, shared by the publisher and the recorder.
+type Batch = Arc<Vec<Out>>;
+
+/// Why the real-time loop ended.
+#[derive(Debug, Clone, PartialEq)]
+enum RunEnd {
+    /// SIGINT or SIGTERM, or the command queue closed.
+    Stopped,
+    /// The watchdog found DDS dead.
+    DdsDead(String),
+}
+
+/// What the loop shares with the other threads.
+struct Shared {
+    in_dropped: Arc<AtomicU64>,
+    malformed: Arc<AtomicU64>,
+    publish_errors: Arc<AtomicU64>,
+    /// Messages per topic: outputs as the model produced them, commands as received.
+    counts: Arc<Vec<AtomicU64>>,
+    recorder: Option<Arc<Recorder>>,
+    spinner: std::thread::JoinHandle<()>,
+    publisher: std::thread::JoinHandle<()>,
+}
+
 /// The real-time loop's state.
 struct RealTime {
     engine: Engine,
     limits: Arc<SharedLimits>,
-    out: SyncSender<Out>,
+    out: Option<SyncSender<Batch>>,
+    /// Messages of the tick being built (moved into the batch).
+    pending: Vec<Out>,
     period: f64,
     use_sim_time: bool,
     times: TickTimes,
     /// Wake-up lateness after each deadline (tick jitter).
     jitter: TickTimes,
     counters: Counters,
-    in_dropped: Arc<AtomicU64>,
-    publish_errors: Arc<AtomicU64>,
+    shared: Shared,
     record: Option<Arc<RecorderStatus>>,
     warn_limit: RateLimit,
     fqn: String,
@@ -452,6 +541,7 @@ struct RealTime {
 struct Counters {
     overruns: u64,
     skipped_ticks: u64,
+    /// Messages the publisher's queue had no room for.
     dropped_out: u64,
 }
 
@@ -462,6 +552,9 @@ struct Window {
     overruns: u64,
     failures: u64,
     rejected: u64,
+    dropped: u64,
+    malformed: u64,
+    record_dropped: u64,
 }
 
 fn kv(key: &str, value: impl std::fmt::Display) -> diagnostic_msgs::KeyValue {
@@ -478,54 +571,92 @@ impl RealTime {
         p: &NodeParams,
         pair: GearPair,
         limits: Arc<SharedLimits>,
-        out: SyncSender<Out>,
-        in_dropped: Arc<AtomicU64>,
-        publish_errors: Arc<AtomicU64>,
-        record: Option<Arc<RecorderStatus>>,
+        out: SyncSender<Batch>,
+        shared: Shared,
         fqn: String,
     ) -> Result<Self, NodeError> {
+        let record = shared.recorder.as_ref().map(|r| r.status.clone());
         let sim = Simulator::new(pair, p.sim_config())
             .map_err(|e| ConfigError::Invalid { key: "initial_torque".into(), problem: e.to_string() })?;
         let window = (p.publish_rate_hz.ceil() as usize).clamp(16, 20_000);
         Ok(RealTime {
             engine: Engine::new(sim, p.sample_rate_hz, p.waveform_block, now_epoch()),
             limits,
-            out,
+            out: Some(out),
+            pending: Vec::with_capacity(16),
             period: 1.0 / p.publish_rate_hz,
             use_sim_time: p.use_sim_time,
             times: TickTimes::new(window),
             jitter: TickTimes::new(window),
             counters: Counters::default(),
-            in_dropped,
-            publish_errors,
+            shared,
             record,
             warn_limit: RateLimit::default(),
             fqn,
-            window: Window { wall_start: Instant::now(), sim_start: 0.0, overruns: 0, failures: 0, rejected: 0 },
+            window: Window {
+                wall_start: Instant::now(),
+                sim_start: 0.0,
+                overruns: 0,
+                failures: 0,
+                rejected: 0,
+                dropped: 0,
+                malformed: 0,
+                record_dropped: 0,
+            },
             contact_prev: [0.0; 3],
         })
     }
 
-    fn send(&mut self, m: Out) {
-        if self.out.try_send(m).is_err() {
-            self.counters.dropped_out += 1;
+    /// The threads the loop shares, back for joining (closes the publisher's queue).
+    fn into_shared(mut self) -> Shared {
+        self.out = None;
+        self.shared
+    }
+
+    /// Hand the tick's messages to the recorder and the publisher as one batch.
+    fn flush_batch(&mut self) {
+        if self.pending.is_empty() {
+            return;
+        }
+        for m in &self.pending {
+            self.shared.counts[m.topic()].fetch_add(1, Ordering::Relaxed);
+        }
+        let batch: Batch = Arc::new(std::mem::replace(&mut self.pending, Vec::with_capacity(16)));
+        if let Some(r) = &self.shared.recorder {
+            r.record_outputs(now_ns(), &batch);
+        }
+        let n = batch.len() as u64;
+        if self.out.as_ref().is_none_or(|o| o.try_send(batch).is_err()) {
+            self.counters.dropped_out += n;
         }
     }
 
     /// One tick: integrate to model time t and queue the messages.
     fn tick(&mut self, t: f64) {
         let started = Instant::now();
-        let out = &self.out;
-        let dropped = &mut self.counters.dropped_out;
-        self.engine.tick(t, |m| {
-            if out.try_send(m).is_err() {
-                *dropped += 1;
-            }
-        });
+        let pending = &mut self.pending;
+        self.engine.tick(t, |m| pending.push(m));
         self.times.record(started.elapsed().as_secs_f64());
     }
 
-    fn diagnostics(&mut self) {
+    /// Once a second: is DDS alive? `Some(reason)` when it is not.
+    fn watchdog(&self) -> Option<String> {
+        if self.shared.spinner.is_finished() {
+            return Some("the ros2-client spinner thread has stopped".into());
+        }
+        if self.shared.publisher.is_finished() {
+            return Some("the publisher thread has stopped".into());
+        }
+        match super::watchdog::dds_threads_alive() {
+            Some(false) => Some(format!(
+                "rustdds' event loop or discovery thread has exited (threads now: {}); DDS is dead",
+                super::watchdog::dds_thread_names().join(", ")
+            )),
+            _ => None,
+        }
+    }
+
+    fn diagnostics(&mut self, waiting_for_clock: bool) {
         let now = Instant::now();
         let wall = now.duration_since(self.window.wall_start).as_secs_f64();
         let sim = &self.engine.sim;
@@ -545,18 +676,35 @@ impl RealTime {
         let new_rejected = rejected - self.window.rejected;
         let rec_failed = self.record.as_ref().is_some_and(|r| r.failed.load(Ordering::Relaxed));
         let rec_dropped = self.record.as_ref().map_or(0, |r| r.dropped.load(Ordering::Relaxed));
+        let malformed = self.shared.malformed.load(Ordering::Relaxed);
+        let new_dropped = c.dropped_out - self.window.dropped;
+        let new_malformed = malformed - self.window.malformed;
+        let new_rec_dropped = rec_dropped - self.window.record_dropped;
         let (level, message) = if new_failures > 0 {
             (
                 diagnostic_msgs::DiagnosticStatus::ERROR,
                 format!("solver failed: {}", e.last_solver_error.clone().unwrap_or_default()),
             )
         } else if rec_failed {
-            (diagnostic_msgs::DiagnosticStatus::ERROR, "recording failed (see the node log); publishing goes on".into())
-        } else if new_overruns > 0 || c.dropped_out > 0 || new_rejected > 0 || rec_dropped > 0 {
-            (
-                diagnostic_msgs::DiagnosticStatus::WARN,
-                format!("{new_overruns} overruns, {new_rejected} rejected commands in the last window"),
-            )
+            let why =
+                self.record.as_ref().and_then(|r| r.error.lock().ok().and_then(|g| g.clone())).unwrap_or_default();
+            (diagnostic_msgs::DiagnosticStatus::ERROR, format!("recording failed: {why}; publishing goes on"))
+        } else if waiting_for_clock {
+            (diagnostic_msgs::DiagnosticStatus::WARN, "use_sim_time: waiting for /clock".into())
+        } else if new_overruns + new_rejected + new_dropped + new_malformed + new_rec_dropped > 0 {
+            // Name only what happened in this window.
+            let parts: Vec<String> = [
+                (new_overruns, "overruns"),
+                (new_rejected, "rejected commands"),
+                (new_malformed, "malformed commands"),
+                (new_dropped, "messages dropped before publishing"),
+                (new_rec_dropped, "messages dropped from the recording"),
+            ]
+            .iter()
+            .filter(|(n, _)| *n > 0)
+            .map(|(n, what)| format!("{n} {what}"))
+            .collect();
+            (diagnostic_msgs::DiagnosticStatus::WARN, format!("{} in the last window", parts.join(", ")))
         } else {
             (diagnostic_msgs::DiagnosticStatus::OK, "running".to_string())
         };
@@ -576,9 +724,10 @@ impl RealTime {
             kv("rejected_speed_commands", e.rejected_speed),
             kv("rejected_torque_commands", e.rejected_torque),
             kv("accepted_commands", e.accepted_commands),
-            kv("dropped_commands", self.in_dropped.load(Ordering::Relaxed)),
+            kv("dropped_commands", self.shared.in_dropped.load(Ordering::Relaxed)),
+            kv("malformed_commands", malformed),
             kv("dropped_messages", c.dropped_out),
-            kv("publish_errors", self.publish_errors.load(Ordering::Relaxed)),
+            kv("publish_errors", self.shared.publish_errors.load(Ordering::Relaxed)),
             kv("contact_drive_fraction", format!("{:.4}", d[Contact::DriveSide as usize] / total)),
             kv("contact_separated_fraction", format!("{:.4}", d[Contact::Separated as usize] / total)),
             kv("contact_back_fraction", format!("{:.4}", d[Contact::BackSide as usize] / total)),
@@ -616,8 +765,12 @@ impl RealTime {
             overruns: self.counters.overruns,
             failures: self.engine.counters.solver_failures,
             rejected,
+            dropped: self.counters.dropped_out,
+            malformed,
+            record_dropped: rec_dropped,
         };
-        self.send(Out::Diag(msg));
+        self.pending.push(Out::Diag(msg));
+        self.flush_batch();
     }
 
     fn drain(&mut self, rx: &Receiver<Input>, clock: &mut Option<f64>) -> bool {
@@ -634,7 +787,7 @@ impl RealTime {
         }
     }
 
-    fn run(&mut self, rx: &Receiver<Input>, stop: &AtomicBool) {
+    fn run(&mut self, rx: &Receiver<Input>, stop: &AtomicBool) -> RunEnd {
         let per_diag = (1.0 / self.period).round().max(1.0) as u64;
         let mut k: u64 = 0;
         let mut clock: Option<f64> = None;
@@ -642,7 +795,23 @@ impl RealTime {
         let mut anchor = Instant::now();
         let mut anchor_k: u64 = 0;
         self.window.wall_start = Instant::now();
+        let mut next_check = Instant::now() + Duration::from_secs(1);
+        let mut waited = Duration::ZERO;
         while !stop.load(Ordering::Relaxed) {
+            // The watchdog and, while /clock has not started, the waiting notice run on
+            // the wall clock, so they also run when model time stands still.
+            if Instant::now() >= next_check {
+                next_check += Duration::from_secs(1);
+                if let Some(why) = self.watchdog() {
+                    error!("watchdog: {why}; closing the recording and exiting");
+                    return RunEnd::DdsDead(why);
+                }
+                if self.use_sim_time && clock.is_none() {
+                    waited += Duration::from_secs(1);
+                    warn!("use_sim_time: no /clock received after {} s; waiting for /clock", waited.as_secs());
+                    self.diagnostics(true);
+                }
+            }
             if self.use_sim_time {
                 // Wait for /clock; advance the model through the ticks it passed.
                 if !self.drain(rx, &mut clock) {
@@ -694,8 +863,11 @@ impl RealTime {
             k += 1;
             self.tick(k as f64 * self.period);
             if k.is_multiple_of(per_diag) {
-                self.diagnostics();
+                self.diagnostics(false);
+            } else {
+                self.flush_batch();
             }
         }
+        RunEnd::Stopped
     }
 }

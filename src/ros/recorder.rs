@@ -2,28 +2,48 @@
 //! with the full dependency text, `cdr` message encoding, `offered_qos_profiles` channel
 //! metadata; log time = when published or received, publish time = header stamp.
 //!
-//! Writing runs on its own thread behind a bounded queue: `record` never blocks — when
-//! the queue is full the message is dropped and counted, so the real-time loop cannot be
-//! stalled by a slow disk. The open chunk is finished and flushed at least every
-//! `flush_interval` (1 s), so a SIGKILL loses at most about that much; `finish` (SIGINT,
-//! SIGTERM) closes the file with its summary and indexes. Files split at `max_bytes` or
-//! `max_duration`. A write error (unwritable path, full disk) is logged, counted and
-//! shown in the status; recording stops, the node goes on.
+//! The recording taps the model, not DDS: the real-time loop hands each tick's outputs
+//! (one `Arc` shared with the publisher) straight to this recorder's bounded queue, so
+//! nothing a DDS peer does can take a message out of the recording. `record` and
+//! `record_outputs` never block — when the queue is full the messages are dropped and
+//! counted. CDR serialisation happens here, on the recorder's thread, not in the loop.
+//!
+//! The thread drains its queue every `POLL` (10 ms) rather than waking per message: a
+//! producer then almost never finds it asleep on the channel, so a tick costs no thread
+//! hand-off (the per-message wake-ups were most of the old path's CPU).
+//!
+//! The open chunk is finished and flushed at least every `flush_interval` (1 s), so a
+//! SIGKILL loses at most about that much; `finish` (SIGINT, SIGTERM) closes the file with
+//! its summary and indexes. Files split at `max_bytes` or `max_duration`. Files are
+//! created new, never over an existing one. `written` counts only messages whose chunk
+//! reached the file (flushed or closed); what a failed write or flush took with it is
+//! counted as dropped. A write error (full disk, a vanished directory) is logged with
+//! the OS's text, shown in the status; recording stops, the node goes on.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use log::{error, info};
 
+use super::engine::Out;
 use super::node_params::Compression;
 
-/// The QoS the node offers on every topic (reliable, keep last 10, volatile), as
-/// rosbag2's `offered_qos_profiles` YAML with its enums as integers.
-pub const OFFERED_QOS: &str = "- history: 1\n  depth: 10\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n";
+/// How often the recording thread drains its queue.
+const POLL: Duration = Duration::from_millis(10);
+
+/// History depth of every topic the node offers ([`OFFERED_QOS`]). With the patched
+/// rustdds a KEEP_LAST writer keeps this many samples for repair and never blocks, so a
+/// reader that stops acknowledging loses reliable delivery of whatever is older than
+/// this: 0.1 s of the 1 kHz scalar topics, 1 s of the 100 Hz waveform at the defaults.
+pub const HISTORY_DEPTH: u32 = 100;
+
+/// The QoS the node offers on every topic (reliable, keep last [`HISTORY_DEPTH`],
+/// volatile), as rosbag2's `offered_qos_profiles` YAML with its enums as integers.
+pub const OFFERED_QOS: &str = "- history: 1\n  depth: 100\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n";
 
 /// One recorded topic.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,17 +113,32 @@ pub struct RecorderConfig {
 /// Counters shared with /diagnostics (atomics: read without locks).
 #[derive(Debug, Default)]
 pub struct RecorderStatus {
+    /// Messages in chunks that reached the file.
     pub written: AtomicU64,
+    /// Messages the queue had no room for, or that a failed write took with it.
     pub dropped: AtomicU64,
+    /// Payload bytes of `written`.
     pub bytes: AtomicU64,
     pub files: AtomicU64,
     pub failed: AtomicBool,
+    /// The error that stopped the recording, with the OS's text.
+    pub error: std::sync::Mutex<Option<String>>,
+}
+
+/// What the recorder's queue carries.
+enum Entry {
+    /// A received message (command, /clock), already serialised.
+    Item(RecordItem),
+    /// One tick's outputs: serialised here, log time = when the loop produced them.
+    Outputs { log_time: u64, msgs: Arc<Vec<Out>> },
 }
 
 /// Handle to the recording thread.
 pub struct Recorder {
-    tx: Option<SyncSender<RecordItem>>,
+    tx: Option<SyncSender<Entry>>,
     pub status: Arc<RecorderStatus>,
+    /// The first file's path.
+    pub path: PathBuf,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -141,42 +176,86 @@ fn split_path(base: &Path, n: u64) -> PathBuf {
     base.with_file_name(format!("{stem}_{n}.mcap"))
 }
 
+/// Payload bytes a second the node records at `p`'s rates, before compression: the
+/// scalar topics at the publish rate, nine waveform channels at the sample rate, and
+/// /diagnostics once a second (about 2 kB).
+pub fn estimated_bytes_per_s(p: &super::node_params::NodeParams) -> f64 {
+    use super::msgs::{geometry_msgs, hypoid_msgs};
+    let header = |frame: &str| super::msgs::std_msgs::Header { frame_id: frame.into(), ..Default::default() };
+    let mesh = cdr_payload(&hypoid_msgs::MeshForce { header: header(""), ..Default::default() }).len();
+    let wrench = cdr_payload(&geometry_msgs::WrenchStamped { header: header("pinion_bearing"), ..Default::default() });
+    let te = cdr_payload(&hypoid_msgs::TransmissionError { header: header(""), ..Default::default() }).len();
+    let per_tick = (mesh + 2 * wrench.len() + te + 4 * 31) as f64;
+    let per_sample = 8.0 * 8.0 + 1.0;
+    p.publish_rate_hz * per_tick + p.sample_rate_hz * per_sample + 2000.0
+}
+
+/// Pick a default recording path that does not exist yet: `base`, else `base-2` ...
+pub fn unused_path(base: &Path) -> PathBuf {
+    if !base.exists() {
+        return base.to_path_buf();
+    }
+    let stem = base.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "recording".into());
+    (2u32..)
+        .map(|n| base.with_file_name(format!("{stem}-{n}.mcap")))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| base.to_path_buf())
+}
+
 struct Open {
     writer: super::bag::BagWriter,
     first_log: Option<u64>,
     bytes: u64,
+    /// Written into the open chunk since the last flush: (messages, payload bytes).
+    pending: (u64, u64),
 }
 
 fn open(cfg: &RecorderConfig, topics: &[TopicSpec], n: u64) -> Result<Open, String> {
     let path = split_path(&cfg.path, n);
-    let writer = super::bag::BagWriter::create(&path, cfg.compression, topics).map_err(|e| e.to_string())?;
+    let writer = super::bag::BagWriter::create_new(&path, cfg.compression, topics).map_err(|e| e.to_string())?;
     info!("recording to {}", path.display());
-    Ok(Open { writer, first_log: None, bytes: 0 })
+    Ok(Open { writer, first_log: None, bytes: 0, pending: (0, 0) })
 }
 
 impl Recorder {
-    /// Start recording `topics` (the order gives `RecordItem::topic`).
-    pub fn start(cfg: RecorderConfig, topics: Vec<TopicSpec>) -> Recorder {
+    /// Create the first file (an error if it cannot be created or already exists) and
+    /// start recording `topics` (the order gives `RecordItem::topic`).
+    pub fn start(cfg: RecorderConfig, topics: Vec<TopicSpec>) -> Result<Recorder, String> {
+        let first = open(&cfg, &topics, 0)?;
         let (tx, rx) = mpsc::sync_channel(cfg.queue.max(1));
         let status = Arc::new(RecorderStatus::default());
+        status.files.store(1, Ordering::Relaxed);
         let st = status.clone();
-        let thread = std::thread::Builder::new().name("recorder".into()).spawn(move || run(cfg, topics, rx, &st)).ok();
-        Recorder { tx: Some(tx), status, thread }
+        let path = cfg.path.clone();
+        let thread = std::thread::Builder::new()
+            .name("recorder".into())
+            .spawn(move || run(cfg, topics, first, rx, &st))
+            .map_err(|e| format!("cannot start the recording thread: {e}"))?;
+        Ok(Recorder { tx: Some(tx), status, path, thread: Some(thread) })
     }
 
-    /// Queue a message; never blocks. False (and counted) if dropped.
-    pub fn record(&self, item: RecordItem) -> bool {
+    fn push(&self, e: Entry, n: u64) -> bool {
         let ok = match &self.tx {
-            Some(tx) => match tx.try_send(item) {
+            Some(tx) => match tx.try_send(e) {
                 Ok(()) => true,
                 Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => false,
             },
             None => false,
         };
         if !ok {
-            self.status.dropped.fetch_add(1, Ordering::Relaxed);
+            self.status.dropped.fetch_add(n, Ordering::Relaxed);
         }
         ok
+    }
+
+    /// Queue a received message; never blocks. False (and counted) if dropped.
+    pub fn record(&self, item: RecordItem) -> bool {
+        self.push(Entry::Item(item), 1)
+    }
+
+    /// Queue one tick's outputs; never blocks. False (and all counted) if dropped.
+    pub fn record_outputs(&self, log_time: u64, msgs: &Arc<Vec<Out>>) -> bool {
+        self.push(Entry::Outputs { log_time, msgs: msgs.clone() }, msgs.len() as u64)
     }
 
     /// Write what is queued, close the file with its summary and indexes.
@@ -198,90 +277,151 @@ impl Drop for Recorder {
     }
 }
 
-fn run(cfg: RecorderConfig, topics: Vec<TopicSpec>, rx: Receiver<RecordItem>, st: &RecorderStatus) {
-    let mut n_file = 0u64;
-    let fail = |e: String| {
+/// The recording thread's state.
+struct Writer<'a> {
+    cfg: RecorderConfig,
+    topics: Vec<TopicSpec>,
+    cur: Option<Open>,
+    n_file: u64,
+    seq: Vec<u32>,
+    st: &'a RecorderStatus,
+}
+
+impl Writer<'_> {
+    fn fail(&mut self, e: String) {
         error!("recording stopped: {e}");
-        st.failed.store(true, Ordering::Relaxed);
-    };
-    let mut cur = match open(&cfg, &topics, 0) {
-        Ok(o) => {
-            st.files.store(1, Ordering::Relaxed);
-            Some(o)
+        self.st.failed.store(true, Ordering::Relaxed);
+        if let Ok(mut g) = self.st.error.lock() {
+            g.get_or_insert(e);
         }
-        Err(e) => {
-            fail(e);
-            None
+        // What was in the open chunk never reached the file.
+        if let Some(o) = self.cur.take() {
+            self.st.dropped.fetch_add(o.pending.0, Ordering::Relaxed);
         }
-    };
-    let mut seq = vec![0u32; topics.len()];
-    let mut last_flush = Instant::now();
-    loop {
-        let item = match rx.recv_timeout(cfg.flush_interval / 4) {
-            Ok(i) => Some(i),
-            Err(RecvTimeoutError::Timeout) => None,
-            Err(RecvTimeoutError::Disconnected) => break,
-        };
-        if let (Some(item), true) = (item, cur.is_some()) {
-            // Split before writing when this file is full.
-            let split = cur.as_ref().is_some_and(|o| {
-                (cfg.max_bytes > 0 && o.bytes >= cfg.max_bytes)
-                    || (cfg.max_duration > 0.0
-                        && o.first_log
-                            .is_some_and(|f| item.log_time.saturating_sub(f) as f64 * 1e-9 >= cfg.max_duration))
-            });
-            if split {
-                if let Some(o) = cur.take() {
-                    if let Err(e) = o.writer.finish() {
-                        fail(e.to_string());
-                    }
-                }
-                n_file += 1;
-                cur = match open(&cfg, &topics, n_file) {
-                    Ok(o) => {
-                        st.files.fetch_add(1, Ordering::Relaxed);
-                        Some(o)
-                    }
-                    Err(e) => {
-                        fail(e);
-                        None
-                    }
-                };
-            }
-            if let Some(o) = cur.as_mut() {
-                let Some(s) = seq.get_mut(item.topic) else { continue };
-                *s = s.wrapping_add(1);
-                match o.writer.write(item.topic, *s, item.log_time, item.publish_time, &item.data) {
-                    Ok(()) => {
-                        o.first_log.get_or_insert(item.log_time);
-                        o.bytes += item.data.len() as u64 + 31;
-                        st.written.fetch_add(1, Ordering::Relaxed);
-                        st.bytes.fetch_add(item.data.len() as u64, Ordering::Relaxed);
-                    }
-                    Err(e) => {
-                        fail(e.to_string());
-                        cur = None;
-                    }
-                }
-            }
-        } else if cur.is_none() {
+    }
+
+    /// Messages and payload bytes that reached the file.
+    fn commit(&self, (messages, bytes): (u64, u64)) {
+        self.st.written.fetch_add(messages, Ordering::Relaxed);
+        self.st.bytes.fetch_add(bytes, Ordering::Relaxed);
+    }
+
+    fn write(&mut self, topic: usize, log_time: u64, publish_time: u64, data: &[u8]) {
+        let Some(o) = self.cur.as_ref() else {
             // Not recording any more: what still arrives is dropped and counted.
-            st.dropped.fetch_add(1, Ordering::Relaxed);
+            self.st.dropped.fetch_add(1, Ordering::Relaxed);
+            return;
+        };
+        // Split before writing when this file is full.
+        let cfg = &self.cfg;
+        let split = (cfg.max_bytes > 0 && o.bytes >= cfg.max_bytes)
+            || (cfg.max_duration > 0.0
+                && o.first_log.is_some_and(|f| log_time.saturating_sub(f) as f64 * 1e-9 >= cfg.max_duration));
+        if split {
+            if let Some(o) = self.cur.take() {
+                let pending = o.pending;
+                match o.writer.finish() {
+                    Ok(()) => self.commit(pending),
+                    Err(e) => {
+                        self.st.dropped.fetch_add(pending.0, Ordering::Relaxed);
+                        return self.fail(e.to_string());
+                    }
+                }
+            }
+            self.n_file += 1;
+            match open(&self.cfg, &self.topics, self.n_file) {
+                Ok(o) => {
+                    self.st.files.fetch_add(1, Ordering::Relaxed);
+                    self.cur = Some(o);
+                }
+                Err(e) => return self.fail(e),
+            }
         }
-        if last_flush.elapsed() >= cfg.flush_interval {
-            last_flush = Instant::now();
-            if let Some(o) = cur.as_mut() {
-                if let Err(e) = o.writer.flush() {
-                    fail(e.to_string());
-                    cur = None;
+        let Some(s) = self.seq.get_mut(topic) else { return };
+        *s = s.wrapping_add(1);
+        let seq = *s;
+        let Some(o) = self.cur.as_mut() else { return };
+        match o.writer.write(topic, seq, log_time, publish_time, data) {
+            Ok(()) => {
+                o.first_log.get_or_insert(log_time);
+                o.bytes += data.len() as u64 + 31;
+                o.pending.0 += 1;
+                o.pending.1 += data.len() as u64;
+            }
+            Err(e) => {
+                self.st.dropped.fetch_add(1, Ordering::Relaxed);
+                self.fail(e.to_string());
+            }
+        }
+    }
+
+    fn entry(&mut self, e: Entry) {
+        match e {
+            Entry::Item(i) => self.write(i.topic, i.log_time, i.publish_time, &i.data),
+            Entry::Outputs { log_time, msgs } => {
+                for m in msgs.iter() {
+                    let (topic, stamp, payload) = m.record_parts();
+                    self.write(topic, log_time, stamp_ns(stamp), &payload);
                 }
             }
         }
     }
-    if let Some(o) = cur {
-        match o.writer.finish() {
-            Ok(_) => info!("recording closed ({} messages)", st.written.load(Ordering::Relaxed)),
-            Err(e) => fail(e.to_string()),
+
+    fn flush(&mut self) {
+        let Some(mut o) = self.cur.take() else { return };
+        match o.writer.flush() {
+            Ok(()) => {
+                self.commit(std::mem::take(&mut o.pending));
+                self.cur = Some(o);
+            }
+            Err(e) => {
+                self.cur = Some(o);
+                self.fail(e.to_string());
+            }
         }
     }
+
+    fn close(&mut self) {
+        if let Some(o) = self.cur.take() {
+            let pending = o.pending;
+            match o.writer.finish() {
+                Ok(()) => {
+                    self.commit(pending);
+                    info!("recording closed ({} messages)", self.st.written.load(Ordering::Relaxed));
+                }
+                Err(e) => {
+                    self.st.dropped.fetch_add(pending.0, Ordering::Relaxed);
+                    self.fail(e.to_string());
+                }
+            }
+        }
+    }
+}
+
+fn run(cfg: RecorderConfig, topics: Vec<TopicSpec>, first: Open, rx: Receiver<Entry>, st: &RecorderStatus) {
+    let flush_interval = cfg.flush_interval;
+    let seq = vec![0u32; topics.len()];
+    let mut w = Writer { cfg, topics, cur: Some(first), n_file: 0, seq, st };
+    let mut last_flush = Instant::now();
+    let mut open = true;
+    while open {
+        loop {
+            match rx.try_recv() {
+                Ok(e) => w.entry(e),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    open = false;
+                    break;
+                }
+            }
+        }
+        if last_flush.elapsed() >= flush_interval {
+            last_flush = Instant::now();
+            w.flush();
+        }
+        if open {
+            std::thread::sleep(POLL);
+        }
+    }
+    w.close();
 }

@@ -209,21 +209,26 @@ pub fn node_env(domain: u32) -> Vec<(String, String)> {
 static DOMAIN_GUARDS: Mutex<Vec<TcpListener>> = Mutex::new(Vec::new());
 static DOMAIN_NEXT: AtomicU32 = AtomicU32::new(0);
 
-/// A `ROS_DOMAIN_ID` in 1..=200 not handed out before in this process and not held
+/// A `ROS_DOMAIN_ID` in 1..=101 not handed out before in this process and not held
 /// by another process using this function (e.g. test binaries run in parallel by
-/// nextest). Domain 0 is left alone for whatever else runs on the machine. The
-/// highest DDS port in use is then 7400 + 250*200 + 10 + 2*32 + 1 < 65536.
+/// nextest). Domain 0 is left alone for whatever else runs on the machine. ROS 2's
+/// guidance for Linux: 0..=101, whose DDS ports (7400 + 250·d + 10 + 2·id + 1, up to
+/// 32 725 for d = 101 and participant id 32) stay below Linux's ephemeral range
+/// (32 768–60 999), where any process's ephemeral socket could sit on a discovery port.
+/// The TCP port bound as the cross-process lock is only a lock: TCP and UDP ports are
+/// separate.
 pub fn free_domain() -> u32 {
-    let start = std::process::id() % 200;
-    for _ in 0..200 {
+    const DOMAINS: u32 = 101;
+    let start = std::process::id() % DOMAINS;
+    for _ in 0..DOMAINS {
         let k = DOMAIN_NEXT.fetch_add(1, Ordering::Relaxed);
-        let d = 1 + (start + k) % 200;
+        let d = 1 + (start + k) % DOMAINS;
         if let Ok(l) = TcpListener::bind(("127.0.0.1", (7400 + 250 * d + 249) as u16)) {
             DOMAIN_GUARDS.lock().unwrap_or_else(|e| e.into_inner()).push(l);
             return d;
         }
     }
-    panic!("no free ROS domain id in 1..=200");
+    panic!("no free ROS domain id in 1..=101");
 }
 
 // ------------------------------------------------------------------ running Python

@@ -1,0 +1,248 @@
+//! Issue 10: nothing another process does may stop the node or cut its recording.
+//! Each test runs a real node against real Eclipse Cyclone DDS peers (PyPI
+//! `cyclonedds`) and checks the recording with the independent reader (PyPI `mcap` +
+//! `mcap-ros2-support`). They run one at a time (a lock): each starts several peers,
+//! and on a 2-core machine running them together would measure the machine, not the
+//! node.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("resilience");
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn start_node(domain: u32, args: &[&str], env: &[(&str, &str)]) -> Child {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
+    cmd.args(["node", "--ros-args"])
+        .args(args)
+        .envs(common::node_env(domain))
+        .env("RUST_LOG", "info,rustdds=error,rustdds::network::udp_listener=off,ros2_client=warn");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("node")
+}
+
+fn signal(pid: u32, sig: &str) {
+    let _ = Command::new("kill").arg(format!("-{sig}")).arg(pid.to_string()).status();
+}
+
+/// Wait up to `limit` for the child to exit; then kill it. Exit code, log, and
+/// how long it took.
+fn wait_exit(mut child: Child, limit: Duration) -> (Option<i32>, String, Duration) {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if let Ok(Some(_)) = child.try_wait() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let took = t0.elapsed();
+    let _ = child.kill();
+    let out = child.wait_with_output().expect("output");
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned(), took)
+}
+
+fn stop_node(child: Child) -> (Option<i32>, String) {
+    signal(child.id(), "INT");
+    let (code, log, _) = wait_exit(child, Duration::from_secs(20));
+    (code, log)
+}
+
+/// The node's tick count from its shutdown line (`...: N ticks, ...`).
+fn ticks(log: &str) -> u64 {
+    log.lines()
+        .find_map(|l| l.split("of model time: ").nth(1)?.split(" ticks").next()?.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no tick count in the log:\n{log}"))
+}
+
+/// `recorded N messages (B bytes of payload, D dropped) ...`: (N, D).
+fn recorded(log: &str) -> (u64, u64) {
+    let l = log.lines().find(|l| l.contains("recorded ") && l.contains("dropped)")).expect("recorded line");
+    let n = l.split("recorded ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok());
+    let d = l.split(", ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok());
+    (n.expect("recorded count"), d.expect("dropped count"))
+}
+
+fn decode(bag: &Path) -> Value {
+    let out =
+        Command::new(common::python()).arg(common::peer_dir().join("read_bag.py")).arg(bag).output().expect("python");
+    assert!(out.status.success(), "read_bag.py: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+/// Blocks `[first_index, length]` are contiguous: each starts where the last ended.
+fn assert_contiguous(blocks: &[(u64, u64)], what: &str) {
+    assert!(blocks.len() > 10, "{what}: only {} waveform blocks", blocks.len());
+    let mut gaps = vec![];
+    for w in blocks.windows(2) {
+        if w[1].0 != w[0].0 + w[0].1 {
+            gaps.push((w[0].0 + w[0].1, w[1].0));
+        }
+    }
+    assert!(gaps.is_empty(), "{what}: waveform gaps (expected index, got): {gaps:?}");
+}
+
+fn peer_blocks(r: &Value) -> Vec<(u64, u64)> {
+    r["topics"]["waveform"]["blocks"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|b| Some((b["first_index"].as_u64()?, b["length"].as_u64()?))).collect())
+        .unwrap_or_default()
+}
+
+fn bag_blocks(d: &Value) -> Vec<(u64, u64)> {
+    let mut b: Vec<(u64, u64)> = d["waveform"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| Some((x[0].as_u64()?, x[1].as_u64()?))).collect())
+        .unwrap_or_default();
+    b.sort();
+    b
+}
+
+/// The largest gap between consecutive mesh_force stamps the peer received, s.
+fn largest_scalar_gap(r: &Value) -> f64 {
+    let mut s = common::f64s(&r["topics"]["mesh_force"]["stamp"]);
+    s.sort_by(f64::total_cmp);
+    s.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
+}
+
+/// The bag holds every tick on every output topic, and a contiguous waveform.
+fn assert_recording_complete(bag: &Path, log: &str) {
+    let n = ticks(log);
+    let d = decode(bag);
+    for t in ["mesh_force", "pinion_bearing_force", "gear_bearing_force", "transmission_error"] {
+        let c = d["topics"][format!("/hypoid_dynamics/{t}")]["count"].as_u64();
+        assert_eq!(c, Some(n), "{t}: recorded vs ticks");
+    }
+    let blocks = bag_blocks(&d);
+    assert_contiguous(&blocks, "recording");
+    assert_eq!(blocks.first().map(|b| b.0), Some(0), "the recorded waveform starts at sample 0");
+    let (_, dropped) = recorded(log);
+    assert_eq!(dropped, 0, "record_dropped");
+    eprintln!("measured: {n} ticks, all recorded; {} contiguous waveform blocks", blocks.len());
+}
+
+#[test]
+fn stop_and_continue_twice_leaves_dds_working_and_the_recording_whole() {
+    let _g = serial();
+    let domain = common::free_domain();
+    let bag = tmp("stop_continue.mcap");
+    let bag_s = format!("record.path:={}", bag.display());
+    let node = start_node(domain, &["-p", &bag_s], &[]);
+    std::thread::sleep(Duration::from_secs(3));
+    for _ in 0..2 {
+        signal(node.id(), "STOP");
+        std::thread::sleep(Duration::from_secs(2));
+        signal(node.id(), "CONT");
+        std::thread::sleep(Duration::from_secs(2));
+    }
+    // A peer started only now must discover the node and get a contiguous stream.
+    let r = common::run_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "3"],
+        Duration::from_secs(60),
+    );
+    let (code, log) = stop_node(node);
+    assert_eq!(code, Some(0), "{log}");
+    let got = r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0);
+    assert!(got > 1000, "the fresh peer received {got} mesh_force samples: {r}");
+    assert_contiguous(&peer_blocks(&r), "fresh peer");
+    assert!(!log.contains("poll failed"), "{log}");
+    assert_recording_complete(&bag, &log);
+}
+
+/// One healthy peer subscribes throughout while others (a) exit normally, (b) are
+/// SIGKILLed, (c) never read and stop acknowledging, (d) are SIGSTOPped.
+fn misbehaving_peers(record: bool) {
+    let _g = serial();
+    let domain = common::free_domain();
+    let bag = tmp(if record { "misbehaving.mcap" } else { "unused.mcap" });
+    let rec = if record { format!("record.path:={}", bag.display()) } else { "record.enabled:=false".into() };
+    let node = start_node(domain, &["-p", &rec], &[]);
+    let healthy = common::spawn_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "30", "--waveform-all"],
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    let mut stall = common::python_command("stall.py", domain);
+    stall.args(["--domain", &domain.to_string(), "--duration", "45"]);
+    let stall = common::PeerProcess::spawn(stall);
+    let normal = common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--duration", "2"]);
+    std::thread::sleep(Duration::from_secs(2));
+    let killed = common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--duration", "40"]);
+    let stopped = common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--duration", "40"]);
+    std::thread::sleep(Duration::from_secs(3));
+    signal(killed.id(), "KILL");
+    signal(stopped.id(), "STOP");
+    let (status, _, err) = normal.wait_output(Duration::from_secs(30));
+    assert!(status.success(), "the normal peer: {err}");
+    // The healthy peer runs on for > 20 s past the kill: beyond the dead peers' lease.
+    let r = healthy.wait_json(Duration::from_secs(90));
+    let (code, log) = stop_node(node);
+    signal(stopped.id(), "CONT");
+    drop((stall, killed, stopped));
+    assert_eq!(code, Some(0), "{log}");
+    let blocks = peer_blocks(&r);
+    assert_contiguous(&blocks, "healthy peer");
+    let gap = largest_scalar_gap(&r);
+    let n = r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0);
+    eprintln!(
+        "measured: healthy peer got {n} mesh_force, {} waveform blocks, largest scalar gap {:.1} ms",
+        blocks.len(),
+        gap * 1e3
+    );
+    assert!(n > 20_000, "healthy peer got {n} mesh_force samples");
+    assert!(gap <= 0.020, "healthy peer: a {:.1} ms gap in mesh_force", gap * 1e3);
+    assert!(!log.contains("publish failed"), "{log}");
+    if record {
+        assert_recording_complete(&bag, &log);
+    }
+}
+
+#[test]
+fn misbehaving_peers_cost_a_healthy_peer_nothing_with_recording() {
+    misbehaving_peers(true);
+}
+
+#[test]
+fn misbehaving_peers_cost_a_healthy_peer_nothing_without_recording() {
+    misbehaving_peers(false);
+}
+
+#[test]
+fn dead_dds_ends_the_node_non_zero_with_the_recording_closed() {
+    let _g = serial();
+    let domain = common::free_domain();
+    let bag = tmp("dds_dead.mcap");
+    let bag_s = format!("record.path:={}", bag.display());
+    // The vendored rustdds' test-only switch: its event loop exits after 3 s, as the
+    // unpatched loop did on EINTR.
+    let node = start_node(domain, &["-p", &bag_s], &[("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS", "3000")]);
+    let (code, log, took) = wait_exit(node, Duration::from_secs(30));
+    eprintln!("measured: the node exited {took:.1?} after start (DDS died at about 3 s), code {code:?}");
+    assert_eq!(code, Some(1), "{log}");
+    assert!(took < Duration::from_secs(3 + 5), "exited only after {took:?}: {log}");
+    assert!(log.contains("watchdog") && log.contains("DDS is dead"), "{log}");
+    // Closed with its summary: the strict independent reader reads it.
+    let d = decode(&bag);
+    let n = d["topics"]["/hypoid_dynamics/mesh_force"]["count"].as_u64().unwrap_or(0);
+    assert!(n >= 2000, "{n} mesh_force recorded");
+    assert_eq!(n, ticks(&log), "every tick recorded");
+}
