@@ -1,0 +1,221 @@
+//! Regression tests of the vendored rustdds' patches (vendor/rustdds/PATCHES.md),
+//! through rustdds' own API, in this process, on loopback. Serial (a lock): they set a
+//! process-wide environment variable and signal rustdds' threads.
+
+mod common;
+
+use std::net::UdpSocket;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use rustdds::no_key::{DataReader, DataWriter};
+use rustdds::policy::{History, Reliability};
+use rustdds::{DomainParticipant, DomainParticipantBuilder, QosPolicies, QosPolicyBuilder, TopicKind};
+use serde::{Deserialize, Serialize};
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+struct Sample {
+    data: f64,
+}
+
+fn participant(domain: u32) -> DomainParticipant {
+    DomainParticipantBuilder::new(domain as u16)
+        .with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])])
+        .build()
+        .expect("participant")
+}
+
+fn qos(blocking_ms: i64) -> QosPolicies {
+    QosPolicyBuilder::new()
+        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(blocking_ms) })
+        .history(History::KeepLast { depth: 10 })
+        .build()
+}
+
+type Writer = DataWriter<Sample>;
+type Reader = DataReader<Sample>;
+
+fn writer(dp: &DomainParticipant, topic: &str, ty: &str, q: &QosPolicies) -> Writer {
+    let t = dp.create_topic(topic.into(), ty.into(), q, TopicKind::NoKey).expect("topic");
+    dp.create_publisher(q).expect("publisher").create_datawriter_no_key_cdr::<Sample>(&t, None).expect("writer")
+}
+
+fn reader(dp: &DomainParticipant, topic: &str, ty: &str, q: &QosPolicies) -> Reader {
+    let t = dp.create_topic(topic.into(), ty.into(), q, TopicKind::NoKey).expect("topic");
+    dp.create_subscriber(q).expect("subscriber").create_datareader_no_key_cdr::<Sample>(&t, None).expect("reader")
+}
+
+/// Write until `r` has received a sample (rustdds 0.15.1's matched-subscriptions
+/// query is a placeholder that panics): true once one arrived within `limit`.
+fn wait_matched(w: &Writer, r: &mut Reader, limit: Duration) -> bool {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        let _ = w.write(Sample { data: -1.0 }, None);
+        if let Ok(Some(_)) = r.take_next_sample() {
+            while let Ok(Some(_)) = r.take_next_sample() {}
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    false
+}
+
+/// Write one sample every 10 ms for `span`, taking what `r` receives: the count.
+fn exchange(w: &Writer, r: &mut Reader, span: Duration) -> usize {
+    let t0 = Instant::now();
+    let mut got = 0;
+    let mut i = 0.0;
+    while t0.elapsed() < span {
+        let _ = w.write(Sample { data: i }, None);
+        i += 1.0;
+        while let Ok(Some(_)) = r.take_next_sample() {
+            got += 1;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    got
+}
+
+/// (tid, name) of this process's rustdds threads.
+fn dds_threads() -> Vec<(i32, String)> {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else { return vec![] };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let tid = e.file_name().to_string_lossy().parse().ok()?;
+            let name = std::fs::read_to_string(e.path().join("comm")).ok()?.trim_end().to_string();
+            name.starts_with("RustDDS").then_some((tid, name))
+        })
+        .collect()
+}
+
+#[test]
+fn eintr_in_the_event_loops_is_not_fatal() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    extern "C" fn nothing(_: libc::c_int) {}
+    // SAFETY: a handler that does nothing, installed without SA_RESTART so that a
+    // blocked epoll_wait returns EINTR, as after a SIGSTOP/SIGCONT.
+    unsafe {
+        let mut sa: libc::sigaction = std::mem::zeroed();
+        sa.sa_sigaction = nothing as extern "C" fn(libc::c_int) as usize;
+        libc::sigemptyset(&mut sa.sa_mask);
+        sa.sa_flags = 0;
+        assert_eq!(libc::sigaction(libc::SIGUSR1, &sa, std::ptr::null_mut()), 0);
+    }
+    let domain = common::free_domain();
+    let (a, b) = (participant(domain), participant(domain));
+    let q = qos(100);
+    let w = writer(&a, "eintr", "test::Sample_", &q);
+    let mut r = reader(&b, "eintr", "test::Sample_", &q);
+    assert!(wait_matched(&w, &mut r, Duration::from_secs(10)), "no match before the signals");
+    let before = dds_threads();
+    assert_eq!(before.len(), 4, "two participants, two rustdds threads each: {before:?}");
+    let pid = std::process::id() as libc::pid_t;
+    for _ in 0..5 {
+        for (tid, _) in &before {
+            // SAFETY: signals a thread of this process with a handled signal.
+            unsafe { libc::syscall(libc::SYS_tgkill, pid, *tid, libc::SIGUSR1) };
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let after = dds_threads();
+    assert_eq!(after.len(), before.len(), "rustdds threads after EINTR: {after:?} (before: {before:?})");
+    let got = exchange(&w, &mut r, Duration::from_secs(2));
+    eprintln!("measured: {} rustdds threads before and after, {got} samples delivered after the signals", after.len());
+    assert!(got > 50, "samples delivered after the signals: {got}");
+}
+
+#[test]
+fn a_reader_that_stops_acknowledging_never_blocks_a_keep_last_writer() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let domain = common::free_domain();
+    let q = qos(1);
+    // The reader's participant loses its event loop (test switch, PATCHES.md) a little
+    // after it has matched: from then on it acknowledges nothing.
+    std::env::set_var("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS", "2500");
+    let b = participant(domain);
+    std::env::remove_var("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS");
+    let mut r = reader(&b, "stall", "test::Sample_", &q);
+    let a = participant(domain);
+    let w = writer(&a, "stall", "test::Sample_", &q);
+    assert!(wait_matched(&w, &mut r, Duration::from_secs(2)), "no match before the reader's loop stops");
+    let t0 = Instant::now();
+    while dds_threads().iter().filter(|(_, n)| n.starts_with("RustDDS Partici")).count() > 1 {
+        assert!(t0.elapsed() < Duration::from_secs(10), "the reader's event loop did not stop");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // 0.15.1 refused every write past 8192 unacknowledged samples (after blocking).
+    let mut failed = None;
+    for i in 0..20_000 {
+        if w.write(Sample { data: i as f64 }, None).is_err() {
+            failed = Some(i);
+            break;
+        }
+    }
+    assert_eq!(failed, None, "a write failed behind a reader that stopped acknowledging");
+    eprintln!("measured: 20000 writes accepted behind a reader that acknowledges nothing");
+}
+
+#[test]
+fn an_announcement_from_another_domain_is_ignored() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (d1, d2) = (common::free_domain(), common::free_domain());
+    let port = |d: u32, pid: u32| (7400 + 250 * d + 10 + 2 * pid) as u16;
+    let stop = Arc::new(AtomicBool::new(false));
+    let relayed = Arc::new([AtomicU64::new(0), AtomicU64::new(0)]);
+    // Two stray paths: what reaches an unused discovery slot (id 11) of one domain goes
+    // to participant 0 of the other, both ways.
+    let relays: Vec<_> = [(d1, d2, 0usize), (d2, d1, 1usize)]
+        .into_iter()
+        .map(|(from, to, k)| {
+            let sock = UdpSocket::bind(("127.0.0.1", port(from, 11))).expect("relay port");
+            sock.set_read_timeout(Some(Duration::from_millis(50))).expect("timeout");
+            let (stop, relayed) = (stop.clone(), relayed.clone());
+            std::thread::spawn(move || {
+                let mut buf = vec![0u8; 65536];
+                while !stop.load(Ordering::Relaxed) {
+                    if let Ok((n, _)) = sock.recv_from(&mut buf) {
+                        if sock.send_to(&buf[..n], ("127.0.0.1", port(to, 0))).is_ok() {
+                            relayed[k].fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                }
+            })
+        })
+        .collect();
+    let (a, b) = (participant(d1), participant(d2));
+    let q = qos(100);
+    let w = writer(&a, "isolation", "test::Sample_", &q);
+    let mut r = reader(&b, "isolation", "test::Sample_", &q);
+    let got = exchange(&w, &mut r, Duration::from_secs(4));
+    stop.store(true, Ordering::Relaxed);
+    for t in relays {
+        let _ = t.join();
+    }
+    let (ab, ba) = (relayed[0].load(Ordering::Relaxed), relayed[1].load(Ordering::Relaxed));
+    eprintln!("measured: {ab} + {ba} datagrams relayed between domains {d1} and {d2}; {got} samples crossed");
+    assert!(ab > 0 && ba > 0, "the relay must carry announcements both ways ({ab}, {ba})");
+    assert_eq!(got, 0, "samples crossed from domain {d1} to {d2}");
+}
+
+#[test]
+fn a_writer_of_another_type_is_not_matched() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let domain = common::free_domain();
+    let (a, b) = (participant(domain), participant(domain));
+    let q = qos(100);
+    let w_other = writer(&a, "typed", "geometry_msgs::msg::dds_::Vector3_", &q);
+    let w_same = writer(&a, "typed2", "std_msgs::msg::dds_::Float64_", &q);
+    let mut r = reader(&b, "typed", "std_msgs::msg::dds_::Float64_", &q);
+    let mut r_same = reader(&b, "typed2", "std_msgs::msg::dds_::Float64_", &q);
+    // The control: the same type on the same participants is delivered.
+    assert!(wait_matched(&w_same, &mut r_same, Duration::from_secs(10)), "same type: no match");
+    let same = exchange(&w_same, &mut r_same, Duration::from_secs(1));
+    let other = exchange(&w_other, &mut r, Duration::from_secs(2));
+    eprintln!("measured: same type {same} samples delivered, other type {other}");
+    assert!(same > 20, "control: {same}");
+    assert_eq!(other, 0, "a writer of another type was matched");
+}
