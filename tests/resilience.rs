@@ -246,3 +246,71 @@ fn dead_dds_ends_the_node_non_zero_with_the_recording_closed() {
     assert!(n >= 2000, "{n} mesh_force recorded");
     assert_eq!(n, ticks(&log), "every tick recorded");
 }
+
+/// Run tests/peer/bad_cmd.py against a running node: its JSON report.
+fn bad_commands(domain: u32, mode: &str) -> Value {
+    let mut cmd = common::python_command("bad_cmd.py", domain);
+    cmd.args(["--domain", &domain.to_string(), "--mode", mode]);
+    common::PeerProcess::spawn(cmd).wait_json(Duration::from_secs(60))
+}
+
+fn diag_value(r: &Value, key: &str) -> String {
+    r["diagnostics"][key].as_str().unwrap_or_else(|| panic!("no {key} in {r}")).to_string()
+}
+
+#[test]
+fn malformed_commands_are_counted_and_their_warnings_throttled() {
+    let _g = serial();
+    let domain = common::free_domain();
+    let node = start_node(domain, &["-p", "record.enabled:=false"], &[]);
+    let r = bad_commands(domain, "malformed");
+    let (code, log) = stop_node(node);
+    assert_eq!(code, Some(0), "{log}");
+    let sent = r["sent"].as_u64().unwrap_or(0);
+    let counted: u64 = diag_value(&r, "malformed_commands").parse().unwrap_or(0);
+    let warnings = log.lines().filter(|l| l.contains("malformed command")).count();
+    eprintln!("measured: {sent} malformed commands sent, {counted} counted, {warnings} warning lines");
+    assert_eq!(sent, 2000);
+    assert!(counted >= 1000, "malformed_commands {counted} of {sent}");
+    assert!(warnings <= 5, "{warnings} warning lines for {sent} bad commands");
+    assert_eq!(diag_value(&r, "accepted_commands"), "0");
+}
+
+#[test]
+fn a_writer_of_another_type_on_a_command_topic_is_not_taken() {
+    let _g = serial();
+    let domain = common::free_domain();
+    let node = start_node(domain, &["-p", "record.enabled:=false"], &[]);
+    let r = bad_commands(domain, "wrongtype");
+    let (code, log) = stop_node(node);
+    assert_eq!(code, Some(0), "{log}");
+    eprintln!(
+        "measured: {} Vector3 sent on cmd/input_torque; node torque {}",
+        r["sent"], r["diagnostics"]["pinion_torque_nm"]
+    );
+    assert_eq!(diag_value(&r, "accepted_commands"), "0", "{r}");
+    assert_eq!(diag_value(&r, "malformed_commands"), "0", "{r}");
+    let torque: f64 = diag_value(&r, "pinion_torque_nm").parse().unwrap_or(f64::NAN);
+    assert!((torque - 123.456).abs() > 1.0, "the Vector3 became a torque command: {torque}");
+}
+
+#[test]
+fn a_second_node_of_the_same_name_is_reported_loudly() {
+    let _g = serial();
+    let domain = common::free_domain();
+    let a = start_node(domain, &["-p", "record.enabled:=false"], &[]);
+    let b = start_node(domain, &["-p", "record.enabled:=false"], &[]);
+    let r = common::run_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "4"],
+        Duration::from_secs(60),
+    );
+    let (ca, la) = stop_node(a);
+    let (cb, lb) = stop_node(b);
+    assert_eq!((ca, cb), (Some(0), Some(0)), "{la}\n{lb}");
+    for log in [&la, &lb] {
+        assert!(log.contains("another node named /hypoid_dynamics is in the graph"), "{log}");
+    }
+    let msgs = r["topics"]["diagnostics"]["messages_seen"].to_string();
+    assert!(msgs.contains("another node named /hypoid_dynamics"), "diagnostics messages: {msgs}");
+}

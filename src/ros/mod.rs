@@ -4,6 +4,7 @@
 pub mod args;
 pub mod bag;
 pub mod engine;
+pub mod graph;
 pub mod msgs;
 pub mod node;
 pub mod node_params;

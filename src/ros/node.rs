@@ -269,6 +269,8 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     let mut node =
         context.new_node(NodeName::new(&ns, &node_name).map_err(dds("node name"))?, options).map_err(dds("node"))?;
     starting.store(false, Ordering::SeqCst);
+    let twin_watch = super::graph::TwinWatch::start(&context.domain_participant(), &ns, &node_name)
+        .map_err(|e| NodeError::Dds(format!("graph: {e}")))?;
 
     let topic = |node: &mut ros2_client::Node, name: &str, ty: ros2_client::MessageTypeName| {
         let resolved = names.resolve(name);
@@ -442,6 +444,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         malformed,
         publish_errors,
         counts: counts.clone(),
+        twin: twin_watch.twin.clone(),
         recorder: recorder.clone(),
         spinner: spin_thread,
         publisher: pub_thread,
@@ -486,6 +489,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         error!("exiting: {why}");
         return Err(NodeError::Dds(why));
     }
+    drop(twin_watch);
     // Dropping the node stops its spinner and tells peers the node's entities are gone.
     drop(node);
     let _ = spin_thread.join();
@@ -511,6 +515,8 @@ struct Shared {
     publish_errors: Arc<AtomicU64>,
     /// Messages per topic: outputs as the model produced them, commands as received.
     counts: Arc<Vec<AtomicU64>>,
+    /// Another node of our name is in the graph ([`super::graph`]).
+    twin: Arc<AtomicBool>,
     recorder: Option<Arc<Recorder>>,
     spinner: std::thread::JoinHandle<()>,
     publisher: std::thread::JoinHandle<()>,
@@ -689,6 +695,11 @@ impl RealTime {
             let why =
                 self.record.as_ref().and_then(|r| r.error.lock().ok().and_then(|g| g.clone())).unwrap_or_default();
             (diagnostic_msgs::DiagnosticStatus::ERROR, format!("recording failed: {why}; publishing goes on"))
+        } else if self.shared.twin.load(Ordering::Relaxed) {
+            (
+                diagnostic_msgs::DiagnosticStatus::WARN,
+                format!("another node named {} is in the graph: its messages mix with ours", self.fqn),
+            )
         } else if waiting_for_clock {
             (diagnostic_msgs::DiagnosticStatus::WARN, "use_sim_time: waiting for /clock".into())
         } else if new_overruns + new_rejected + new_dropped + new_malformed + new_rec_dropped > 0 {
@@ -726,6 +737,7 @@ impl RealTime {
             kv("accepted_commands", e.accepted_commands),
             kv("dropped_commands", self.shared.in_dropped.load(Ordering::Relaxed)),
             kv("malformed_commands", malformed),
+            kv("duplicate_node_name", self.shared.twin.load(Ordering::Relaxed)),
             kv("dropped_messages", c.dropped_out),
             kv("publish_errors", self.shared.publish_errors.load(Ordering::Relaxed)),
             kv("contact_drive_fraction", format!("{:.4}", d[Contact::DriveSide as usize] / total)),
