@@ -3,6 +3,9 @@
 //! and command-to-first-output latency seen by the peer. A benchmark, not a test: it
 //! asserts nothing about speed and is ignored by default. Run:
 //!   cargo test --release --test node_bench -- --ignored --nocapture
+//! Environment: BENCH_SECONDS (20), BENCH_MODEL (nlti), BENCH_BEST_EFFORT=1,
+//! BENCH_RT_PRIORITY, BENCH_RECORD=1 (record to a file under target/tmp),
+//! BENCH_CHURN=1 (a second peer that joins and leaves every 5 s throughout).
 
 mod common;
 
@@ -26,8 +29,13 @@ fn node_at_default_rates() {
     let domain = common::free_domain();
     let qos = if best_effort { "scalar_qos:=best_effort" } else { "scalar_qos:=reliable" };
     let prio = format!("realtime_priority:={rt_prio}");
+    let record = std::env::var("BENCH_RECORD").is_ok_and(|v| v == "1");
+    let churn = std::env::var("BENCH_CHURN").is_ok_and(|v| v == "1");
+    let bag = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("node_bench.mcap");
+    let _ = std::fs::remove_file(&bag);
+    let rec = if record { format!("record.path:={}", bag.display()) } else { "record.enabled:=false".into() };
     let mut node = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
-        .args(["node", "--ros-args", "-p", "record.enabled:=false", "-p", qos, "-p", &prio, "-p", &model])
+        .args(["node", "--ros-args", "-p", &rec, "-p", qos, "-p", &prio, "-p", &model])
         .envs(common::node_env(domain))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -59,18 +67,40 @@ fn node_at_default_rates() {
         .into_iter()
         .chain(best_effort.then(|| "--best-effort-scalars".to_string())),
     );
+    // The churning peer: joins for 2.5 s, leaves (exits), every 5 s.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let churner = churn.then(|| {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut joins = 0;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let p = common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--duration", "2.5"]);
+                let _ = p.wait_output(Duration::from_secs(30));
+                joins += 1;
+                std::thread::sleep(Duration::from_millis(500));
+            }
+            joins
+        })
+    });
     std::thread::sleep(Duration::from_secs(5));
     let hz = 100.0; // USER_HZ
     let (c0, t0) = (cpu_ticks(pid).unwrap_or(0), std::time::Instant::now());
     std::thread::sleep(Duration::from_secs_f64((seconds - 6.0).max(2.0)));
     let (c1, t1) = (cpu_ticks(pid).unwrap_or(0), std::time::Instant::now());
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let joins = churner.map(|h| h.join().unwrap_or(0));
     let r = peer.wait_json(Duration::from_secs_f64(seconds + 60.0));
     let _ = Command::new("kill").arg("-INT").arg(pid.to_string()).status();
     let _ = node.wait();
     let cpu = (c1 - c0) as f64 / hz / (t1 - t0).as_secs_f64();
     let lat = common::f64s(&r["latency"]["samples_s"]);
     let d = &r["topics"]["diagnostics"]["last"]["status"][0]["values"];
-    println!("scalar QoS {}, realtime_priority {rt_prio}", if best_effort { "best_effort" } else { "reliable" });
+    println!(
+        "scalar QoS {}, realtime_priority {rt_prio}, recording {}, churning peer {}",
+        if best_effort { "best_effort" } else { "reliable" },
+        if record { "on" } else { "off" },
+        joins.map_or("off".to_string(), |j| format!("joined and left {j} times"))
+    );
     println!("node CPU: {:.1} % of one core over {:.1} s", 100.0 * cpu, (t1 - t0).as_secs_f64());
     println!(
         "command→first output latency (peer): p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms over {} steps",
@@ -85,4 +115,10 @@ fn node_at_default_rates() {
         d["tick_jitter_mean_us"], d["tick_jitter_p99_us"], d["tick_jitter_max_us"],
         d["real_time_factor"], d["overruns"], d["dropped_messages"]
     );
+    println!("record_messages {}, record_dropped {}", d["record_messages"], d["record_dropped"]);
+    let mesh = r["topics"]["mesh_force"]["stamp"].clone();
+    let mut s = common::f64s(&mesh);
+    s.sort_by(f64::total_cmp);
+    let gap = s.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    println!("main peer: {} mesh_force, largest gap {:.1} ms", s.len(), gap * 1e3);
 }

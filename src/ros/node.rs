@@ -430,7 +430,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     );
     if let Some(r) = &recorder {
         info!(
-            "recording every topic to {} ({}, about {:.1} MB per minute at these rates; split at {} bytes{})",
+            "recording every topic to {} ({}; about {:.0} MB of payload a minute at these rates before compression; split at {} bytes{})",
             r.path.display(),
             format!("{:?}", params.record_compression).to_ascii_lowercase(),
             super::recorder::estimated_bytes_per_s(&params) * 60.0 / 1e6,
