@@ -320,3 +320,32 @@ fn broken_params_file_exits_2() {
         .expect("run");
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn lowering_a_limit_at_run_time_clamps_the_running_command() {
+    let domain = common::free_domain();
+    let node = Node::start(domain, &["-p", "record.enabled:=false"]);
+    let r = common::run_peer(
+        domain,
+        [
+            "--node-fqn",
+            "/hypoid_dynamics",
+            "--wait-discovery",
+            "15",
+            "--duration",
+            "3",
+            "--set-param",
+            "limits.max_torque=100.0",
+            "--param-at",
+            "1.0",
+        ],
+        Duration::from_secs(60),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    assert_eq!(r["params"]["set"]["limits.max_torque"]["successful"], true, "{}", r["params"]);
+    let tq = col(&r, "mesh_force", "pinion_torque");
+    assert_eq!(tq.first().copied(), Some(226.0), "starts at initial_torque");
+    assert_eq!(tq.last().copied(), Some(100.0), "ends clamped to the new limit");
+    assert!(log.contains("clamped to 100 N·m"), "{log}");
+}

@@ -154,6 +154,10 @@ impl Simulator {
     pub fn torque(&self) -> f64 {
         self.ode.t1
     }
+    /// The speed the pinion is ramping to (the last speed command), rad/s.
+    pub fn target_speed(&self) -> f64 {
+        self.target_speed
+    }
     /// Seconds spent in each contact state (drive, separated, back) since the start.
     pub fn contact_time(&self) -> [f64; 3] {
         self.contact_time

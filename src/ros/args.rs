@@ -17,6 +17,9 @@ pub struct RosArgs {
     pub log_level: Option<String>,
 }
 
+/// ROS 2's logger severities (rcutils), as `--log-level` takes them.
+pub const LOG_LEVELS: [&str; 6] = ["debug", "info", "warn", "error", "fatal", "unset"];
+
 /// A malformed argument.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("--ros-args: {0}")]
@@ -63,7 +66,17 @@ impl RosArgs {
                         _ => out.remaps.push((from, to)),
                     }
                 }
-                "--log-level" => out.log_level = Some(value(a)?),
+                "--log-level" => {
+                    let v = value(a)?;
+                    let level = v.rsplit(":=").next().unwrap_or(&v);
+                    if !LOG_LEVELS.iter().any(|l| l.eq_ignore_ascii_case(level)) {
+                        return Err(ArgsError(format!(
+                            "--log-level `{v}`: the level must be one of {} (ROS 2's severities, any case)",
+                            LOG_LEVELS.join(", ")
+                        )));
+                    }
+                    out.log_level = Some(v)
+                }
                 "--enable-rosout-logs" | "--disable-rosout-logs" | "--enable-stdout-logs" | "--disable-stdout-logs" => {
                 }
                 other => return Err(ArgsError(format!("unknown ROS argument `{other}`"))),
@@ -187,8 +200,14 @@ mod tests {
             &["--ros-args", "--frob"],
             &["--ros-args", "-r", "__ns:=rel"],
             &["--ros-args", "-r", "__node:=9x"],
+            &["--ros-args", "--log-level", "chatty"],
+            &["--ros-args", "--log-level", "rclrs:=loud"],
         ] {
             assert!(RosArgs::parse(&v(bad)).is_err(), "{bad:?}");
+        }
+        for good in ["DEBUG", "warn", "hypoid_dynamics:=Fatal"] {
+            let a = RosArgs::parse(&v(&["--ros-args", "--log-level", good])).expect(good);
+            assert_eq!(a.log_level.as_deref(), Some(good));
         }
     }
 }

@@ -195,6 +195,41 @@ impl Engine {
         }
     }
 
+    /// Tell the count of rejections whose warnings were held back, once their window has
+    /// closed (called about once a second).
+    pub fn close_warnings(&mut self) {
+        for (i, what) in ["speed", "torque"].iter().enumerate() {
+            if let Some(n) = self.warn_limit[i].close(Duration::from_secs(1)) {
+                warn!("{n} more {what} commands rejected since the last warning");
+            }
+        }
+    }
+
+    /// Bring the running commands within `l` after a limit was lowered at run time:
+    /// a torque or speed command beyond the new limit is clamped to it, with a warning.
+    pub fn enforce_limits(&mut self, l: &Limits) {
+        let t = self.sim.torque();
+        if t.abs() > l.max_torque {
+            let c = l.max_torque.copysign(t);
+            if self.sim.set_torque(c).is_ok() {
+                warn!(
+                    "limits.max_torque is now {} N·m: the torque command {t} N·m is clamped to {c} N·m",
+                    l.max_torque
+                );
+            }
+        }
+        let s = self.sim.target_speed();
+        if s.abs() > l.max_speed {
+            let c = l.max_speed.copysign(s);
+            if self.sim.command_speed(c, l.max_acceleration).is_ok() {
+                warn!(
+                    "limits.max_speed is now {} rad/s: the speed command {s} rad/s is clamped to {c} rad/s",
+                    l.max_speed
+                );
+            }
+        }
+    }
+
     /// Integrate to model time `t` and emit the tick's messages (finished waveform
     /// blocks, then the scalar topics). On a solver failure nothing of the span is
     /// emitted: the block being filled is dropped and the model restarts from static

@@ -159,7 +159,12 @@ pub fn localhost_only() -> bool {
 }
 
 pub fn init_logging(level: Option<&str>) {
-    let lvl = level.map(|l| l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase());
+    // ROS 2's severities onto the log crate's: FATAL is ERROR here, UNSET the default.
+    let lvl = level.map(|l| match l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase().as_str() {
+        "fatal" => "error".to_string(),
+        "unset" => "info".to_string(),
+        other => other.to_string(),
+    });
     let filter = match lvl.as_deref() {
         Some(l) => format!("{l},rustdds=error,ros2_client::service=error,rustdds::network::udp_listener=off"),
         None => std::env::var("RUST_LOG").unwrap_or_else(|_| {
@@ -529,6 +534,8 @@ struct RealTime {
     out: Option<SyncSender<Batch>>,
     /// Messages of the tick being built (moved into the batch).
     pending: Vec<Out>,
+    /// The limits the running commands were last checked against.
+    last_limits: Limits,
     period: f64,
     use_sim_time: bool,
     times: TickTimes,
@@ -590,6 +597,7 @@ impl RealTime {
             limits,
             out: Some(out),
             pending: Vec::with_capacity(16),
+            last_limits: p.limits,
             period: 1.0 / p.publish_rate_hz,
             use_sim_time: p.use_sim_time,
             times: TickTimes::new(window),
@@ -663,6 +671,7 @@ impl RealTime {
     }
 
     fn diagnostics(&mut self, waiting_for_clock: bool) {
+        self.engine.close_warnings();
         let now = Instant::now();
         let wall = now.duration_since(self.window.wall_start).as_secs_f64();
         let sim = &self.engine.sim;
@@ -786,6 +795,13 @@ impl RealTime {
     }
 
     fn drain(&mut self, rx: &Receiver<Input>, clock: &mut Option<f64>) -> bool {
+        // A limit lowered through the parameter service applies to the running
+        // commands too (three relaxed atomic loads a tick).
+        let l = self.limits.get();
+        if l != self.last_limits {
+            self.engine.enforce_limits(&l);
+            self.last_limits = l;
+        }
         loop {
             match rx.try_recv() {
                 Ok(Input::Clock(c)) => *clock = Some(c),

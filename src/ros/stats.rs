@@ -77,6 +77,19 @@ impl RateLimit {
             }
         }
     }
+
+    /// Some(number suppressed) once the interval since the last message has passed
+    /// with messages held back: so a burst's count is told when it ends, not only at
+    /// the next message.
+    pub fn close(&mut self, every: std::time::Duration) -> Option<u64> {
+        match self.last {
+            Some(t) if self.suppressed > 0 && t.elapsed() >= every => {
+                self.last = None;
+                Some(std::mem::take(&mut self.suppressed))
+            }
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -104,5 +117,10 @@ mod tests {
         assert_eq!(r.pass(std::time::Duration::from_secs(60)), None);
         assert_eq!(r.pass(std::time::Duration::from_secs(60)), None);
         assert_eq!(r.pass(std::time::Duration::ZERO), Some(2));
+        assert_eq!(r.close(std::time::Duration::ZERO), None, "nothing held back");
+        assert_eq!(r.pass(std::time::Duration::from_secs(60)), None);
+        assert_eq!(r.close(std::time::Duration::from_secs(60)), None, "window still open");
+        assert_eq!(r.close(std::time::Duration::ZERO), Some(1));
+        assert_eq!(r.pass(std::time::Duration::from_secs(60)), Some(0), "a new window");
     }
 }
