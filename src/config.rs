@@ -49,6 +49,69 @@ impl ParamValue {
 /// Flat parameter map, keys like `mesh.levels.t113.stiffness`.
 pub type ParamMap = BTreeMap<String, ParamValue>;
 
+/// A parameter map as one JSON object (what recordings carry, see `ros::bag`).
+pub fn map_to_json(map: &ParamMap) -> String {
+    serde_json::to_string(map).unwrap_or_else(|_| "{}".into())
+}
+
+/// The JSON object of [`map_to_json`] back as a map. A value takes the type of the
+/// same key in the built-in defaults where there is one (so 1000 stays a double where
+/// a double is expected, and an empty array keeps its element type).
+pub fn map_from_json(text: &str, source_name: &str) -> Result<ParamMap, ConfigError> {
+    let bad = |m: String| ConfigError::Layout { source_name: source_name.into(), message: m };
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let obj = v.as_object().ok_or_else(|| bad("not a JSON object".into()))?;
+    let defaults = default_map();
+    let mut out = ParamMap::new();
+    for (k, v) in obj {
+        let template = defaults.get(k);
+        let err = || bad(format!("`{k}`: {v} is not a parameter value"));
+        let f = |x: &serde_json::Value| x.as_f64();
+        let pv = match (v, template) {
+            (serde_json::Value::Bool(b), _) => ParamValue::Bool(*b),
+            (serde_json::Value::String(s), _) => ParamValue::String(s.clone()),
+            (serde_json::Value::Number(n), Some(ParamValue::Double(_))) => {
+                ParamValue::Double(n.as_f64().ok_or_else(err)?)
+            }
+            (serde_json::Value::Number(n), _) => match n.as_i64() {
+                Some(i) if !n.is_f64() => ParamValue::Integer(i),
+                _ => ParamValue::Double(n.as_f64().ok_or_else(err)?),
+            },
+            (serde_json::Value::Array(a), t) => {
+                let all = |p: fn(&serde_json::Value) -> bool| a.iter().all(p);
+                match t {
+                    Some(ParamValue::DoubleArray(_)) => {
+                        ParamValue::DoubleArray(a.iter().map(f).collect::<Option<_>>().ok_or_else(err)?)
+                    }
+                    Some(ParamValue::IntegerArray(_)) => {
+                        ParamValue::IntegerArray(a.iter().map(|x| x.as_i64()).collect::<Option<_>>().ok_or_else(err)?)
+                    }
+                    Some(ParamValue::BoolArray(_)) => {
+                        ParamValue::BoolArray(a.iter().map(|x| x.as_bool()).collect::<Option<_>>().ok_or_else(err)?)
+                    }
+                    Some(ParamValue::StringArray(_)) => ParamValue::StringArray(
+                        a.iter().map(|x| x.as_str().map(str::to_string)).collect::<Option<_>>().ok_or_else(err)?,
+                    ),
+                    _ if all(|x| x.is_boolean()) => {
+                        ParamValue::BoolArray(a.iter().filter_map(|x| x.as_bool()).collect())
+                    }
+                    _ if all(|x| x.is_i64() || x.is_u64()) => {
+                        ParamValue::IntegerArray(a.iter().filter_map(|x| x.as_i64()).collect())
+                    }
+                    _ if all(|x| x.is_number()) => ParamValue::DoubleArray(a.iter().filter_map(f).collect()),
+                    _ if all(|x| x.is_string()) => {
+                        ParamValue::StringArray(a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+                    }
+                    _ => return Err(err()),
+                }
+            }
+            _ => return Err(err()),
+        };
+        out.insert(k.clone(), pv);
+    }
+    Ok(out)
+}
+
 /// A parameter problem. Displayed as `<source>: <key>: <problem>`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
@@ -469,23 +532,35 @@ pub fn default_params() -> Result<ModelParams, ConfigError> {
 
 /// Load a params file (or the built-in default when `path` is None) into a flat map.
 pub fn load_map(path: Option<&std::path::Path>, node_name: &str) -> Result<ParamMap, ConfigError> {
-    match path {
-        None => Ok(default_map()),
-        Some(p) => {
-            let name = p.display().to_string();
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
-            // A params file may give only some parameters: the defaults fill the rest.
-            let mut map = default_map();
-            let given = parse_params_yaml(&text, &name, node_name)?;
-            merge_into(&mut map, given)?;
-            Ok(map)
-        }
+    // A params file may give only some parameters: the defaults fill the rest.
+    let mut map = default_map();
+    if let Some(p) = path {
+        merge_into(&mut map, load_given(p, node_name)?)?;
     }
+    Ok(map)
+}
+
+/// Only the parameters a params file gives (no defaults filled in).
+pub fn load_given(p: &std::path::Path, node_name: &str) -> Result<ParamMap, ConfigError> {
+    let name = p.display().to_string();
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
+    parse_params_yaml(&text, &name, node_name)
 }
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_map_survives_json_with_its_types() {
+        let mut m = default_map();
+        m.insert("limits.max_acceleration".into(), ParamValue::Double(210.0));
+        m.insert("model".into(), ParamValue::String("nltv".into()));
+        let back = map_from_json(&map_to_json(&m), "test").expect("round trip");
+        assert_eq!(back, m);
+        assert!(map_from_json("[1]", "test").is_err());
+        assert!(map_from_json("{\"x\": {}}", "test").is_err());
+    }
     use super::*;
 
     #[test]

@@ -370,3 +370,59 @@ fn an_existing_file_is_never_overwritten() {
     assert!(log.contains("record.path") && log.contains("never overwrites"), "{log}");
     assert_eq!(std::fs::read(&bag).ok().as_deref(), Some(&b"precious"[..]), "the file is untouched");
 }
+
+#[test]
+fn resim_reproduces_every_sample_bag() {
+    // Same code, same commands, same parameters (the recording carries them): resim
+    // must give the recorded outputs bit for bit; the integrator reads no clock and has
+    // no randomness, so any difference is a defect, not round-off.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags");
+    let mut bags: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("bags/")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    bags.sort();
+    assert!(bags.len() >= 2, "{bags:?}");
+    let outputs = |msgs: &[hypoid_dynamics::ros::bag::BagMessage]| -> Vec<(String, u64, Vec<u8>)> {
+        let mut v: Vec<_> = msgs
+            .iter()
+            .filter(|m| !m.topic.contains("/cmd/"))
+            .map(|m| (m.topic.clone(), m.publish_time, m.data.clone()))
+            .collect();
+        v.sort();
+        v
+    };
+    for bag in &bags {
+        let name = bag.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        let out = tmp(&format!("resim_{name}"));
+        let o = bin().arg("resim").arg(bag).arg("--out").arg(&out).output().expect("resim");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(!err.contains("carries no parameters"), "{name} must carry its parameters: {err}");
+        let (a, _, _) = hypoid_dynamics::ros::bag::read(bag, true).expect("recorded");
+        let (b, _, _) = hypoid_dynamics::ros::bag::read(&out, true).expect("resimulated");
+        let (ra, rb) = (outputs(&a), outputs(&b));
+        assert!(ra.len() > 10_000, "{name}: {} outputs", ra.len());
+        assert_eq!(ra.len(), rb.len(), "{name}: output counts");
+        let differ = ra.iter().zip(&rb).filter(|(x, y)| x != y).count();
+        assert_eq!(differ, 0, "{name}: {differ} of {} output messages differ", ra.len());
+        eprintln!("measured: {name}: {} output messages resimulated bit for bit", ra.len());
+    }
+    // The run-up is linear in speed, as its command says (1000 → 6000 rpm over 2.5 s).
+    let runup = dir.join("runup_1000_6000rpm_509Nm.mcap");
+    let (msgs, _, _) = hypoid_dynamics::ros::bag::read(&runup, true).expect("runup");
+    let tau = std::f64::consts::TAU;
+    let (w0, w1) = (1000.0 * tau / 60.0, 6000.0 * tau / 60.0);
+    for t in [0.5, 1.0, 1.5, 2.0] {
+        let ns = (t * 1e9_f64).round() as u64;
+        let m = msgs
+            .iter()
+            .find(|m| m.topic == "/hypoid_dynamics/mesh_force" && m.publish_time == ns)
+            .unwrap_or_else(|| panic!("no mesh_force at {t} s"));
+        let v: hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce =
+            hypoid_dynamics::ros::bag::decode(&m.data).expect("decode");
+        let want = w0 + (w1 - w0) * t / 2.5;
+        assert!((v.pinion_speed - want).abs() < 1e-9 * want, "speed at {t} s: {} vs {want}", v.pinion_speed);
+    }
+}

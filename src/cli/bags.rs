@@ -64,13 +64,24 @@ pub struct ResimArgs {
 }
 
 pub fn resim(a: ResimArgs) -> CliResult {
-    let map = a.params.map()?;
+    // The recording's own parameters, then --params over them.
+    let recorded = resim::recorded_params(&a.bag).map_err(CliError::runtime)?;
+    let mut map = crate::config::default_map();
+    if let Some(r) = &recorded {
+        crate::config::merge_into(&mut map, r.clone())?;
+    }
+    if let Some(f) = &a.params.params {
+        crate::config::merge_into(&mut map, crate::config::load_given(f, "hypoid_dynamics")?)?;
+    }
+    if recorded.is_none() && a.params.params.is_none() {
+        eprintln!("{}: carries no parameters; resimulating with the built-in defaults", a.bag.display());
+    }
     let p = NodeParams::from_map(&map)?;
     let (msgs, _, _) = bag::read(&a.bag, true).map_err(bag_err)?;
     let (fqn, start, end, cmds) =
         resim::commands_of(&msgs).map_err(|e| CliError::runtime(format!("{}: {e}", a.bag.display())))?;
     let duration = (end - start) as f64 * 1e-9;
-    let r = resim::run(&p, &fqn, start, duration, &cmds, &a.out).map_err(bag_err)?;
+    let r = resim::run(&p, &map, &fqn, start, duration, &cmds, &a.out).map_err(bag_err)?;
     if a.json {
         println!("{}", serde_json::to_string(&r).map_err(CliError::runtime)?);
     } else {

@@ -72,22 +72,43 @@ fn to_mcap(
     accel: Option<f64>,
     sample_rate: f64,
 ) -> CliResult {
+    use crate::config::ParamValue;
     use crate::ros::engine::Input;
     use crate::ros::resim::{run, Timed};
-    let mut p = crate::ros::node_params::NodeParams::from_map(map)?;
-    p.kind = kind;
-    p.initial_speed = speed;
-    p.initial_torque = a.torque;
-    p.sample_rate_hz = sample_rate;
-    p.limits.max_speed = p.limits.max_speed.max(speed.abs()).max(ramp.unwrap_or(0.0).abs());
-    p.limits.max_torque = p.limits.max_torque.max(a.torque.abs());
+    // The run's parameters as the recording will carry them (resim reads them back).
+    let mut m = map.clone();
+    let model = match kind {
+        crate::physics::dynamics::ModelKind::Nltv => "nltv",
+        crate::physics::dynamics::ModelKind::Nlti => "nlti",
+        crate::physics::dynamics::ModelKind::Lti => "lti",
+    };
+    let limits = crate::ros::node_params::NodeParams::from_map(map)?.limits;
+    m.insert("model".into(), ParamValue::String(model.into()));
+    m.insert("initial_speed".into(), ParamValue::Double(speed));
+    m.insert("initial_torque".into(), ParamValue::Double(a.torque));
+    m.insert("sample_rate_hz".into(), ParamValue::Double(sample_rate));
+    let max_speed = limits.max_speed.max(speed.abs()).max(ramp.unwrap_or(0.0).abs());
+    m.insert("limits.max_speed".into(), ParamValue::Double(max_speed));
+    m.insert("limits.max_torque".into(), ParamValue::Double(limits.max_torque.max(a.torque.abs())));
+    if let Some(acc) = accel {
+        m.insert("limits.max_acceleration".into(), ParamValue::Double(acc));
+    }
+    let p = crate::ros::node_params::NodeParams::from_map(&m)?;
     let mut cmds = vec![Timed { t: 0.0, input: Input::Torque(a.torque) }, Timed { t: 0.0, input: Input::Speed(speed) }];
-    if let (Some(r), Some(acc)) = (ramp, accel) {
-        p.limits.max_acceleration = acc;
-        cmds.push(Timed { t: 0.0, input: Input::Speed(r) });
+    if let Some(r) = ramp {
+        // A ramp is recorded as the commands that make it, as a node would receive
+        // them: at each tick the speed the ramp reaches at the next tick (followed at
+        // `limits.max_acceleration`, the ramp's own rate, so the speed is linear).
+        let period = 1.0 / p.publish_rate_hz;
+        let ticks = (a.duration / period).floor() as u64;
+        for k in 0..ticks {
+            let t = k as f64 * period;
+            let s = speed + (r - speed) * ((k + 1) as f64 * period / a.duration).min(1.0);
+            cmds.push(Timed { t, input: Input::Speed(s) });
+        }
     }
     let out = a.out.as_ref().ok_or_else(|| CliError::usage("--out missing"))?;
-    let r = run(&p, "/hypoid_dynamics", 0, a.duration, &cmds, out).map_err(CliError::runtime)?;
+    let r = run(&p, &m, "/hypoid_dynamics", 0, a.duration, &cmds, out).map_err(CliError::runtime)?;
     eprintln!("simulated {:.4} s: {} messages in {}", r.simulated_s, r.messages, out.display());
     Ok(())
 }

@@ -323,6 +323,36 @@ pub fn info(path: &Path) -> Result<Info, BagError> {
     })
 }
 
+/// Name of the metadata record that carries the parameters a recording was made with:
+/// key `params` holds them as one JSON object ([`crate::config::map_to_json`]), key
+/// `version` the hypoid_dynamics version. `resim` runs with them by default, so a
+/// recording says what drove it.
+pub const PARAMS_METADATA: &str = "hypoid_dynamics";
+
+/// The metadata records of an MCAP file, by name (the first of each name). Reads the
+/// records linearly up to the first damage; a file that is not MCAP is an error.
+pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, BTreeMap<String, String>>, BagError> {
+    let buf = std::fs::read(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
+    if buf.len() < MAGIC.len() || &buf[..MAGIC.len()] != MAGIC {
+        return Err(BagError::NotMcap { path: path.into() });
+    }
+    let end = framing_damage(&buf).unwrap_or(buf.len());
+    let opts = mcap::read::Options::IgnoreEndMagic.into();
+    let mut out = BTreeMap::new();
+    if let Ok(records) = mcap::read::LinearReader::new_with_options(&buf[..end], opts) {
+        for r in records {
+            match r {
+                Ok(mcap::records::Record::Metadata(m)) => {
+                    out.entry(m.name).or_insert(m.metadata);
+                }
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// A synchronous ROS 2 MCAP writer (profile `ros2`, `ros2msg` schemas, `cdr`).
 pub struct BagWriter {
     path: PathBuf,
@@ -400,6 +430,12 @@ impl BagWriter {
         self.writer
             .write_to_known_channel(&header, data)
             .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+    }
+
+    /// A metadata record (name → key/value map), e.g. [`PARAMS_METADATA`].
+    pub fn write_metadata(&mut self, name: &str, values: BTreeMap<String, String>) -> Result<(), BagError> {
+        let m = mcap::records::Metadata { name: name.into(), metadata: values };
+        self.writer.write_metadata(&m).map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
     }
 
     /// Finish the current chunk and flush it to the file.

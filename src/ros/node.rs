@@ -229,6 +229,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
             max_duration: params.record_max_duration,
             flush_interval: Duration::from_secs(1),
             queue: 16384,
+            metadata: vec![(super::bag::PARAMS_METADATA.to_string(), super::resim::params_metadata(&map))],
         };
         let r = Recorder::start(cfg, topics.clone()).map_err(|e| ConfigError::Invalid {
             key: "record.path".into(),

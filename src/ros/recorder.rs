@@ -108,6 +108,8 @@ pub struct RecorderConfig {
     pub max_duration: f64,
     pub flush_interval: Duration,
     pub queue: usize,
+    /// Metadata records written at the start of every file (name → key/values).
+    pub metadata: Vec<(String, std::collections::BTreeMap<String, String>)>,
 }
 
 /// Counters shared with /diagnostics (atomics: read without locks).
@@ -212,7 +214,10 @@ struct Open {
 
 fn open(cfg: &RecorderConfig, topics: &[TopicSpec], n: u64) -> Result<Open, String> {
     let path = split_path(&cfg.path, n);
-    let writer = super::bag::BagWriter::create_new(&path, cfg.compression, topics).map_err(|e| e.to_string())?;
+    let mut writer = super::bag::BagWriter::create_new(&path, cfg.compression, topics).map_err(|e| e.to_string())?;
+    for (name, values) in &cfg.metadata {
+        writer.write_metadata(name, values.clone()).map_err(|e| e.to_string())?;
+    }
     info!("recording to {}", path.display());
     Ok(Open { writer, first_log: None, bytes: 0, pending: (0, 0) })
 }

@@ -43,6 +43,25 @@ pub fn topics(fqn: &str) -> Vec<TopicSpec> {
     })
 }
 
+/// The [`super::bag::PARAMS_METADATA`] record of a run with `map`.
+pub fn params_metadata(map: &crate::config::ParamMap) -> std::collections::BTreeMap<String, String> {
+    let mut m = std::collections::BTreeMap::new();
+    m.insert("params".to_string(), crate::config::map_to_json(map));
+    m.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+    m
+}
+
+/// The parameters a recording was made with, if it carries them.
+pub fn recorded_params(bag: &Path) -> Result<Option<crate::config::ParamMap>, String> {
+    let meta = super::bag::read_metadata(bag).map_err(|e| e.to_string())?;
+    match meta.get(super::bag::PARAMS_METADATA).and_then(|m| m.get("params")) {
+        None => Ok(None),
+        Some(text) => crate::config::map_from_json(text, &format!("{} (recorded parameters)", bag.display()))
+            .map(Some)
+            .map_err(|e| e.to_string()),
+    }
+}
+
 /// Commands of a recording: `(node fqn, start ns, end ns, commands)`. The node is named
 /// by the prefix of its `cmd/input_speed` or `cmd/input_torque` topic.
 pub fn commands_of(msgs: &[BagMessage]) -> Result<(String, u64, u64, Vec<Timed>), String> {
@@ -70,8 +89,12 @@ pub fn commands_of(msgs: &[BagMessage]) -> Result<(String, u64, u64, Vec<Timed>)
 
 /// Run the engine through `duration` seconds applying `cmds`, writing outputs (and the
 /// commands) to `out`. `stamp0_ns` is the stamp of model time 0.
+/// `map` (the parameters `p` came from) is written into the output as its
+/// [`super::bag::PARAMS_METADATA`] record.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     p: &NodeParams,
+    map: &crate::config::ParamMap,
     fqn: &str,
     stamp0_ns: u64,
     duration: f64,
@@ -83,6 +106,7 @@ pub fn run(
         .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
     let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9);
     let mut w = BagWriter::create(out, p.record_compression, &topics(fqn))?;
+    w.write_metadata(super::bag::PARAMS_METADATA, params_metadata(map))?;
     let mut seq = [0u32; 8];
     let period = 1.0 / p.publish_rate_hz;
     let mut next_cmd = 0;
