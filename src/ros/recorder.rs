@@ -430,3 +430,25 @@ fn run(cfg: RecorderConfig, topics: Vec<TopicSpec>, first: Open, rx: Receiver<En
     }
     w.close();
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A full disk (Linux's /dev/full answers every write with ENOSPC): the error keeps
+    /// the OS's text (the mcap crate's own says only "I/O error from writing").
+    #[test]
+    fn a_full_disk_is_reported_with_the_os_text() {
+        let full = Path::new("/dev/full");
+        if !full.exists() {
+            eprintln!("no /dev/full here: skipped");
+            return;
+        }
+        let topics = topic_table(|n| n.replace("~/", "/t/"));
+        let e = match super::super::bag::BagWriter::create(full, Compression::None, &topics) {
+            Ok(_) => panic!("writing to /dev/full succeeded"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains("No space left on device"), "the OS's text: {e}");
+    }
+}
