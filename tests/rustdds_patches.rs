@@ -219,3 +219,39 @@ fn a_writer_of_another_type_is_not_matched() {
     assert!(same > 20, "control: {same}");
     assert_eq!(other, 0, "a writer of another type was matched");
 }
+
+#[test]
+fn endpoints_announce_the_user_data_set_for_their_type() {
+    use rustdds::{DomainParticipantStatusEvent, StatusEvented};
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let domain = common::free_domain();
+    let (a, b) = (participant(domain), participant(domain));
+    let ud = b"typehash=RIHS01_0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef;".to_vec();
+    a.set_endpoint_user_data("test::Typed_", ud.clone());
+    let q = qos(100);
+    let _w = writer(&a, "announced", "test::Typed_", &q);
+    let _r = reader(&a, "announced_r", "test::Typed_", &q);
+    let _plain = writer(&a, "plain", "test::Plain_", &q);
+    let listener = b.status_listener();
+    let (mut wd, mut rd, mut plain) = (None, None, None);
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(10) && (wd.is_none() || rd.is_none() || plain.is_none()) {
+        match listener.try_recv_status() {
+            Some(DomainParticipantStatusEvent::WriterDetected { writer }) if writer.topic_name == "announced" => {
+                wd = Some(writer.user_data)
+            }
+            Some(DomainParticipantStatusEvent::WriterDetected { writer }) if writer.topic_name == "plain" => {
+                plain = Some(writer.user_data)
+            }
+            Some(DomainParticipantStatusEvent::ReaderDetected { reader }) if reader.topic_name == "announced_r" => {
+                rd = Some(reader.user_data)
+            }
+            Some(_) => {}
+            None => std::thread::sleep(Duration::from_millis(10)),
+        }
+    }
+    eprintln!("measured: writer user data {:?}", wd.as_deref().map(String::from_utf8_lossy));
+    assert_eq!(wd.as_deref(), Some(&ud[..]), "the writer's USER_DATA as set");
+    assert_eq!(rd.as_deref(), Some(&ud[..]), "the reader's USER_DATA as set");
+    assert_eq!(plain.as_deref(), Some(&[][..]), "another type announces none");
+}
