@@ -13,6 +13,14 @@ pub trait RosMessage {
     const SCHEMA: &'static str;
     /// Fields in order: (name, ROS type).
     const FIELDS: &'static [(&'static str, &'static str)];
+    /// REP-2016 hashed form of the type's TypeDescription (type_description_interfaces):
+    /// the type and every type it references, default values excluded, as the JSON
+    /// text rosidl_generator_type_description feeds to SHA-256.
+    const TYPE_DESCRIPTION: &'static str;
+    /// REP-2011/REP-2016 type hash, `RIHS01_<64 hex>`: SHA-256 of TYPE_DESCRIPTION,
+    /// computed by build.rs from the same .msg files (what Jazzy's rmw announces as
+    /// `typehash=` in DDS USER_DATA and rosbag2 records as `type_description_hash`).
+    const TYPE_HASH: &'static str;
 }
 
 include!(concat!(env!("OUT_DIR"), "/msgs.rs"));

@@ -139,7 +139,10 @@ fn build_venv() -> PathBuf {
         "pip install -r tests/peer/requirements.txt (needs PyPI)",
     );
     run_logged(
-        Command::new(&py).args(["-c", "import cyclonedds.domain, mcap.reader, mcap_ros2.decoder"]),
+        Command::new(&py).args([
+            "-c",
+            "import cyclonedds.domain, mcap.reader, mcap_ros2.decoder, rosbags.typesys, catkin_pkg.package",
+        ]),
         "importing the installed peer packages",
     );
     // Stamp last and atomically: a half-built venv never looks ready.
