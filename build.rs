@@ -1,9 +1,11 @@
 //! Generates the Rust message structs from the .msg files, so the .msg text is the one
 //! source of truth for names, types and field order (and for the MCAP `ros2msg` schemas).
 //!
-//! msg/*.msg is the `hypoid_msgs` package; msg/deps/<package>/<Type>.msg holds the
-//! standard definitions used (std_msgs, geometry_msgs, diagnostic_msgs, rosgraph_msgs,
-//! builtin_interfaces), copied from the ROS 2 interfaces they name.
+//! msg/ is the ament interface package `hypoid_msgs` (msg/package.xml, msg/CMakeLists.txt,
+//! its messages in msg/msg/*.msg); msg/deps/<package>/<Type>.msg holds the standard
+//! definitions used (std_msgs, geometry_msgs, diagnostic_msgs, rosgraph_msgs,
+//! builtin_interfaces), copied from the ROS 2 interfaces they name, for build.rs only
+//! (not listed in CMakeLists.txt, no package.xml: colcon and rosidl never see them).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -286,7 +288,7 @@ fn main() {
             }
         }
     };
-    load("hypoid_msgs", root);
+    load("hypoid_msgs", &root.join("msg"));
     let mut pkgs: Vec<_> = std::fs::read_dir(root.join("deps")).map(|d| d.flatten().collect()).unwrap_or_default();
     pkgs.sort_by_key(|e| e.path());
     for p in pkgs {

@@ -112,9 +112,9 @@ fn standard_types_match_published_hashes() {
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
-/// The package folder whose msg/*.msg are hypoid_msgs.
+/// The folder of hypoid_msgs' .msg files (msg/ is the package).
 fn hypoid_msg_dir() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("msg")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("msg").join("msg")
 }
 
 fn ours() -> BTreeMap<&'static str, &'static str> {

@@ -115,7 +115,7 @@ class DiagnosticArray(IdlStruct, typename="diagnostic_msgs::msg::dds_::Diagnosti
     status: sequence[DiagnosticStatus] = field(default_factory=list)
 
 
-# --------------------------------------------------------------------------- hypoid_msgs (msg/*.msg)
+# --------------------------------------------------------------------------- hypoid_msgs (msg/msg/*.msg)
 
 
 @dataclass
