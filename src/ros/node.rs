@@ -179,6 +179,29 @@ fn qos() -> QosProfile {
     QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth })
 }
 
+/// USER_DATA `typehash=RIHS01_<hex>;` of `M`, as ROS 2 Jazzy endpoints announce it.
+pub fn type_hash_user_data<M: super::msgs::RosMessage>() -> (String, Vec<u8>) {
+    (format!("{}::msg::dds_::{}_", M::PACKAGE, M::NAME), format!("typehash={};", M::TYPE_HASH).into_bytes())
+}
+
+/// Every reader and writer of the node's own topics announces its type's REP-2016
+/// hash (computed by build.rs from msg/), as rmw does since Jazzy: rmw_cyclonedds
+/// warns about endpoints without one and rmw_zenoh cannot see them. Must run before
+/// the endpoints are created.
+fn announce_type_hashes(p: &rustdds::DomainParticipant) {
+    for (ty, ud) in [
+        type_hash_user_data::<std_msgs::Float64>(),
+        type_hash_user_data::<rosgraph_msgs::Clock>(),
+        type_hash_user_data::<hypoid_msgs::MeshForce>(),
+        type_hash_user_data::<geometry_msgs::WrenchStamped>(),
+        type_hash_user_data::<hypoid_msgs::TransmissionError>(),
+        type_hash_user_data::<hypoid_msgs::DynamicsWaveform>(),
+        type_hash_user_data::<diagnostic_msgs::DiagnosticArray>(),
+    ] {
+        p.set_endpoint_user_data(&ty, ud);
+    }
+}
+
 /// Switch the calling thread to SCHED_FIFO at `priority`; a warning if not permitted.
 fn set_realtime(priority: i32) {
     if priority <= 0 {
@@ -250,6 +273,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
     }
     let participant = builder.build().map_err(dds("participant"))?;
+    announce_type_hashes(&participant);
     let context = Context::from_domain_participant(participant).map_err(dds("context"))?;
     let limits = Arc::new(SharedLimits::new(params.limits));
     let starting = Arc::new(AtomicBool::new(true));
