@@ -467,23 +467,6 @@ pub fn default_params() -> Result<ModelParams, ConfigError> {
     model_params(&default_map())
 }
 
-/// Load a params file (or the built-in default when `path` is None) into a flat map.
-pub fn load_map(path: Option<&std::path::Path>, node_name: &str) -> Result<ParamMap, ConfigError> {
-    match path {
-        None => Ok(default_map()),
-        Some(p) => {
-            let name = p.display().to_string();
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
-            // A params file may give only some parameters: the defaults fill the rest.
-            let mut map = default_map();
-            let given = parse_params_yaml(&text, &name, node_name)?;
-            merge_into(&mut map, given)?;
-            Ok(map)
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -64,12 +64,21 @@ pub const COLUMNS: [&str; 30] = [
 
 /// A mesh table file that cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}: line {line}{}: {message}", column.as_ref().map(|c| format!(", column {c}")).unwrap_or_default())]
+#[error("{file}{}{}: {message}", where_line(*line), column.as_ref().map(|c| format!(", column {c}")).unwrap_or_default())]
 pub struct MeshFileError {
     pub file: String,
+    /// 1-based; 0 when the problem is not on a line (the file cannot be read).
     pub line: usize,
     pub column: Option<String>,
     pub message: String,
+}
+
+fn where_line(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(": line {line}")
+    }
 }
 
 fn at(file: &str, line: usize, column: Option<&str>, message: impl Into<String>) -> MeshFileError {

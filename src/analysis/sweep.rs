@@ -128,9 +128,10 @@ pub fn sweep<P: FnMut(usize)>(
     Ok(out)
 }
 
-/// Evenly spaced frequencies from `from` to `to` (inclusive) in steps of `step` (Hz).
+/// Evenly spaced frequencies from `from` towards `to` in steps of `step` (Hz): `to`
+/// itself when the band holds a whole number of steps, never beyond it.
 pub fn frequencies(from: f64, to: f64, step: f64) -> Vec<f64> {
-    let n = ((to - from) / step).abs().round() as usize;
+    let n = (((to - from) / step).abs() + 1e-9).floor() as usize;
     let s = if to >= from { step.abs() } else { -step.abs() };
     (0..=n).map(|i| from + s * i as f64).collect()
 }

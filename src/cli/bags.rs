@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use super::limits;
 use super::{CliError, CliResult, ParamsArg};
 use crate::ros::bag::{self, BagError, BagWriter};
 use crate::ros::node_params::{Compression, NodeParams};
@@ -21,8 +22,15 @@ pub struct InfoArgs {
     json: bool,
 }
 
+/// `--out` of the tools that write a recording.
+const BAG_OUT: [(&str, &str); 1] = [("mcap", "an MCAP recording")];
+
 pub fn info(a: InfoArgs) -> CliResult {
-    let i = bag::info(&a.bag).map_err(bag_err)?;
+    let i = match bag::info(&a.bag) {
+        Ok(i) => i,
+        Err(BagError::Corrupt { detail, .. }) => return Err(damaged(&a.bag, &detail)),
+        Err(e) => return Err(bag_err(e)),
+    };
     if a.json {
         println!("{}", serde_json::to_string(&i).map_err(CliError::runtime)?);
         return Ok(());
@@ -49,6 +57,20 @@ pub fn info(a: InfoArgs) -> CliResult {
     Ok(())
 }
 
+/// A recording that cannot be read strictly: how much of it `recover` gets back.
+fn damaged(path: &std::path::Path, detail: &str) -> CliError {
+    let readable = match bag::read(path, false) {
+        Ok((msgs, _, _)) if !msgs.is_empty() => format!(
+            "{} messages are readable up to the damage: `hypoid_dynamics recover {} --out FIXED.mcap` copies them \
+             into a complete file",
+            msgs.len(),
+            path.display()
+        ),
+        _ => "no message is readable before the damage".to_string(),
+    };
+    CliError::runtime(format!("{}: truncated or corrupt ({detail}); {readable}", path.display()))
+}
+
 #[derive(clap::Args, Debug)]
 pub struct ResimArgs {
     /// Recording whose command topics drive the model.
@@ -64,6 +86,7 @@ pub struct ResimArgs {
 }
 
 pub fn resim(a: ResimArgs) -> CliResult {
+    limits::out_extension("--out", &a.out, &BAG_OUT)?;
     let map = a.params.map()?;
     let p = NodeParams::from_map(&map)?;
     let (msgs, _, _) = bag::read(&a.bag, true).map_err(bag_err)?;
@@ -97,6 +120,7 @@ pub struct RecoverArgs {
 }
 
 pub fn recover(a: RecoverArgs) -> CliResult {
+    limits::out_extension("--out", &a.out, &BAG_OUT)?;
     let (msgs, channels, damage) = bag::read(&a.bag, false).map_err(bag_err)?;
     let topics: Vec<TopicSpec> = channels
         .by_topic
@@ -126,8 +150,8 @@ pub fn recover(a: RecoverArgs) -> CliResult {
 pub struct ReplayArgs {
     /// The MCAP file.
     bag: PathBuf,
-    /// Playback rate (2 = twice as fast).
-    #[arg(long, default_value_t = 1.0)]
+    /// Playback rate (2 = twice as fast; 0.001–1e6).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     rate: f64,
     /// Start again at the end, until interrupted.
     #[arg(long = "loop")]
@@ -144,9 +168,7 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(a: ReplayArgs) -> CliResult {
-    if !(a.rate.is_finite() && a.rate > 0.0) {
-        return Err(CliError::usage(format!("--rate must be > 0, got {}", a.rate)));
-    }
+    limits::within("--rate", a.rate, limits::REPLAY_RATES.0, limits::REPLAY_RATES.1, "")?;
     crate::ros::node::init_logging(None);
     let domain = crate::ros::node::domain_id().map_err(CliError::usage)?;
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));

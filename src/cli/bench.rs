@@ -1,5 +1,6 @@
 //! `hypoid_dynamics bench`: simulated seconds per wall second, repeated runs.
 
+use super::limits;
 use super::{CliError, CliResult, ParamsArg};
 use crate::analysis::bench::{run_case, CASES};
 use crate::config;
@@ -11,21 +12,30 @@ pub struct Args {
     #[command(flatten)]
     params: ParamsArg,
     /// Simulated seconds per timed run.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     seconds: f64,
     /// Timed runs per case.
     #[arg(long, default_value_t = 5)]
     repeat: usize,
     /// Output sample rate, Hz.
-    #[arg(long, default_value_t = 25600.0)]
+    #[arg(long, default_value_t = 25600.0, allow_negative_numbers = true)]
     sample_rate: f64,
-    /// Also time the sweep: 100–2000 Hz in 5 Hz steps, up and down, 113 N·m
-    /// (the two branches in parallel, as `sweep` runs them), per model.
+    /// Also time a stepped sweep: 100–2000 Hz in 5 Hz steps, up and down, 113 N·m (the
+    /// two branches in parallel, as `sweep` runs them), per model (NLTV and NLTI).
     #[arg(long)]
     sweep: bool,
     /// One JSON document on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// The timed sweep: mesh frequencies (Hz) and cycles settled and recorded per step.
+const SWEEP: (f64, f64, f64, f64, f64) = (100.0, 2000.0, 5.0, 150.0, 50.0);
+
+/// Model time of one branch of the timed sweep, s.
+fn sweep_model_seconds() -> f64 {
+    let (from, to, step, settle, record) = SWEEP;
+    crate::analysis::sweep::frequencies(from, to, step).iter().map(|f| (settle + record) / f).sum()
 }
 
 /// Wall seconds of an up-and-down stepped sweep at 113 N·m, branches in parallel.
@@ -36,15 +46,16 @@ fn time_sweep(
 ) -> Result<f64, CliError> {
     use crate::analysis::sweep::{frequencies, sweep, SweepConfig};
     use rayon::prelude::*;
+    let (from, to, step, settle, record) = SWEEP;
     let start = std::time::Instant::now();
-    [frequencies(100.0, 2000.0, 5.0), frequencies(2000.0, 100.0, 5.0)]
+    [frequencies(from, to, step), frequencies(to, from, step)]
         .into_par_iter()
         .map(|f| {
             let cfg = SweepConfig {
                 sim: SimConfig { kind, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
                 mesh_hz: f,
-                settle_cycles: 150.0,
-                record_cycles: 50.0,
+                settle_cycles: settle,
+                record_cycles: record,
                 samples_per_cycle: 32.0,
                 lte_harmonics: None,
                 stiffness: None,
@@ -58,10 +69,26 @@ fn time_sweep(
 pub fn run(a: Args) -> CliResult {
     let (map, p) = a.params.model()?;
     let control = config::step_control(&map)?;
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    if a.repeat == 0 || a.seconds.is_nan() || a.seconds <= 0.0 {
-        return Err(CliError::usage("--repeat must be ≥ 1 and --seconds > 0"));
+    limits::positive("--seconds", a.seconds)?;
+    limits::count("--repeat", a.repeat, 1, limits::MAX_BENCH_REPEAT, "timed runs per case")?;
+    limits::within("--sample-rate", a.sample_rate, f64::MIN_POSITIVE, limits::MAX_SAMPLE_RATE_HZ, " Hz")?;
+    let samples = a.seconds * a.sample_rate;
+    if samples > limits::MAX_OUTPUT_SAMPLES {
+        return Err(CliError::usage(format!(
+            "--seconds {} at --sample-rate {} Hz is {samples:.4e} samples per run, above the limit of {:e}",
+            a.seconds,
+            a.sample_rate,
+            limits::MAX_OUTPUT_SAMPLES
+        )));
     }
+    // Two models, two branches each.
+    let sweep_s = if a.sweep { 4.0 * sweep_model_seconds() } else { 0.0 };
+    limits::work(
+        "this bench",
+        a.repeat as f64 * (CASES.len() as f64 * a.seconds + sweep_s),
+        "give fewer --seconds or --repeat",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mut doc = vec![];
     for case in &CASES {
         let mut runs = vec![];

@@ -138,6 +138,9 @@ pub(super) fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf
 }
 
 pub fn run(a: Args) -> CliResult {
+    if let Some(out) = &a.out {
+        super::limits::out_extension("--out", out, &[("csv", "a mesh table CSV file")])?;
+    }
     let (_, p) = a.params.model()?;
     let tables = match &a.check {
         Some(path) => std::sync::Arc::new(
@@ -169,6 +172,7 @@ pub fn run(a: Args) -> CliResult {
             "coast_mirrored": tables.coast_mirrored,
             "levels": s,
             "plots": files,
+            "checked": a.check.as_ref().map(|p| serde_json::json!({"file": p, "valid": true})),
         });
         println!("{}", serde_json::to_string_pretty(&doc).map_err(CliError::runtime)?);
     } else {
@@ -197,6 +201,14 @@ pub fn run(a: Args) -> CliResult {
         }
         for f in files {
             eprintln!("wrote {}", f.display());
+        }
+        if let Some(path) = &a.check {
+            println!(
+                "{}: OK, a valid mesh table file ({} rows, {} flank and torque levels)",
+                path.display(),
+                tables.rows.len(),
+                s.len()
+            );
         }
     }
     Ok(())

@@ -17,6 +17,7 @@ mod bench;
 mod calibrate;
 mod figures;
 mod figures_nltv;
+pub mod limits;
 mod mesh_tables;
 mod modes;
 mod nvh;
@@ -57,14 +58,18 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// The real-time ROS 2 node (options after --ros-args, as ROS 2 takes them).
+    ///
+    /// Every parameter of the params file (rates, limits.*, record.*, the model's) is a ROS
+    /// parameter: `-p name:=value` sets one, `--params-file FILE` many; the README lists them.
     Node {
-        /// `--ros-args -p name:=value --params-file FILE -r __ns:=/x -r __node:=name -r from:=to`
+        /// `--ros-args -p name:=value --params-file FILE -r __ns:=/x -r __node:=name -r from:=to
+        /// --log-level LEVEL` (LEVEL: debug, info, warn, error, fatal)
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
     /// Linear time-invariant modal analysis per torque, beside Table 2 of the paper.
     Modes(modes::Args),
-    /// Offline time simulation at a fixed operating point, written as CSV.
+    /// Offline time simulation at an operating point (or a speed ramp), written as CSV or as an MCAP recording.
     Simulate(simulate::Args),
     /// Run the validation suite and write docs/validation.md.
     Validate(validate::Args),
@@ -90,17 +95,43 @@ enum Command {
     MeshTables(mesh_tables::Args),
 }
 
-/// `--params FILE` shared by the subcommands.
+/// `--params FILE` and `-p name:=value` shared by the subcommands.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ParamsArg {
     /// ROS 2 params YAML (default: the built-in params/cheng_lim_2003.yaml).
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
+    /// Set one parameter over the params file, as the node's `-p name:=value` (repeatable),
+    /// e.g. `-p limits.max_speed:=1500`.
+    #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
+    pub set: Vec<String>,
 }
 
 impl ParamsArg {
     pub fn map(&self) -> Result<ParamMap, CliError> {
-        Ok(config::load_map(self.params.as_deref(), "hypoid_dynamics")?)
+        let files: Vec<PathBuf> = self.params.iter().cloned().collect();
+        let overrides = self
+            .set
+            .iter()
+            .map(|s| match s.split_once(":=") {
+                Some((k, v)) if !k.is_empty() => Ok((k.to_string(), v.to_string())),
+                _ => Err(CliError::usage(format!("-p `{s}`: expected NAME:=VALUE, e.g. limits.max_speed:=1500"))),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(crate::ros::node_params::merged_map(&files, &overrides, "hypoid_dynamics")?)
+    }
+    /// What the parameters are, for reports: the file (or the built-in default) and overrides.
+    pub fn describe(&self) -> String {
+        let base = self
+            .params
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "built-in params/cheng_lim_2003.yaml".into());
+        if self.set.is_empty() {
+            base
+        } else {
+            format!("{base} with -p {}", self.set.join(" -p "))
+        }
     }
     pub fn model(&self) -> Result<(ParamMap, ModelParams), CliError> {
         let map = self.map()?;
@@ -115,20 +146,6 @@ pub fn parse_torques(s: &str) -> Result<Vec<f64>, String> {
         .map(|x| match x.trim().parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
             _ => Err(format!("`{x}` is not a finite number")),
-        })
-        .collect()
-}
-
-/// Parse a comma-separated list of positive numbers.
-pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
-    s.split(',')
-        .map(|x| {
-            let v: f64 = x.trim().parse().map_err(|_| format!("`{x}` is not a number"))?;
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(format!("`{x}` must be a finite number > 0"))
-            }
         })
         .collect()
 }

@@ -1,7 +1,8 @@
 //! `hypoid_dynamics modes`: natural frequencies, damping and dominant coordinates per
 //! torque, beside Table 2.
 
-use super::{parse_list, CliResult, ParamsArg};
+use super::limits::OperatingLimits;
+use super::{parse_torques, CliResult, ParamsArg};
 use crate::analysis::table2::{modes_at, PAPER, TORQUES};
 use crate::physics::dynamics::GearPair;
 
@@ -9,8 +10,9 @@ use crate::physics::dynamics::GearPair;
 pub struct Args {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torques, N·m, comma-separated.
-    #[arg(long, default_value = "113,226,509")]
+    /// Pinion torques, N·m, comma-separated (< 0: coast; the linear model's coast flank
+    /// mirrors the drive flank, so its modes equal those at |T|).
+    #[arg(long, default_value = "113,226,509", allow_negative_numbers = true)]
     torque: String,
     /// One JSON document on stdout.
     #[arg(long)]
@@ -18,9 +20,13 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> CliResult {
-    let (_, p) = a.params.model()?;
+    let (map, p) = a.params.model()?;
+    let lim = OperatingLimits::of(&map, &p)?;
+    let torques = parse_torques(&a.torque).map_err(|e| super::CliError::usage(format!("--torque: {e}")))?;
+    for &t in &torques {
+        lim.torque("--torque", t, true)?;
+    }
     let pair = GearPair::new(&p).map_err(super::CliError::usage)?;
-    let torques = parse_list(&a.torque).map_err(|e| super::CliError::usage(format!("--torque: {e}")))?;
     let mut doc = vec![];
     for &t in &torques {
         let ms = modes_at(&pair, t);

@@ -8,11 +8,13 @@ use std::path::{Path, PathBuf};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
+use super::limits::{self, OperatingLimits};
 use super::{parse_torques, CliError, CliResult, ParamsArg};
 use crate::analysis::spectrum::{steady_spectrum, Output};
 use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
 use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
+use crate::physics::lte::MAX_HARMONICS;
 use crate::physics::simulator::SimConfig;
 use crate::plot::{color_map, line_chart, Series, PALETTE};
 
@@ -50,22 +52,6 @@ fn sim_config(map: &config::ParamMap, model: &Option<String>, torque: f64) -> Re
     Ok(SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control: config::step_control(map)? })
 }
 
-fn finite(name: &str, v: f64) -> CliResult {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(CliError::usage(format!("{name} must be a finite number, got {v}")))
-    }
-}
-
-fn positive(name: &str, v: f64) -> CliResult {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(CliError::usage(format!("{name} must be a finite number > 0, got {v}")))
-    }
-}
-
 /// (model, torque N·m, direction, points) of one sweep branch.
 type Branch = (ModelKind, f64, &'static str, Vec<SweepPoint>);
 /// (file stem, title, y label, value, log scale) of one sweep plot.
@@ -75,19 +61,19 @@ type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f6
 pub struct SweepArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel; < 0: coast).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel; < 0: coast; ≠ 0).
+    #[arg(long, allow_hyphen_values = true)]
     torque: String,
-    /// First mesh frequency, Hz.
-    #[arg(long)]
+    /// Lowest mesh frequency, Hz (its pinion speed within limits.max_speed).
+    #[arg(long, allow_negative_numbers = true)]
     from: f64,
-    /// Last mesh frequency, Hz.
-    #[arg(long)]
+    /// Highest mesh frequency, Hz (≥ --from; --direction says which way it is swept).
+    #[arg(long, allow_negative_numbers = true)]
     to: f64,
-    /// Step, Hz.
-    #[arg(long)]
+    /// Step, Hz (at most 10000 steps per branch).
+    #[arg(long, allow_negative_numbers = true)]
     step: f64,
-    /// up, down or both.
+    /// up (--from to --to), down (--to to --from) or both.
     #[arg(long, default_value = "both")]
     direction: String,
     /// nltv, nlti or lti, or a comma-separated list of them swept side by side (Fig. 10:
@@ -95,16 +81,16 @@ pub struct SweepArgs {
     #[arg(long)]
     model: Option<String>,
     /// Mesh cycles to settle at each step.
-    #[arg(long, default_value_t = 150.0)]
+    #[arg(long, default_value_t = 150.0, allow_negative_numbers = true)]
     settle_cycles: f64,
     /// Keep only the first N LTE harmonics (Fig. 15: 1 = the fundamental only).
     #[arg(long)]
     harmonics: Option<usize>,
     /// Constant mesh stiffness km, N/m, for every torque (Fig. 11; default: load-dependent).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     km: Option<f64>,
-    /// Mesh cycles recorded at each step.
-    #[arg(long, default_value_t = 50.0)]
+    /// Mesh cycles recorded at each step (≥ 1).
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
     record_cycles: f64,
     /// Output directory (CSV, JSON, PNG, SVG).
     #[arg(long, default_value = "sweep_out")]
@@ -126,22 +112,37 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         None => vec![config::model_kind(&map)?],
     };
     let kind_name = kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    let lim = OperatingLimits::of(&map, &p)?;
     let torques = parse_torques(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
-    for (n, v) in [
-        ("--from", a.from),
-        ("--to", a.to),
-        ("--step", a.step),
-        ("--settle-cycles", a.settle_cycles),
-        ("--record-cycles", a.record_cycles),
-    ] {
-        positive(n, v)?;
+    for &t in &torques {
+        lim.torque("--torque", t, true)?;
+    }
+    let (lo, hi) = (lim.mesh_hz("--from", a.from)?, lim.mesh_hz("--to", a.to)?);
+    if lo > hi {
+        return Err(CliError::usage(format!(
+            "--from {lo} Hz is above --to {hi} Hz: give the band low to high (--direction down sweeps it from --to \
+             down to --from)"
+        )));
+    }
+    limits::positive("--step", a.step)?;
+    let points = ((hi - lo) / a.step + 1e-9).floor() + 1.0;
+    if points > limits::MAX_SWEEP_POINTS as f64 {
+        return Err(CliError::usage(format!(
+            "--step {} Hz gives {points:.4e} steps from --from {lo} to --to {hi} Hz, above the limit of {} steps per \
+             branch: give a larger --step or a narrower band",
+            a.step,
+            limits::MAX_SWEEP_POINTS
+        )));
+    }
+    limits::non_negative("--settle-cycles", a.settle_cycles)?;
+    if !(a.record_cycles.is_finite() && a.record_cycles >= 1.0) {
+        return Err(CliError::usage(format!("--record-cycles must be a finite number ≥ 1, got {}", a.record_cycles)));
     }
     if let Some(k) = a.km {
-        positive("--km", k)?;
+        lim.km("--km", k)?;
     }
-    if a.harmonics == Some(0) {
-        return Err(CliError::usage("--harmonics must be ≥ 1"));
+    if let Some(h) = a.harmonics {
+        limits::count("--harmonics", h, 1, MAX_HARMONICS, "the LTE series hold at most that many harmonics")?;
     }
     let dirs: Vec<&'static str> = match a.direction.as_str() {
         "up" => vec!["up"],
@@ -149,7 +150,14 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         "both" => vec!["up", "down"],
         o => return Err(CliError::usage(format!("--direction must be up, down or both, got `{o}`"))),
     };
-    let (lo, hi) = (a.from.min(a.to), a.from.max(a.to));
+    let per_branch: f64 = frequencies(lo, hi, a.step).iter().map(|f| (a.settle_cycles + a.record_cycles) / f).sum();
+    let branches = kinds.len() * torques.len() * dirs.len();
+    limits::work(
+        &format!("this sweep ({branches} branches of {points} steps)"),
+        per_branch * branches as f64,
+        "raise --from, give a larger --step, fewer --settle-cycles or --record-cycles, or fewer torques or models",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mp = progress(a.quiet || a.json);
     let mut jobs = vec![];
     for &k in &kinds {
@@ -282,17 +290,17 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
 pub struct SpectrumArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque, N·m.
+    /// Pinion torque, N·m (< 0: coast; ≠ 0).
     #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Mesh frequency, Hz (or give --speed / --speed-rpm).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mesh_hz: Option<f64>,
     /// Pinion speed, rad/s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Pinion speed, rpm.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed_rpm: Option<f64>,
     /// mesh_force, dte, pinion_bearing or gear_bearing.
     #[arg(long, default_value = "mesh_force")]
@@ -300,11 +308,11 @@ pub struct SpectrumArgs {
     /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
-    /// Mesh cycles analysed.
+    /// Mesh cycles analysed (4–4096).
     #[arg(long, default_value_t = 64)]
     cycles: usize,
     /// Mesh cycles to settle first.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, allow_negative_numbers = true)]
     settle_cycles: f64,
     /// Output directory.
     #[arg(long, default_value = "spectrum_out")]
@@ -314,27 +322,30 @@ pub struct SpectrumArgs {
     json: bool,
 }
 
-fn mesh_hz_of(z1: f64, mesh: Option<f64>, speed: Option<f64>, rpm: Option<f64>) -> Result<f64, CliError> {
-    let f = match (mesh, speed, rpm) {
-        (Some(f), None, None) => f,
-        (None, Some(s), None) => z1 * s / std::f64::consts::TAU,
-        (None, None, Some(r)) => z1 * r / 60.0,
-        _ => return Err(CliError::usage("give exactly one of --mesh-hz, --speed, --speed-rpm")),
-    };
-    positive("mesh frequency", f)?;
-    Ok(f)
+/// The mesh frequency of exactly one of --mesh-hz, --speed, --speed-rpm, within the limits.
+fn mesh_hz_of(lim: &OperatingLimits, mesh: Option<f64>, speed: Option<f64>, rpm: Option<f64>) -> Result<f64, CliError> {
+    match (mesh, speed, rpm) {
+        (Some(f), None, None) => lim.mesh_hz("--mesh-hz", f),
+        (None, Some(s), None) => Ok(lim.mesh_hz_of(limits::positive("--speed", lim.speed("--speed", s)?)?)),
+        (None, None, Some(r)) => Ok(lim.mesh_hz_of(lim.rpm("--speed-rpm", r)? * std::f64::consts::TAU / 60.0)),
+        _ => Err(CliError::usage("give exactly one of --mesh-hz, --speed, --speed-rpm")),
+    }
 }
 
 pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
     let (map, p) = a.params.model()?;
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    finite("--torque", a.torque)?;
-    let z1 = p.blank.pinion_teeth as f64;
-    let f = mesh_hz_of(z1, a.mesh_hz, a.speed, a.speed_rpm)?;
+    let lim = OperatingLimits::of(&map, &p)?;
+    lim.torque("--torque", a.torque, true)?;
+    let f = mesh_hz_of(&lim, a.mesh_hz, a.speed, a.speed_rpm)?;
     let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
-    if a.cycles < 4 {
-        return Err(CliError::usage("--cycles must be ≥ 4"));
-    }
+    limits::count("--cycles", a.cycles, 4, limits::MAX_SPECTRUM_CYCLES, "mesh cycles one spectrum records")?;
+    limits::non_negative("--settle-cycles", a.settle_cycles)?;
+    limits::work(
+        &format!("this spectrum ({} cycles at {f} Hz)", a.cycles),
+        (a.settle_cycles.ceil() + a.cycles as f64) / f,
+        "give fewer --cycles or --settle-cycles, or a higher mesh frequency",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let sim = sim_config(&map, &a.model, a.torque)?;
     let s = steady_spectrum(&pair, sim, f, output, a.settle_cycles, a.cycles, 128)
         .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
@@ -398,16 +409,16 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
 pub struct WaterfallArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque, N·m.
+    /// Pinion torque, N·m (< 0: coast; ≠ 0).
     #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Lowest pinion speed, rpm.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     from_rpm: f64,
-    /// Highest pinion speed, rpm.
-    #[arg(long)]
+    /// Highest pinion speed, rpm (> --from-rpm, within limits.max_speed).
+    #[arg(long, allow_negative_numbers = true)]
     to_rpm: f64,
-    /// Number of speeds.
+    /// Number of speeds (2–1000).
     #[arg(long, default_value_t = 60)]
     steps: usize,
     /// mesh_force, dte, pinion_bearing or gear_bearing.
@@ -416,8 +427,8 @@ pub struct WaterfallArgs {
     /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
-    /// Highest mesh order drawn.
-    #[arg(long, default_value_t = 4.0)]
+    /// Highest mesh order drawn (at most 32: the spectra hold 64 samples per mesh cycle).
+    #[arg(long, default_value_t = 4.0, allow_negative_numbers = true)]
     max_order: f64,
     /// Output directory.
     #[arg(long, default_value = "waterfall_out")]
@@ -430,29 +441,49 @@ pub struct WaterfallArgs {
     quiet: bool,
 }
 
+/// Samples per mesh cycle of each waterfall spectrum (orders up to half of it).
+const WATERFALL_PER_CYCLE: usize = 64;
+/// Mesh cycles settled before each waterfall spectrum.
+const WATERFALL_SETTLE: f64 = 200.0;
+/// Bins per mesh order: 8 mesh cycles analysed per bin width.
+const WATERFALL_PER_ORDER: usize = 8;
+
 pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     let (map, p) = a.params.model()?;
-    finite("--torque", a.torque)?;
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    for (n, v) in [("--from-rpm", a.from_rpm), ("--to-rpm", a.to_rpm), ("--max-order", a.max_order)] {
-        positive(n, v)?;
+    let lim = OperatingLimits::of(&map, &p)?;
+    lim.torque("--torque", a.torque, true)?;
+    let (from, to) = (lim.rpm("--from-rpm", a.from_rpm)?, lim.rpm("--to-rpm", a.to_rpm)?);
+    if from >= to {
+        return Err(CliError::usage(format!("--from-rpm {from} must be below --to-rpm {to}")));
     }
-    if a.steps < 2 {
-        return Err(CliError::usage("--steps must be ≥ 2"));
+    limits::count("--steps", a.steps, 2, limits::MAX_WATERFALL_STEPS, "speeds of one waterfall")?;
+    let nyquist = (WATERFALL_PER_CYCLE / 2) as f64;
+    if !(a.max_order.is_finite() && a.max_order > 0.0 && a.max_order <= nyquist) {
+        return Err(CliError::usage(format!(
+            "--max-order must be > 0 and ≤ {nyquist} (the spectra hold {WATERFALL_PER_CYCLE} samples per mesh cycle), \
+             got {}",
+            a.max_order
+        )));
     }
     let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
+    let rpms: Vec<f64> = (0..a.steps).map(|i| from + (to - from) * i as f64 / (a.steps - 1) as f64).collect();
+    let cycles = (WATERFALL_PER_ORDER * 8) as f64 + WATERFALL_SETTLE;
+    limits::work(
+        &format!("this waterfall ({} speeds)", a.steps),
+        rpms.iter().map(|r| cycles / lim.mesh_hz_of(r * std::f64::consts::TAU / 60.0)).sum(),
+        "raise --from-rpm or give fewer --steps",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let z1 = p.blank.pinion_teeth as f64;
     let sim = sim_config(&map, &a.model, a.torque)?;
-    let rpms: Vec<f64> =
-        (0..a.steps).map(|i| a.from_rpm + (a.to_rpm - a.from_rpm) * i as f64 / (a.steps - 1) as f64).collect();
     let mp = progress(a.quiet || a.json);
     let b = bar(&mp, rpms.len(), format!("{} N·m waterfall", a.torque));
-    let per_order = 8usize; // bins per mesh order: 8 mesh cycles analysed per bin width
+    let per_order = WATERFALL_PER_ORDER;
     let spectra: Vec<Result<Vec<f64>, CliError>> = rpms
         .par_iter()
         .map(|rpm| {
             let f = z1 * rpm / 60.0;
-            let s = steady_spectrum(&pair, sim, f, output, 200.0, per_order * 8, 64)
+            let s = steady_spectrum(&pair, sim, f, output, WATERFALL_SETTLE, per_order * 8, WATERFALL_PER_CYCLE)
                 .map_err(|e| CliError::runtime(format!("solver at {rpm} rpm: {e}")))?;
             b.inc(1);
             let n = (a.max_order * per_order as f64 * 8.0 / 8.0).round() as usize;
@@ -497,7 +528,7 @@ pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     if a.json {
         println!("{doc}");
     } else {
-        for f in files.iter().chain([a.out.join("waterfall.csv")].iter()) {
+        for f in files.iter().chain([a.out.join("waterfall.csv"), a.out.join("waterfall.json")].iter()) {
             eprintln!("wrote {}", f.display());
         }
     }

@@ -1,9 +1,11 @@
-//! `hypoid_dynamics simulate`: a time simulation at a fixed operating point, written as
-//! CSV with a header naming quantity and unit.
+//! `hypoid_dynamics simulate`: a time simulation at a fixed operating point (or a speed
+//! ramp), written as CSV with a header naming quantity and unit, or as an MCAP recording
+//! of what the node would publish.
 
 use std::io::Write;
 use std::path::PathBuf;
 
+use super::limits::{self, OperatingLimits};
 use super::{CliError, CliResult, ParamsArg};
 use crate::config;
 use crate::physics::dynamics::GearPair;
@@ -17,22 +19,23 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Pinion speed, rad/s.
-    #[arg(long, conflicts_with = "speed_rpm", required_unless_present = "speed_rpm")]
+    #[arg(long, conflicts_with = "speed_rpm", required_unless_present = "speed_rpm", allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Pinion speed, rpm (instead of --speed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed_rpm: Option<f64>,
     /// Simulated time, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: f64,
-    /// Ramp the pinion speed linearly to this value (rad/s) over the duration.
-    #[arg(long, conflicts_with = "ramp_to_rpm")]
+    /// Ramp the pinion speed linearly to this value (rad/s) over the duration (at most
+    /// `limits.max_acceleration`).
+    #[arg(long, conflicts_with = "ramp_to_rpm", allow_negative_numbers = true)]
     ramp_to: Option<f64>,
     /// Ramp the pinion speed linearly to this value (rpm) over the duration.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     ramp_to_rpm: Option<f64>,
     /// Output sample rate, Hz (default: the `sample_rate_hz` parameter).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     sample_rate: Option<f64>,
     /// Model: nltv, nlti or lti (default: the `model` parameter).
     #[arg(long)]
@@ -79,8 +82,6 @@ fn to_mcap(
     p.initial_speed = speed;
     p.initial_torque = a.torque;
     p.sample_rate_hz = sample_rate;
-    p.limits.max_speed = p.limits.max_speed.max(speed.abs()).max(ramp.unwrap_or(0.0).abs());
-    p.limits.max_torque = p.limits.max_torque.max(a.torque.abs());
     let mut cmds = vec![Timed { t: 0.0, input: Input::Torque(a.torque) }, Timed { t: 0.0, input: Input::Speed(speed) }];
     if let (Some(r), Some(acc)) = (ramp, accel) {
         p.limits.max_acceleration = acc;
@@ -92,32 +93,79 @@ fn to_mcap(
     Ok(())
 }
 
+/// Output formats of `--out`.
+const OUT_TYPES: [(&str, &str); 2] = [("csv", "the sampled outputs as CSV"), ("mcap", "a ROS 2 recording")];
+
+/// A progress bar in model milliseconds on a terminal (hidden otherwise).
+fn progress_bar(duration: f64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new((duration * 1000.0) as u64);
+    if let Ok(s) =
+        indicatif::ProgressStyle::with_template("simulate [{bar:40}] {pos}/{len} ms of model time (eta {eta})")
+    {
+        b.set_style(s.progress_chars("=> "));
+    }
+    b
+}
+
 pub fn run(a: Args) -> CliResult {
     let (map, p) = a.params.model()?;
+    let lim = OperatingLimits::of(&map, &p)?;
     let kind = match &a.model {
         Some(m) => config::parse_model_kind("--model", m)?,
         None => config::model_kind(&map)?,
     };
+    if let Some(out) = &a.out {
+        limits::out_extension("--out", out, &OUT_TYPES)?;
+    }
+    lim.torque("--torque", a.torque, false)?;
     let speed = match (a.speed, a.speed_rpm) {
-        (Some(s), _) => s,
-        (None, Some(r)) => r * std::f64::consts::TAU / 60.0,
+        (Some(s), _) => lim.speed("--speed", s)?,
+        (None, Some(r)) => {
+            lim.speed("--speed-rpm", limits::finite("--speed-rpm", r)? * std::f64::consts::TAU / 60.0)?
+        }
         (None, None) => return Err(CliError::usage("give --speed or --speed-rpm")),
     };
-    if !(a.duration > 0.0 && a.duration.is_finite()) {
-        return Err(CliError::usage(format!("--duration must be > 0 s, got {}", a.duration)));
-    }
+    limits::positive("--duration", a.duration)?;
+    limits::work("--duration", a.duration, "give a shorter --duration")?;
     let sample_rate = match a.sample_rate {
-        Some(f) => f,
+        Some(f) => limits::positive("--sample-rate", f)?,
         None => config::Reader::new(&map).positive("sample_rate_hz")?,
     };
-    let ramp = a.ramp_to.or(a.ramp_to_rpm.map(|r| r * std::f64::consts::TAU / 60.0));
-    if let Some(r) = ramp {
-        if !r.is_finite() {
-            return Err(CliError::usage("--ramp-to must be finite"));
-        }
+    if sample_rate > limits::MAX_SAMPLE_RATE_HZ {
+        return Err(CliError::usage(format!(
+            "sample rate {sample_rate} Hz (--sample-rate or sample_rate_hz) is above the limit of {} Hz",
+            limits::MAX_SAMPLE_RATE_HZ
+        )));
     }
-    let accel = ramp.map(|r| ((r - speed) / a.duration).abs().max(1e-9));
-    if a.out.as_ref().is_some_and(|o| o.extension().is_some_and(|e| e == "mcap")) {
+    let samples = (a.duration * sample_rate).floor() + 1.0;
+    if samples > limits::MAX_OUTPUT_SAMPLES {
+        return Err(CliError::usage(format!(
+            "--duration {} s at {sample_rate} Hz is {samples:.4e} samples, above the limit of {:e} samples per run: \
+             shorten --duration or lower --sample-rate",
+            a.duration,
+            limits::MAX_OUTPUT_SAMPLES
+        )));
+    }
+    let ramp = match (a.ramp_to, a.ramp_to_rpm) {
+        (Some(r), _) => Some(lim.speed("--ramp-to", r)?),
+        (None, Some(r)) => {
+            Some(lim.speed("--ramp-to-rpm", limits::finite("--ramp-to-rpm", r)? * std::f64::consts::TAU / 60.0)?)
+        }
+        (None, None) => None,
+    };
+    let accel = match ramp {
+        Some(r) => Some(lim.acceleration(
+            &format!("a ramp from {speed} to {r} rad/s over --duration {} s", a.duration),
+            ((r - speed) / a.duration).abs(),
+        )?),
+        None => None,
+    }
+    .map(|acc| acc.max(1e-9));
+    if a.out.as_ref().is_some_and(|o| o.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"))) {
         return to_mcap(&a, &map, kind, speed, ramp, accel, sample_rate);
     }
     let control = config::step_control(&map)?;
@@ -135,9 +183,17 @@ pub fn run(a: Args) -> CliResult {
     };
     let header: Vec<String> = COLUMNS.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
     let mut io_err = writeln!(out, "{}", header.join(",")).err();
-    sim.advance(a.duration, |s| {
+    let bar = progress_bar(a.duration);
+    let mut rows = 0u64;
+    let mut last_t = 0.0;
+    let solved = sim.advance(a.duration, |s| {
         if io_err.is_some() {
             return;
+        }
+        rows += 1;
+        last_t = s.t;
+        if rows.is_multiple_of(4096) {
+            bar.set_position((s.t * 1000.0) as u64);
         }
         let r = writeln!(
             out,
@@ -158,8 +214,16 @@ pub fn run(a: Args) -> CliResult {
             s.mesh_phase
         );
         io_err = r.err();
-    })
-    .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
+    });
+    bar.finish_and_clear();
+    if let Err(e) = solved {
+        let _ = out.flush();
+        let partial = match &a.out {
+            Some(path) => format!("; {} holds the {rows} rows up to t = {last_t} s", path.display()),
+            None => String::new(),
+        };
+        return Err(CliError::runtime(format!("solver: {e}{partial}")));
+    }
     if let Some(e) = io_err {
         return Err(CliError::runtime(format!("writing output: {e}")));
     }

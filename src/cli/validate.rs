@@ -14,7 +14,8 @@ use crate::physics::dynamics::{GearPair, ModelKind};
 pub struct Args {
     #[command(flatten)]
     params: ParamsArg,
-    /// Markdown report to write.
+    /// Markdown report to write; the figures go into `figures/` beside it (the report links
+    /// them there).
     #[arg(long, default_value = "docs/validation.md")]
     out: PathBuf,
 }
@@ -24,6 +25,7 @@ fn solver_err(e: crate::physics::integrator::SolverError) -> CliError {
 }
 
 pub fn run(a: Args) -> CliResult {
+    super::limits::out_extension("--out", &a.out, &[("md", "the Markdown report")])?;
     let (map, p) = a.params.model()?;
     let control = config::step_control(&map)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
@@ -34,11 +36,7 @@ pub fn run(a: Args) -> CliResult {
         w,
         "Written by `hypoid_dynamics validate` (parameters: {}). Every number below was measured by that run; \
          `tests/validation.rs` holds the same checks to their thresholds in `cargo test`.\n",
-        a.params
-            .params
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_else(|| "built-in params/cheng_lim_2003.yaml".into())
+        a.params.describe()
     );
 
     eprintln!("table 2 ...");
@@ -196,6 +194,6 @@ pub fn run(a: Args) -> CliResult {
         }
     }
     std::fs::write(&a.out, md).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
-    eprintln!("wrote {}", a.out.display());
+    eprintln!("wrote {} and its figures in {}", a.out.display(), fig_dir.display());
     Ok(())
 }

@@ -1,0 +1,254 @@
+//! What a new user hits on the command line (issue 11): absurd numbers are refused up
+//! front with exit 2 and a message naming the argument and the limit, within 2 s and
+//! without a panic; the node's `limits.*` parameters bound the offline commands too and
+//! raise them the same way.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_limits");
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    dir.join(name)
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// Run with the output directory inside the test's tmp dir; (output, wall time).
+fn run(args: &[&str]) -> (Output, Duration) {
+    let t = Instant::now();
+    let o = bin().args(args).current_dir(tmp("")).output().expect("run");
+    (o, t.elapsed())
+}
+
+#[test]
+fn each_case_of_the_issue_is_refused_naming_argument_and_limit() {
+    let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");
+    let bag = bag.to_str().expect("utf-8 path");
+    // (arguments, exit code, what stderr must say)
+    let cases: Vec<(Vec<&str>, i32, Vec<&str>)> = vec![
+        // 1. allocations of terabytes
+        (
+            vec!["sweep", "--torque", "113", "--from", "100", "--to", "1500", "--step", "1e-9"],
+            2,
+            vec!["--step", "10000"],
+        ),
+        (
+            vec!["spectrum", "--torque", "113", "--mesh-hz", "300", "--cycles", "1000000000"],
+            2,
+            vec!["--cycles", "4096"],
+        ),
+        // 2. silent nonsense, near hangs, beyond the node's limits
+        (vec!["spectrum", "--torque", "113", "--mesh-hz", "1e9"], 2, vec!["--mesh-hz", "limits.max_speed = 1000"]),
+        (
+            vec!["waterfall", "--torque", "113", "--from-rpm", "1000", "--to-rpm", "1e9"],
+            2,
+            vec!["--to-rpm", "limits.max_speed"],
+        ),
+        (
+            vec!["simulate", "--torque", "226", "--speed", "1e9", "--duration", "0.1"],
+            2,
+            vec!["--speed", "limits.max_speed"],
+        ),
+        (
+            vec!["sweep", "--torque", "113", "--from", "100", "--to", "1e9", "--step", "1e8"],
+            2,
+            vec!["--to", "limits.max_speed"],
+        ),
+        (
+            vec!["simulate", "--torque", "1e9", "--speed", "100", "--duration", "0.1"],
+            2,
+            vec!["--torque", "limits.max_torque = 1000", "-p limits.max_torque:="],
+        ),
+        (vec!["spectrum", "--torque", "5000", "--mesh-hz", "300"], 2, vec!["--torque", "limits.max_torque"]),
+        (
+            vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "0.1", "--ramp-to", "900"],
+            2,
+            vec!["--duration", "limits.max_acceleration = 1000"],
+        ),
+        // the work limit: tiny frequencies, long runs, many samples
+        (
+            vec!["sweep", "--torque", "113", "--from", "0.001", "--to", "1", "--step", "0.5"],
+            2,
+            vec!["work limit", "--from"],
+        ),
+        (vec!["spectrum", "--torque", "113", "--mesh-hz", "0.01"], 2, vec!["work limit", "--cycles"]),
+        (
+            vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "1e6"],
+            2,
+            vec!["--duration", "work limit"],
+        ),
+        (
+            vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "1000"],
+            2,
+            vec!["--duration", "--sample-rate", "1e7 samples"],
+        ),
+        (
+            vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "1", "--sample-rate", "1e9"],
+            2,
+            vec!["--sample-rate", "1000000 Hz"],
+        ),
+        (
+            vec!["sweep", "--torque", "113", "--from", "1000", "--to", "1500", "--step", "10", "--km", "1e30"],
+            2,
+            vec!["--km"],
+        ),
+        (
+            vec![
+                "sweep",
+                "--torque",
+                "113",
+                "--from",
+                "1000",
+                "--to",
+                "1500",
+                "--step",
+                "10",
+                "--record-cycles",
+                "0.01",
+            ],
+            2,
+            vec!["--record-cycles", "≥ 1"],
+        ),
+        (
+            vec!["waterfall", "--torque", "113", "--from-rpm", "1000", "--to-rpm", "2000", "--max-order", "100"],
+            2,
+            vec!["--max-order", "32"],
+        ),
+        (
+            vec!["waterfall", "--torque", "113", "--from-rpm", "1000", "--to-rpm", "2000", "--steps", "100000"],
+            2,
+            vec!["--steps", "1000"],
+        ),
+        (vec!["replay", bag, "--rate", "1e-9"], 2, vec!["--rate", "0.001"]),
+        (vec!["bench", "--seconds", "1e9"], 2, vec!["--seconds", "1e7"]),
+        (vec!["bench", "--seconds", "1000", "--sample-rate", "1"], 2, vec!["work limit", "--seconds"]),
+        (vec!["bench", "--seconds", "nan"], 2, vec!["--seconds", "finite"]),
+        // 10. consistency
+        (
+            vec!["sweep", "--torque", "0", "--from", "1000", "--to", "1010", "--step", "10"],
+            2,
+            vec!["--torque 0", "loaded flank"],
+        ),
+        (vec!["modes", "--torque", "0"], 2, vec!["--torque 0", "loaded flank"]),
+        (vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "-1"], 2, vec!["--duration", "> 0", "-1"]),
+        (
+            vec!["sweep", "--torque", "113", "--from", "1500", "--to", "100", "--step", "10", "--direction", "up"],
+            2,
+            vec!["--from 1500 Hz is above --to 100 Hz"],
+        ),
+        (
+            vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "0.1", "--out", "x.txt"],
+            2,
+            vec!["--out x.txt", ".csv", ".mcap"],
+        ),
+        (vec!["mesh-tables", "--out", "x.txt"], 2, vec!["--out x.txt", ".csv"]),
+        (vec!["validate", "--out", "x.txt"], 2, vec!["--out x.txt", ".md"]),
+        (vec!["recover", bag, "--out", "x.txt"], 2, vec!["--out x.txt", ".mcap"]),
+        (vec!["resim", bag, "--out", "x.txt"], 2, vec!["--out x.txt", ".mcap"]),
+        (vec!["modes", "-p", "limits.max_torque=5"], 2, vec!["-p", "NAME:=VALUE"]),
+        (vec!["modes", "-p", "limits.max_torqe:=5"], 2, vec!["limits.max_torqe", "unknown"]),
+        (vec!["mesh-tables", "--check", "/nonexistent/mesh.csv"], 1, vec!["/nonexistent/mesh.csv: cannot read"]),
+    ];
+    for (args, code, needles) in &cases {
+        let (o, dt) = run(args);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(*code), "{args:?}: {e}");
+        for n in needles {
+            assert!(e.contains(n), "{args:?}: stderr should say `{n}`: {e}");
+        }
+        assert!(!e.contains("panicked") && !e.contains("line 0"), "{args:?}: {e}");
+        assert!(dt < Duration::from_secs(2), "{args:?} took {dt:?}");
+    }
+}
+
+#[test]
+fn limits_are_raised_as_on_the_node_and_coast_torque_is_accepted() {
+    // A coast torque gives the modes of |T| (the linear model's coast flank mirrors the drive).
+    let (o, _) = run(&["modes", "--json", "--torque=-200,200"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let f = |i: usize| -> Vec<f64> {
+        v["torques"][i]["modes"].as_array().expect("modes").iter().filter_map(|m| m["frequency_hz"].as_f64()).collect()
+    };
+    assert_eq!(v["torques"][0]["torque_nm"].as_f64(), Some(-200.0));
+    assert_eq!(f(0), f(1));
+    // Beyond the default limit, then raised with -p as the node's parameter.
+    let (o, _) = run(&["modes", "--torque", "1500"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let (o, _) = run(&["modes", "--torque", "1500", "-p", "limits.max_torque:=2000"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("beyond the highest mesh level"), "{}", text(&o.stderr));
+    // The same limit in a params file.
+    let params = tmp("limits.yaml");
+    std::fs::write(&params, "/**:\n  ros__parameters:\n    limits:\n      max_torque: 100.0\n").expect("write");
+    let (o, _) = run(&["modes", "--torque", "113", "--params", params.to_str().expect("path")]);
+    assert!(text(&o.stderr).contains("limits.max_torque = 100 N·m"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn help_version_and_reports_say_what_they_do() {
+    let (o, _) = run(&["--version"]);
+    assert_eq!(text(&o.stdout).trim(), format!("hypoid_dynamics {}", env!("CARGO_PKG_VERSION")));
+    let (o, _) = run(&["--help"]);
+    let help = text(&o.stdout);
+    let line = help.lines().find(|l| l.trim_start().starts_with("simulate")).unwrap_or_default();
+    assert!(line.contains("CSV") && line.contains("MCAP"), "{line}");
+    let (o, _) = run(&["bench", "--help"]);
+    assert!(!text(&o.stdout).contains("issue"), "{}", text(&o.stdout));
+    let (o, _) = run(&["node", "--help"]);
+    assert!(text(&o.stdout).contains("--log-level") && text(&o.stdout).contains("-p name:=value"));
+    // mesh-tables --check prints a verdict.
+    let good = tmp("good_tables.csv");
+    let (o, _) = run(&["mesh-tables", "--out", good.to_str().expect("path")]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (o, _) = run(&["mesh-tables", "--check", good.to_str().expect("path")]);
+    assert!(o.status.success() && text(&o.stdout).contains(": OK, a valid mesh table file"), "{}", text(&o.stdout));
+    // waterfall lists every file it writes.
+    let (o, _) =
+        run(&["waterfall", "--torque", "509", "--from-rpm", "3000", "--to-rpm", "3100", "--steps", "2", "--out", "wf"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["waterfall.csv", "waterfall.json", "waterfall_order.png", "waterfall_order.svg"] {
+        assert!(text(&o.stderr).contains(&format!("wrote wf/{f}")), "{f}: {}", text(&o.stderr));
+        assert!(tmp("wf").join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn info_of_a_cut_file_says_how_much_recover_gets_back() {
+    // Several chunks (4 MiB each before compression), cut inside the last.
+    let src = tmp("three_chunks.mcap");
+    let (o, _) = run(&[
+        "simulate",
+        "--torque",
+        "226",
+        "--speed",
+        "300",
+        "--duration",
+        "5",
+        "--out",
+        src.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let bytes = std::fs::read(&src).expect("bag");
+    let cut = tmp("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).expect("write");
+    let (o, _) = run(&["info", cut.to_str().expect("path")]);
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("truncated or corrupt") && e.contains("recover"), "{e}");
+    let fixed = tmp("cut_fixed.mcap");
+    let (o, _) = run(&["recover", cut.to_str().expect("path"), "--out", fixed.to_str().expect("path")]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (o, _) = run(&["info", "--json", fixed.to_str().expect("path")]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let n = v["messages"].as_u64().expect("messages");
+    assert!(n > 0 && e.contains(&format!("{n} messages are readable up to the damage")), "{n}: {e}");
+}
