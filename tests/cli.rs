@@ -160,3 +160,69 @@ fn bad_arguments_exit_2_without_panic() {
         assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// (header width, every row's width, rows) of a CSV file as Python's csv module reads it
+/// (RFC 4180 quoting); `#` comment lines skipped.
+fn csv_widths(path: &std::path::Path) -> (usize, Vec<usize>) {
+    let script = "import csv, json, sys\n\
+                  rows = [r for r in csv.reader(l for l in open(sys.argv[1], newline='') if not l.startswith('#'))]\n\
+                  print(json.dumps([len(r) for r in rows]))";
+    let o = Command::new("python3").arg("-c").arg(script).arg(path).output().expect("python3 is needed for this test");
+    assert!(o.status.success(), "python3 csv: {}", stderr(&o));
+    let w: Vec<usize> = serde_json::from_slice(&o.stdout).expect("widths");
+    assert!(w.len() > 1, "{}: no rows", path.display());
+    (w[0], w[1..].to_vec())
+}
+
+#[test]
+fn every_csv_output_reads_with_a_csv_reader() {
+    let sim = tmp("reader.csv");
+    let o = bin()
+        .args(["simulate", "--torque", "113", "--speed", "880", "--duration", "0.02", "--out"])
+        .arg(&sim)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (header, rows) = csv_widths(&sim);
+    assert_eq!(header, 14, "simulate header fields");
+    assert!(rows.iter().all(|&w| w == header), "row widths {:?}", rows.iter().find(|&&w| w != header));
+    assert_eq!(rows.len(), 513, "25.6 kHz × 0.02 s + the sample at t = 0");
+    let text = std::fs::read_to_string(&sim).expect("csv");
+    assert!(text.lines().next().is_some_and(|h| h.contains(",contact [-],mesh_phase [rad]")), "{text:.300}");
+    // The other CSV writers.
+    let dir = tmp("reader_out");
+    let runs: [(&[&str], &str); 3] = [
+        (
+            &["sweep", "--torque", "113", "--from", "1000", "--to", "1020", "--step", "10", "--quiet", "--out"],
+            "sweep.csv",
+        ),
+        (&["spectrum", "--torque", "226", "--mesh-hz", "580", "--cycles", "8", "--out"], "spectrum.csv"),
+        (
+            &[
+                "waterfall",
+                "--torque",
+                "509",
+                "--from-rpm",
+                "3000",
+                "--to-rpm",
+                "3100",
+                "--steps",
+                "2",
+                "--quiet",
+                "--out",
+            ],
+            "waterfall.csv",
+        ),
+    ];
+    for (args, file) in runs {
+        let o = bin().args(args).arg(&dir).output().expect("run");
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let (header, rows) = csv_widths(&dir.join(file));
+        assert!(header > 2 && rows.iter().all(|&w| w == header), "{file}: header {header}, rows {rows:?}");
+    }
+    let tables = tmp("reader_tables.csv");
+    let o = bin().args(["mesh-tables", "--out"]).arg(&tables).output().expect("run");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (header, rows) = csv_widths(&tables);
+    assert!(header == 30 && rows.iter().all(|&w| w == header), "mesh tables: header {header}");
+}

@@ -46,7 +46,8 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// CSV columns: name and unit.
+/// CSV columns: name and unit, written `name [unit]` (RFC 4180: no field needs quoting).
+/// `contact` is the code of MeshForce.contact: 0 drive flank, 1 separated, 2 back side.
 pub const COLUMNS: [(&str, &str); 14] = [
     ("time", "s"),
     ("mesh_force", "N"),
@@ -60,7 +61,7 @@ pub const COLUMNS: [(&str, &str); 14] = [
     ("gear_bearing_force_x", "N"),
     ("gear_bearing_force_y", "N"),
     ("gear_bearing_force_z", "N"),
-    ("contact", "0=drive,1=separated,2=back"),
+    ("contact", "-"),
     ("mesh_phase", "rad"),
 ];
 
