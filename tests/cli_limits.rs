@@ -252,3 +252,48 @@ fn info_of_a_cut_file_says_how_much_recover_gets_back() {
     let n = v["messages"].as_u64().expect("messages");
     assert!(n > 0 && e.contains(&format!("{n} messages are readable up to the damage")), "{n}: {e}");
 }
+
+#[test]
+fn no_command_writes_over_its_input() {
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");
+    let bag = tmp("own_input.mcap");
+    std::fs::copy(&src, &bag).expect("copy");
+    let original = std::fs::read(&bag).expect("read");
+    let link = tmp("own_input_link.mcap");
+    let hard = tmp("own_input_hard.mcap");
+    let _ = std::fs::remove_file(&link);
+    let _ = std::fs::remove_file(&hard);
+    std::os::unix::fs::symlink(&bag, &link).expect("symlink");
+    std::fs::hard_link(&bag, &hard).expect("hard link");
+    let b = bag.to_str().expect("path").to_string();
+    let dotted = format!("{}/../cli_limits/own_input.mcap", tmp("").display());
+    let (l, h) = (link.to_str().expect("path").to_string(), hard.to_str().expect("path").to_string());
+    let tables = tmp("own_tables.csv");
+    let (o, _) = run(&["mesh-tables", "--out", tables.to_str().expect("path")]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let tables_before = std::fs::read(&tables).expect("tables");
+    let t = tables.to_str().expect("path").to_string();
+    let set_tables = format!("mesh.tables:={t}");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["recover", &b, "--out", &b],
+        vec!["recover", &b, "--out", &dotted],
+        vec!["recover", &b, "--out", &l],
+        vec!["recover", &l, "--out", &h],
+        vec!["resim", &b, "--out", &b],
+        vec!["resim", &b, "--out", &h],
+        vec!["simulate", "--torque", "100", "--speed", "100", "--duration", "0.01", "-p", &set_tables, "--out", &t],
+        vec!["mesh-tables", "-p", &set_tables, "--out", &t],
+    ];
+    for args in &cases {
+        let (o, _) = run(args);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains("is the input"), "{args:?}: {e}");
+        assert_eq!(std::fs::read(&bag).expect("read"), original, "{args:?} changed its input");
+        assert_eq!(std::fs::read(&tables).expect("read"), tables_before, "{args:?} changed the tables");
+    }
+    // Another file is fine.
+    let other = tmp("own_input_recovered.mcap");
+    let (o, _) = run(&["recover", &b, "--out", other.to_str().expect("path")]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}

@@ -88,6 +88,9 @@ pub struct ResimArgs {
 pub fn resim(a: ResimArgs) -> CliResult {
     limits::out_extension("--out", &a.out, &BAG_OUT)?;
     let map = a.params.map()?;
+    let mut inputs = a.params.inputs(&map);
+    inputs.push(("BAG".into(), a.bag.clone()));
+    limits::not_an_input("--out", &a.out, &inputs)?;
     let p = NodeParams::from_map(&map)?;
     let (msgs, _, _) = bag::read(&a.bag, true).map_err(bag_err)?;
     let (fqn, start, end, cmds) =
@@ -121,6 +124,7 @@ pub struct RecoverArgs {
 
 pub fn recover(a: RecoverArgs) -> CliResult {
     limits::out_extension("--out", &a.out, &BAG_OUT)?;
+    limits::not_an_input("--out", &a.out, &[("BAG".into(), a.bag.clone())])?;
     let (msgs, channels, damage) = bag::read(&a.bag, false).map_err(bag_err)?;
     let topics: Vec<TopicSpec> = channels
         .by_topic

@@ -128,6 +128,33 @@ pub fn out_extension(name: &str, path: &Path, exts: &[(&str, &str)]) -> Result<(
     Err(usage(format!("{name} {}: unknown file type; give {}", path.display(), known.join(" or "))))
 }
 
+/// The same file: equal paths after resolving links, or (both existing) the same device
+/// and inode, so hard links count too.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if let (Ok(x), Ok(y)) = (a.canonicalize(), b.canonicalize()) {
+        if x == y {
+            return true;
+        }
+    }
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+/// Refuse to write `out` over one of the command's inputs (name, path).
+pub fn not_an_input(out_name: &str, out: &Path, inputs: &[(String, std::path::PathBuf)]) -> Result<(), CliError> {
+    match inputs.iter().find(|(_, i)| same_file(i, out)) {
+        Some((name, i)) => Err(usage(format!(
+            "{out_name} {} is the input {name} {}: writing it would destroy what is read; give another file",
+            out.display(),
+            i.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// The node's command limits and the gear set's tooth count, to check operating points.
 #[derive(Debug, Clone, Copy)]
 pub struct OperatingLimits {
@@ -301,6 +328,28 @@ mod tests {
             assert!(l.mesh_hz("--from", bad).is_err(), "{bad}");
         }
         assert!(l.acceleration("ramp", 999.0).is_ok() && l.acceleration("ramp", 1001.0).is_err());
+    }
+
+    #[test]
+    fn same_file_sees_through_paths_and_links() {
+        let dir = std::env::temp_dir().join(format!("hd_same_file_{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).expect("dir");
+        let a = dir.join("a.mcap");
+        std::fs::write(&a, b"x").expect("write");
+        let _ = std::fs::remove_file(dir.join("link.mcap"));
+        let _ = std::fs::remove_file(dir.join("hard.mcap"));
+        std::os::unix::fs::symlink(&a, dir.join("link.mcap")).expect("symlink");
+        std::fs::hard_link(&a, dir.join("hard.mcap")).expect("hard link");
+        for b in [dir.join("sub/../a.mcap"), dir.join("link.mcap"), dir.join("hard.mcap")] {
+            assert!(same_file(&a, &b), "{}", b.display());
+        }
+        std::fs::write(dir.join("b.mcap"), b"x").expect("write");
+        for b in [dir.join("b.mcap"), dir.join("missing.mcap")] {
+            assert!(!same_file(&a, &b), "{}", b.display());
+        }
+        let e = not_an_input("--out", &dir.join("link.mcap"), &[("BAG".into(), a.clone())]).unwrap_err();
+        assert!(e.code == 2 && e.message.contains("is the input BAG"), "{}", e.message);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -141,7 +141,10 @@ pub fn run(a: Args) -> CliResult {
     if let Some(out) = &a.out {
         super::limits::out_extension("--out", out, &[("csv", "a mesh table CSV file")])?;
     }
-    let (_, p) = a.params.model()?;
+    let (map, p) = a.params.model()?;
+    if let Some(out) = &a.out {
+        super::limits::not_an_input("--out", out, &a.params.inputs(&map))?;
+    }
     let tables = match &a.check {
         Some(path) => std::sync::Arc::new(
             mesh_file::read_tables(path, p.blank.pinion_teeth)

@@ -120,6 +120,16 @@ impl ParamsArg {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(crate::ros::node_params::merged_map(&files, &overrides, "hypoid_dynamics")?)
     }
+    /// Files the parameters are read from (name, path): the params file and `mesh.tables`.
+    pub fn inputs(&self, map: &ParamMap) -> Vec<(String, PathBuf)> {
+        let mut v: Vec<(String, PathBuf)> = self.params.iter().map(|p| ("--params".to_string(), p.clone())).collect();
+        if let Ok(t) = config::Reader::new(map).string("mesh.tables") {
+            if !t.is_empty() {
+                v.push(("mesh.tables".to_string(), PathBuf::from(t)));
+            }
+        }
+        v
+    }
     /// What the parameters are, for reports: the file (or the built-in default) and overrides.
     pub fn describe(&self) -> String {
         let base = self

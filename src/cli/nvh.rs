@@ -40,6 +40,12 @@ fn out_dir(dir: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))
 }
 
+/// Refuse an output directory whose files (`names`) would overwrite an input.
+fn outputs_not_inputs(params: &ParamsArg, map: &config::ParamMap, dir: &Path, names: &[&str]) -> CliResult {
+    let inputs = params.inputs(map);
+    names.iter().try_for_each(|n| limits::not_an_input("--out", &dir.join(n), &inputs))
+}
+
 fn write(path: &Path, text: &str) -> CliResult {
     std::fs::write(path, text).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))
 }
@@ -105,6 +111,7 @@ pub struct SweepArgs {
 
 pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     let (map, p) = a.params.model()?;
+    outputs_not_inputs(&a.params, &map, &a.out, &["sweep.csv", "sweep.json"])?;
     let kinds: Vec<ModelKind> = match &a.model {
         Some(list) => {
             list.split(',').map(|m| config::parse_model_kind("--model", m.trim())).collect::<Result<_, _>>()?
@@ -334,6 +341,7 @@ fn mesh_hz_of(lim: &OperatingLimits, mesh: Option<f64>, speed: Option<f64>, rpm:
 
 pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
     let (map, p) = a.params.model()?;
+    outputs_not_inputs(&a.params, &map, &a.out, &["spectrum.csv", "spectrum.json"])?;
     let lim = OperatingLimits::of(&map, &p)?;
     lim.torque("--torque", a.torque, true)?;
     let f = mesh_hz_of(&lim, a.mesh_hz, a.speed, a.speed_rpm)?;
@@ -450,6 +458,7 @@ const WATERFALL_PER_ORDER: usize = 8;
 
 pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     let (map, p) = a.params.model()?;
+    outputs_not_inputs(&a.params, &map, &a.out, &["waterfall.csv", "waterfall.json"])?;
     let lim = OperatingLimits::of(&map, &p)?;
     lim.torque("--torque", a.torque, true)?;
     let (from, to) = (lim.rpm("--from-rpm", a.from_rpm)?, lim.rpm("--to-rpm", a.to_rpm)?);

@@ -121,6 +121,7 @@ pub fn run(a: Args) -> CliResult {
     };
     if let Some(out) = &a.out {
         limits::out_extension("--out", out, &OUT_TYPES)?;
+        limits::not_an_input("--out", out, &a.params.inputs(&map))?;
     }
     lim.torque("--torque", a.torque, false)?;
     let speed = match (a.speed, a.speed_rpm) {

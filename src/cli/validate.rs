@@ -27,6 +27,7 @@ fn solver_err(e: crate::physics::integrator::SolverError) -> CliError {
 pub fn run(a: Args) -> CliResult {
     super::limits::out_extension("--out", &a.out, &[("md", "the Markdown report")])?;
     let (map, p) = a.params.model()?;
+    super::limits::not_an_input("--out", &a.out, &a.params.inputs(&map))?;
     let control = config::step_control(&map)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mut md = String::new();
