@@ -48,8 +48,10 @@ fn lti_sweep_equals_frequency_domain() {
             ms += 0.5 * harmonic_response(&lm, w, amp).mesh_force.norm_sqr();
         }
         let fd = ms.sqrt();
+        // Half-open recording windows (no phase counted twice): 5e-5 here; 4.5e-4 when
+        // both ends of the window were kept.
         assert!(
-            (p.force_rms - fd).abs() < 0.01 * fd,
+            (p.force_rms - fd).abs() < 1e-4 * fd,
             "{} Hz: sweep {} vs frequency domain {fd}",
             p.mesh_hz,
             p.force_rms
@@ -72,7 +74,8 @@ fn sweep_spectrum_waterfall_write_their_files() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     let s = &v["sweeps"][0];
     assert_eq!(s["torque_nm"].as_f64(), Some(113.0));
-    assert!(s["separated_band_hz"].is_array(), "113 N·m separates near the top mode: {s}");
+    let bands = s["separated_bands_hz"]["down"].as_array().expect("separated bands");
+    assert!(!bands.is_empty(), "113 N·m separates near the top mode: {s}");
     assert_eq!(s["max_back_side_fraction"].as_f64(), Some(0.0));
     for f in
         ["sweep.csv", "sweep.json", "mesh_force_rms.png", "mesh_force_rms.svg", "separated_fraction.png", "dte_rms.svg"]

@@ -83,10 +83,14 @@ fn separation_and_jumps_at_light_load_only() {
     let p = pair();
     for kind in [ModelKind::Nlti, ModelKind::Nltv] {
         let light = separation_sweep(&p, kind, 113.0, control()).expect("solver");
-        println!("{kind:?} 113 N·m: separated {:?}, hysteresis {:?}", light.separated_band, light.hysteresis_band);
+        println!(
+            "{kind:?} 113 N·m: separated {:?} (up), {:?} (down); {}",
+            light.separated_up, light.separated_down, light.jumps
+        );
         assert!(light.max_separated > 0.01, "{kind:?}: no separation at 113 N·m: {}", light.max_separated);
         assert_eq!(light.max_back, 0.0, "{kind:?}: back-side contact at 113 N·m");
-        let (lo, hi) = light.hysteresis_band.expect("up and down branches differ at 113 N·m");
+        let (lo, hi) = light.jumps.hysteresis_band.expect("up and down branches differ at 113 N·m");
+        assert!(light.jumps.up.is_some() && light.jumps.down.is_some(), "{kind:?}: {}", light.jumps);
         assert!(hi - lo >= 20.0, "{kind:?}: hysteresis band {lo}–{hi} Hz");
         for heavy in [509.0, 790.0] {
             let r = separation_sweep(&p, kind, heavy, control()).expect("solver");

@@ -4,7 +4,7 @@
 
 use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector2};
 
-use super::sweep::{frequencies, sweep, SweepConfig, SweepPoint};
+use super::sweep::{frequencies, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE};
 use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::integrator::{HybridOde, Integrator, SolverError, StepControl};
 use crate::physics::lte::Lte;
@@ -419,11 +419,13 @@ pub struct SeparationResult {
     pub max_separated: f64,
     /// Largest back-side fraction.
     pub max_back: f64,
-    /// Frequencies (Hz) where either branch separates.
-    pub separated_band: Option<(f64, f64)>,
-    /// Frequencies (Hz) where the up and down branches' RMS mesh force differ by more
-    /// than 5 %: the hysteresis band.
-    pub hysteresis_band: Option<(f64, f64)>,
+    /// Bands (Hz) where the up branch separates.
+    pub separated_up: Vec<(f64, f64)>,
+    /// Bands (Hz) where the down branch separates.
+    pub separated_down: Vec<(f64, f64)>,
+    /// Jumps and the hysteresis band (where the up and down branches' RMS mesh force
+    /// differ by more than 5 %), as `sweep` reports them.
+    pub jumps: super::sweep::Jumps,
 }
 
 pub fn separation_sweep(
@@ -445,10 +447,8 @@ pub fn separation_sweep(
     let down = sweep(pair, &mk(1900.0, 1000.0), |_| {})?;
     let all = up.iter().chain(&down);
     let max_separated = all.clone().map(|p| p.separated_fraction).fold(0.0, f64::max);
-    let max_back = all.clone().map(|p| p.back_fraction).fold(0.0, f64::max);
-    let sep: Vec<f64> = all.filter(|p| p.separated_fraction > 0.0).map(|p| p.mesh_hz).collect();
-    let separated_band = (!sep.is_empty())
-        .then(|| (sep.iter().copied().fold(f64::INFINITY, f64::min), sep.iter().copied().fold(0.0, f64::max)));
-    let hysteresis_band = super::sweep::jumps(&up, &down, 0.05, 0.25).hysteresis_band;
-    Ok(SeparationResult { torque, up, down, max_separated, max_back, separated_band, hysteresis_band })
+    let max_back = all.map(|p| p.back_fraction).fold(0.0, f64::max);
+    let (separated_up, separated_down) = (separation_bands(&up), separation_bands(&down));
+    let jumps = super::sweep::jumps(&up, &down, JUMP_TOLERANCE);
+    Ok(SeparationResult { torque, up, down, max_separated, max_back, separated_up, separated_down, jumps })
 }

@@ -8,7 +8,9 @@ use rayon::prelude::*;
 
 use super::CliError;
 use crate::analysis::spectrum::{steady_spectrum, Output};
-use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
+use crate::analysis::sweep::{
+    describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
+};
 use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::integrator::StepControl;
 use crate::physics::simulator::SimConfig;
@@ -34,7 +36,10 @@ pub(super) fn run_cases(
     cases
         .par_iter()
         .map(|c| {
-            let f = if c.up { frequencies(from, to, step) } else { frequencies(to, from, step) };
+            let mut f = frequencies(from, to, step);
+            if !c.up {
+                f.reverse();
+            }
             let cfg = SweepConfig {
                 sim: SimConfig { kind: c.kind, torque: c.torque, speed: 100.0, sample_rate: 1000.0, control },
                 mesh_hz: f,
@@ -131,15 +136,9 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
             |p| p.pinion_bearing_rms
         )?
     );
-    let j = jumps(&res[0], &res[1], 0.05, 0.25);
-    let sep = |r: &[SweepPoint]| {
-        let s: Vec<f64> = r.iter().filter(|p| p.separated_fraction > 0.0).map(|p| p.mesh_hz).collect();
-        if s.is_empty() {
-            "none".to_string()
-        } else {
-            format!("{:.0}–{:.0} Hz", s[0], s[s.len() - 1])
-        }
-    };
+    let j = jumps(&res[0], &res[1], JUMP_TOLERANCE);
+    let sep = |r: &[SweepPoint]| describe_bands(&separation_bands(r));
+    let jump = |x: Option<crate::analysis::sweep::Jump>| x.map(|x| x.to_string()).unwrap_or_else(|| "none".into());
     let back = res.iter().flatten().map(|p| p.back_fraction).fold(0.0, f64::max);
     let _ = writeln!(
         w,
@@ -152,8 +151,8 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
          | 113 N·m top resonance (up) | — | {:.0} N RMS at {:.0} Hz |\n",
         sep(&res[0]),
         sep(&res[1]),
-        j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "none".into()),
-        j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "none".into()),
+        jump(j.up),
+        jump(j.down),
         j.hysteresis_band
             .map(|(a, b)| format!("{a:.0}–{b:.0} Hz ({:.0} Hz wide)", b - a))
             .unwrap_or_else(|| "none (branches within 5 %)".into()),
@@ -168,8 +167,8 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
          back-side contact, no separation at 509 and 790 N·m. Ours (NLTI, numbers above): the down-sweep jump at {}, \
          the up-sweep jump at {}. Our mode 9 at 113 N·m is fitted to Table 2 (1450 Hz); the jump sits below it as \
          a softening system's does. The NLTV model's jumps are in the separation section above.\n",
-        j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "none".into()),
-        j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "none".into()),
+        jump(j.down),
+        jump(j.up),
     );
 
     // Fig. 11: the same km for all loads.

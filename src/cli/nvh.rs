@@ -11,7 +11,9 @@ use rayon::prelude::*;
 use super::limits::{self, OperatingLimits};
 use super::{parse_torques, CliError, CliResult, ParamsArg};
 use crate::analysis::spectrum::{steady_spectrum, Output};
-use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
+use crate::analysis::sweep::{
+    describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
+};
 use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::lte::MAX_HARMONICS;
@@ -170,7 +172,11 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     for &k in &kinds {
         for &t in &torques {
             for &d in &dirs {
-                let f = if d == "up" { frequencies(lo, hi, a.step) } else { frequencies(hi, lo, a.step) };
+                // Both branches on the same steps: the down branch is the up one reversed.
+                let mut f = frequencies(lo, hi, a.step);
+                if d == "down" {
+                    f.reverse();
+                }
                 jobs.push((k, t, d, f));
             }
         }
@@ -225,29 +231,26 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             results.iter().find(|r| r.0 == k && r.1 == t && r.2 == d).map(|r| r.3.clone()).unwrap_or_default()
         };
         let (up, down) = (get("up"), get("down"));
-        let j = jumps(&up, &down, 0.05, 0.25);
-        let sep_band = up
-            .iter()
-            .chain(&down)
-            .filter(|p| p.separated_fraction > 0.0)
-            .map(|p| p.mesh_hz)
-            .fold(None, |acc: Option<(f64, f64)>, f| Some(acc.map_or((f, f), |(a, b)| (a.min(f), b.max(f)))));
+        let j = jumps(&up, &down, JUMP_TOLERANCE);
+        let (sep_up, sep_down) = (separation_bands(&up), separation_bands(&down));
         per_torque.push(serde_json::json!({
             "model": k.name(), "torque_nm": t, "up": up, "down": down, "jumps": j,
-            "separated_band_hz": sep_band,
+            "separated_bands_hz": { "up": sep_up, "down": sep_down },
             "max_back_side_fraction": up.iter().chain(&down).map(|p| p.back_fraction).fold(0.0, f64::max),
         }));
         if !a.json {
-            eprintln!(
-                "{} {t} N·m: separation {}; jump up at {}, down at {}; hysteresis {}",
-                k.name(),
-                sep_band.map(|(x, y)| format!("in {x:.0}–{y:.0} Hz")).unwrap_or_else(|| "none".into()),
-                j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
-                j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
-                j.hysteresis_band
-                    .map(|(x, y)| format!("{x:.0}–{y:.0} Hz ({:.0} Hz wide)", y - x))
-                    .unwrap_or_else(|| "none".into()),
-            );
+            let sep =
+                |name: &str, b: &[(f64, f64)], given: bool| given.then(|| format!("{name} {}", describe_bands(b)));
+            let seps: Vec<String> = [sep("up", &sep_up, !up.is_empty()), sep("down", &sep_down, !down.is_empty())]
+                .into_iter()
+                .flatten()
+                .collect();
+            let jumps = if up.is_empty() || down.is_empty() {
+                "jumps and hysteresis need both branches (--direction both)".to_string()
+            } else {
+                j.to_string()
+            };
+            eprintln!("{} {t} N·m: separation {}; {jumps}", k.name(), seps.join(", "));
         }
     }
     let doc = serde_json::json!({ "sweeps": per_torque });

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use super::{CliError, CliResult, ParamsArg};
 use crate::analysis::calibration::calibrate;
+use crate::analysis::sweep::describe_bands;
 use crate::analysis::table2::compare;
 use crate::analysis::validation::*;
 use crate::config;
@@ -154,8 +155,12 @@ pub fn run(a: Args) -> CliResult {
     let _ = writeln!(w, "\n## Tooth separation across the top mode (stepped sweeps 1000–1900 Hz, 10 Hz steps)\n");
     let _ = writeln!(
         w,
-        "State carried between steps; 150 mesh cycles to settle, 50 recorded. The paper sees separation and a jump near \
-         1250 Hz at 113 N·m and none at 509 N·m.\n"
+        "State carried between steps; 150 mesh cycles to settle, then 50 recorded (32 samples per cycle over the \
+         half-open window, separated time from the solver's contact-time counters). The branches differ where their RMS \
+         mesh forces differ by more than 5 % (the hysteresis band); a branch jumps, written `from → to`, where it leaves \
+         the band onto the other branch's solution (the last step where the branches differ, the first where they agree; \
+         the teeth separate at one of the two), the definition `sweep` reports too. The paper sees separation and a \
+         jump near 1250 Hz at 113 N·m and none at 509 N·m.\n"
     );
     for (kind, torque) in [
         (ModelKind::Nlti, 113.0),
@@ -166,7 +171,7 @@ pub fn run(a: Args) -> CliResult {
         (ModelKind::Nltv, 790.0),
     ] {
         let r = separation_sweep(&pair, kind, torque, control).map_err(solver_err)?;
-        let band = r.separated_band.map(|(a, b)| format!("{a:.0}–{b:.0} Hz")).unwrap_or_else(|| "none".into());
+        let (sep_up, sep_down) = (describe_bands(&r.separated_up), describe_bands(&r.separated_down));
         let peak = |v: &[crate::analysis::sweep::SweepPoint]| {
             v.iter()
                 .max_by(|a, b| a.force_rms.total_cmp(&b.force_rms))
@@ -175,15 +180,15 @@ pub fn run(a: Args) -> CliResult {
         };
         let (fu, ru) = peak(&r.up);
         let (fd, rd) = peak(&r.down);
-        let hyst = r.hysteresis_band.map(|(a, b)| format!("{a:.0}–{b:.0} Hz")).unwrap_or_else(|| "none".into());
         let _ = writeln!(
             w,
-            "- {} {torque} N·m: separated in {band}, largest separated fraction {:.3}, back-side fraction {:.3}; \
-             up and down branches differ (> 5 % in RMS force) in {hyst}; \
-             peak RMS mesh force {ru:.0} N at {fu:.0} Hz (up) and {rd:.0} N at {fd:.0} Hz (down).",
+            "- {} {torque} N·m: separated in {sep_up} (up) and {sep_down} (down), largest separated fraction {:.3}, \
+             back-side fraction {:.3}; {}; peak RMS mesh force {ru:.0} N at {fu:.0} Hz (up) and {rd:.0} N at {fd:.0} Hz \
+             (down).",
             kind.name().to_uppercase(),
             r.max_separated,
-            r.max_back
+            r.max_back,
+            r.jumps
         );
     }
     let fig_dir = a.out.parent().map(|d| d.join("figures")).unwrap_or_else(|| "figures".into());
