@@ -14,7 +14,7 @@ use crate::analysis::sweep::{
 use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::integrator::StepControl;
 use crate::physics::simulator::SimConfig;
-use crate::plot::{color_map, line_chart, Series, PALETTE};
+use crate::plot::{color_map, line_chart, Series};
 
 pub(super) struct Case {
     label: String,
@@ -67,12 +67,8 @@ pub(super) fn plot(
     f: fn(&SweepPoint) -> f64,
 ) -> Result<String, CliError> {
     let data: Vec<Vec<(f64, f64)>> = res.iter().map(|r| r.iter().map(|p| (p.mesh_hz, f(p))).collect()).collect();
-    let series: Vec<Series> = cases
-        .iter()
-        .zip(&data)
-        .enumerate()
-        .map(|(i, (c, d))| Series { label: &c.label, points: d, color: PALETTE[i % PALETTE.len()] })
-        .collect();
+    let series: Vec<Series> =
+        cases.iter().zip(&data).enumerate().map(|(i, (c, d))| Series::nth(&c.label, d, i)).collect();
     line_chart(&dir.join(stem), title, "mesh frequency [Hz]", ylab, &series, true).map_err(CliError::runtime)?;
     Ok(format!("![{title}](figures/{stem}.png)"))
 }
@@ -262,7 +258,7 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
         "DTE spectrum at 580 Hz mesh, 226 N·m (Fig. 17)",
         "frequency [Hz]",
         "amplitude [m]",
-        &[Series { label: "DTE", points: &pts, color: PALETTE[0] }],
+        &[Series::nth("DTE", &pts, 0)],
         true,
     )
     .map_err(CliError::runtime)?;

@@ -14,7 +14,7 @@ use crate::analysis::sweep::SweepPoint;
 use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::integrator::StepControl;
 use crate::physics::simulator::{Sample, SimConfig};
-use crate::plot::{line_chart, Series, PALETTE};
+use crate::plot::{line_chart, Series};
 
 const PER_CYCLE: usize = 128;
 const CYCLES: usize = 64;
@@ -117,10 +117,7 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         "Mesh load over one mesh cycle, 509 N·m, 340 Hz (Fig. 8)",
         "pinion roll angle within the cycle [deg]",
         "mesh force [N]",
-        &[
-            Series { label: "time-varying mesh (NLTV)", points: &a, color: PALETTE[0] },
-            Series { label: "time-invariant mesh (NLTI)", points: &b, color: PALETTE[1] },
-        ],
+        &[Series::nth("time-varying mesh (NLTV)", &a, 0), Series::nth("time-invariant mesh (NLTI)", &b, 1)],
         false,
     )
     .map_err(CliError::runtime)?;
@@ -132,10 +129,7 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         "Mesh load spectrum, 509 N·m, 340 Hz (Fig. 9)",
         "mesh order [-]",
         "amplitude [N]",
-        &[
-            Series { label: "NLTV", points: &sa, color: PALETTE[0] },
-            Series { label: "NLTI", points: &sb, color: PALETTE[1] },
-        ],
+        &[Series::nth("NLTV", &sa, 0), Series::nth("NLTI", &sb, 1)],
         true,
     )
     .map_err(CliError::runtime)?;

@@ -9,7 +9,7 @@ use super::{CliError, CliResult, ParamsArg};
 use crate::mesh_file;
 use crate::physics::dynamics::GearPair;
 use crate::physics::mesh_table::{Flank, MeshRow, MeshTables};
-use crate::plot::{line_chart, Series, PALETTE};
+use crate::plot::{line_chart, Series};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -115,11 +115,7 @@ pub(super) fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf
                     (format!("{tq} N·m"), pts)
                 })
                 .collect();
-            let series: Vec<Series> = data
-                .iter()
-                .enumerate()
-                .map(|(i, (l, p))| Series { label: l, points: p, color: PALETTE[i % PALETTE.len()] })
-                .collect();
+            let series: Vec<Series> = data.iter().enumerate().map(|(i, (l, p))| Series::nth(l, p, i)).collect();
             let name = format!("mesh_{}_{stem}", flank.name());
             files.extend(
                 line_chart(

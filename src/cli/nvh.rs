@@ -18,7 +18,7 @@ use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
 use crate::physics::lte::MAX_HARMONICS;
 use crate::physics::simulator::SimConfig;
-use crate::plot::{color_map, line_chart, Series, PALETTE};
+use crate::plot::{color_map, line_chart, Series, DASHES, PALETTE};
 
 fn progress(quiet: bool) -> MultiProgress {
     let target = if quiet || !std::io::stderr().is_terminal() {
@@ -263,6 +263,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         ("separated_fraction", "Tooth separation", "time separated [fraction]", |p| p.separated_fraction, false),
     ];
     let mut files = vec![a.out.join("sweep.csv"), a.out.join("sweep.json")];
+    let groups: Vec<(ModelKind, f64)> = kinds.iter().flat_map(|&k| torques.iter().map(move |&t| (k, t))).collect();
     for (stem, title, ylab, f, log) in plots {
         let data: Vec<(String, Vec<(f64, f64)>)> = results
             .iter()
@@ -275,10 +276,19 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 (label, pts.iter().map(|p| (p.mesh_hz, f(p))).collect())
             })
             .collect();
+        // A colour per model and torque, a dash per model and direction: curves that
+        // coincide (the two branches away from a jump, NLTI and LTI without separation)
+        // show through each other's gaps.
         let series: Vec<Series> = data
             .iter()
-            .enumerate()
-            .map(|(i, (l, pts))| Series { label: l, points: pts, color: PALETTE[i % PALETTE.len()] })
+            .zip(&results)
+            .map(|((l, pts), (k, t, d, _))| {
+                let g = groups.iter().position(|x| x == &(*k, *t)).unwrap_or(0);
+                let m = kinds.iter().position(|x| x == k).unwrap_or(0);
+                let di = usize::from(*d == "down");
+                let dash = DASHES[(dirs.len() * (m + g / PALETTE.len()) + di) % DASHES.len()];
+                Series { label: l, points: pts, color: PALETTE[g % PALETTE.len()], dash }
+            })
             .collect();
         let title = format!("{title} vs mesh frequency ({})", kind_name);
         files.extend(
@@ -372,9 +382,9 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         s.frequency_hz.iter().zip(&s.amplitude).skip(1).filter(|(fr, _)| **fr <= fmax).map(|(a, b)| (*a, *b)).collect();
     let ord: Vec<(f64, f64)> = pts.iter().map(|(fr, am)| (fr / f, *am)).collect();
     let unit = output.unit();
-    let title = format!("{} spectrum at {f:.1} Hz mesh, {} N·m", output.name(), a.torque);
+    let title = format!("{} spectrum at {} Hz mesh, {} N·m", output.name(), limits::g(f), a.torque);
     let mut files = vec![a.out.join("spectrum.csv")];
-    let series = [Series { label: output.name(), points: &pts, color: PALETTE[0] }];
+    let series = [Series::nth(output.name(), &pts, 0)];
     files.extend(
         line_chart(
             &a.out.join("spectrum_frequency"),
@@ -386,7 +396,7 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         )
         .map_err(CliError::runtime)?,
     );
-    let series = [Series { label: output.name(), points: &ord, color: PALETTE[1] }];
+    let series = [Series::nth(output.name(), &ord, 0)];
     files.extend(
         line_chart(
             &a.out.join("spectrum_order"),
