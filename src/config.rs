@@ -449,6 +449,9 @@ pub fn parse_model_kind(key: &str, s: &str) -> Result<ModelKind, ConfigError> {
     }
 }
 
+/// Smallest `solver.max_step` / `solver.fixed_step`, s.
+pub const MIN_STEP: f64 = 1e-7;
+
 /// Solver settings from `solver.*`.
 pub fn step_control(map: &ParamMap) -> Result<StepControl, ConfigError> {
     let r = Reader::new(map);
@@ -458,6 +461,16 @@ pub fn step_control(map: &ParamMap) -> Result<StepControl, ConfigError> {
     let fixed = r.non_negative("solver.fixed_step")?;
     if rtol >= 0.1 {
         return Err(ConfigError::Invalid { key: "solver.rtol".into(), problem: format!("must be < 0.1, got {rtol}") });
+    }
+    // A step far below the shortest period of the model (~0.1 ms) only multiplies the
+    // work: 1e-300 s would never reach the end.
+    for (key, h) in [("solver.max_step", h_max), ("solver.fixed_step", fixed)] {
+        if h != 0.0 && !(MIN_STEP..=1.0).contains(&h) {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be in {MIN_STEP:e}–1 s, got {h:e}"),
+            });
+        }
     }
     Ok(StepControl { rtol, atol, h_max, fixed: (fixed > 0.0).then_some(fixed), ..StepControl::default() })
 }

@@ -448,6 +448,9 @@ where
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (main, bar) = root.split_horizontally(1060);
     let zmax = z.iter().flatten().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    if !zmax.is_finite() || x.is_empty() || y.is_empty() {
+        return Err("no finite value to draw".into());
+    }
     let zmin = (zmax - 60.0).max(z.iter().flatten().copied().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min));
     let (zmin, zmax) = if zmax > zmin { (zmin, zmax) } else { (zmax - 1.0, zmax + 1.0) };
     let (xe, ye) = (edges(x), edges(y));
@@ -481,6 +484,7 @@ where
         .map_err(|e| e.to_string())?;
     let color = |v: f64| {
         let t = ((v - zmin) / (zmax - zmin)).clamp(0.0, 1.0);
+        let t = if t.is_nan() { 0.0 } else { t };
         ViridisRGB::get_color(t)
     };
     let (xe, ye) = (&xe, &ye);

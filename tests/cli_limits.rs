@@ -155,6 +155,26 @@ fn each_case_of_the_issue_is_refused_naming_argument_and_limit() {
         (vec!["resim", bag, "--out", "x.txt"], 2, vec!["--out x.txt", ".mcap"]),
         (vec!["modes", "-p", "limits.max_torque=5"], 2, vec!["-p", "NAME:=VALUE"]),
         (vec!["modes", "-p", "limits.max_torqe:=5"], 2, vec!["limits.max_torqe", "unknown"]),
+        (
+            vec![
+                "simulate",
+                "--torque",
+                "100",
+                "--speed",
+                "300",
+                "--duration",
+                "0.001",
+                "-p",
+                "solver.max_step:=1e-300",
+            ],
+            2,
+            vec!["solver.max_step", "1e-7"],
+        ),
+        (
+            vec!["waterfall", "--torque", "509", "--from-rpm", "3000", "--to-rpm", "3100", "--max-order", "1e-6"],
+            2,
+            vec!["--max-order", "1–32"],
+        ),
         (vec!["mesh-tables", "--check", "/nonexistent/mesh.csv"], 1, vec!["/nonexistent/mesh.csv: cannot read"]),
     ];
     for (args, code, needles) in &cases {
@@ -296,4 +316,280 @@ fn no_command_writes_over_its_input() {
     let other = tmp("own_input_recovered.mcap");
     let (o, _) = run(&["recover", &b, "--out", other.to_str().expect("path")]);
     assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+/// A small deterministic generator (xorshift64*): the same cases on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// A number of any magnitude and sign: ±m·10^e, e in −320..320.
+    fn number(&mut self) -> String {
+        let sign = if self.next().is_multiple_of(2) { "" } else { "-" };
+        let e = (self.unit() * 640.0) as i32 - 320;
+        format!("{sign}{:.3}e{e}", 1.0 + 9.0 * self.unit())
+    }
+    /// An integer of any size (and sometimes negative).
+    fn integer(&mut self) -> String {
+        let bits = self.next() % 64;
+        let v = self.next() >> (63 - bits);
+        if self.next().is_multiple_of(5) {
+            format!("-{v}")
+        } else {
+            v.to_string()
+        }
+    }
+}
+
+/// Values a user may type for a number: huge, tiny, negative, zero, NaN, infinite,
+/// beyond every integer type, not a number at all.
+const SPECIAL: [&str; 22] = [
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "-1e-300",
+    "0",
+    "-0",
+    "-1",
+    "nan",
+    "-NaN",
+    "inf",
+    "-inf",
+    "1e999",
+    "18446744073709551616",
+    "-18446744073709551616",
+    "4294967297",
+    "1e9",
+    "-1e9",
+    "1e-9",
+    "0.5",
+    "abc",
+    "",
+    "1,2",
+];
+
+/// Per-run wall-time limit of the property test.
+const RUN_LIMIT: Duration = Duration::from_secs(5);
+
+/// Runs with a deadline; (exit code, killed by a signal, stderr, wall time). A run past
+/// the deadline is killed and reported.
+fn run_limited(args: &[String], work_limit: &str, err_file: &std::path::Path) -> (Option<i32>, bool, String, Duration) {
+    use std::os::unix::process::ExitStatusExt;
+    let t = Instant::now();
+    let err = std::fs::File::create(err_file).expect("stderr file");
+    let mut child = bin()
+        .args(args)
+        .current_dir(tmp(""))
+        .env(hypoid_dynamics::cli::limits::WORK_LIMIT_ENV, work_limit)
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(err)
+        .spawn()
+        .expect("spawn");
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if t.elapsed() > RUN_LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?} ran past {RUN_LIMIT:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let e = std::fs::read_to_string(err_file).unwrap_or_default();
+    (status.code(), status.signal().is_some(), e, t.elapsed())
+}
+
+#[test]
+fn random_arguments_never_panic_abort_or_run_past_the_limit() {
+    // Accepted runs are held to 2 s of model time (a fraction of a second of wall time)
+    // by lowering the work limit; everything else must be refused up front.
+    let work_limit = "2";
+    let dir = tmp("prop");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let d = |f: &str| dir.join(f).to_str().expect("path").to_string();
+    let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");
+    let bag = bag.to_str().expect("path").to_string();
+    // (base arguments, the numeric options to vary: name and whether it is an integer)
+    type Spec = (Vec<String>, Vec<(&'static str, bool)>);
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<String>>();
+    let specs: Vec<Spec> = vec![
+        (s(&["modes", "--torque", "113"]), vec![("--torque", false)]),
+        (
+            s(&["simulate", "--torque", "100", "--speed", "300", "--duration", "0.01", "--out", &d("p.csv")]),
+            vec![
+                ("--torque", false),
+                ("--speed", false),
+                ("--duration", false),
+                ("--ramp-to", false),
+                ("--sample-rate", false),
+            ],
+        ),
+        (
+            s(&["simulate", "--torque", "100", "--speed-rpm", "3000", "--duration", "0.01", "--out", &d("p.mcap")]),
+            vec![("--speed-rpm", false), ("--duration", false), ("--ramp-to-rpm", false), ("--sample-rate", false)],
+        ),
+        (
+            s(&[
+                "sweep",
+                "--torque",
+                "113",
+                "--from",
+                "1000",
+                "--to",
+                "1010",
+                "--step",
+                "10",
+                "--settle-cycles",
+                "5",
+                "--record-cycles",
+                "2",
+                "--quiet",
+                "--out",
+                &d("sweep"),
+            ]),
+            vec![
+                ("--torque", false),
+                ("--from", false),
+                ("--to", false),
+                ("--step", false),
+                ("--settle-cycles", false),
+                ("--record-cycles", false),
+                ("--harmonics", true),
+                ("--km", false),
+            ],
+        ),
+        (
+            s(&["spectrum", "--torque", "226", "--cycles", "4", "--settle-cycles", "5", "--out", &d("spectrum")]),
+            vec![("--mesh-hz", false), ("--speed", false), ("--speed-rpm", false)],
+        ),
+        (
+            s(&[
+                "spectrum",
+                "--torque",
+                "226",
+                "--mesh-hz",
+                "580",
+                "--cycles",
+                "4",
+                "--settle-cycles",
+                "5",
+                "--out",
+                &d("spectrum"),
+            ]),
+            vec![("--torque", false), ("--cycles", true), ("--settle-cycles", false)],
+        ),
+        (
+            s(&[
+                "waterfall",
+                "--torque",
+                "509",
+                "--from-rpm",
+                "3000",
+                "--to-rpm",
+                "3100",
+                "--steps",
+                "2",
+                "--quiet",
+                "--out",
+                &d("waterfall"),
+            ]),
+            vec![
+                ("--torque", false),
+                ("--from-rpm", false),
+                ("--to-rpm", false),
+                ("--steps", true),
+                ("--max-order", false),
+            ],
+        ),
+        (
+            s(&["bench", "--seconds", "0.01", "--repeat", "1", "--sample-rate", "1000"]),
+            vec![("--seconds", false), ("--repeat", true), ("--sample-rate", false)],
+        ),
+        (
+            s(&["resim", &bag, "--out", &d("resim.mcap")]),
+            vec![("-p limits.max_speed", false), ("-p limits.max_torque", false)],
+        ),
+        (s(&["calibrate"]), vec![("-p system.pinion_mass", false)]),
+        (s(&["mesh-tables"]), vec![("-p mesh.contact.nodes", true), ("-p mesh.contact.lengthwise_travel", false)]),
+    ];
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut jobs: Vec<Vec<String>> = vec![];
+    for (base, options) in &specs {
+        for &(opt, integer) in options {
+            let mut values: Vec<String> = SPECIAL.iter().map(|v| v.to_string()).collect();
+            values.extend((0..6).map(|_| if integer { rng.integer() } else { rng.number() }));
+            for v in values {
+                let mut args = base.clone();
+                match opt.strip_prefix("-p ") {
+                    Some(key) => args.extend(["-p".to_string(), format!("{key}:={v}")]),
+                    None => match args.iter().position(|a| a == opt) {
+                        Some(i) => args[i + 1] = v,
+                        None => args.extend([opt.to_string(), v]),
+                    },
+                }
+                jobs.push(args);
+            }
+        }
+    }
+    // replay opens DDS for any rate it accepts: only values it must refuse.
+    for v in ["0", "-1", "nan", "inf", "-inf", "1e-300", "1e300", "1e-9", "abc"] {
+        jobs.push(s(&["replay", &bag, "--rate", v]));
+    }
+    // Files that are not recordings.
+    for i in 0..4 {
+        let f = d(&format!("garbage_{i}.mcap"));
+        let mut bytes: Vec<u8> = (0..64 + 997 * i).map(|_| rng.next() as u8).collect();
+        if i % 2 == 1 {
+            bytes.splice(0..0, b"\x89MCAP0\r\n".iter().copied());
+        }
+        std::fs::write(&f, bytes).expect("write");
+        jobs.push(s(&["info", &f]));
+        jobs.push(s(&["recover", &f, "--out", &d(&format!("garbage_{i}_fixed.mcap"))]));
+        jobs.push(s(&["resim", &f, "--out", &d(&format!("garbage_{i}_resim.mcap"))]));
+    }
+    let total = jobs.len();
+    let started = Instant::now();
+    let queue = std::sync::Arc::new(std::sync::Mutex::new(jobs));
+    let workers: Vec<_> = (0..2)
+        .map(|w| {
+            let queue = queue.clone();
+            let err_file = dir.join(format!("stderr_{w}.txt"));
+            std::thread::spawn(move || {
+                let mut seen = (0usize, 0usize, Duration::ZERO); // (accepted, refused, slowest)
+                loop {
+                    let Some(args) = queue.lock().expect("queue").pop() else { break };
+                    let (code, signalled, e, dt) = run_limited(&args, work_limit, &err_file);
+                    assert!(!signalled && !e.contains("panicked"), "{args:?}: killed by a signal or panicked: {e}");
+                    assert!(matches!(code, Some(0..=2)), "{args:?}: exit {code:?}: {e}");
+                    if code == Some(0) {
+                        seen.0 += 1;
+                    } else {
+                        seen.1 += 1;
+                        assert!(e.contains("error"), "{args:?}: exit {code:?} without a message: {e}");
+                    }
+                    seen.2 = seen.2.max(dt);
+                }
+                seen
+            })
+        })
+        .collect();
+    let mut sum = (0, 0, Duration::ZERO);
+    for w in workers {
+        let (a, r, slowest) = w.join().expect("worker");
+        sum = (sum.0 + a, sum.1 + r, sum.2.max(slowest));
+    }
+    println!("{total} runs in {:?}: {} accepted, {} refused, slowest {:?}", started.elapsed(), sum.0, sum.1, sum.2);
+    assert_eq!(sum.0 + sum.1, total);
+    assert!(sum.0 > 20 && sum.1 > 200, "both outcomes exercised: {sum:?}");
 }

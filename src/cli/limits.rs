@@ -105,15 +105,30 @@ pub fn count(name: &str, v: usize, lo: usize, hi: usize, what: &str) -> Result<u
     }
 }
 
-/// The model time a command would simulate, against [`MAX_MODEL_SECONDS`]; `how` says
-/// what to change.
+/// Environment variable that lowers (never raises) the work limit, e.g. for tests.
+pub const WORK_LIMIT_ENV: &str = "HYPOID_DYNAMICS_MAX_MODEL_SECONDS";
+
+/// The work limit, s of model time: [`MAX_MODEL_SECONDS`], or less when
+/// `HYPOID_DYNAMICS_MAX_MODEL_SECONDS` gives a smaller positive number.
+pub fn max_model_seconds() -> f64 {
+    std::env::var(WORK_LIMIT_ENV)
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .map_or(MAX_MODEL_SECONDS, |v| v.min(MAX_MODEL_SECONDS))
+}
+
+/// The model time a command would simulate, against the work limit; `how` says what to
+/// change.
 pub fn work(what: &str, model_seconds: f64, how: &str) -> Result<(), CliError> {
-    if model_seconds.is_finite() && model_seconds <= MAX_MODEL_SECONDS {
+    let max = max_model_seconds();
+    if model_seconds.is_finite() && model_seconds <= max {
         Ok(())
     } else {
         Err(usage(format!(
-            "{what} would simulate {model_seconds:.3e} s of model time, above the work limit of {MAX_MODEL_SECONDS} s \
-             per command: {how}"
+            "{what} would simulate {} s of model time, above the work limit of {} s per command: {how}",
+            g(model_seconds),
+            g(max)
         )))
     }
 }

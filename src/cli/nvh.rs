@@ -448,7 +448,7 @@ pub struct WaterfallArgs {
     /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
-    /// Highest mesh order drawn (at most 32: the spectra hold 64 samples per mesh cycle).
+    /// Highest mesh order drawn (1–32: the spectra hold 64 samples per mesh cycle).
     #[arg(long, default_value_t = 4.0, allow_negative_numbers = true)]
     max_order: f64,
     /// Output directory.
@@ -480,11 +480,10 @@ pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     }
     limits::count("--steps", a.steps, 2, limits::MAX_WATERFALL_STEPS, "speeds of one waterfall")?;
     let nyquist = (WATERFALL_PER_CYCLE / 2) as f64;
-    if !(a.max_order.is_finite() && a.max_order > 0.0 && a.max_order <= nyquist) {
+    if !(a.max_order.is_finite() && a.max_order >= 1.0 && a.max_order <= nyquist) {
         return Err(CliError::usage(format!(
-            "--max-order must be > 0 and ≤ {nyquist} (the spectra hold {WATERFALL_PER_CYCLE} samples per mesh cycle), \
-             got {}",
-            a.max_order
+            "--max-order must be in 1–{nyquist} (the spectra hold {WATERFALL_PER_CYCLE} samples per mesh cycle), got {}",
+            limits::g(a.max_order)
         )));
     }
     let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
