@@ -71,7 +71,7 @@ pub fn run(a: Args) -> CliResult {
     let control = config::step_control(&map)?;
     limits::positive("--seconds", a.seconds)?;
     limits::count("--repeat", a.repeat, 1, limits::MAX_BENCH_REPEAT, "timed runs per case")?;
-    limits::within("--sample-rate", a.sample_rate, f64::MIN_POSITIVE, limits::MAX_SAMPLE_RATE_HZ, " Hz")?;
+    limits::sample_rate("--sample-rate", a.sample_rate)?;
     let samples = a.seconds * a.sample_rate;
     if samples > limits::MAX_OUTPUT_SAMPLES {
         return Err(CliError::usage(format!(

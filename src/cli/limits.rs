@@ -94,6 +94,15 @@ pub fn within(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, C
     }
 }
 
+/// An output sample rate (Hz): > 0 and at most [`MAX_SAMPLE_RATE_HZ`].
+pub fn sample_rate(name: &str, v: f64) -> Result<f64, CliError> {
+    positive(name, v)?;
+    if v > MAX_SAMPLE_RATE_HZ {
+        return Err(usage(format!("{name} {} Hz is above the limit of {} Hz", g(v), g(MAX_SAMPLE_RATE_HZ))));
+    }
+    Ok(v)
+}
+
 /// An integer in [lo, hi]; `what` names the limit.
 pub fn count(name: &str, v: usize, lo: usize, hi: usize, what: &str) -> Result<usize, CliError> {
     if v >= lo && v <= hi {

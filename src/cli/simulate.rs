@@ -134,15 +134,9 @@ pub fn run(a: Args) -> CliResult {
     limits::positive("--duration", a.duration)?;
     limits::work("--duration", a.duration, "give a shorter --duration")?;
     let sample_rate = match a.sample_rate {
-        Some(f) => limits::positive("--sample-rate", f)?,
-        None => config::Reader::new(&map).positive("sample_rate_hz")?,
+        Some(f) => limits::sample_rate("--sample-rate", f)?,
+        None => limits::sample_rate("sample_rate_hz", config::Reader::new(&map).positive("sample_rate_hz")?)?,
     };
-    if sample_rate > limits::MAX_SAMPLE_RATE_HZ {
-        return Err(CliError::usage(format!(
-            "sample rate {sample_rate} Hz (--sample-rate or sample_rate_hz) is above the limit of {} Hz",
-            limits::MAX_SAMPLE_RATE_HZ
-        )));
-    }
     let samples = (a.duration * sample_rate).floor() + 1.0;
     if samples > limits::MAX_OUTPUT_SAMPLES {
         return Err(CliError::usage(format!(
