@@ -318,7 +318,9 @@ mod tests {
             }
             let t = String::from_utf8_lossy(&b);
             if let Err(e) = parse_tables(&t, "m.csv", 10) {
-                assert!(e.to_string().starts_with("m.csv: line"), "{e}");
+                // Every error names the file, and the line unless the file has none.
+                let at_line = e.to_string().starts_with(&format!("m.csv: line {}", e.line));
+                assert!(at_line || (e.line == 0 && e.to_string().starts_with("m.csv: no header")), "{e}");
             }
         }
     }
