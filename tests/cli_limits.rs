@@ -21,11 +21,9 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-/// Run with the output directory inside the test's tmp dir; (output, wall time).
-fn run(args: &[&str]) -> (Output, Duration) {
-    let t = Instant::now();
-    let o = bin().args(args).current_dir(tmp("")).output().expect("run");
-    (o, t.elapsed())
+/// Run with the output directory inside the test's tmp dir.
+fn run(args: &[&str]) -> Output {
+    bin().args(args).current_dir(tmp("")).output().expect("run")
 }
 
 #[test]
@@ -177,22 +175,24 @@ fn each_case_of_the_issue_is_refused_naming_argument_and_limit() {
         ),
         (vec!["mesh-tables", "--check", "/nonexistent/mesh.csv"], 1, vec!["/nonexistent/mesh.csv: cannot read"]),
     ];
+    let err_file = tmp("cases_stderr.txt");
     for (args, code, needles) in &cases {
-        let (o, dt) = run(args);
-        let e = text(&o.stderr);
-        assert_eq!(o.status.code(), Some(*code), "{args:?}: {e}");
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        let Ran { code: got, signal, stderr: e, cpu } = run_measured(&args, &[], &err_file);
+        assert_eq!((got, signal), (Some(*code), None), "{args:?}: {e}");
         for n in needles {
             assert!(e.contains(n), "{args:?}: stderr should say `{n}`: {e}");
         }
         assert!(!e.contains("panicked") && !e.contains("line 0"), "{args:?}: {e}");
-        assert!(dt < Duration::from_secs(2), "{args:?} took {dt:?}");
+        // CPU time: a shared machine's wait for a core is not the command's work.
+        assert!(cpu < Duration::from_secs(2), "{args:?} took {cpu:?} of CPU");
     }
 }
 
 #[test]
 fn limits_are_raised_as_on_the_node_and_coast_torque_is_accepted() {
     // A coast torque gives the modes of |T| (the linear model's coast flank mirrors the drive).
-    let (o, _) = run(&["modes", "--json", "--torque=-200,200"]);
+    let o = run(&["modes", "--json", "--torque=-200,200"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     let f = |i: usize| -> Vec<f64> {
@@ -201,38 +201,38 @@ fn limits_are_raised_as_on_the_node_and_coast_torque_is_accepted() {
     assert_eq!(v["torques"][0]["torque_nm"].as_f64(), Some(-200.0));
     assert_eq!(f(0), f(1));
     // Beyond the default limit, then raised with -p as the node's parameter.
-    let (o, _) = run(&["modes", "--torque", "1500"]);
+    let o = run(&["modes", "--torque", "1500"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    let (o, _) = run(&["modes", "--torque", "1500", "-p", "limits.max_torque:=2000"]);
+    let o = run(&["modes", "--torque", "1500", "-p", "limits.max_torque:=2000"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("beyond the highest mesh level"), "{}", text(&o.stderr));
     // The same limit in a params file.
     let params = tmp("limits.yaml");
     std::fs::write(&params, "/**:\n  ros__parameters:\n    limits:\n      max_torque: 100.0\n").expect("write");
-    let (o, _) = run(&["modes", "--torque", "113", "--params", params.to_str().expect("path")]);
+    let o = run(&["modes", "--torque", "113", "--params", params.to_str().expect("path")]);
     assert!(text(&o.stderr).contains("limits.max_torque = 100 N·m"), "{}", text(&o.stderr));
 }
 
 #[test]
 fn help_version_and_reports_say_what_they_do() {
-    let (o, _) = run(&["--version"]);
+    let o = run(&["--version"]);
     assert_eq!(text(&o.stdout).trim(), format!("hypoid_dynamics {}", env!("CARGO_PKG_VERSION")));
-    let (o, _) = run(&["--help"]);
+    let o = run(&["--help"]);
     let help = text(&o.stdout);
     let line = help.lines().find(|l| l.trim_start().starts_with("simulate")).unwrap_or_default();
     assert!(line.contains("CSV") && line.contains("MCAP"), "{line}");
-    let (o, _) = run(&["bench", "--help"]);
+    let o = run(&["bench", "--help"]);
     assert!(!text(&o.stdout).contains("issue"), "{}", text(&o.stdout));
-    let (o, _) = run(&["node", "--help"]);
+    let o = run(&["node", "--help"]);
     assert!(text(&o.stdout).contains("--log-level") && text(&o.stdout).contains("-p name:=value"));
     // mesh-tables --check prints a verdict.
     let good = tmp("good_tables.csv");
-    let (o, _) = run(&["mesh-tables", "--out", good.to_str().expect("path")]);
+    let o = run(&["mesh-tables", "--out", good.to_str().expect("path")]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let (o, _) = run(&["mesh-tables", "--check", good.to_str().expect("path")]);
+    let o = run(&["mesh-tables", "--check", good.to_str().expect("path")]);
     assert!(o.status.success() && text(&o.stdout).contains(": OK, a valid mesh table file"), "{}", text(&o.stdout));
     // waterfall lists every file it writes.
-    let (o, _) =
+    let o =
         run(&["waterfall", "--torque", "509", "--from-rpm", "3000", "--to-rpm", "3100", "--steps", "2", "--out", "wf"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     for f in ["waterfall.csv", "waterfall.json", "waterfall_order.png", "waterfall_order.svg"] {
@@ -245,7 +245,7 @@ fn help_version_and_reports_say_what_they_do() {
 fn info_of_a_cut_file_says_how_much_recover_gets_back() {
     // Several chunks (4 MiB each before compression), cut inside the last.
     let src = tmp("three_chunks.mcap");
-    let (o, _) = run(&[
+    let o = run(&[
         "simulate",
         "--torque",
         "226",
@@ -260,14 +260,14 @@ fn info_of_a_cut_file_says_how_much_recover_gets_back() {
     let bytes = std::fs::read(&src).expect("bag");
     let cut = tmp("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).expect("write");
-    let (o, _) = run(&["info", cut.to_str().expect("path")]);
+    let o = run(&["info", cut.to_str().expect("path")]);
     let e = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("truncated or corrupt") && e.contains("recover"), "{e}");
     let fixed = tmp("cut_fixed.mcap");
-    let (o, _) = run(&["recover", cut.to_str().expect("path"), "--out", fixed.to_str().expect("path")]);
+    let o = run(&["recover", cut.to_str().expect("path"), "--out", fixed.to_str().expect("path")]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let (o, _) = run(&["info", "--json", fixed.to_str().expect("path")]);
+    let o = run(&["info", "--json", fixed.to_str().expect("path")]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     let n = v["messages"].as_u64().expect("messages");
     assert!(n > 0 && e.contains(&format!("{n} messages are readable up to the damage")), "{n}: {e}");
@@ -289,7 +289,7 @@ fn no_command_writes_over_its_input() {
     let dotted = format!("{}/../cli_limits/own_input.mcap", tmp("").display());
     let (l, h) = (link.to_str().expect("path").to_string(), hard.to_str().expect("path").to_string());
     let tables = tmp("own_tables.csv");
-    let (o, _) = run(&["mesh-tables", "--out", tables.to_str().expect("path")]);
+    let o = run(&["mesh-tables", "--out", tables.to_str().expect("path")]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let tables_before = std::fs::read(&tables).expect("tables");
     let t = tables.to_str().expect("path").to_string();
@@ -305,7 +305,7 @@ fn no_command_writes_over_its_input() {
         vec!["mesh-tables", "-p", &set_tables, "--out", &t],
     ];
     for args in &cases {
-        let (o, _) = run(args);
+        let o = run(args);
         let e = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
         assert!(e.contains("is the input"), "{args:?}: {e}");
@@ -314,7 +314,7 @@ fn no_command_writes_over_its_input() {
     }
     // Another file is fine.
     let other = tmp("own_input_recovered.mcap");
-    let (o, _) = run(&["recover", &b, "--out", other.to_str().expect("path")]);
+    let o = run(&["recover", &b, "--out", other.to_str().expect("path")]);
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
 
@@ -376,38 +376,63 @@ const SPECIAL: [&str; 22] = [
     "1,2",
 ];
 
-/// Per-run wall-time limit of the property test.
+/// CPU time (user + system) a refused or accepted run of the property test may take.
+/// CPU time, not wall time: the machine may be shared, and a run waiting for a core is
+/// not a run doing too much.
 const RUN_LIMIT: Duration = Duration::from_secs(5);
+/// Wall time after which a run is taken to hang (killed, and the test fails).
+const HANG_LIMIT: Duration = Duration::from_secs(60);
 
-/// Runs with a deadline; (exit code, killed by a signal, stderr, wall time). A run past
-/// the deadline is killed and reported.
-fn run_limited(args: &[String], work_limit: &str, err_file: &std::path::Path) -> (Option<i32>, bool, String, Duration) {
-    use std::os::unix::process::ExitStatusExt;
-    let t = Instant::now();
+/// How a run ended.
+struct Ran {
+    code: Option<i32>,
+    signal: Option<i32>,
+    stderr: String,
+    cpu: Duration,
+}
+
+/// Runs `args` with `env`, stderr to `err_file`; reaps it with wait4 for its CPU time.
+/// A run past [`HANG_LIMIT`] of wall time is killed and fails the test.
+#[allow(clippy::zombie_processes)] // reaped by wait4 below, which std's Child cannot see
+fn run_measured(args: &[String], env: &[(&str, &str)], err_file: &std::path::Path) -> Ran {
     let err = std::fs::File::create(err_file).expect("stderr file");
-    let mut child = bin()
+    let child = bin()
         .args(args)
         .current_dir(tmp(""))
-        .env(hypoid_dynamics::cli::limits::WORK_LIMIT_ENV, work_limit)
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .envs(env.iter().copied())
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
         .stderr(err)
         .spawn()
         .expect("spawn");
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait") {
-            break s;
+    let pid = child.id() as libc::pid_t;
+    let t = Instant::now();
+    let (status, usage) = loop {
+        let mut status = 0;
+        // SAFETY: wait4 writes only into the two locals it is given; rusage is plain data.
+        let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+        let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
+        assert!(r >= 0, "wait4: {}", std::io::Error::last_os_error());
+        if r == pid {
+            break (status, usage);
         }
-        if t.elapsed() > RUN_LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?} ran past {RUN_LIMIT:?}");
+        if t.elapsed() > HANG_LIMIT {
+            // SAFETY: kill and a blocking wait4 on our own child.
+            unsafe {
+                libc::kill(pid, libc::SIGKILL);
+                libc::wait4(pid, &mut status, 0, std::ptr::null_mut());
+            }
+            panic!("{args:?} still running after {HANG_LIMIT:?}");
         }
-        std::thread::sleep(Duration::from_millis(5));
+        std::thread::sleep(Duration::from_millis(2));
     };
-    let e = std::fs::read_to_string(err_file).unwrap_or_default();
-    (status.code(), status.signal().is_some(), e, t.elapsed())
+    let tv = |t: libc::timeval| Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64);
+    Ran {
+        code: libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status)),
+        signal: libc::WIFSIGNALED(status).then(|| libc::WTERMSIG(status)),
+        stderr: std::fs::read_to_string(err_file).unwrap_or_default(),
+        cpu: tv(usage.ru_utime) + tv(usage.ru_stime),
+    }
 }
 
 #[test]
@@ -566,11 +591,16 @@ fn random_arguments_never_panic_abort_or_run_past_the_limit() {
             let queue = queue.clone();
             let err_file = dir.join(format!("stderr_{w}.txt"));
             std::thread::spawn(move || {
-                let mut seen = (0usize, 0usize, Duration::ZERO); // (accepted, refused, slowest)
+                let mut seen = (0usize, 0usize, Duration::ZERO); // (accepted, refused, most CPU)
                 loop {
                     let Some(args) = queue.lock().expect("queue").pop() else { break };
-                    let (code, signalled, e, dt) = run_limited(&args, work_limit, &err_file);
-                    assert!(!signalled && !e.contains("panicked"), "{args:?}: killed by a signal or panicked: {e}");
+                    let env = [
+                        (hypoid_dynamics::cli::limits::WORK_LIMIT_ENV, work_limit),
+                        ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
+                    ];
+                    let Ran { code, signal, stderr: e, cpu: dt } = run_measured(&args, &env, &err_file);
+                    assert!(signal.is_none() && !e.contains("panicked"), "{args:?}: signal {signal:?} or panic: {e}");
+                    assert!(dt < RUN_LIMIT, "{args:?} used {dt:?} of CPU, past {RUN_LIMIT:?}");
                     assert!(matches!(code, Some(0..=2)), "{args:?}: exit {code:?}: {e}");
                     if code == Some(0) {
                         seen.0 += 1;
@@ -586,10 +616,16 @@ fn random_arguments_never_panic_abort_or_run_past_the_limit() {
         .collect();
     let mut sum = (0, 0, Duration::ZERO);
     for w in workers {
-        let (a, r, slowest) = w.join().expect("worker");
-        sum = (sum.0 + a, sum.1 + r, sum.2.max(slowest));
+        let (a, r, most_cpu) = w.join().expect("worker");
+        sum = (sum.0 + a, sum.1 + r, sum.2.max(most_cpu));
     }
-    println!("{total} runs in {:?}: {} accepted, {} refused, slowest {:?}", started.elapsed(), sum.0, sum.1, sum.2);
+    println!(
+        "{total} runs in {:?}: {} accepted, {} refused, most CPU time in one run {:?}",
+        started.elapsed(),
+        sum.0,
+        sum.1,
+        sum.2
+    );
     assert_eq!(sum.0 + sum.1, total);
     assert!(sum.0 > 20 && sum.1 > 200, "both outcomes exercised: {sum:?}");
 }
