@@ -9,7 +9,7 @@ use super::{CliError, CliResult, ParamsArg};
 use crate::mesh_file;
 use crate::physics::dynamics::GearPair;
 use crate::physics::mesh_table::{Flank, MeshRow, MeshTables};
-use crate::plot::{line_chart, Series, PALETTE};
+use crate::plot::{line_chart, Series};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -115,11 +115,7 @@ pub(super) fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf
                     (format!("{tq} N·m"), pts)
                 })
                 .collect();
-            let series: Vec<Series> = data
-                .iter()
-                .enumerate()
-                .map(|(i, (l, p))| Series { label: l, points: p, color: PALETTE[i % PALETTE.len()] })
-                .collect();
+            let series: Vec<Series> = data.iter().enumerate().map(|(i, (l, p))| Series::nth(l, p, i)).collect();
             let name = format!("mesh_{}_{stem}", flank.name());
             files.extend(
                 line_chart(
@@ -138,7 +134,13 @@ pub(super) fn plots(t: &MeshTables, dir: &std::path::Path) -> Result<Vec<PathBuf
 }
 
 pub fn run(a: Args) -> CliResult {
-    let (_, p) = a.params.model()?;
+    if let Some(out) = &a.out {
+        super::limits::out_extension("--out", out, &[("csv", "a mesh table CSV file")])?;
+    }
+    let (map, p) = a.params.model()?;
+    if let Some(out) = &a.out {
+        super::limits::not_an_input("--out", out, &a.params.inputs(&map))?;
+    }
     let tables = match &a.check {
         Some(path) => std::sync::Arc::new(
             mesh_file::read_tables(path, p.blank.pinion_teeth)
@@ -169,6 +171,7 @@ pub fn run(a: Args) -> CliResult {
             "coast_mirrored": tables.coast_mirrored,
             "levels": s,
             "plots": files,
+            "checked": a.check.as_ref().map(|p| serde_json::json!({"file": p, "valid": true})),
         });
         println!("{}", serde_json::to_string_pretty(&doc).map_err(CliError::runtime)?);
     } else {
@@ -197,6 +200,14 @@ pub fn run(a: Args) -> CliResult {
         }
         for f in files {
             eprintln!("wrote {}", f.display());
+        }
+        if let Some(path) = &a.check {
+            println!(
+                "{}: OK, a valid mesh table file ({} rows, {} flank and torque levels)",
+                path.display(),
+                tables.rows.len(),
+                s.len()
+            );
         }
     }
     Ok(())

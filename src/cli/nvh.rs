@@ -8,13 +8,17 @@ use std::path::{Path, PathBuf};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
+use super::limits::{self, OperatingLimits};
 use super::{parse_torques, CliError, CliResult, ParamsArg};
 use crate::analysis::spectrum::{steady_spectrum, Output};
-use crate::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, SweepPoint};
+use crate::analysis::sweep::{
+    describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
+};
 use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
+use crate::physics::lte::MAX_HARMONICS;
 use crate::physics::simulator::SimConfig;
-use crate::plot::{color_map, line_chart, Series, PALETTE};
+use crate::plot::{color_map, line_chart, Series, DASHES, PALETTE};
 
 fn progress(quiet: bool) -> MultiProgress {
     let target = if quiet || !std::io::stderr().is_terminal() {
@@ -38,6 +42,12 @@ fn out_dir(dir: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))
 }
 
+/// Refuse an output directory whose files (`names`) would overwrite an input.
+fn outputs_not_inputs(params: &ParamsArg, map: &config::ParamMap, dir: &Path, names: &[&str]) -> CliResult {
+    let inputs = params.inputs(map);
+    names.iter().try_for_each(|n| limits::not_an_input("--out", &dir.join(n), &inputs))
+}
+
 fn write(path: &Path, text: &str) -> CliResult {
     std::fs::write(path, text).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))
 }
@@ -50,22 +60,6 @@ fn sim_config(map: &config::ParamMap, model: &Option<String>, torque: f64) -> Re
     Ok(SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control: config::step_control(map)? })
 }
 
-fn finite(name: &str, v: f64) -> CliResult {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(CliError::usage(format!("{name} must be a finite number, got {v}")))
-    }
-}
-
-fn positive(name: &str, v: f64) -> CliResult {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(CliError::usage(format!("{name} must be a finite number > 0, got {v}")))
-    }
-}
-
 /// (model, torque N·m, direction, points) of one sweep branch.
 type Branch = (ModelKind, f64, &'static str, Vec<SweepPoint>);
 /// (file stem, title, y label, value, log scale) of one sweep plot.
@@ -75,19 +69,19 @@ type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f6
 pub struct SweepArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel; < 0: coast).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel; < 0: coast; ≠ 0).
+    #[arg(long, allow_hyphen_values = true)]
     torque: String,
-    /// First mesh frequency, Hz.
-    #[arg(long)]
+    /// Lowest mesh frequency, Hz (its pinion speed within limits.max_speed).
+    #[arg(long, allow_negative_numbers = true)]
     from: f64,
-    /// Last mesh frequency, Hz.
-    #[arg(long)]
+    /// Highest mesh frequency, Hz (≥ --from; --direction says which way it is swept).
+    #[arg(long, allow_negative_numbers = true)]
     to: f64,
-    /// Step, Hz.
-    #[arg(long)]
+    /// Step, Hz (at most 10000 steps per branch).
+    #[arg(long, allow_negative_numbers = true)]
     step: f64,
-    /// up, down or both.
+    /// up (--from to --to), down (--to to --from) or both.
     #[arg(long, default_value = "both")]
     direction: String,
     /// nltv, nlti or lti, or a comma-separated list of them swept side by side (Fig. 10:
@@ -95,16 +89,16 @@ pub struct SweepArgs {
     #[arg(long)]
     model: Option<String>,
     /// Mesh cycles to settle at each step.
-    #[arg(long, default_value_t = 150.0)]
+    #[arg(long, default_value_t = 150.0, allow_negative_numbers = true)]
     settle_cycles: f64,
     /// Keep only the first N LTE harmonics (Fig. 15: 1 = the fundamental only).
     #[arg(long)]
     harmonics: Option<usize>,
     /// Constant mesh stiffness km, N/m, for every torque (Fig. 11; default: load-dependent).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     km: Option<f64>,
-    /// Mesh cycles recorded at each step.
-    #[arg(long, default_value_t = 50.0)]
+    /// Mesh cycles recorded at each step (≥ 1).
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
     record_cycles: f64,
     /// Output directory (CSV, JSON, PNG, SVG).
     #[arg(long, default_value = "sweep_out")]
@@ -119,6 +113,7 @@ pub struct SweepArgs {
 
 pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     let (map, p) = a.params.model()?;
+    outputs_not_inputs(&a.params, &map, &a.out, &["sweep.csv", "sweep.json"])?;
     let kinds: Vec<ModelKind> = match &a.model {
         Some(list) => {
             list.split(',').map(|m| config::parse_model_kind("--model", m.trim())).collect::<Result<_, _>>()?
@@ -126,22 +121,37 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         None => vec![config::model_kind(&map)?],
     };
     let kind_name = kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    let lim = OperatingLimits::of(&map, &p)?;
     let torques = parse_torques(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
-    for (n, v) in [
-        ("--from", a.from),
-        ("--to", a.to),
-        ("--step", a.step),
-        ("--settle-cycles", a.settle_cycles),
-        ("--record-cycles", a.record_cycles),
-    ] {
-        positive(n, v)?;
+    for &t in &torques {
+        lim.torque("--torque", t, true)?;
+    }
+    let (lo, hi) = (lim.mesh_hz("--from", a.from)?, lim.mesh_hz("--to", a.to)?);
+    if lo > hi {
+        return Err(CliError::usage(format!(
+            "--from {lo} Hz is above --to {hi} Hz: give the band low to high (--direction down sweeps it from --to \
+             down to --from)"
+        )));
+    }
+    limits::positive("--step", a.step)?;
+    let points = ((hi - lo) / a.step + 1e-9).floor() + 1.0;
+    if points > limits::MAX_SWEEP_POINTS as f64 {
+        return Err(CliError::usage(format!(
+            "--step {} Hz gives {points:.4e} steps from --from {lo} to --to {hi} Hz, above the limit of {} steps per \
+             branch: give a larger --step or a narrower band",
+            a.step,
+            limits::MAX_SWEEP_POINTS
+        )));
+    }
+    limits::non_negative("--settle-cycles", a.settle_cycles)?;
+    if !(a.record_cycles.is_finite() && a.record_cycles >= 1.0) {
+        return Err(CliError::usage(format!("--record-cycles must be a finite number ≥ 1, got {}", a.record_cycles)));
     }
     if let Some(k) = a.km {
-        positive("--km", k)?;
+        lim.km("--km", k)?;
     }
-    if a.harmonics == Some(0) {
-        return Err(CliError::usage("--harmonics must be ≥ 1"));
+    if let Some(h) = a.harmonics {
+        limits::count("--harmonics", h, 1, MAX_HARMONICS, "the LTE series hold at most that many harmonics")?;
     }
     let dirs: Vec<&'static str> = match a.direction.as_str() {
         "up" => vec!["up"],
@@ -149,13 +159,24 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         "both" => vec!["up", "down"],
         o => return Err(CliError::usage(format!("--direction must be up, down or both, got `{o}`"))),
     };
-    let (lo, hi) = (a.from.min(a.to), a.from.max(a.to));
+    let per_branch: f64 = frequencies(lo, hi, a.step).iter().map(|f| (a.settle_cycles + a.record_cycles) / f).sum();
+    let branches = kinds.len() * torques.len() * dirs.len();
+    limits::work(
+        &format!("this sweep ({branches} branches of {points} steps)"),
+        per_branch * branches as f64,
+        "raise --from, give a larger --step, fewer --settle-cycles or --record-cycles, or fewer torques or models",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mp = progress(a.quiet || a.json);
     let mut jobs = vec![];
     for &k in &kinds {
         for &t in &torques {
             for &d in &dirs {
-                let f = if d == "up" { frequencies(lo, hi, a.step) } else { frequencies(hi, lo, a.step) };
+                // Both branches on the same steps: the down branch is the up one reversed.
+                let mut f = frequencies(lo, hi, a.step);
+                if d == "down" {
+                    f.reverse();
+                }
                 jobs.push((k, t, d, f));
             }
         }
@@ -210,29 +231,26 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             results.iter().find(|r| r.0 == k && r.1 == t && r.2 == d).map(|r| r.3.clone()).unwrap_or_default()
         };
         let (up, down) = (get("up"), get("down"));
-        let j = jumps(&up, &down, 0.05, 0.25);
-        let sep_band = up
-            .iter()
-            .chain(&down)
-            .filter(|p| p.separated_fraction > 0.0)
-            .map(|p| p.mesh_hz)
-            .fold(None, |acc: Option<(f64, f64)>, f| Some(acc.map_or((f, f), |(a, b)| (a.min(f), b.max(f)))));
+        let j = jumps(&up, &down, JUMP_TOLERANCE);
+        let (sep_up, sep_down) = (separation_bands(&up), separation_bands(&down));
         per_torque.push(serde_json::json!({
             "model": k.name(), "torque_nm": t, "up": up, "down": down, "jumps": j,
-            "separated_band_hz": sep_band,
+            "separated_bands_hz": { "up": sep_up, "down": sep_down },
             "max_back_side_fraction": up.iter().chain(&down).map(|p| p.back_fraction).fold(0.0, f64::max),
         }));
         if !a.json {
-            eprintln!(
-                "{} {t} N·m: separation {}; jump up at {}, down at {}; hysteresis {}",
-                k.name(),
-                sep_band.map(|(x, y)| format!("in {x:.0}–{y:.0} Hz")).unwrap_or_else(|| "none".into()),
-                j.up_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
-                j.down_jump_hz.map(|f| format!("{f:.0} Hz")).unwrap_or_else(|| "—".into()),
-                j.hysteresis_band
-                    .map(|(x, y)| format!("{x:.0}–{y:.0} Hz ({:.0} Hz wide)", y - x))
-                    .unwrap_or_else(|| "none".into()),
-            );
+            let sep =
+                |name: &str, b: &[(f64, f64)], given: bool| given.then(|| format!("{name} {}", describe_bands(b)));
+            let seps: Vec<String> = [sep("up", &sep_up, !up.is_empty()), sep("down", &sep_down, !down.is_empty())]
+                .into_iter()
+                .flatten()
+                .collect();
+            let jumps = if up.is_empty() || down.is_empty() {
+                "jumps and hysteresis need both branches (--direction both)".to_string()
+            } else {
+                j.to_string()
+            };
+            eprintln!("{} {t} N·m: separation {}; {jumps}", k.name(), seps.join(", "));
         }
     }
     let doc = serde_json::json!({ "sweeps": per_torque });
@@ -245,6 +263,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         ("separated_fraction", "Tooth separation", "time separated [fraction]", |p| p.separated_fraction, false),
     ];
     let mut files = vec![a.out.join("sweep.csv"), a.out.join("sweep.json")];
+    let groups: Vec<(ModelKind, f64)> = kinds.iter().flat_map(|&k| torques.iter().map(move |&t| (k, t))).collect();
     for (stem, title, ylab, f, log) in plots {
         let data: Vec<(String, Vec<(f64, f64)>)> = results
             .iter()
@@ -257,10 +276,19 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 (label, pts.iter().map(|p| (p.mesh_hz, f(p))).collect())
             })
             .collect();
+        // A colour per model and torque, a dash per model and direction: curves that
+        // coincide (the two branches away from a jump, NLTI and LTI without separation)
+        // show through each other's gaps.
         let series: Vec<Series> = data
             .iter()
-            .enumerate()
-            .map(|(i, (l, pts))| Series { label: l, points: pts, color: PALETTE[i % PALETTE.len()] })
+            .zip(&results)
+            .map(|((l, pts), (k, t, d, _))| {
+                let g = groups.iter().position(|x| x == &(*k, *t)).unwrap_or(0);
+                let m = kinds.iter().position(|x| x == k).unwrap_or(0);
+                let di = usize::from(*d == "down");
+                let dash = DASHES[(dirs.len() * (m + g / PALETTE.len()) + di) % DASHES.len()];
+                Series { label: l, points: pts, color: PALETTE[g % PALETTE.len()], dash }
+            })
             .collect();
         let title = format!("{title} vs mesh frequency ({})", kind_name);
         files.extend(
@@ -282,17 +310,17 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
 pub struct SpectrumArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque, N·m.
+    /// Pinion torque, N·m (< 0: coast; ≠ 0).
     #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Mesh frequency, Hz (or give --speed / --speed-rpm).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mesh_hz: Option<f64>,
     /// Pinion speed, rad/s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Pinion speed, rpm.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed_rpm: Option<f64>,
     /// mesh_force, dte, pinion_bearing or gear_bearing.
     #[arg(long, default_value = "mesh_force")]
@@ -300,11 +328,11 @@ pub struct SpectrumArgs {
     /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
-    /// Mesh cycles analysed.
+    /// Mesh cycles analysed (4–4096).
     #[arg(long, default_value_t = 64)]
     cycles: usize,
     /// Mesh cycles to settle first.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, allow_negative_numbers = true)]
     settle_cycles: f64,
     /// Output directory.
     #[arg(long, default_value = "spectrum_out")]
@@ -314,27 +342,31 @@ pub struct SpectrumArgs {
     json: bool,
 }
 
-fn mesh_hz_of(z1: f64, mesh: Option<f64>, speed: Option<f64>, rpm: Option<f64>) -> Result<f64, CliError> {
-    let f = match (mesh, speed, rpm) {
-        (Some(f), None, None) => f,
-        (None, Some(s), None) => z1 * s / std::f64::consts::TAU,
-        (None, None, Some(r)) => z1 * r / 60.0,
-        _ => return Err(CliError::usage("give exactly one of --mesh-hz, --speed, --speed-rpm")),
-    };
-    positive("mesh frequency", f)?;
-    Ok(f)
+/// The mesh frequency of exactly one of --mesh-hz, --speed, --speed-rpm, within the limits.
+fn mesh_hz_of(lim: &OperatingLimits, mesh: Option<f64>, speed: Option<f64>, rpm: Option<f64>) -> Result<f64, CliError> {
+    match (mesh, speed, rpm) {
+        (Some(f), None, None) => lim.mesh_hz("--mesh-hz", f),
+        (None, Some(s), None) => Ok(lim.mesh_hz_of(limits::positive("--speed", lim.speed("--speed", s)?)?)),
+        (None, None, Some(r)) => Ok(lim.mesh_hz_of(lim.rpm("--speed-rpm", r)? * std::f64::consts::TAU / 60.0)),
+        _ => Err(CliError::usage("give exactly one of --mesh-hz, --speed, --speed-rpm")),
+    }
 }
 
 pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
     let (map, p) = a.params.model()?;
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    finite("--torque", a.torque)?;
-    let z1 = p.blank.pinion_teeth as f64;
-    let f = mesh_hz_of(z1, a.mesh_hz, a.speed, a.speed_rpm)?;
+    outputs_not_inputs(&a.params, &map, &a.out, &["spectrum.csv", "spectrum.json"])?;
+    let lim = OperatingLimits::of(&map, &p)?;
+    lim.torque("--torque", a.torque, true)?;
+    let f = mesh_hz_of(&lim, a.mesh_hz, a.speed, a.speed_rpm)?;
     let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
-    if a.cycles < 4 {
-        return Err(CliError::usage("--cycles must be ≥ 4"));
-    }
+    limits::count("--cycles", a.cycles, 4, limits::MAX_SPECTRUM_CYCLES, "mesh cycles one spectrum records")?;
+    limits::non_negative("--settle-cycles", a.settle_cycles)?;
+    limits::work(
+        &format!("this spectrum ({} cycles at {f} Hz)", a.cycles),
+        (a.settle_cycles.ceil() + a.cycles as f64) / f,
+        "give fewer --cycles or --settle-cycles, or a higher mesh frequency",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let sim = sim_config(&map, &a.model, a.torque)?;
     let s = steady_spectrum(&pair, sim, f, output, a.settle_cycles, a.cycles, 128)
         .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
@@ -350,9 +382,9 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         s.frequency_hz.iter().zip(&s.amplitude).skip(1).filter(|(fr, _)| **fr <= fmax).map(|(a, b)| (*a, *b)).collect();
     let ord: Vec<(f64, f64)> = pts.iter().map(|(fr, am)| (fr / f, *am)).collect();
     let unit = output.unit();
-    let title = format!("{} spectrum at {f:.1} Hz mesh, {} N·m", output.name(), a.torque);
+    let title = format!("{} spectrum at {} Hz mesh, {} N·m", output.name(), limits::g(f), a.torque);
     let mut files = vec![a.out.join("spectrum.csv")];
-    let series = [Series { label: output.name(), points: &pts, color: PALETTE[0] }];
+    let series = [Series::nth(output.name(), &pts, 0)];
     files.extend(
         line_chart(
             &a.out.join("spectrum_frequency"),
@@ -364,7 +396,7 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         )
         .map_err(CliError::runtime)?,
     );
-    let series = [Series { label: output.name(), points: &ord, color: PALETTE[1] }];
+    let series = [Series::nth(output.name(), &ord, 0)];
     files.extend(
         line_chart(
             &a.out.join("spectrum_order"),
@@ -398,16 +430,16 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
 pub struct WaterfallArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque, N·m.
+    /// Pinion torque, N·m (< 0: coast; ≠ 0).
     #[arg(long, allow_negative_numbers = true)]
     torque: f64,
     /// Lowest pinion speed, rpm.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     from_rpm: f64,
-    /// Highest pinion speed, rpm.
-    #[arg(long)]
+    /// Highest pinion speed, rpm (> --from-rpm, within limits.max_speed).
+    #[arg(long, allow_negative_numbers = true)]
     to_rpm: f64,
-    /// Number of speeds.
+    /// Number of speeds (2–1000).
     #[arg(long, default_value_t = 60)]
     steps: usize,
     /// mesh_force, dte, pinion_bearing or gear_bearing.
@@ -416,8 +448,8 @@ pub struct WaterfallArgs {
     /// nltv, nlti or lti.
     #[arg(long)]
     model: Option<String>,
-    /// Highest mesh order drawn.
-    #[arg(long, default_value_t = 4.0)]
+    /// Highest mesh order drawn (1–32: the spectra hold 64 samples per mesh cycle).
+    #[arg(long, default_value_t = 4.0, allow_negative_numbers = true)]
     max_order: f64,
     /// Output directory.
     #[arg(long, default_value = "waterfall_out")]
@@ -430,29 +462,49 @@ pub struct WaterfallArgs {
     quiet: bool,
 }
 
+/// Samples per mesh cycle of each waterfall spectrum (orders up to half of it).
+const WATERFALL_PER_CYCLE: usize = 64;
+/// Mesh cycles settled before each waterfall spectrum.
+const WATERFALL_SETTLE: f64 = 200.0;
+/// Bins per mesh order: 8 mesh cycles analysed per bin width.
+const WATERFALL_PER_ORDER: usize = 8;
+
 pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     let (map, p) = a.params.model()?;
-    finite("--torque", a.torque)?;
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    for (n, v) in [("--from-rpm", a.from_rpm), ("--to-rpm", a.to_rpm), ("--max-order", a.max_order)] {
-        positive(n, v)?;
+    outputs_not_inputs(&a.params, &map, &a.out, &["waterfall.csv", "waterfall.json"])?;
+    let lim = OperatingLimits::of(&map, &p)?;
+    lim.torque("--torque", a.torque, true)?;
+    let (from, to) = (lim.rpm("--from-rpm", a.from_rpm)?, lim.rpm("--to-rpm", a.to_rpm)?);
+    if from >= to {
+        return Err(CliError::usage(format!("--from-rpm {from} must be below --to-rpm {to}")));
     }
-    if a.steps < 2 {
-        return Err(CliError::usage("--steps must be ≥ 2"));
+    limits::count("--steps", a.steps, 2, limits::MAX_WATERFALL_STEPS, "speeds of one waterfall")?;
+    let nyquist = (WATERFALL_PER_CYCLE / 2) as f64;
+    if !(a.max_order.is_finite() && a.max_order >= 1.0 && a.max_order <= nyquist) {
+        return Err(CliError::usage(format!(
+            "--max-order must be in 1–{nyquist} (the spectra hold {WATERFALL_PER_CYCLE} samples per mesh cycle), got {}",
+            limits::g(a.max_order)
+        )));
     }
     let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
+    let rpms: Vec<f64> = (0..a.steps).map(|i| from + (to - from) * i as f64 / (a.steps - 1) as f64).collect();
+    let cycles = (WATERFALL_PER_ORDER * 8) as f64 + WATERFALL_SETTLE;
+    limits::work(
+        &format!("this waterfall ({} speeds)", a.steps),
+        rpms.iter().map(|r| cycles / lim.mesh_hz_of(r * std::f64::consts::TAU / 60.0)).sum(),
+        "raise --from-rpm or give fewer --steps",
+    )?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let z1 = p.blank.pinion_teeth as f64;
     let sim = sim_config(&map, &a.model, a.torque)?;
-    let rpms: Vec<f64> =
-        (0..a.steps).map(|i| a.from_rpm + (a.to_rpm - a.from_rpm) * i as f64 / (a.steps - 1) as f64).collect();
     let mp = progress(a.quiet || a.json);
     let b = bar(&mp, rpms.len(), format!("{} N·m waterfall", a.torque));
-    let per_order = 8usize; // bins per mesh order: 8 mesh cycles analysed per bin width
+    let per_order = WATERFALL_PER_ORDER;
     let spectra: Vec<Result<Vec<f64>, CliError>> = rpms
         .par_iter()
         .map(|rpm| {
             let f = z1 * rpm / 60.0;
-            let s = steady_spectrum(&pair, sim, f, output, 200.0, per_order * 8, 64)
+            let s = steady_spectrum(&pair, sim, f, output, WATERFALL_SETTLE, per_order * 8, WATERFALL_PER_CYCLE)
                 .map_err(|e| CliError::runtime(format!("solver at {rpm} rpm: {e}")))?;
             b.inc(1);
             let n = (a.max_order * per_order as f64 * 8.0 / 8.0).round() as usize;
@@ -497,7 +549,7 @@ pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
     if a.json {
         println!("{doc}");
     } else {
-        for f in files.iter().chain([a.out.join("waterfall.csv")].iter()) {
+        for f in files.iter().chain([a.out.join("waterfall.csv"), a.out.join("waterfall.json")].iter()) {
             eprintln!("wrote {}", f.display());
         }
     }
