@@ -200,6 +200,8 @@ fn limits_are_raised_as_on_the_node_and_coast_torque_is_accepted() {
     };
     assert_eq!(v["torques"][0]["torque_nm"].as_f64(), Some(-200.0));
     assert_eq!(f(0), f(1));
+    let o = run(&["modes", "--torque", "-200,113"]);
+    assert!(o.status.success(), "a list starting with a coast torque: {}", text(&o.stderr));
     // Beyond the default limit, then raised with -p as the node's parameter.
     let o = run(&["modes", "--torque", "1500"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));

@@ -12,7 +12,7 @@ pub struct Args {
     params: ParamsArg,
     /// Pinion torques, N·m, comma-separated (< 0: coast; the linear model's coast flank
     /// mirrors the drive flank, so its modes equal those at |T|).
-    #[arg(long, default_value = "113,226,509", allow_negative_numbers = true)]
+    #[arg(long, default_value = "113,226,509", allow_hyphen_values = true)]
     torque: String,
     /// One JSON document on stdout.
     #[arg(long)]
