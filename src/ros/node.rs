@@ -455,7 +455,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         params.publish_rate_hz,
         params.sample_rate_hz,
         params.waveform_block,
-        format!("{:?}", params.kind).to_ascii_uppercase(),
+        params.kind.name(),
         if params.use_sim_time { ", use_sim_time (waiting for /clock)" } else { "" }
     );
     if let Some(r) = &recorder {
