@@ -290,6 +290,9 @@ fn follows_sim_time_from_clock() {
     );
     let (code, log) = node.stop();
     assert_eq!(code, Some(0), "{log}");
+    // ros2-client's own /clock reader has the right type now (vendor/ros2-client):
+    // no "Inconsistent topic update ... Clock_ ... Time_" from rustdds.
+    assert!(!log.contains("Inconsistent topic"), "{log}");
     let stamps = col(&r, "mesh_force", "stamp");
     assert!(stamps.len() > 100, "mesh_force under sim time: {}", stamps.len());
     let (lo, hi) = (stamps.iter().cloned().fold(f64::INFINITY, f64::min), stamps.iter().cloned().fold(0.0, f64::max));
@@ -348,4 +351,21 @@ fn lowering_a_limit_at_run_time_clamps_the_running_command() {
     assert_eq!(tq.first().copied(), Some(226.0), "starts at initial_torque");
     assert_eq!(tq.last().copied(), Some(100.0), "ends clamped to the new limit");
     assert!(log.contains("clamped to 100 N·m"), "{log}");
+}
+
+#[test]
+fn without_clock_the_node_says_it_waits() {
+    let domain = common::free_domain();
+    let node = Node::start(domain, &["-p", "use_sim_time:=true", "-p", "record.enabled:=false"]);
+    let r = common::run_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "2.5"],
+        Duration::from_secs(60),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    assert!(log.contains("waiting for /clock"), "{log}");
+    let msgs = r["topics"]["diagnostics"]["messages_seen"].to_string();
+    assert!(msgs.contains("use_sim_time: waiting for /clock"), "diagnostics: {msgs}");
+    assert_eq!(r["topics"]["mesh_force"]["count"].as_u64(), Some(0), "no model time passes");
 }

@@ -861,7 +861,10 @@ impl RealTime {
                 }
                 if self.use_sim_time && clock.is_none() {
                     waited += Duration::from_secs(1);
-                    warn!("use_sim_time: no /clock received after {} s; waiting for /clock", waited.as_secs());
+                    // Said at once, then every 10 s; /diagnostics says it every second.
+                    if waited.as_secs() == 1 || waited.as_secs().is_multiple_of(10) {
+                        warn!("use_sim_time: no /clock received after {} s; waiting for /clock", waited.as_secs());
+                    }
                     self.diagnostics(true);
                 }
             }
