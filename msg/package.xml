@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>hypoid_msgs</name>
-  <version>0.1.0</version>
+  <version>0.3.0</version>
   <description>Messages of the hypoid_dynamics node: dynamic mesh force, transmission error and sample blocks of the dynamic response of a hypoid gear pair (SI units).</description>
   <maintainer email="hypoid-dynamics@example.invalid">hypoid_dynamics maintainers</maintainer>
   <license>Apache-2.0</license>
