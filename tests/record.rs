@@ -110,6 +110,16 @@ fn node_recording_decodes_with_an_independent_reader() {
         assert_eq!(t["encoding"], "cdr");
         assert!(t["qos"].as_str().unwrap_or("").contains("reliability: 1"), "{topic} QoS metadata");
     }
+    // rosbag2 (Jazzy) records each channel's REP-2016 type hash.
+    use hypoid_dynamics::ros::msgs::RosMessage;
+    assert_eq!(
+        d["topics"]["/hypoid_dynamics/mesh_force"]["type_hash"].as_str(),
+        Some(hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce::TYPE_HASH)
+    );
+    assert_eq!(
+        d["topics"]["/hypoid_dynamics/cmd/input_speed"]["type_hash"].as_str(),
+        Some(hypoid_dynamics::ros::msgs::std_msgs::Float64::TYPE_HASH)
+    );
     // Counts equal the node's own counters, topic by topic.
     for (topic, n) in node_counts(&log) {
         assert_eq!(d["topics"][&topic]["count"].as_u64(), Some(n), "{topic}: bag vs node counter");

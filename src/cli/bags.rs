@@ -151,10 +151,11 @@ pub fn recover(a: RecoverArgs) -> CliResult {
     let topics: Vec<TopicSpec> = channels
         .by_topic
         .iter()
-        .map(|(t, (name, schema, _, _))| TopicSpec {
+        .map(|(t, (name, schema, _, meta))| TopicSpec {
             topic: t.clone(),
             schema_name: name.clone(),
             schema: schema.clone(),
+            type_hash: meta.get("topic_type_hash").cloned().unwrap_or_default(),
         })
         .collect();
     let mut w = BagWriter::create(&a.out, Compression::Zstd, &topics).map_err(bag_err)?;

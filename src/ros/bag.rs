@@ -403,10 +403,13 @@ impl BagWriter {
             .chunk_size(Some(4 * 1024 * 1024))
             .create(BufWriter::new(file))
             .map_err(|e| werr(error_chain(&e)))?;
-        let mut meta = BTreeMap::new();
-        meta.insert("offered_qos_profiles".to_string(), OFFERED_QOS.to_string());
         let mut channels = vec![];
         for t in topics {
+            let mut meta = BTreeMap::new();
+            meta.insert("offered_qos_profiles".to_string(), OFFERED_QOS.to_string());
+            if !t.type_hash.is_empty() {
+                meta.insert("topic_type_hash".to_string(), t.type_hash.clone());
+            }
             let sid =
                 writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(|e| werr(error_chain(&e)))?;
             channels.push(writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(|e| werr(error_chain(&e)))?);

@@ -54,6 +54,9 @@ pub struct TopicSpec {
     pub schema_name: String,
     /// `ros2msg` schema text.
     pub schema: String,
+    /// REP-2016 `RIHS01_…` hash of the type ("" if unknown), recorded as the channel's
+    /// `topic_type_hash` metadata as rosbag2 (Jazzy) does.
+    pub type_hash: String,
 }
 
 impl TopicSpec {
@@ -62,6 +65,7 @@ impl TopicSpec {
             topic: topic.into(),
             schema_name: format!("{}/msg/{}", M::PACKAGE, M::NAME),
             schema: M::SCHEMA.into(),
+            type_hash: M::TYPE_HASH.into(),
         }
     }
 }

@@ -19,6 +19,7 @@ def main(path):
                 "schema_encoding": summary.schemas[ch.schema_id].encoding,
                 "encoding": ch.message_encoding,
                 "qos": ch.metadata.get("offered_qos_profiles", ""),
+                "type_hash": ch.metadata.get("topic_type_hash", ""),
                 "count": 0,
             }
         for _schema, channel, message, ros in reader.iter_decoded_messages():
