@@ -216,9 +216,15 @@ fn params_file_and_overrides_change_behaviour() {
     );
     let (code, log) = node.stop();
     assert_eq!(code, Some(0), "{log}");
-    let t = col(&r, "mesh_force", "t");
-    let n = t.iter().filter(|&&x| (0.5..2.5).contains(&x)).count() as f64;
-    assert!((n / 2.0 - 200.0).abs() < 20.0, "publish rate from the file: {} Hz", n / 2.0);
+    // The rate from the header stamps (one per tick, model time): what the parameter
+    // sets, independent of when a loaded machine lets the peer take the samples.
+    let mut st = col(&r, "mesh_force", "stamp");
+    st.sort_by(f64::total_cmp);
+    assert!(st.len() > 100, "{} samples", st.len());
+    let mut dt: Vec<f64> = st.windows(2).map(|w| w[1] - w[0]).collect();
+    dt.sort_by(f64::total_cmp);
+    let median = dt[dt.len() / 2];
+    assert!((1.0 / median - 200.0).abs() < 0.5, "publish rate from the file: {} Hz", 1.0 / median);
     let s = col(&r, "mesh_force", "static_force");
     let w0 = 113.0 / lambda1(113.0);
     assert!(s.iter().all(|x| (x - w0).abs() < 1e-6 * w0), "initial_torque from the file");
