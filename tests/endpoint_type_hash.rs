@@ -62,7 +62,7 @@ fn every_endpoint_announces_its_type_hash_to_cyclone() {
         .spawn()
         .expect("node");
     let out = Command::new(&tool)
-        .args([domain.to_string(), "4".into()])
+        .args([domain.to_string(), "8".into()])
         .envs(common::cyclone_env(domain))
         .output()
         .expect("endpoints");

@@ -164,7 +164,8 @@ fn stop_and_continue_twice_leaves_dds_working_and_the_recording_whole() {
     let got = r["topics"]["mesh_force"]["count"].as_u64().unwrap_or(0);
     assert!(got > 1000, "the fresh peer received {got} mesh_force samples: {r}");
     assert_contiguous(&peer_blocks(&r), "fresh peer");
-    assert!(!log.contains("poll failed"), "{log}");
+    // 0.15.1's two ways of dying on EINTR: the event loop's and discovery's.
+    assert!(!log.contains("poll failed") && !log.contains("Failed in waiting of poll"), "{log}");
     assert_recording_complete(&bag, &log);
 }
 
@@ -278,20 +279,54 @@ fn malformed_commands_are_counted_and_their_warnings_throttled() {
 
 #[test]
 fn a_writer_of_another_type_on_a_command_topic_is_not_taken() {
+    // The writer is rustdds, which (unlike Cyclone) does not refuse a type mismatch
+    // itself: only the node's own check stands between a Vector3 and a torque command.
+    use rustdds::{DomainParticipantBuilder, QosPolicyBuilder, TopicKind};
+    #[derive(serde::Serialize)]
+    struct Vector3 {
+        x: f64,
+        y: f64,
+        z: f64,
+    }
     let _g = serial();
     let domain = common::free_domain();
     let node = start_node(domain, &["-p", "record.enabled:=false"], &[]);
-    let r = bad_commands(domain, "wrongtype");
+    let peer =
+        common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "15", "--duration", "5"]);
+    let dp = DomainParticipantBuilder::new(domain as u16)
+        .with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])])
+        .build()
+        .expect("participant");
+    let q = QosPolicyBuilder::new()
+        .reliability(rustdds::policy::Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
+        .build();
+    let t = dp
+        .create_topic(
+            "rt/hypoid_dynamics/cmd/input_torque".into(),
+            "geometry_msgs::msg::dds_::Vector3_".into(),
+            &q,
+            TopicKind::NoKey,
+        )
+        .expect("topic");
+    let w =
+        dp.create_publisher(&q).expect("publisher").create_datawriter_no_key_cdr::<Vector3>(&t, None).expect("writer");
+    let t0 = Instant::now();
+    let mut sent = 0;
+    while t0.elapsed() < Duration::from_secs(5) {
+        if w.write(Vector3 { x: 123.456, y: 0.0, z: 0.0 }, None).is_ok() {
+            sent += 1;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let r = peer.wait_json(Duration::from_secs(60));
     let (code, log) = stop_node(node);
     assert_eq!(code, Some(0), "{log}");
-    eprintln!(
-        "measured: {} Vector3 sent on cmd/input_torque; node torque {}",
-        r["sent"], r["diagnostics"]["pinion_torque_nm"]
-    );
-    assert_eq!(diag_value(&r, "accepted_commands"), "0", "{r}");
-    assert_eq!(diag_value(&r, "malformed_commands"), "0", "{r}");
-    let torque: f64 = diag_value(&r, "pinion_torque_nm").parse().unwrap_or(f64::NAN);
-    assert!((torque - 123.456).abs() > 1.0, "the Vector3 became a torque command: {torque}");
+    let last = &r["topics"]["diagnostics"]["last"]["status"][0]["values"];
+    eprintln!("measured: {sent} Vector3 written on cmd/input_torque; node torque {}", last["pinion_torque_nm"]);
+    assert!(sent > 1000, "{sent} written");
+    assert_eq!(last["accepted_commands"], "0", "{last}");
+    let torque: f64 = last["pinion_torque_nm"].as_str().and_then(|s| s.parse().ok()).unwrap_or(f64::NAN);
+    assert!((torque - 226.0).abs() < 1e-9, "the Vector3 became a torque command: {torque}");
 }
 
 #[test]

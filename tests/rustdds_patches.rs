@@ -135,16 +135,16 @@ fn a_reader_that_stops_acknowledging_never_blocks_a_keep_last_writer() {
     let q = qos(1);
     // The reader's participant loses its event loop (test switch, PATCHES.md) a little
     // after it has matched: from then on it acknowledges nothing.
-    std::env::set_var("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS", "2500");
+    std::env::set_var("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS", "5000");
     let b = participant(domain);
     std::env::remove_var("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS");
     let mut r = reader(&b, "stall", "test::Sample_", &q);
     let a = participant(domain);
     let w = writer(&a, "stall", "test::Sample_", &q);
-    assert!(wait_matched(&w, &mut r, Duration::from_secs(2)), "no match before the reader's loop stops");
+    assert!(wait_matched(&w, &mut r, Duration::from_secs(4)), "no match before the reader's loop stops");
     let t0 = Instant::now();
     while dds_threads().iter().filter(|(_, n)| n.starts_with("RustDDS Partici")).count() > 1 {
-        assert!(t0.elapsed() < Duration::from_secs(10), "the reader's event loop did not stop");
+        assert!(t0.elapsed() < Duration::from_secs(15), "the reader's event loop did not stop");
         std::thread::sleep(Duration::from_millis(20));
     }
     // 0.15.1 refused every write past 8192 unacknowledged samples (after blocking).

@@ -100,7 +100,7 @@ fn to_mcap(
         // them: at each tick the speed the ramp reaches at the next tick (followed at
         // `limits.max_acceleration`, the ramp's own rate, so the speed is linear).
         let period = 1.0 / p.publish_rate_hz;
-        let ticks = (a.duration / period).floor() as u64;
+        let ticks = crate::ros::resim::tick_count(a.duration, period);
         for k in 0..ticks {
             let t = k as f64 * period;
             let s = speed + (r - speed) * ((k + 1) as f64 * period / a.duration).min(1.0);

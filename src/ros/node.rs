@@ -256,7 +256,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         };
         let r = Recorder::start(cfg, topics.clone()).map_err(|e| ConfigError::Invalid {
             key: "record.path".into(),
-            problem: if explicit {
+            problem: if explicit && std::path::Path::new(&params.record_path).exists() {
                 format!("{e} (a recording never overwrites a file: choose another path or remove it)")
             } else {
                 e

@@ -332,7 +332,9 @@ impl Writer<'_> {
                 match o.writer.finish() {
                     Ok(()) => self.commit(pending),
                     Err(e) => {
-                        self.st.dropped.fetch_add(pending.0, Ordering::Relaxed);
+                        // The chunk that failed and the message that was to start the
+                        // next file: none reached a file.
+                        self.st.dropped.fetch_add(pending.0 + 1, Ordering::Relaxed);
                         return self.fail(e.to_string());
                     }
                 }
@@ -343,7 +345,10 @@ impl Writer<'_> {
                     self.st.files.fetch_add(1, Ordering::Relaxed);
                     self.cur = Some(o);
                 }
-                Err(e) => return self.fail(e),
+                Err(e) => {
+                    self.st.dropped.fetch_add(1, Ordering::Relaxed);
+                    return self.fail(e);
+                }
             }
         }
         let Some(s) = self.seq.get_mut(topic) else { return };

@@ -43,6 +43,13 @@ pub fn topics(fqn: &str) -> Vec<TopicSpec> {
     })
 }
 
+/// Whole ticks of `period` in `duration` (s). The quotient of two decimal fractions
+/// lands a hair below a whole number as often as not (0.7/0.001 = 699.9999…): a
+/// tolerance of 1e-9 tick keeps the last tick, which a bare floor would drop.
+pub fn tick_count(duration: f64, period: f64) -> u64 {
+    (duration / period + 1e-9).floor().max(0.0) as u64
+}
+
 /// The [`super::bag::PARAMS_METADATA`] record of a run with `map`.
 pub fn params_metadata(map: &crate::config::ParamMap) -> std::collections::BTreeMap<String, String> {
     let mut m = std::collections::BTreeMap::new();
@@ -113,7 +120,7 @@ pub fn run(
     let mut k: u64 = 0;
     let mut messages = 0u64;
     let mut err: Option<BagError> = None;
-    let ticks = (duration / period).floor() as u64;
+    let ticks = tick_count(duration, period);
     while k < ticks {
         // Commands up to this tick's start, recorded as received.
         let t_start = k as f64 * period;

@@ -1,6 +1,8 @@
 """Publishes commands a node must not take: `--mode malformed` sends bodies that do not
 decode under the right type name (a 1-byte struct named std_msgs/Float64), `--mode
-wrongtype` sends geometry_msgs/Vector3 on the Float64 torque topic. Meanwhile it reads
+wrongtype` sends geometry_msgs/Vector3 on the Float64 torque topic (Cyclone itself
+refuses to match that, so this mode checks nothing of the node; tests/resilience.rs
+uses a rustdds writer, which does not check types, for that case). Meanwhile it reads
 /diagnostics and prints the last status values of the node as JSON."""
 import argparse
 import json
@@ -40,11 +42,21 @@ def main() -> int:
         w = DataWriter(dp, Topic(dp, f"{base}/cmd/input_torque", rt.Vector3), qos=du.qos_reliable(10))
         make = lambda i: rt.Vector3(x=123.456, y=0.0, z=0.0)  # noqa: E731
     diag = DataReader(dp, Topic(dp, "rt/diagnostics", rt.DiagnosticArray), qos=du.qos_reliable(0))
+    # Send only once the node's command reader has matched: unmatched samples of a
+    # volatile writer are simply lost, and the test would pass for nothing.
+    t0 = time.monotonic()
+    while a.mode == "malformed" and du.writer_matched(w) == 0:
+        if time.monotonic() - t0 > 20.0:
+            print(json.dumps({"ok": False, "error": "the node's command reader never matched"}))
+            return 1
+        time.sleep(0.05)
     last = None
     t0 = time.monotonic()
     sent = 0
-    while time.monotonic() - t0 < a.duration:
-        if sent < a.count and time.monotonic() - t0 > 1.0:
+    while time.monotonic() - t0 < a.duration or last is None:
+        if time.monotonic() - t0 > a.duration + 20.0:
+            break
+        if sent < a.count:
             for _ in range(100):
                 w.write(make(sent))
                 sent += 1
