@@ -28,7 +28,29 @@ fn tmp(name: &str) -> PathBuf {
     p
 }
 
-fn start_node(domain: u32, args: &[&str], env: &[(&str, &str)]) -> Child {
+/// A node process, killed if the test panics before it stops it: a leaked node would
+/// go on publishing on its domain into a later test that draws the same domain.
+struct NodeProc(Option<Child>);
+
+impl NodeProc {
+    fn id(&self) -> u32 {
+        self.0.as_ref().map_or(0, Child::id)
+    }
+    fn take(mut self) -> Child {
+        self.0.take().expect("running")
+    }
+}
+
+impl Drop for NodeProc {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn start_node(domain: u32, args: &[&str], env: &[(&str, &str)]) -> NodeProc {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
     cmd.args(["node", "--ros-args"])
         .args(args)
@@ -37,7 +59,7 @@ fn start_node(domain: u32, args: &[&str], env: &[(&str, &str)]) -> Child {
     for (k, v) in env {
         cmd.env(k, v);
     }
-    cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("node")
+    NodeProc(Some(cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("node")))
 }
 
 fn signal(pid: u32, sig: &str) {
@@ -60,9 +82,9 @@ fn wait_exit(mut child: Child, limit: Duration) -> (Option<i32>, String, Duratio
     (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned(), took)
 }
 
-fn stop_node(child: Child) -> (Option<i32>, String) {
-    signal(child.id(), "INT");
-    let (code, log, _) = wait_exit(child, Duration::from_secs(20));
+fn stop_node(node: NodeProc) -> (Option<i32>, String) {
+    signal(node.id(), "INT");
+    let (code, log, _) = wait_exit(node.take(), Duration::from_secs(20));
     (code, log)
 }
 
@@ -236,7 +258,7 @@ fn dead_dds_ends_the_node_non_zero_with_the_recording_closed() {
     // The vendored rustdds' test-only switch: its event loop exits after 3 s, as the
     // unpatched loop did on EINTR.
     let node = start_node(domain, &["-p", &bag_s], &[("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS", "3000")]);
-    let (code, log, took) = wait_exit(node, Duration::from_secs(30));
+    let (code, log, took) = wait_exit(node.take(), Duration::from_secs(30));
     eprintln!("measured: the node exited {took:.1?} after start (DDS died at about 3 s), code {code:?}");
     assert_eq!(code, Some(1), "{log}");
     assert!(took < Duration::from_secs(3 + 5), "exited only after {took:?}: {log}");
