@@ -318,6 +318,36 @@ fn run(args: &[&str], bag: &Path) -> Output {
     c.output().expect("run")
 }
 
+/// A bag directory whose last file was cut right after a split (its header written,
+/// no message yet): `info` still points to `recover`, which rebuilds the bag from the
+/// complete files (seen on a loaded machine in `sigkill_loses_at_most_the_flush_interval`,
+/// whose kill can land there). A single file with nothing readable says so.
+#[test]
+fn a_bag_cut_right_after_a_split_points_to_recover() {
+    let good = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");
+    let bytes = std::fs::read(&good).expect("sample bag");
+    let dir = tmp("cut_after_split");
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(dir.join("cut_after_split_0.mcap"), &bytes).expect("write");
+    // Magic and the Header record only.
+    std::fs::write(dir.join("cut_after_split_1.mcap"), &bytes[..40]).expect("write");
+    let info = bin().args(["info"]).arg(&dir).output().expect("info");
+    let err = String::from_utf8_lossy(&info.stderr);
+    assert_eq!(info.status.code(), Some(1), "{err}");
+    assert!(err.contains("truncated or corrupt") && err.contains("recover"), "{err}");
+    let fixed = tmp("cut_after_split_fixed");
+    let rec = bin().args(["recover"]).arg(&dir).arg("--out").arg(&fixed).output().expect("recover");
+    assert!(rec.status.success(), "{}", String::from_utf8_lossy(&rec.stderr));
+    let i = info_json(&fixed);
+    assert_eq!(i["metadata_yaml"], "ok", "{i}");
+    let single = tmp("cut_header_only.mcap");
+    std::fs::write(&single, &bytes[..40]).expect("write");
+    let o = bin().args(["info"]).arg(&single).output().expect("info");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("nothing to recover"), "{err}");
+}
+
 #[test]
 fn damaged_files_give_clear_errors() {
     let good = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/sweep_1350_1550Hz_113Nm.mcap");

@@ -92,7 +92,14 @@ fn damaged(bag: &Path, file: &Path, detail: &str) -> CliError {
             if bag.is_dir() { "FIXED_DIR" } else { "FIXED.mcap" },
             if bag.is_dir() { "bag with a rebuilt metadata.yaml" } else { "file" }
         ),
-        _ => "no message is readable before the damage".to_string(),
+        // A bag directory cut right after a split: this file holds nothing readable, but
+        // recover still makes a complete bag of the others (and a rebuilt metadata.yaml).
+        _ if bag.is_dir() => format!(
+            "no message of this file is readable before the damage: `hypoid_dynamics recover {} --out FIXED_DIR` \
+             copies the bag's other files into a complete bag with a rebuilt metadata.yaml",
+            bag.display()
+        ),
+        _ => "no message is readable before the damage (nothing to recover)".to_string(),
     };
     CliError::runtime(format!("{}: truncated or corrupt ({detail}); {readable}", file.display()))
 }
