@@ -60,6 +60,19 @@ impl Out {
         }
     }
 
+    /// [`Out::record_parts`]' payload into `buf` (reusing its storage); the topic index.
+    pub fn record_into(&self, buf: &mut Vec<u8>) -> usize {
+        use super::recorder::cdr_payload_into;
+        match self {
+            Out::Mesh(x) => cdr_payload_into(x, buf),
+            Out::PinionBearing(x) | Out::GearBearing(x) => cdr_payload_into(x, buf),
+            Out::Te(x) => cdr_payload_into(x, buf),
+            Out::Wave(x) => cdr_payload_into(x, buf),
+            Out::Diag(x) => cdr_payload_into(x, buf),
+        }
+        self.topic()
+    }
+
     /// Index in the topic table ([`super::recorder::topic_table`]), header stamp and
     /// CDR payload: what recording needs.
     pub fn record_parts(&self) -> (usize, &builtin_interfaces::Time, Vec<u8>) {

@@ -38,8 +38,10 @@ use super::engine::Out;
 use super::metadata_yaml::{BagStats, FileStats};
 use super::node_params::Compression;
 
-/// How often the recording thread drains its queue.
-const POLL: Duration = Duration::from_millis(10);
+/// How often the recording thread drains its queue. It sleeps rather than blocks on the
+/// queue, so a hand-off never wakes it (the sender takes no syscall); 50 ms is 10 of the
+/// loop's 5 ms batches in the queue, and a wake-up a batch cost more than the writing.
+const POLL: Duration = Duration::from_millis(50);
 
 /// History depth of every topic the node offers ([`OFFERED_QOS`]). With the patched
 /// rustdds a KEEP_LAST writer keeps this many samples for repair and never blocks, so a
@@ -162,6 +164,18 @@ pub struct Recorder {
 }
 
 /// The CDR payload of a message as ROS 2 sends it (little-endian encapsulation).
+/// [`cdr_payload`] into `buf` (emptied first), reusing its storage: the recorder
+/// serialises thousands of messages a second, and a fresh `Vec` for each put the
+/// allocator on its thread as often.
+pub fn cdr_payload_into<M: serde::Serialize>(m: &M, buf: &mut Vec<u8>) {
+    buf.clear();
+    buf.extend_from_slice(&[0u8, 1, 0, 0]);
+    if let Err(e) = cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(&mut *buf, m) {
+        error!("CDR serialisation failed: {e}");
+        buf.truncate(4);
+    }
+}
+
 pub fn cdr_payload<M: serde::Serialize>(m: &M) -> Vec<u8> {
     let mut out = vec![0u8, 1, 0, 0];
     match cdr_encoding::to_vec::<_, byteorder::LittleEndian>(m) {
@@ -329,6 +343,8 @@ struct Writer<'a> {
     n_file: u64,
     seq: Vec<u32>,
     st: &'a RecorderStatus,
+    /// Serialisation buffer, reused message after message.
+    buf: Vec<u8>,
 }
 
 fn file_name(p: &Path) -> String {
@@ -453,11 +469,13 @@ impl Writer<'_> {
                 // the hand-off as its stamp is older than the batch's newest, so
                 // log times keep the ticks' spacing (ros2 bag play paces by them).
                 let newest = msgs.iter().map(|m| stamp_ns(m.stamp())).max().unwrap_or(0);
+                let mut buf = std::mem::take(&mut self.buf);
                 for m in msgs.iter() {
-                    let (topic, stamp, payload) = m.record_parts();
-                    let stamp = stamp_ns(stamp);
-                    self.write(topic, log_time.saturating_sub(newest.saturating_sub(stamp)), stamp, &payload);
+                    let topic = m.record_into(&mut buf);
+                    let stamp = stamp_ns(m.stamp());
+                    self.write(topic, log_time.saturating_sub(newest.saturating_sub(stamp)), stamp, &buf);
                 }
+                self.buf = buf;
             }
         }
     }
@@ -496,7 +514,7 @@ fn run(
 ) {
     let flush_interval = cfg.flush_interval;
     let seq = vec![0u32; topics.len()];
-    let mut w = Writer { cfg, dir, topics, stats, cur: Some(first), n_file: 0, seq, st };
+    let mut w = Writer { cfg, dir, topics, stats, cur: Some(first), n_file: 0, seq, st, buf: Vec::with_capacity(8192) };
     let mut last_flush = Instant::now();
     let mut open = true;
     while open {
@@ -530,6 +548,26 @@ fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn payload_into_a_reused_buffer_is_the_payload() {
+        use super::super::msgs::{geometry_msgs, std_msgs};
+        // A string before doubles: CDR alignment must count from after the 4-byte
+        // encapsulation header, whatever the buffer held before.
+        let w = geometry_msgs::WrenchStamped {
+            header: std_msgs::Header { frame_id: "pinion_bearing".into(), ..Default::default() },
+            wrench: geometry_msgs::Wrench {
+                force: geometry_msgs::Vector3 { x: 1.5, y: -2.0, z: 3.25 },
+                ..Default::default()
+            },
+        };
+        let mut buf = vec![7u8; 1000];
+        cdr_payload_into(&w, &mut buf);
+        assert_eq!(buf, cdr_payload(&w));
+        let f = std_msgs::Float64 { data: 0.125 };
+        cdr_payload_into(&f, &mut buf);
+        assert_eq!(buf, cdr_payload(&f));
+    }
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("hypoid_recorder_{name}_{}", std::process::id()));
