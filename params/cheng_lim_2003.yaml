@@ -31,6 +31,11 @@
       compression: zstd              # zstd | lz4 | none
       max_bytes: 1073741824          # split files at this size, bytes (1 GiB; 0: never)
       max_duration: 0.0              # split files after this long, s (0: never)
+    # Virtual NVH sensors (README "Virtual sensors"): none by default. Each name in
+    # `names` has its group `sensors.<name>.*`; params/axle_housing_sensors.yaml adds
+    # two accelerometers and a microphone on an axle housing (--params-file it).
+    sensors:
+      names: []
     solver:
       rtol: 1.0e-6                   # relative tolerance of the adaptive DP5(4) pair
       atol: 1.0e-11                  # absolute tolerance, m (rad for shaft twist)

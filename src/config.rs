@@ -64,10 +64,15 @@ pub fn map_from_json(text: &str, source_name: &str) -> Result<ParamMap, ConfigEr
     let defaults = default_map();
     let mut out = ParamMap::new();
     for (k, v) in obj {
-        let template = defaults.get(k);
+        // An empty array in the defaults (`sensors.names: []`) says nothing of its
+        // element type: the value's own decides.
+        let template = defaults.get(k).filter(|t| !is_empty_array(t));
         let err = || bad(format!("`{k}`: {v} is not a parameter value"));
         let f = |x: &serde_json::Value| x.as_f64();
         let pv = match (v, template) {
+            (serde_json::Value::Array(a), _) if a.is_empty() && defaults.get(k).is_some_and(is_empty_array) => {
+                defaults.get(k).cloned().unwrap_or(ParamValue::DoubleArray(vec![]))
+            }
             (serde_json::Value::Bool(b), _) => ParamValue::Bool(*b),
             (serde_json::Value::String(s), _) => ParamValue::String(s.clone()),
             (serde_json::Value::Number(n), Some(ParamValue::Double(_))) => {
@@ -110,6 +115,16 @@ pub fn map_from_json(text: &str, source_name: &str) -> Result<ParamMap, ConfigEr
         out.insert(k.clone(), pv);
     }
     Ok(out)
+}
+
+fn is_empty_array(v: &ParamValue) -> bool {
+    match v {
+        ParamValue::BoolArray(a) => a.is_empty(),
+        ParamValue::IntegerArray(a) => a.is_empty(),
+        ParamValue::DoubleArray(a) => a.is_empty(),
+        ParamValue::StringArray(a) => a.is_empty(),
+        _ => false,
+    }
 }
 
 /// A parameter problem. Displayed as `<source>: <key>: <problem>`.
@@ -242,15 +257,20 @@ pub fn default_map() -> ParamMap {
 }
 
 /// Merge a params file's values over `map`: known keys only, and a file's
-/// `mesh.levels` replace the levels of `map` as a whole.
+/// `mesh.levels` replace the levels of `map` as a whole. Keys under `sensors.` are
+/// free (one group per sensor); a file that gives `sensors.names` replaces the
+/// sensors of `map` as a whole.
 pub fn merge_into(map: &mut ParamMap, given: ParamMap) -> Result<(), ConfigError> {
     for k in given.keys() {
-        if !map.contains_key(k) && !k.starts_with("mesh.levels.") {
+        if !map.contains_key(k) && !k.starts_with("mesh.levels.") && !k.starts_with("sensors.") {
             return Err(ConfigError::Unknown { key: k.clone() });
         }
     }
     if given.keys().any(|k| k.starts_with("mesh.levels.")) {
         map.retain(|k, _| !k.starts_with("mesh.levels."));
+    }
+    if given.contains_key("sensors.names") {
+        map.retain(|k, _| !k.starts_with("sensors."));
     }
     map.extend(given);
     Ok(())
@@ -338,6 +358,17 @@ impl<'a> Reader<'a> {
             ParamValue::String(s) => Ok(s),
             other => Err(Self::wrong(key, "a string", other)),
         }
+    }
+    /// An array of strings (an empty array of any type is an empty list).
+    pub fn string_array(&self, key: &str) -> Result<Vec<String>, ConfigError> {
+        match self.get(key)? {
+            ParamValue::StringArray(v) => Ok(v.clone()),
+            v if is_empty_array(v) => Ok(vec![]),
+            other => Err(Self::wrong(key, "an array of strings", other)),
+        }
+    }
+    pub fn has(&self, key: &str) -> bool {
+        self.map.contains_key(key)
     }
     pub fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
         let v = match self.get(key)? {
@@ -604,6 +635,149 @@ pub fn tca_params(map: &ParamMap) -> Result<crate::physics::tca::TcaParams, Conf
     })
 }
 
+/// Virtual sensors from `sensors.*` (README "Virtual sensors"): `sensors.names` lists
+/// them (absent or empty: none); each has its group `sensors.<name>.*`. FRF files
+/// (`sensors.<name>.frf.file`) are read here, relative to `base_dir` (the params
+/// file's directory) unless absolute.
+pub fn sensor_specs(
+    map: &ParamMap,
+    base_dir: Option<&std::path::Path>,
+) -> Result<Vec<crate::sensors::SensorSpec>, ConfigError> {
+    use crate::sensors::{
+        chain::ChainSpec, frf, modal::ModalPath, orders::OrderSpec, FrfPath, SensorKind, SensorSpec, TransferPath,
+        INPUTS,
+    };
+    let r = Reader::new(map);
+    let names = if r.has("sensors.names") { r.string_array("sensors.names")? } else { vec![] };
+    let invalid = |key: String, problem: String| ConfigError::Invalid { key, problem };
+    for (i, n) in names.iter().enumerate() {
+        let ok = n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok {
+            return Err(invalid(
+                "sensors.names".into(),
+                format!("`{n}`: a sensor name is a letter then letters, digits or _ (it names ROS topics)"),
+            ));
+        }
+        if names[..i].contains(n) {
+            return Err(invalid("sensors.names".into(), format!("`{n}` is listed twice")));
+        }
+    }
+    for k in map.keys().filter_map(|k| k.strip_prefix("sensors.")) {
+        let n = k.split('.').next().unwrap_or("");
+        if k != "names" && !names.iter().any(|x| x == n) {
+            return Err(invalid(format!("sensors.{k}"), format!("sensor `{n}` is not listed in sensors.names")));
+        }
+    }
+    let mut specs = vec![];
+    for (idx, name) in names.iter().enumerate() {
+        let key = |f: &str| format!("sensors.{name}.{f}");
+        let opt_f64 = |f: &str, d: f64| if r.has(&key(f)) { r.f64(&key(f)) } else { Ok(d) };
+        let opt_arr = |f: &str, d: &[f64]| if r.has(&key(f)) { r.f64_array(&key(f)) } else { Ok(d.to_vec()) };
+        let opt_int = |f: &str, d: i64, range: std::ops::RangeInclusive<i64>| {
+            if r.has(&key(f)) {
+                r.int_in(&key(f), range)
+            } else {
+                Ok(d)
+            }
+        };
+        let kind_s = r.string(&key("kind"))?;
+        let kind = SensorKind::parse(kind_s).ok_or_else(|| {
+            invalid(key("kind"), format!("`{kind_s}`: expected accelerometer (m/s²) or microphone (Pa)"))
+        })?;
+        let path = match r.string(&key("path"))? {
+            "modal" => {
+                let frequency_hz = r.f64_array(&key("modal.frequency_hz"))?;
+                let damping_ratio = r.f64_array(&key("modal.damping_ratio"))?;
+                let input = r.f64_array(&key("modal.input_participation"))?;
+                let output_participation = r.f64_array(&key("modal.output_participation"))?;
+                let n = frequency_hz.len();
+                if n == 0 {
+                    return Err(invalid(key("modal.frequency_hz"), "no modes".into()));
+                }
+                for (f, len, want) in [
+                    ("modal.damping_ratio", damping_ratio.len(), n),
+                    ("modal.input_participation", input.len(), INPUTS * n),
+                    ("modal.output_participation", output_participation.len(), n),
+                ] {
+                    if len != want {
+                        return Err(invalid(
+                            key(f),
+                            format!("has {len} values, expected {want} for {n} modes in modal.frequency_hz"),
+                        ));
+                    }
+                }
+                let m = ModalPath {
+                    frequency_hz,
+                    damping_ratio,
+                    input_participation: input.chunks(INPUTS).map(|c| std::array::from_fn(|j| c[j])).collect(),
+                    output_participation,
+                };
+                m.validate().map_err(|e| invalid(key("modal"), e))?;
+                TransferPath::Modal(m)
+            }
+            "frf" => {
+                let file = r.string(&key("frf.file"))?;
+                let p = std::path::Path::new(file);
+                let p = match base_dir {
+                    Some(b) if p.is_relative() => b.join(p),
+                    _ => p.to_path_buf(),
+                };
+                let text = std::fs::read_to_string(&p)
+                    .map_err(|e| invalid(key("frf.file"), format!("{}: cannot read: {e}", p.display())))?;
+                let source = p.display().to_string();
+                let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+                let nodes = frf::UffNodes {
+                    pinion_node: opt_int("frf.pinion_node", 1, 0..=i64::from(i32::MAX))?,
+                    gear_node: opt_int("frf.gear_node", 2, 0..=i64::from(i32::MAX))?,
+                };
+                let data = match ext.as_str() {
+                    "uff" | "unv" | "uf" => frf::parse_uff58(&text, &source, nodes),
+                    "csv" => frf::parse_csv(&text, &source),
+                    _ => {
+                        return Err(invalid(
+                            key("frf.file"),
+                            format!("{source}: expected a .uff/.unv (UFF 58) or .csv file"),
+                        ))
+                    }
+                }
+                .map_err(|e| invalid(key("frf.file"), e.to_string()))?;
+                let max_residual = opt_f64("frf.max_residual", 0.02)?;
+                if !(max_residual > 0.0 && max_residual < 1.0) {
+                    return Err(invalid(key("frf.max_residual"), format!("must be in (0, 1), got {max_residual}")));
+                }
+                TransferPath::Frf(FrfPath { data, poles: opt_int("frf.poles", 16, 2..=100)? as usize, max_residual })
+            }
+            other => return Err(invalid(key("path"), format!("`{other}`: expected modal or frf"))),
+        };
+        let chain = ChainSpec {
+            sensitivity: opt_f64("sensitivity", 1.0)?,
+            noise_rms: opt_f64("noise_rms", 0.0)?,
+            noise_seed: opt_int("noise_seed", idx as i64 + 1, 0..=i64::MAX)? as u64,
+            adc_bits: opt_int("adc_bits", 0, 0..=32)? as u32,
+            adc_range: opt_f64("adc_range", 10.0)?,
+        };
+        chain.validate().map_err(|e| invalid(key(e.split(' ').next().unwrap_or("chain")), e))?;
+        let orders = OrderSpec {
+            mesh_orders: opt_arr("mesh_orders", &[1.0, 2.0, 3.0])?,
+            shaft_orders: opt_arr("shaft_orders", &[1.0])?,
+            window_revolutions: opt_int("window_revolutions", 1, 1..=1000)? as u32,
+        };
+        let z1 = r.count("gear_set.pinion_teeth").unwrap_or(1);
+        // Each list alone, to name the key that holds a bad order.
+        for (f, m, s) in
+            [("mesh_orders", orders.mesh_orders.clone(), vec![]), ("shaft_orders", vec![], orders.shaft_orders.clone())]
+        {
+            OrderSpec { mesh_orders: m, shaft_orders: s, ..orders.clone() }
+                .validate(z1)
+                .map_err(|e| invalid(key(f), e))?;
+        }
+        orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", key("mesh_orders")), e))?;
+        specs.push(SensorSpec { name: name.clone(), kind, path, chain, orders });
+    }
+    Ok(specs)
+}
+
 /// Model kind from the `model` parameter.
 pub fn model_kind(map: &ParamMap) -> Result<ModelKind, ConfigError> {
     parse_model_kind("model", Reader::new(map).string("model")?)
@@ -748,6 +922,37 @@ mod tests {
         m.insert("mesh.levels.t226.lte_sin".into(), ParamValue::DoubleArray(vec![]));
         let e = model_params(&m).unwrap_err().to_string();
         assert!(e.contains("mesh.levels.t226.lte_cos") && e.contains("empty LTE series"), "{e}");
+    }
+
+    #[test]
+    fn no_sensors_by_default_and_sensor_errors_name_the_key() {
+        let m = default_map();
+        assert!(sensor_specs(&m, None).expect("default").is_empty());
+        let text = "/**:\n  ros__parameters:\n    sensors:\n      names: [acc]\n      acc:\n        kind: accelerometer\n        path: modal\n        modal:\n          frequency_hz: [500.0, 900.0]\n          damping_ratio: [0.02, 0.03]\n          input_participation: [0.1, 0, 0, 0, 0, 0, 0, 0.2, 0, 0, 0, 0]\n          output_participation: [0.3, 0.4]\n";
+        let mut map = default_map();
+        merge_into(&mut map, parse_params_yaml(text, "t", "hypoid_dynamics").expect("yaml")).expect("merge");
+        let s = sensor_specs(&map, None).expect("specs");
+        assert_eq!(s.len(), 1);
+        assert_eq!(s[0].orders.mesh_orders, vec![1.0, 2.0, 3.0]);
+        let cases: Vec<(&str, ParamValue, &str)> = vec![
+            ("sensors.acc.kind", ParamValue::String("geophone".into()), "expected accelerometer"),
+            ("sensors.acc.modal.damping_ratio", ParamValue::DoubleArray(vec![0.02]), "has 1 values, expected 2"),
+            ("sensors.acc.modal.input_participation", ParamValue::DoubleArray(vec![0.1; 7]), "expected 12"),
+            ("sensors.acc.path", ParamValue::String("fir".into()), "expected modal or frf"),
+            ("sensors.acc.adc_bits", ParamValue::Integer(40), "must be in 0..=32"),
+            ("sensors.acc.noise_rms", ParamValue::Double(-1.0), "must be ≥ 0"),
+            ("sensors.acc.shaft_orders", ParamValue::DoubleArray(vec![0.5]), "whole number of cycles"),
+            ("sensors.mic.kind", ParamValue::String("microphone".into()), "not listed in sensors.names"),
+        ];
+        for (key, v, needle) in cases {
+            let mut bad = map.clone();
+            bad.insert(key.into(), v);
+            let e = sensor_specs(&bad, None).expect_err(key).to_string();
+            assert!(e.contains(key) && e.contains(needle), "{key}: {e}");
+        }
+        // A recording's JSON keeps the names as strings.
+        let back = map_from_json(&map_to_json(&map), "t").expect("json");
+        assert_eq!(sensor_specs(&back, None).expect("specs").len(), 1);
     }
 
     #[test]

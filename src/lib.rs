@@ -11,3 +11,4 @@ pub mod mesh_file;
 pub mod physics;
 pub mod plot;
 pub mod ros;
+pub mod sensors;

@@ -1,0 +1,411 @@
+//! Band-limited discretisation of a continuous transfer function with known poles.
+//!
+//! Every transfer path of a sensor (modal model, vector-fitted FRF) and the A-weighting
+//! filter end as a continuous, stable, proper rational function H(s) whose poles are
+//! known. It runs at the waveform rate (25.6 kHz by default) and must match H(jω) to
+//! 0.5 % / 0.5° up to 10 kHz, 0.78 of Nyquist. The classical holds cannot: a zero-order
+//! hold lags π f T (70° at 10 kHz), a first-order hold droops by its sinc² (≈ 40 %), and
+//! plain impulse invariance aliases the residues. So the input samples are treated as
+//! band-limited and:
+//!
+//! - the **poles are exact**: each continuous pole p maps to z = exp(p T) (impulse
+//!   invariance of the denominator), so every resonance keeps its frequency and
+//!   bandwidth at any rate;
+//! - each second-order section's **numerator** (3 taps per input) and a direct FIR
+//!   per input ([`DIRECT_TAPS`] taps, shared by all sections: it carries the
+//!   feedthrough of an accelerance, the in-band effect of poles above the band and the
+//!   smooth remainder) are chosen **jointly by linear least squares** so that the
+//!   discrete response H_d(e^{jωT}) matches H(jω) e^{−jωDT} on a dense grid of the
+//!   band, in relative terms (rows weighted by 1/|H|), with the static response an
+//!   exact constraint (neither a piezo accelerometer nor a microphone responds to the
+//!   static bearing load; a static error would be multiplied by kilonewtons).
+//!
+//! **The fixed delay D = [`DELAY_SAMPLES`] (8 samples, 0.31 ms at 25.6 kHz) is needed**:
+//! an accelerance has relative degree 0 and its damping term falls only as 1/(jω),
+//! whose band-limited equivalent is not causal; no causal filter of a few taps follows
+//! it to 0.78 of Nyquist. Measured on one 2 %-damped mode at 25.6 kHz, worst error over
+//! 50 Hz–10 kHz: without delay and 3 FIR taps 1.5 % (3 kHz mode); 16 taps 0.47 %; with
+//! D = 4 and 8 taps 0.63 % (10.5 kHz mode); with D = 8 and 16 taps ≤ 0.03 % / 0.02°
+//! for modes from 80 Hz to 10.5 kHz. The delay is the same for every sensor and rate and
+//! is compensated where samples get their times: offline the signal is shifted by D
+//! samples, and the node stamps a sensor sample D samples earlier.
+//! Poles above [`MAX_POLE_FRACTION`] of the sample rate would alias under exp(p T):
+//! they get no section, and their in-band contribution is carried by the FIR taps.
+//! The worst amplitude and phase error over the stated band is measured on a denser
+//! grid than the fit's and reported ([`Accuracy`]).
+//!
+//! The least squares is solved by nalgebra's SVD on column-scaled basis functions.
+
+use nalgebra::{DMatrix, DVector};
+use rustfft::num_complex::Complex64;
+
+/// Numerator taps per section and per input (z⁰, z⁻¹, z⁻²).
+pub const TAPS: usize = 3;
+
+/// Taps of the direct FIR per input (z⁰ … z⁻⁽ᴸ⁻¹⁾); also the depth of the input history.
+pub const DIRECT_TAPS: usize = 16;
+
+/// Poles above this fraction of the sample rate get no section (their exp(p T) would
+/// alias): their in-band effect is fitted by the direct FIR taps.
+pub const MAX_POLE_FRACTION: f64 = 0.45;
+
+/// The band the accuracy is stated over, as a fraction of the sample rate:
+/// 10 kHz at 25.6 kHz.
+pub const BAND_FRACTION: f64 = 0.390625;
+
+/// Lowest frequency of the fit and of the stated accuracy, Hz.
+pub const BAND_LOW_HZ: f64 = 50.0;
+
+/// A continuous transfer function to discretise: its poles (one of each conjugate
+/// pair, Im ≥ 0; real poles with Im = 0), all with Re < 0, and its response at s = jω
+/// for each input.
+pub trait Continuous {
+    fn poles(&self) -> Vec<Complex64>;
+    fn inputs(&self) -> usize;
+    /// H(jω) of input `j`, ω in rad/s (ω = 0: the static response).
+    fn response(&self, j: usize, omega: f64) -> Complex64;
+}
+
+/// The worst error of a realisation against its continuous target over a band.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Accuracy {
+    /// Worst |(|H_d| − |H|)| / |H| over the band, fraction.
+    pub amplitude: f64,
+    /// Worst |arg(H_d / H)| over the band, degrees.
+    pub phase_deg: f64,
+    /// The band, Hz.
+    pub band_hz: (f64, f64),
+}
+
+/// One recursive section: 1 / (1 + a1 z⁻¹ + a2 z⁻²) fed by Σ_j Σ_m b[m·inputs + j] x_j[n − m],
+/// m < [`TAPS`]. `S = TAPS · inputs`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section<const S: usize> {
+    pub a1: f64,
+    pub a2: f64,
+    pub b: [f64; S],
+}
+
+/// A discrete multi-input, single-output filter: sections plus a direct FIR, on a
+/// shared input history of `H = DIRECT_TAPS · inputs` values laid out
+/// `[x(n) for each input, x(n−1) for each input, …]` (`S = TAPS · inputs`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Discrete<const S: usize, const H: usize> {
+    pub sections: Vec<Section<S>>,
+    pub direct: [f64; H],
+    /// Section states (w(n−1), w(n−2)).
+    state: Vec<[f64; 2]>,
+    /// Continuous poles realised as sections, and those left to the FIR taps.
+    pub realised_poles: usize,
+    pub folded_poles: usize,
+    pub accuracy: Accuracy,
+}
+
+/// Σ a_i b_i over the shorter of the two (a section reads the newest `S` of the history).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl<const S: usize, const H: usize> Discrete<S, H> {
+    /// One output sample from the input history (newest first).
+    #[inline]
+    pub fn step(&mut self, hist: &[f64; H]) -> f64 {
+        let mut y = dot(&self.direct, hist);
+        for (s, w) in self.sections.iter().zip(self.state.iter_mut()) {
+            let v = dot(&s.b, hist) - s.a1 * w[0] - s.a2 * w[1];
+            w[1] = w[0];
+            w[0] = v;
+            y += v;
+        }
+        y
+    }
+    /// Set every state to its steady value for a constant input equal to `hist` (whose
+    /// samples must all be equal): a run that starts under static load starts at rest.
+    pub fn prime(&mut self, hist: &[f64; H]) {
+        for (s, w) in self.sections.iter().zip(self.state.iter_mut()) {
+            let v = dot(&s.b, hist) / (1.0 + s.a1 + s.a2);
+            *w = [v, v];
+        }
+    }
+    pub fn reset(&mut self) {
+        self.state.iter_mut().for_each(|w| *w = [0.0; 2]);
+    }
+    /// H_d(e^{jωT}) of input `j`.
+    pub fn response(&self, j: usize, omega: f64, dt: f64) -> Complex64 {
+        let n_in = H / DIRECT_TAPS;
+        let zi: Vec<Complex64> = (0..DIRECT_TAPS).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
+        let mut h: Complex64 = (0..DIRECT_TAPS).map(|m| zi[m] * self.direct[m * n_in + j]).sum();
+        for s in &self.sections {
+            let num: Complex64 = (0..TAPS).map(|m| zi[m] * s.b[m * n_in + j]).sum();
+            h += num / (Complex64::new(1.0, 0.0) + zi[1] * s.a1 + zi[2] * s.a2);
+        }
+        h
+    }
+    /// Time for the slowest section to decay by e⁻⁷ (≈ 1e-3), s.
+    pub fn settling_time(&self, dt: f64) -> f64 {
+        self.sections
+            .iter()
+            .map(|s| {
+                let r = largest_root(s.a1, s.a2);
+                if r > 0.0 && r < 1.0 {
+                    7.0 * dt / -r.ln()
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+fn largest_root(a1: f64, a2: f64) -> f64 {
+    let disc = a1 * a1 - 4.0 * a2;
+    if disc < 0.0 {
+        a2.max(0.0).sqrt()
+    } else {
+        ((-a1).abs() + disc.sqrt()) / 2.0
+    }
+}
+
+/// Samples the realisation lags its continuous model by. The bank's users compensate
+/// it in the stamps (see [`crate::sensors::SensorBank::delay_samples`]).
+pub const DELAY_SAMPLES: usize = 8;
+
+/// H(jω) e^{−jω D T}: the target of the realisation.
+fn delayed(h: &dyn Continuous, j: usize, omega: f64, dt: f64) -> Complex64 {
+    h.response(j, omega) * Complex64::from_polar(1.0, -omega * dt * DELAY_SAMPLES as f64)
+}
+
+/// The fit grid, Hz: log-spaced over the band plus points across each resonance.
+fn grid(lo: f64, hi: f64, poles: &[Complex64], points: usize) -> Vec<f64> {
+    let mut f: Vec<f64> = (0..points).map(|i| lo * (hi / lo).powf(i as f64 / (points - 1).max(1) as f64)).collect();
+    for p in poles {
+        let fn_ = p.norm() / std::f64::consts::TAU;
+        let zeta = (-p.re / p.norm()).clamp(1e-4, 1.0);
+        if p.im > 0.0 {
+            for k in [-4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0] {
+                let x = fn_ * (1.0 + k * zeta);
+                if x > lo && x < hi {
+                    f.push(x);
+                }
+            }
+        }
+    }
+    f.sort_by(f64::total_cmp);
+    f
+}
+
+/// Sections of the poles: complex pairs and pairs of real poles (an odd one alone).
+fn denominators(poles: &[Complex64], dt: f64, fs: f64) -> (Vec<(f64, f64)>, usize) {
+    let mut dens = vec![];
+    let mut reals = vec![];
+    let mut folded = 0;
+    for p in poles {
+        if p.norm() / std::f64::consts::TAU > MAX_POLE_FRACTION * fs && p.im.abs() > 0.0 {
+            folded += 1;
+            continue;
+        }
+        let z = (p * dt).exp();
+        if p.im.abs() > 0.0 {
+            dens.push((-2.0 * z.re, z.norm_sqr()));
+        } else {
+            reals.push(z.re);
+        }
+    }
+    for c in reals.chunks(2) {
+        match c {
+            [a, b] => dens.push((-(a + b), a * b)),
+            [a] => dens.push((-a, 0.0)),
+            _ => {}
+        }
+    }
+    (dens, folded)
+}
+
+/// Realise `h` at `sample_rate` Hz. `band_low` is the low end of the fit and of the
+/// stated accuracy (Hz); the high end is [`BAND_FRACTION`] of the rate.
+pub fn realise<const S: usize, const H: usize>(
+    h: &dyn Continuous,
+    sample_rate: f64,
+    band_low: f64,
+) -> Result<Discrete<S, H>, String> {
+    let n_in = h.inputs();
+    if n_in * TAPS != S || n_in * DIRECT_TAPS != H {
+        return Err(format!("internal: {n_in} inputs for sections of {S} and a history of {H}"));
+    }
+    let dt = 1.0 / sample_rate;
+    let poles = h.poles();
+    if let Some(p) = poles.iter().find(|p| !(p.re < 0.0) || !p.re.is_finite() || !p.im.is_finite()) {
+        return Err(format!("pole {p} is not stable (Re must be < 0)"));
+    }
+    let (dens, folded) = denominators(&poles, dt, sample_rate);
+    let hi = BAND_FRACTION * sample_rate;
+    // Fit a little beyond the stated band on both sides so its edges are not the
+    // fit's edges.
+    let fit_hi = (hi * 1.08).min(0.47 * sample_rate);
+    let fit_lo = (band_low * 0.7).max(1e-3);
+    let f = grid(fit_lo, fit_hi, &poles, 600);
+    let cols = dens.len() * TAPS + DIRECT_TAPS;
+    let rows = 2 * f.len();
+    let mut sections: Vec<Section<S>> = dens.iter().map(|&(a1, a2)| Section { a1, a2, b: [0.0; S] }).collect();
+    let mut direct = [0.0; H];
+    // Basis values per frequency: z^-m / D_k and z^-m.
+    let basis = |omega: f64| -> Vec<Complex64> {
+        let zi: Vec<Complex64> = (0..DIRECT_TAPS).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
+        let mut v = Vec::with_capacity(cols);
+        for &(a1, a2) in &dens {
+            let d = Complex64::new(1.0, 0.0) + zi[1] * a1 + zi[2] * a2;
+            v.extend(zi[..TAPS].iter().map(|z| z / d));
+        }
+        v.extend(zi.iter().copied());
+        v
+    };
+    let rows_basis: Vec<Vec<Complex64>> = f.iter().map(|fr| basis(std::f64::consts::TAU * fr)).collect();
+    let dc_basis = basis(0.0);
+    for j in 0..n_in {
+        let target: Vec<Complex64> = f.iter().map(|fr| delayed(h, j, std::f64::consts::TAU * fr, dt)).collect();
+        let scale = target.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        if scale == 0.0 {
+            continue; // an input with no path: all taps stay 0
+        }
+        let mut a = DMatrix::<f64>::zeros(rows, cols);
+        let mut b = DVector::<f64>::zeros(rows);
+        for (i, (t, bv)) in target.iter().zip(&rows_basis).enumerate() {
+            // Relative weighting, floored so that a deep antiresonance does not take
+            // over the whole fit.
+            let w = 1.0 / t.norm().max(1e-6 * scale);
+            for (c, v) in bv.iter().enumerate() {
+                a[(2 * i, c)] = v.re * w;
+                a[(2 * i + 1, c)] = v.im * w;
+            }
+            b[2 * i] = t.re * w;
+            b[2 * i + 1] = t.im * w;
+        }
+        // The static response, exact.
+        let c: Vec<f64> = dc_basis.iter().map(|v| v.re).collect();
+        let x = constrained_lsq(&a, &b, &c, h.response(j, 0.0).re)?;
+        for (k, s) in sections.iter_mut().enumerate() {
+            for m in 0..TAPS {
+                s.b[m * n_in + j] = x[k * TAPS + m];
+            }
+        }
+        for m in 0..DIRECT_TAPS {
+            let c = dens.len() * TAPS + m;
+            direct[m * n_in + j] = x[c];
+        }
+    }
+    let state = vec![[0.0; 2]; sections.len()];
+    let mut d = Discrete {
+        sections,
+        direct,
+        state,
+        realised_poles: poles.len() - folded,
+        folded_poles: folded,
+        accuracy: Accuracy::default(),
+    };
+    d.accuracy = accuracy(&d, h, dt, band_low, hi);
+    Ok(d)
+}
+
+/// Least squares `a x ≈ b` subject to one exact linear constraint `c · x = d`,
+/// by eliminating the unknown with the largest |c_k| (the rest by nalgebra's SVD on
+/// unit-norm columns, for the conditioning).
+fn constrained_lsq(a: &DMatrix<f64>, b: &DVector<f64>, c: &[f64], d: f64) -> Result<DVector<f64>, String> {
+    let cols = a.ncols();
+    let k = (0..cols).max_by(|&i, &j| c[i].abs().total_cmp(&c[j].abs())).ok_or("no unknowns")?;
+    let keep: Vec<usize> = (0..cols).filter(|&i| i != k).collect();
+    let mut ar = DMatrix::<f64>::zeros(a.nrows(), keep.len());
+    for (n, &i) in keep.iter().enumerate() {
+        let col = a.column(i) - a.column(k) * (c[i] / c[k]);
+        ar.set_column(n, &col);
+    }
+    let br = b - a.column(k) * (d / c[k]);
+    let norms: Vec<f64> = (0..keep.len()).map(|n| ar.column(n).norm().max(1e-300)).collect();
+    for (n, v) in norms.iter().enumerate() {
+        ar.column_mut(n).scale_mut(1.0 / v);
+    }
+    let y = ar.svd(true, true).solve(&br, 1e-14).map_err(|e| format!("least squares failed: {e}"))?;
+    let mut x = DVector::<f64>::zeros(cols);
+    for (n, &i) in keep.iter().enumerate() {
+        x[i] = y[n] / norms[n];
+    }
+    x[k] = (d - keep.iter().map(|&i| c[i] * x[i]).sum::<f64>()) / c[k];
+    Ok(x)
+}
+
+/// Worst amplitude and phase error of `d` against `h` over [lo, hi] Hz, on a grid
+/// denser than the fit's and offset from it. Inputs without a path are skipped.
+pub fn accuracy<const S: usize, const H: usize>(
+    d: &Discrete<S, H>,
+    h: &dyn Continuous,
+    dt: f64,
+    lo: f64,
+    hi: f64,
+) -> Accuracy {
+    let poles = h.poles();
+    let f: Vec<f64> = grid(lo, hi, &poles, 2003).iter().map(|x| (x * 1.000_37).min(hi)).collect();
+    let mut acc = Accuracy { amplitude: 0.0, phase_deg: 0.0, band_hz: (lo, hi) };
+    for j in 0..h.inputs() {
+        let t: Vec<Complex64> = f.iter().map(|fr| delayed(h, j, std::f64::consts::TAU * fr, dt)).collect();
+        let scale = t.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        if scale == 0.0 {
+            continue;
+        }
+        for (fr, tv) in f.iter().zip(&t) {
+            let r = d.response(j, std::f64::consts::TAU * fr, dt) / tv;
+            acc.amplitude = acc.amplitude.max((r.norm() - 1.0).abs());
+            acc.phase_deg = acc.phase_deg.max(r.arg().abs().to_degrees());
+        }
+    }
+    acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One accelerance mode: s² / (s² + 2ζωs + ω²).
+    struct Mode {
+        f: f64,
+        zeta: f64,
+    }
+    impl Continuous for Mode {
+        fn poles(&self) -> Vec<Complex64> {
+            let w = std::f64::consts::TAU * self.f;
+            vec![Complex64::new(-self.zeta * w, w * (1.0 - self.zeta * self.zeta).sqrt())]
+        }
+        fn inputs(&self) -> usize {
+            1
+        }
+        fn response(&self, _j: usize, omega: f64) -> Complex64 {
+            let w = std::f64::consts::TAU * self.f;
+            let s = Complex64::new(0.0, omega);
+            s * s / (s * s + s * 2.0 * self.zeta * w + w * w)
+        }
+    }
+
+    #[test]
+    fn single_modes_across_the_band_are_matched_and_static_is_zero() {
+        for f in [80.0, 700.0, 3000.0, 8000.0, 10500.0, 14000.0] {
+            let m = Mode { f, zeta: 0.02 };
+            let d: Discrete<3, 16> = realise(&m, 25600.0, 50.0).expect("realise");
+            // In-band modes to 0.1 %; a mode above the band (14 kHz, no section) only
+            // through the FIR taps, to 1 %.
+            let tol = if f < 12000.0 { 0.001 } else { 0.01 };
+            assert!(d.accuracy.amplitude < tol && d.accuracy.phase_deg < 100.0 * tol, "{f} Hz: {:?}", d.accuracy);
+            assert_eq!(d.folded_poles, usize::from(f > 12000.0));
+            assert!(d.response(0, 0.0, 1.0 / 25600.0).norm() < 1e-12, "{f} Hz static");
+        }
+    }
+
+    #[test]
+    fn a_constant_input_after_priming_gives_the_static_output() {
+        let m = Mode { f: 500.0, zeta: 0.03 };
+        let mut d: Discrete<3, 16> = realise(&m, 25600.0, 50.0).expect("realise");
+        let h = [1000.0; 16];
+        d.prime(&h);
+        for _ in 0..100 {
+            assert!(d.step(&h).abs() < 1e-5);
+        }
+    }
+}

@@ -1,0 +1,394 @@
+//! Virtual NVH sensors: accelerometers and microphones on the housing, driven by the
+//! six bearing force components of the model through a transfer path per sensor.
+//!
+//! Knows nothing of ROS or files (parsers take text and a source name; reading files
+//! is [`crate::config`]'s job). Per sensor, one waveform sample in gives one out:
+//!
+//! ```text
+//! bearing forces (6, N) ──transfer path──▶ m/s² or Pa ──chain──▶ reading ──▶ levels
+//!                          modal | FRF      (discrete)   noise, ADC       RMS, dB(A), orders
+//! ```
+//!
+//! - [`modal`]: a modal model of the housing (frequencies, damping, participations);
+//! - [`frf`]: measured FRFs (UFF 58 or CSV), fitted by [`fit`] (vector fitting) to a
+//!   stable rational model;
+//! - [`discrete`]: both realised at the waveform rate with exact poles and
+//!   least-squares numerators, matched to their continuous model over 50 Hz–0.39 fs
+//!   (10 kHz at 25.6 kHz), with a fixed delay of [`discrete::DELAY_SAMPLES`];
+//! - [`chain`]: sensitivity, noise floor, ADC; [`weighting`]: A-weighting;
+//!   [`orders`]: order tracking on the mesh phase.
+//!
+//! [`SensorBank::step`] allocates nothing and takes no lock.
+
+pub mod chain;
+pub mod discrete;
+pub mod fit;
+pub mod frf;
+pub mod modal;
+pub mod orders;
+pub mod weighting;
+
+use chain::{Chain, ChainSpec};
+use discrete::{Accuracy, Continuous, Discrete, DIRECT_TAPS, TAPS};
+use modal::ModalPath;
+use orders::{OrderLevel, OrderSpec, Tracker, MAX_ORDERS};
+use weighting::Weighting;
+
+/// Force inputs of every path: pinion bearing x, y, z (S1), gear bearing x, y, z (S2).
+pub const INPUTS: usize = 6;
+
+/// Names of the inputs, in order (also the CSV FRF columns).
+pub const INPUT_NAMES: [&str; INPUTS] = ["pinion_x", "pinion_y", "pinion_z", "gear_x", "gear_y", "gear_z"];
+
+/// Newest-first history of the six inputs, as the paths read it.
+const HIST: usize = INPUTS * DIRECT_TAPS;
+
+/// The discrete form of one sensor's path.
+type Path = Discrete<{ INPUTS * TAPS }, HIST>;
+
+/// What a sensor measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum SensorKind {
+    /// Acceleration, m/s².
+    Accelerometer,
+    /// Sound pressure, Pa.
+    Microphone,
+}
+
+impl SensorKind {
+    pub fn unit(&self) -> &'static str {
+        match self {
+            SensorKind::Accelerometer => "m/s²",
+            SensorKind::Microphone => "Pa",
+        }
+    }
+    pub fn parse(s: &str) -> Option<SensorKind> {
+        match s {
+            "accelerometer" => Some(SensorKind::Accelerometer),
+            "microphone" => Some(SensorKind::Microphone),
+            _ => None,
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            SensorKind::Accelerometer => "accelerometer",
+            SensorKind::Microphone => "microphone",
+        }
+    }
+    /// Reference of `level_db`: 20 µPa for sound pressure; 1 µm/s² for acceleration
+    /// (ISO 1683).
+    pub fn reference(&self) -> f64 {
+        match self {
+            SensorKind::Accelerometer => 1e-6,
+            SensorKind::Microphone => 20e-6,
+        }
+    }
+}
+
+/// FRF transfer path: the measured data and how to fit it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrfPath {
+    pub data: frf::Frf,
+    /// Poles of the rational fit (even: complex pairs).
+    pub poles: usize,
+    /// Largest worst-case relative residual of the fit accepted, fraction.
+    pub max_residual: f64,
+}
+
+/// The transfer path from the bearing forces to the sensor's quantity.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TransferPath {
+    Modal(ModalPath),
+    Frf(FrfPath),
+}
+
+/// One sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSpec {
+    pub name: String,
+    pub kind: SensorKind,
+    pub path: TransferPath,
+    pub chain: ChainSpec,
+    pub orders: OrderSpec,
+}
+
+/// A sensor the bank cannot build.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SensorError {
+    #[error("sensor `{sensor}`: {problem}")]
+    Invalid { sensor: String, problem: String },
+    /// A fit that does not reproduce its data, pointing at the worst data line.
+    #[error("{source_name}:{line}: sensor `{sensor}`: {problem}")]
+    Fit { sensor: String, source_name: String, line: usize, problem: String },
+}
+
+/// The latest levels of one sensor, over its last whole order-tracking window.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct SensorLevels {
+    /// RMS of the reading, m/s² or Pa.
+    pub rms: f64,
+    /// RMS of the A-weighted reading (IEC 61672-1), m/s² or Pa.
+    pub a_weighted_rms: f64,
+    /// Microphones: A-weighted level, dB(A) re 20 µPa. Accelerometers: unweighted
+    /// level, dB re 1 µm/s² (ISO 1683). (−300 dB for silence.)
+    pub level_db: f64,
+    /// The configured orders, `order_count` of them: mesh orders, then shaft orders.
+    pub orders: [OrderLevel; MAX_ORDERS],
+    pub order_count: usize,
+    /// Index (samples out of `step` since the last reset) of the window's first sample.
+    pub window_first_sample: u64,
+    /// Samples in the window.
+    pub window_samples: u64,
+    /// Windows completed since the last reset (0: no levels yet, all fields 0).
+    pub windows: u64,
+    /// Samples in the window where the ADC clipped.
+    pub clipped_samples: u64,
+}
+
+/// How well one sensor's realisation matches its model.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PathReport {
+    /// Worst error of the discrete path against its continuous model over the band.
+    pub discretisation: Accuracy,
+    /// FRF paths: worst relative residual |H_realised − H_data| / |H_data| over the
+    /// data points in the band, and the fitted poles. Modal paths: 0 and their modes.
+    pub fit_residual: f64,
+    pub poles: usize,
+    /// Poles above 0.45 of the sample rate, carried by the FIR taps.
+    pub folded_poles: usize,
+}
+
+struct Sensor {
+    name: String,
+    kind: SensorKind,
+    path: Path,
+    chain: Chain,
+    weighting: Weighting,
+    /// Newest-first history of the reading, for the weighting filter.
+    wh: [f64; DIRECT_TAPS],
+    tracker: Tracker,
+    report: PathReport,
+    levels: SensorLevels,
+    /// The previous sample (reading, weighted, clipped), tracked one sample late so
+    /// its phase span to the next sample is known.
+    prev: (f64, f64, bool),
+}
+
+/// A set of sensors stepped together at the waveform rate.
+pub struct SensorBank {
+    sensors: Vec<Sensor>,
+    sample_rate: f64,
+    hist: [f64; HIST],
+    primed: bool,
+    /// Mesh phases of the last D + 2 samples (D the path delay), ring.
+    phases: [f64; discrete::DELAY_SAMPLES + 2],
+    samples: u64,
+    reference_phase: f64,
+    /// Distinct shaft orders of all sensors, and their phasors at the tracked sample.
+    orders: Vec<f64>,
+    phasors: Vec<(f64, f64)>,
+    pinion_teeth: u32,
+}
+
+fn invalid(name: &str, problem: impl std::fmt::Display) -> SensorError {
+    SensorError::Invalid { sensor: name.to_string(), problem: problem.to_string() }
+}
+
+impl SensorBank {
+    pub fn new(specs: &[SensorSpec], sample_rate_hz: f64, pinion_teeth: u32) -> Result<SensorBank, SensorError> {
+        let bank_err = |p: String| invalid("*", p);
+        if !(sample_rate_hz.is_finite() && sample_rate_hz >= 1000.0) {
+            return Err(bank_err(format!("sample rate {sample_rate_hz} Hz must be ≥ 1000 Hz")));
+        }
+        if pinion_teeth == 0 {
+            return Err(bank_err("pinion_teeth must be ≥ 1".into()));
+        }
+        let mut orders: Vec<f64> = vec![];
+        let mut sensors = Vec::with_capacity(specs.len());
+        for (i, s) in specs.iter().enumerate() {
+            if s.name.is_empty() || specs[..i].iter().any(|o| o.name == s.name) {
+                return Err(invalid(&s.name, "sensor names must be non-empty and distinct"));
+            }
+            s.chain.validate().map_err(|e| invalid(&s.name, e))?;
+            s.orders.validate(pinion_teeth).map_err(|e| invalid(&s.name, e))?;
+            let (path, report) = realise_path(s, sample_rate_hz)?;
+            let weighting = weighting::a_weighting(sample_rate_hz).map_err(|e| invalid(&s.name, e))?;
+            let so = s.orders.shaft_orders(pinion_teeth);
+            let mut index = vec![];
+            for o in &so {
+                match orders.iter().position(|x| x == o) {
+                    Some(k) => index.push(k),
+                    None => {
+                        orders.push(*o);
+                        index.push(orders.len() - 1);
+                    }
+                }
+            }
+            sensors.push(Sensor {
+                name: s.name.clone(),
+                kind: s.kind,
+                path,
+                chain: Chain::new(s.chain),
+                weighting,
+                wh: [0.0; DIRECT_TAPS],
+                tracker: Tracker::new(so, index, pinion_teeth, s.orders.window_revolutions),
+                report,
+                levels: SensorLevels::default(),
+                prev: (0.0, 0.0, false),
+            });
+        }
+        let phasors = vec![(1.0, 0.0); orders.len()];
+        Ok(SensorBank {
+            sensors,
+            sample_rate: sample_rate_hz,
+            hist: [0.0; HIST],
+            primed: false,
+            phases: [0.0; discrete::DELAY_SAMPLES + 2],
+            samples: 0,
+            reference_phase: 0.0,
+            orders,
+            phasors,
+            pinion_teeth,
+        })
+    }
+    pub fn len(&self) -> usize {
+        self.sensors.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.sensors.is_empty()
+    }
+    pub fn name(&self, i: usize) -> &str {
+        &self.sensors[i].name
+    }
+    pub fn kind(&self, i: usize) -> SensorKind {
+        self.sensors[i].kind
+    }
+    /// The sensor named `name`.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.sensors.iter().position(|s| s.name == name)
+    }
+    pub fn sample_rate(&self) -> f64 {
+        self.sample_rate
+    }
+    /// The fixed delay of every sensor signal behind its inputs, samples: the value out
+    /// of `step` belongs to the time of the inputs `delay_samples()` calls earlier
+    /// (stamp it so). See [`discrete`] for why.
+    pub fn delay_samples(&self) -> usize {
+        discrete::DELAY_SAMPLES
+    }
+    /// How well sensor i's realisation matches its model.
+    pub fn report(&self, i: usize) -> PathReport {
+        self.sensors[i].report
+    }
+    /// Time for every path to settle from a start, s (the slowest pole's decay to e⁻⁷).
+    pub fn settling_time(&self) -> f64 {
+        let dt = 1.0 / self.sample_rate;
+        self.sensors.iter().map(|s| s.path.settling_time(dt).max(s.weighting.settling_time(dt))).fold(0.0, f64::max)
+    }
+    /// One waveform sample in: the six bearing force components (pinion x,y,z in S1
+    /// then gear x,y,z in S2, N — Sample.pinion_bearing / gear_bearing) and the mesh
+    /// phase (rad); each sensor's value out (out.len() == len()). No allocation, no locks.
+    pub fn step(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+        const D: usize = discrete::DELAY_SAMPLES;
+        let ring = self.phases.len();
+        if !self.primed {
+            for k in 0..DIRECT_TAPS {
+                self.hist[k * INPUTS..(k + 1) * INPUTS].copy_from_slice(forces);
+            }
+            for s in &mut self.sensors {
+                s.path.prime(&self.hist);
+            }
+            self.reference_phase = mesh_phase;
+        } else {
+            self.hist.copy_within(0..HIST - INPUTS, INPUTS);
+            self.hist[..INPUTS].copy_from_slice(forces);
+        }
+        let n = self.samples;
+        self.phases[(n % ring as u64) as usize] = mesh_phase;
+        // The value out now belongs to input sample n − D; the one before it (tracked
+        // now) to n − D − 1, spanning the phase to n − D.
+        let tracked = n >= D as u64 + 1;
+        let mut rel = 0.0;
+        let mut span = 0.0;
+        if tracked {
+            let a = self.phases[((n - D as u64 - 1) % ring as u64) as usize];
+            let b = self.phases[((n - D as u64) % ring as u64) as usize];
+            rel = a - self.reference_phase;
+            span = (b - a).abs();
+            let shaft = rel / self.pinion_teeth as f64;
+            for (p, o) in self.phasors.iter_mut().zip(&self.orders) {
+                let (s, c) = (o * shaft).sin_cos();
+                *p = (c, -s);
+            }
+        }
+        for (s, o) in self.sensors.iter_mut().zip(out.iter_mut()) {
+            let y = s.path.step(&self.hist);
+            let (v, clipped) = s.chain.apply(y);
+            if !self.primed {
+                s.wh = [v; DIRECT_TAPS];
+                s.weighting.prime(&s.wh);
+            } else {
+                s.wh.copy_within(0..DIRECT_TAPS - 1, 1);
+                s.wh[0] = v;
+            }
+            let va = s.weighting.step(&s.wh);
+            *o = v;
+            if tracked {
+                let (pv, pa, pc) = s.prev;
+                if let Some(w) = s.tracker.push(n - 1, pv, pa, pc, rel, span, &self.phasors) {
+                    let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
+                    s.levels = SensorLevels {
+                        rms: w.rms,
+                        a_weighted_rms: w.a_rms,
+                        level_db: 20.0 * (base / s.kind.reference()).max(1e-15).log10(),
+                        orders: w.orders,
+                        order_count: s.tracker.orders.len(),
+                        window_first_sample: w.first_sample,
+                        window_samples: w.samples,
+                        windows: s.levels.windows + 1,
+                        clipped_samples: w.clipped,
+                    };
+                }
+            }
+            s.prev = (v, va, clipped);
+        }
+        self.primed = true;
+        self.samples += 1;
+    }
+    /// The latest levels of sensor i (over its last whole order-tracking window).
+    pub fn levels(&self, i: usize) -> SensorLevels {
+        self.sensors[i].levels
+    }
+    /// Back to the state before the first sample (the next one primes the filters).
+    pub fn reset(&mut self) {
+        self.primed = false;
+        self.samples = 0;
+        self.hist = [0.0; HIST];
+        for s in &mut self.sensors {
+            s.path.reset();
+            s.weighting.reset();
+            s.chain.reset();
+            s.tracker.reset();
+            s.levels = SensorLevels::default();
+            s.prev = (0.0, 0.0, false);
+        }
+    }
+}
+
+/// The continuous model of a path (modal, or the FRF's fit) realised at the rate.
+fn realise_path(s: &SensorSpec, sample_rate: f64) -> Result<(Path, PathReport), SensorError> {
+    match &s.path {
+        TransferPath::Modal(m) => {
+            m.validate().map_err(|e| invalid(&s.name, e))?;
+            let d: Path = discrete::realise(m, sample_rate, discrete::BAND_LOW_HZ).map_err(|e| invalid(&s.name, e))?;
+            let report = PathReport {
+                discretisation: d.accuracy,
+                fit_residual: 0.0,
+                poles: m.poles().len(),
+                folded_poles: d.folded_poles,
+            };
+            Ok((d, report))
+        }
+        TransferPath::Frf(f) => fit::realise_frf(&s.name, f, sample_rate),
+    }
+}

@@ -1,0 +1,217 @@
+//! Order tracking on the model's own mesh phase: no tacho, no resampling.
+//!
+//! The model knows its mesh phase θ exactly (`Sample::mesh_phase`, 2π per mesh cycle,
+//! unwrapped); the pinion shaft angle is θ / z1. The levels are taken over windows of
+//! a whole number R of pinion revolutions (θ advancing by 2π z1 R), aligned to the
+//! phase of the first sample, and within each the Fourier coefficient of shaft order o
+//! (mesh order m is shaft order m·z1) is the integral over the phase,
+//!
+//! ```text
+//! X_o = (2 / Θ) ∫_window x e^{−j o φ} dθ,   φ = θ / z1,  Θ = 2π z1 R,
+//! ```
+//!
+//! evaluated as a sum over the samples with each weighted by the phase it spans to the
+//! next (|θ(n+1) − θ(n)|). At constant speed with a whole number of samples per window
+//! this is exactly the DFT bin of the window; under a speed ramp it stays an order
+//! (not a frequency) analysis, which is what a run-up waterfall shows. Orders must
+//! have a whole number of cycles in the window (o·R an integer), so they leak nothing.
+//! A window is reported only if the phase crossed it from one edge to the other.
+
+/// Most orders one sensor reports.
+pub const MAX_ORDERS: usize = 8;
+
+/// Which orders to track.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OrderSpec {
+    /// Mesh orders (1 = the mesh frequency).
+    pub mesh_orders: Vec<f64>,
+    /// Pinion shaft orders (1 = once per pinion revolution).
+    pub shaft_orders: Vec<f64>,
+    /// Pinion revolutions per window (≥ 1).
+    pub window_revolutions: u32,
+}
+
+impl Default for OrderSpec {
+    fn default() -> Self {
+        OrderSpec { mesh_orders: vec![1.0, 2.0, 3.0], shaft_orders: vec![1.0], window_revolutions: 1 }
+    }
+}
+
+impl OrderSpec {
+    /// The orders in pinion shaft orders, mesh orders first.
+    pub fn shaft_orders(&self, pinion_teeth: u32) -> Vec<f64> {
+        self.mesh_orders.iter().map(|m| m * pinion_teeth as f64).chain(self.shaft_orders.iter().copied()).collect()
+    }
+    pub fn validate(&self, pinion_teeth: u32) -> Result<(), String> {
+        let all = self.shaft_orders(pinion_teeth);
+        if all.len() > MAX_ORDERS {
+            return Err(format!("{} orders: at most {MAX_ORDERS}", all.len()));
+        }
+        if !(1..=1000).contains(&self.window_revolutions) {
+            return Err(format!("window_revolutions {} must be in 1..=1000", self.window_revolutions));
+        }
+        let r = self.window_revolutions as f64;
+        for o in all {
+            let cycles = o * r;
+            if !(o.is_finite() && o > 0.0) || (cycles - cycles.round()).abs() > 1e-9 {
+                return Err(format!(
+                    "shaft order {o} must be > 0 and a whole number of cycles in the window of {} pinion \
+                     revolution(s) (a multiple of 1/{})",
+                    self.window_revolutions, self.window_revolutions
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The level of one order over the latest window.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct OrderLevel {
+    /// The order in pinion shaft orders.
+    pub shaft_order: f64,
+    /// The same in mesh orders (shaft order / pinion teeth).
+    pub mesh_order: f64,
+    /// RMS of the order's sinusoid (amplitude / √2), in the sensor's unit.
+    pub rms: f64,
+    /// Its phase against the shaft angle from the window's start, rad (cos convention).
+    pub phase: f64,
+}
+
+/// Accumulates one sensor's windows. The phasors e^{−j o φ} of its orders come from the
+/// bank, which computes them once per sample for all sensors.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    /// Indices into the bank's table of phasors, and the shaft orders.
+    pub order_index: Vec<usize>,
+    pub orders: Vec<f64>,
+    pub pinion_teeth: u32,
+    /// Window length in mesh phase, rad.
+    window: f64,
+    current: i64,
+    entered_low: bool,
+    entered_high: bool,
+    weight: f64,
+    n: u64,
+    first: u64,
+    sum_sq: f64,
+    sum_sq_a: f64,
+    clipped: u64,
+    re: [f64; MAX_ORDERS],
+    im: [f64; MAX_ORDERS],
+}
+
+/// What a finished window gives.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Window {
+    pub rms: f64,
+    pub a_rms: f64,
+    pub orders: [OrderLevel; MAX_ORDERS],
+    pub first_sample: u64,
+    pub samples: u64,
+    pub clipped: u64,
+}
+
+impl Tracker {
+    pub fn new(orders: Vec<f64>, order_index: Vec<usize>, pinion_teeth: u32, revolutions: u32) -> Tracker {
+        Tracker {
+            order_index,
+            orders,
+            pinion_teeth,
+            window: std::f64::consts::TAU * pinion_teeth as f64 * revolutions as f64,
+            current: 0,
+            entered_low: true,
+            entered_high: false,
+            weight: 0.0,
+            n: 0,
+            first: 0,
+            sum_sq: 0.0,
+            sum_sq_a: 0.0,
+            clipped: 0,
+            re: [0.0; MAX_ORDERS],
+            im: [0.0; MAX_ORDERS],
+        }
+    }
+    pub fn reset(&mut self) {
+        self.current = 0;
+        self.entered_low = true;
+        self.entered_high = false;
+        self.clear(0);
+    }
+    fn clear(&mut self, first: u64) {
+        self.weight = 0.0;
+        self.n = 0;
+        self.first = first;
+        self.sum_sq = 0.0;
+        self.sum_sq_a = 0.0;
+        self.clipped = 0;
+        self.re = [0.0; MAX_ORDERS];
+        self.im = [0.0; MAX_ORDERS];
+    }
+    /// Add sample `index` (value `v`, A-weighted `va`) at phase `rel` from the reference
+    /// (rad of mesh phase), spanning `span` rad to the next sample; `phasors` are
+    /// (cos o φ, −sin o φ) of the bank's orders at this sample. Returns a finished window.
+    #[inline]
+    pub fn push(
+        &mut self,
+        index: u64,
+        v: f64,
+        va: f64,
+        clipped: bool,
+        rel: f64,
+        span: f64,
+        phasors: &[(f64, f64)],
+    ) -> Option<Window> {
+        // A little slack so a sample computed a rounding error short of a boundary
+        // still starts the next window.
+        let w = ((rel / self.window) + 1e-9).floor() as i64;
+        let mut done = None;
+        if w != self.current {
+            let whole = (w == self.current + 1 && self.entered_low) || (w == self.current - 1 && self.entered_high);
+            if whole && self.n > 0 && self.weight > 0.0 {
+                done = Some(self.finish());
+            }
+            self.entered_low = w == self.current + 1;
+            self.entered_high = w == self.current - 1;
+            self.current = w;
+            self.clear(index);
+        }
+        if self.n == 0 {
+            self.first = index;
+        }
+        self.n += 1;
+        self.sum_sq += v * v;
+        self.sum_sq_a += va * va;
+        self.clipped += u64::from(clipped);
+        self.weight += span;
+        for (k, &i) in self.order_index.iter().enumerate() {
+            let (c, s) = phasors[i];
+            self.re[k] += v * c * span;
+            self.im[k] += v * s * span;
+        }
+        done
+    }
+    fn finish(&self) -> Window {
+        let mut orders = [OrderLevel::default(); MAX_ORDERS];
+        // The window's own phase span (Θ within a sample's advance) normalises.
+        let norm = 2.0 / self.weight;
+        for (k, o) in self.orders.iter().enumerate() {
+            let (re, im) = (self.re[k] * norm, self.im[k] * norm);
+            orders[k] = OrderLevel {
+                shaft_order: *o,
+                mesh_order: o / self.pinion_teeth as f64,
+                rms: re.hypot(im) / std::f64::consts::SQRT_2,
+                phase: im.atan2(re),
+            };
+        }
+        let n = self.n as f64;
+        Window {
+            rms: (self.sum_sq / n).sqrt(),
+            a_rms: (self.sum_sq_a / n).sqrt(),
+            orders,
+            first_sample: self.first,
+            samples: self.n,
+            clipped: self.clipped,
+        }
+    }
+}
