@@ -129,6 +129,72 @@ pub fn steady_samples(
     Ok(x)
 }
 
+/// Forces of a sample as the sensors take them: pinion x, y, z then gear x, y, z.
+pub fn forces_of(s: &Sample) -> [f64; 6] {
+    let (p, g) = (s.pinion_bearing, s.gear_bearing);
+    [p[0], p[1], p[2], g[0], g[1], g[2]]
+}
+
+/// Steady-state spectrum of a virtual sensor at a mesh frequency: the model sampled at
+/// a whole number of samples per mesh cycle, at least `min_rate` Hz (the sensors'
+/// discretisation holds to 0.39 of the rate), the bank built at that rate and fed from
+/// the start, settled for `settle_cycles` or the bank's settling time if longer, then
+/// `cycles` mesh cycles recorded with the bank's fixed delay removed (each value goes
+/// with the inputs it belongs to).
+pub fn sensor_spectrum(
+    pair: &GearPair,
+    sim: SimConfig,
+    mesh_hz: f64,
+    specs: &[crate::sensors::SensorSpec],
+    sensor: usize,
+    settle_cycles: f64,
+    cycles: usize,
+    min_rate: f64,
+) -> Result<Spectrum, String> {
+    let per_cycle = (min_rate / mesh_hz).ceil().max(8.0);
+    let rate = per_cycle * mesh_hz;
+    let x = sensor_samples(pair, sim, mesh_hz, specs, sensor, settle_cycles, cycles * per_cycle as usize, rate)?;
+    let (frequency_hz, amplitude) = amplitude_spectrum(&x, rate);
+    Ok(Spectrum { mesh_hz, frequency_hz, amplitude })
+}
+
+/// `n` steady samples of sensor `sensor` at `rate` Hz (see [`sensor_spectrum`]), after
+/// a whole number of settled mesh cycles.
+#[allow(clippy::too_many_arguments)]
+pub fn sensor_samples(
+    pair: &GearPair,
+    sim: SimConfig,
+    mesh_hz: f64,
+    specs: &[crate::sensors::SensorSpec],
+    sensor: usize,
+    settle_cycles: f64,
+    n: usize,
+    rate: f64,
+) -> Result<Vec<f64>, String> {
+    let z1 = pair.params.blank.pinion_teeth;
+    let mut bank = crate::sensors::SensorBank::new(specs, rate, z1).map_err(|e| e.to_string())?;
+    let cfg = SimConfig { speed: std::f64::consts::TAU * mesh_hz / z1 as f64, sample_rate: rate, ..sim };
+    let mut s = Simulator::new(pair.clone(), cfg).map_err(|e| e.to_string())?;
+    let settle = settle_cycles.max(bank.settling_time() * mesh_hz).ceil();
+    let first = (settle * rate / mesh_hz).round() as usize + bank.delay_samples();
+    let total = first + n;
+    let mut out = vec![0.0; bank.len()];
+    let mut x = Vec::with_capacity(n);
+    let mut k = 0usize;
+    s.advance((total as f64 - 0.5) / rate, |smp| {
+        bank.step(&forces_of(smp), smp.mesh_phase, &mut out);
+        if k >= first && x.len() < n {
+            x.push(out[sensor]);
+        }
+        k += 1;
+    })
+    .map_err(|e| format!("solver: {e}"))?;
+    if x.len() < n {
+        return Err(format!("internal: {} of {n} sensor samples", x.len()));
+    }
+    Ok(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

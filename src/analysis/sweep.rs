@@ -77,11 +77,21 @@ impl Acc {
 }
 
 /// Run a stepped sweep from the static equilibrium at the first step's speed.
-pub fn sweep<P: FnMut(usize)>(
+pub fn sweep<P: FnMut(usize)>(pair: &GearPair, cfg: &SweepConfig, progress: P) -> Result<Vec<SweepPoint>, SolverError> {
+    sweep_with_sensors(pair, cfg, None, progress).map(|r| r.0)
+}
+
+/// [`sweep`], and with a sensor bank the RMS (about its mean) of each of its sensors
+/// over each step's recorded window, `[sensor][step]`. With sensors the model is
+/// sampled at the bank's rate throughout, settling included, so the sensors' filters
+/// carry their state from step to step as the model does; the first step settles for
+/// at least the bank's settling time.
+pub fn sweep_with_sensors<P: FnMut(usize)>(
     pair: &GearPair,
     cfg: &SweepConfig,
+    mut bank: Option<&mut crate::sensors::SensorBank>,
     mut progress: P,
-) -> Result<Vec<SweepPoint>, SolverError> {
+) -> Result<(Vec<SweepPoint>, Vec<Vec<f64>>), SolverError> {
     let first = cfg.mesh_hz.first().copied().unwrap_or(100.0);
     let z1 = pair.params.blank.pinion_teeth as f64;
     let to_speed = |f: f64| std::f64::consts::TAU * f / z1;
@@ -96,26 +106,58 @@ pub fn sweep<P: FnMut(usize)>(
     if cfg.lte_harmonics.is_some() || cfg.stiffness.is_some() {
         sim.reset_to_equilibrium();
     }
+    let n_sensors = bank.as_ref().map(|b| b.len()).unwrap_or(0);
+    let mut sensor_rms = vec![Vec::with_capacity(cfg.mesh_hz.len()); n_sensors];
+    let mut out_buf = vec![0.0; n_sensors];
+    if let Some(b) = bank.as_ref() {
+        let _ = sim.set_sample_rate(b.sample_rate());
+    }
     let mut out = Vec::with_capacity(cfg.mesh_hz.len());
     for (i, &f) in cfg.mesh_hz.iter().enumerate() {
         sim.set_speed(to_speed(f)).map_err(|e| SolverError::OutOfRange { t: sim.time(), what: e.to_string() })?;
-        let t_settle = sim.time() + cfg.settle_cycles / f;
-        sim.advance(t_settle, |_| {})?;
-        let _ = sim.set_sample_rate(cfg.samples_per_cycle * f);
+        let mut settle = cfg.settle_cycles / f;
+        if i == 0 {
+            settle = settle.max(bank.as_ref().map(|b| b.settling_time()).unwrap_or(0.0));
+        }
+        let t_settle = sim.time() + settle;
+        match bank.as_deref_mut() {
+            Some(b) => {
+                sim.advance(t_settle, |s| b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut out_buf))?
+            }
+            None => sim.advance(t_settle, |_| {})?,
+        }
+        let rate = match bank.as_ref() {
+            Some(b) => b.sample_rate(),
+            None => {
+                let _ = sim.set_sample_rate(cfg.samples_per_cycle * f);
+                cfg.samples_per_cycle * f
+            }
+        };
         let c0 = sim.contact_time();
         let t0 = sim.time();
         // The half-open window [t0, t1): the sample at t1 is the phase of the one at t0.
         let t1 = t0 + cfg.record_cycles / f;
-        let last = t1 - 0.5 / (cfg.samples_per_cycle * f);
+        let last = t1 - 0.5 / rate;
         let mut acc = Acc::default();
+        let mut sens: Vec<(f64, f64, f64)> = vec![(0.0, 0.0, 0.0); n_sensors];
         sim.advance(t1, |s| {
+            if let Some(b) = bank.as_deref_mut() {
+                b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut out_buf);
+            }
             if s.t < last {
                 let pb =
                     (s.pinion_bearing[0].powi(2) + s.pinion_bearing[1].powi(2) + s.pinion_bearing[2].powi(2)).sqrt();
                 let gb = (s.gear_bearing[0].powi(2) + s.gear_bearing[1].powi(2) + s.gear_bearing[2].powi(2)).sqrt();
                 acc.add([s.mesh_force, s.dte, pb, gb]);
+                for (a, v) in sens.iter_mut().zip(&out_buf) {
+                    *a = (a.0 + 1.0, a.1 + v, a.2 + v * v);
+                }
             }
         })?;
+        for (r, &(n, sum, sq)) in sensor_rms.iter_mut().zip(&sens) {
+            let m = sum / n.max(1.0_f64);
+            r.push((sq / n.max(1.0) - m * m).max(0.0).sqrt());
+        }
         // Time in each contact state from the solver's own counters (exact at the
         // switches it locates), not from the samples.
         let c1 = sim.contact_time();
@@ -133,7 +175,7 @@ pub fn sweep<P: FnMut(usize)>(
         });
         progress(i);
     }
-    Ok(out)
+    Ok((out, sensor_rms))
 }
 
 /// Evenly spaced frequencies from `from` towards `to` in steps of `step` (Hz): `to`

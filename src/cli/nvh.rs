@@ -10,9 +10,9 @@ use rayon::prelude::*;
 
 use super::limits::{self, OperatingLimits};
 use super::{parse_torques, CliError, CliResult, ParamsArg};
-use crate::analysis::spectrum::{steady_spectrum, Output};
+use crate::analysis::spectrum::{sensor_spectrum, steady_spectrum, Output};
 use crate::analysis::sweep::{
-    describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
+    describe_bands, frequencies, jumps, separation_bands, sweep_with_sensors, SweepConfig, SweepPoint, JUMP_TOLERANCE,
 };
 use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
@@ -60,6 +60,55 @@ fn sim_config(map: &config::ParamMap, model: &Option<String>, torque: f64) -> Re
     Ok(SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control: config::step_control(map)? })
 }
 
+/// What `--output` names: a model output, or a virtual sensor of the params
+/// (`sensor:<name>`).
+#[derive(Debug, Clone)]
+pub(crate) enum Chosen {
+    Model(Output),
+    Sensor { index: usize, name: String, unit: &'static str },
+}
+
+impl Chosen {
+    pub(crate) fn name(&self) -> String {
+        match self {
+            Chosen::Model(o) => o.name().to_string(),
+            Chosen::Sensor { name, .. } => format!("sensor:{name}"),
+        }
+    }
+    pub(crate) fn unit(&self) -> &'static str {
+        match self {
+            Chosen::Model(o) => o.unit(),
+            Chosen::Sensor { unit, .. } => unit,
+        }
+    }
+}
+
+/// The sensors of the params (FRF files relative to the params file).
+pub(crate) fn sensors_of(
+    params: &ParamsArg,
+    map: &config::ParamMap,
+) -> Result<Vec<crate::sensors::SensorSpec>, CliError> {
+    let base = params.params.as_ref().and_then(|p| p.parent().map(Path::to_path_buf));
+    Ok(config::sensor_specs(map, base.as_deref())?)
+}
+
+/// Parse `--output`: mesh_force, dte, pinion_bearing, gear_bearing or sensor:<name>.
+pub(crate) fn choose(s: &str, specs: &[crate::sensors::SensorSpec], allowed: &str) -> Result<Chosen, CliError> {
+    if let Some(name) = s.strip_prefix("sensor:") {
+        let index = specs.iter().position(|x| x.name == name).ok_or_else(|| {
+            let known: Vec<&str> = specs.iter().map(|x| x.name.as_str()).collect();
+            CliError::usage(format!(
+                "--output `{s}`: no sensor `{name}` in the params (sensors.names: [{}])",
+                known.join(", ")
+            ))
+        })?;
+        return Ok(Chosen::Sensor { index, name: name.to_string(), unit: specs[index].kind.unit() });
+    }
+    Output::parse(s)
+        .map(Chosen::Model)
+        .ok_or_else(|| CliError::usage(format!("--output `{s}` unknown: expected {allowed} or sensor:<name>")))
+}
+
 /// (model, torque N·m, direction, points) of one sweep branch.
 type Branch = (ModelKind, f64, &'static str, Vec<SweepPoint>);
 /// (file stem, title, y label, value, log scale) of one sweep plot.
@@ -100,6 +149,11 @@ pub struct SweepArgs {
     /// Mesh cycles recorded at each step (≥ 1).
     #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
     record_cycles: f64,
+    /// Also sweep a virtual sensor of the params, `sensor:<name>` (repeatable): its RMS
+    /// per step is added to the CSV, the JSON and a plot; the model is then sampled at
+    /// `sample_rate_hz` throughout.
+    #[arg(long = "output", value_name = "sensor:NAME")]
+    outputs: Vec<String>,
     /// Output directory (CSV, JSON, PNG, SVG).
     #[arg(long, default_value = "sweep_out")]
     out: PathBuf,
@@ -166,6 +220,20 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         per_branch * branches as f64,
         "raise --from, give a larger --step, fewer --settle-cycles or --record-cycles, or fewer torques or models",
     )?;
+    let specs = sensors_of(&a.params, &map)?;
+    let mut chosen: Vec<(usize, String, &'static str)> = vec![];
+    for o in &a.outputs {
+        match choose(o, &specs, "sensor:<name>")? {
+            Chosen::Sensor { index, name, unit } => chosen.push((index, name, unit)),
+            Chosen::Model(m) => {
+                return Err(CliError::usage(format!(
+                    "--output {}: a sweep reports every model output already; --output adds sensor:<name>",
+                    m.name()
+                )))
+            }
+        }
+    }
+    let rate = config::Reader::new(&map).positive("sample_rate_hz")?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mp = progress(a.quiet || a.json);
     let mut jobs = vec![];
@@ -182,7 +250,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         }
     }
     let several = kinds.len() > 1;
-    let results: Vec<Result<Branch, CliError>> = jobs
+    let results: Vec<Result<(Branch, Vec<Vec<f64>>), CliError>> = jobs
         .into_par_iter()
         .map(|(k, t, d, f)| {
             let b = bar(&mp, f.len(), format!("{} {t} N·m {d}", k.name()));
@@ -195,20 +263,33 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 lte_harmonics: a.harmonics,
                 stiffness: a.km,
             };
-            let r =
-                sweep(&pair, &cfg, |_| b.inc(1)).map_err(|e| CliError::runtime(format!("solver at {t} N·m: {e}")))?;
+            let mut bank = if chosen.is_empty() {
+                None
+            } else {
+                Some(
+                    crate::sensors::SensorBank::new(&specs, rate, p.blank.pinion_teeth)
+                        .map_err(|e| CliError::usage(e.to_string()))?,
+                )
+            };
+            let (r, rms) = sweep_with_sensors(&pair, &cfg, bank.as_mut(), |_| b.inc(1))
+                .map_err(|e| CliError::runtime(format!("solver at {t} N·m: {e}")))?;
             b.finish();
-            Ok((k, t, d, r))
+            Ok(((k, t, d, r), rms))
         })
         .collect();
-    let results: Vec<Branch> = results.into_iter().collect::<Result<_, _>>()?;
+    let results: Vec<(Branch, Vec<Vec<f64>>)> = results.into_iter().collect::<Result<_, _>>()?;
+    let (results, sensor_rms): (Vec<Branch>, Vec<Vec<Vec<f64>>>) = results.into_iter().unzip();
     out_dir(&a.out)?;
     let mut csv = String::from(
-        "torque [N*m],direction,mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-],model\n",
+        "torque [N*m],direction,mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-],model",
     );
-    for (k, t, d, pts) in &results {
-        for p in pts {
-            let _ = writeln!(
+    for (_, name, unit) in &chosen {
+        let _ = write!(csv, ",sensor_{name}_rms [{unit}]");
+    }
+    csv.push('\n');
+    for ((k, t, d, pts), rms) in results.iter().zip(&sensor_rms) {
+        for (i, p) in pts.iter().enumerate() {
+            let _ = write!(
                 csv,
                 "{t},{d},{},{},{},{},{:e},{},{},{},{},{}",
                 p.mesh_hz,
@@ -222,6 +303,10 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 p.back_fraction,
                 k.name()
             );
+            for (idx, _, _) in &chosen {
+                let _ = write!(csv, ",{:e}", rms[*idx][i]);
+            }
+            csv.push('\n');
         }
     }
     write(&a.out.join("sweep.csv"), &csv)?;
@@ -230,11 +315,23 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         let get = |d: &str| {
             results.iter().find(|r| r.0 == k && r.1 == t && r.2 == d).map(|r| r.3.clone()).unwrap_or_default()
         };
+        let sensors_json = |d: &str| -> serde_json::Value {
+            let Some(i) = results.iter().position(|r| r.0 == k && r.1 == t && r.2 == d) else {
+                return serde_json::json!({});
+            };
+            chosen
+                .iter()
+                .map(|(idx, name, _)| (name.clone(), serde_json::json!(sensor_rms[i][*idx])))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
         let (up, down) = (get("up"), get("down"));
         let j = jumps(&up, &down, JUMP_TOLERANCE);
         let (sep_up, sep_down) = (separation_bands(&up), separation_bands(&down));
         per_torque.push(serde_json::json!({
             "model": k.name(), "torque_nm": t, "up": up, "down": down, "jumps": j,
+            "sensor_rms": { "up": sensors_json("up"), "down": sensors_json("down"),
+                "units": chosen.iter().map(|(_, n, u)| (n.clone(), serde_json::json!(u))).collect::<serde_json::Map<_, _>>() },
             "separated_bands_hz": { "up": sep_up, "down": sep_down },
             "max_back_side_fraction": up.iter().chain(&down).map(|p| p.back_fraction).fold(0.0, f64::max),
         }));
@@ -296,6 +393,32 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 .map_err(CliError::runtime)?,
         );
     }
+    for (idx, name, unit) in &chosen {
+        let data: Vec<(String, Vec<(f64, f64)>)> = results
+            .iter()
+            .zip(&sensor_rms)
+            .map(|((k, t, d, pts), rms)| {
+                let label = if several {
+                    format!("{} {t} N·m, sweep {d}", k.name().to_uppercase())
+                } else {
+                    format!("{t} N·m, sweep {d}")
+                };
+                (label, pts.iter().zip(&rms[*idx]).map(|(p, v)| (p.mesh_hz, *v)).collect())
+            })
+            .collect();
+        let series: Vec<Series> = data.iter().enumerate().map(|(i, (l, pts))| Series::nth(l, pts, i)).collect();
+        files.extend(
+            line_chart(
+                &a.out.join(format!("sensor_{name}_rms")),
+                &format!("Sensor {name} vs mesh frequency ({kind_name})"),
+                "mesh frequency [Hz]",
+                &format!("RMS {name} [{unit}]"),
+                &series,
+                true,
+            )
+            .map_err(CliError::runtime)?,
+        );
+    }
     if a.json {
         println!("{doc}");
     } else {
@@ -322,7 +445,8 @@ pub struct SpectrumArgs {
     /// Pinion speed, rpm.
     #[arg(long, allow_negative_numbers = true)]
     speed_rpm: Option<f64>,
-    /// mesh_force, dte, pinion_bearing or gear_bearing.
+    /// mesh_force, dte, pinion_bearing, gear_bearing, or sensor:<name> (a virtual sensor of
+    /// the params, README "Virtual sensors").
     #[arg(long, default_value = "mesh_force")]
     output: String,
     /// nltv, nlti or lti.
@@ -358,7 +482,8 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
     let lim = OperatingLimits::of(&map, &p)?;
     lim.torque("--torque", a.torque, true)?;
     let f = mesh_hz_of(&lim, a.mesh_hz, a.speed, a.speed_rpm)?;
-    let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
+    let specs = sensors_of(&a.params, &map)?;
+    let output = choose(&a.output, &specs, "mesh_force, dte, pinion_bearing, gear_bearing")?;
     limits::count("--cycles", a.cycles, 4, limits::MAX_SPECTRUM_CYCLES, "mesh cycles one spectrum records")?;
     limits::non_negative("--settle-cycles", a.settle_cycles)?;
     limits::work(
@@ -368,8 +493,15 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
     )?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let sim = sim_config(&map, &a.model, a.torque)?;
-    let s = steady_spectrum(&pair, sim, f, output, a.settle_cycles, a.cycles, 128)
-        .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
+    let s = match &output {
+        Chosen::Model(o) => steady_spectrum(&pair, sim, f, *o, a.settle_cycles, a.cycles, 128)
+            .map_err(|e| CliError::runtime(format!("solver: {e}")))?,
+        Chosen::Sensor { index, .. } => {
+            let rate = config::Reader::new(&map).positive("sample_rate_hz")?;
+            sensor_spectrum(&pair, sim, f, &specs, *index, a.settle_cycles, a.cycles, rate)
+                .map_err(CliError::runtime)?
+        }
+    };
     out_dir(&a.out)?;
     let mut csv = format!("frequency [Hz],mesh_order [-],amplitude [{}]\n", output.unit());
     for (fr, am) in s.frequency_hz.iter().zip(&s.amplitude) {
@@ -382,9 +514,10 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         s.frequency_hz.iter().zip(&s.amplitude).skip(1).filter(|(fr, _)| **fr <= fmax).map(|(a, b)| (*a, *b)).collect();
     let ord: Vec<(f64, f64)> = pts.iter().map(|(fr, am)| (fr / f, *am)).collect();
     let unit = output.unit();
-    let title = format!("{} spectrum at {} Hz mesh, {} N·m", output.name(), limits::g(f), a.torque);
+    let oname = output.name();
+    let title = format!("{oname} spectrum at {} Hz mesh, {} N·m", limits::g(f), a.torque);
     let mut files = vec![a.out.join("spectrum.csv")];
-    let series = [Series::nth(output.name(), &pts, 0)];
+    let series = [Series::nth(&oname, &pts, 0)];
     files.extend(
         line_chart(
             &a.out.join("spectrum_frequency"),
@@ -396,7 +529,7 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         )
         .map_err(CliError::runtime)?,
     );
-    let series = [Series::nth(output.name(), &ord, 0)];
+    let series = [Series::nth(&oname, &ord, 0)];
     files.extend(
         line_chart(
             &a.out.join("spectrum_order"),
@@ -409,7 +542,7 @@ pub fn spectrum_cmd(a: SpectrumArgs) -> CliResult {
         .map_err(CliError::runtime)?,
     );
     let doc = serde_json::json!({
-        "mesh_hz": f, "torque_nm": a.torque, "output": output.name(), "unit": unit,
+        "mesh_hz": f, "torque_nm": a.torque, "output": oname, "unit": unit,
         "mean": s.amplitude.first(), "orders": orders.iter().map(|(k, v)| serde_json::json!({"order": k, "amplitude": v})).collect::<Vec<_>>(),
     });
     write(&a.out.join("spectrum.json"), &doc.to_string())?;
@@ -442,7 +575,8 @@ pub struct WaterfallArgs {
     /// Number of speeds (2–1000).
     #[arg(long, default_value_t = 60)]
     steps: usize,
-    /// mesh_force, dte, pinion_bearing or gear_bearing.
+    /// mesh_force, dte, pinion_bearing, gear_bearing, or sensor:<name> (a virtual sensor of
+    /// the params: an accelerometer run-up waterfall, README "Virtual sensors").
     #[arg(long, default_value = "pinion_bearing")]
     output: String,
     /// nltv, nlti or lti.
@@ -486,7 +620,9 @@ pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
             limits::g(a.max_order)
         )));
     }
-    let output = Output::parse(&a.output).ok_or_else(|| CliError::usage(format!("--output `{}` unknown", a.output)))?;
+    let specs = sensors_of(&a.params, &map)?;
+    let output = choose(&a.output, &specs, "mesh_force, dte, pinion_bearing, gear_bearing")?;
+    let rate = config::Reader::new(&map).positive("sample_rate_hz")?;
     let rpms: Vec<f64> = (0..a.steps).map(|i| from + (to - from) * i as f64 / (a.steps - 1) as f64).collect();
     let cycles = (WATERFALL_PER_ORDER * 8) as f64 + WATERFALL_SETTLE;
     limits::work(
@@ -504,8 +640,16 @@ pub fn waterfall_cmd(a: WaterfallArgs) -> CliResult {
         .par_iter()
         .map(|rpm| {
             let f = z1 * rpm / 60.0;
-            let s = steady_spectrum(&pair, sim, f, output, WATERFALL_SETTLE, per_order * 8, WATERFALL_PER_CYCLE)
-                .map_err(|e| CliError::runtime(format!("solver at {rpm} rpm: {e}")))?;
+            let s = match &output {
+                Chosen::Model(o) => {
+                    steady_spectrum(&pair, sim, f, *o, WATERFALL_SETTLE, per_order * 8, WATERFALL_PER_CYCLE)
+                        .map_err(|e| CliError::runtime(format!("solver at {rpm} rpm: {e}")))?
+                }
+                Chosen::Sensor { index, .. } => {
+                    sensor_spectrum(&pair, sim, f, &specs, *index, WATERFALL_SETTLE, per_order * 8, rate)
+                        .map_err(|e| CliError::runtime(format!("at {rpm} rpm: {e}")))?
+                }
+            };
             b.inc(1);
             let n = (a.max_order * per_order as f64 * 8.0 / 8.0).round() as usize;
             Ok((0..=n).map(|k| s.at_order(k as f64 / per_order as f64)).collect())

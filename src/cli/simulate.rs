@@ -40,6 +40,11 @@ pub struct Args {
     /// Model: nltv, nlti or lti (default: the `model` parameter).
     #[arg(long)]
     model: Option<String>,
+    /// Add a virtual sensor of the params as a CSV column `sensor_<name> [unit]`
+    /// (`sensor:<name>`, repeatable; README "Virtual sensors"). Its value in a row belongs
+    /// to that row's time: the sensors' fixed delay is removed.
+    #[arg(long = "output", value_name = "sensor:NAME")]
+    outputs: Vec<String>,
     /// Output file: .csv (the sampled outputs), or .mcap (what the node would publish,
     /// at its rates, as a ROS 2 recording); CSV on stdout when absent.
     #[arg(long)]
@@ -180,9 +185,37 @@ pub fn run(a: Args) -> CliResult {
         None => None,
     }
     .map(|acc| acc.max(1e-9));
+    let specs = super::nvh::sensors_of(&a.params, &map)?;
+    let mut chosen: Vec<(usize, String, &'static str)> = vec![];
+    for o in &a.outputs {
+        match super::nvh::choose(o, &specs, "sensor:<name>")? {
+            super::nvh::Chosen::Sensor { index, name, unit } => chosen.push((index, name, unit)),
+            super::nvh::Chosen::Model(m) => {
+                return Err(CliError::usage(format!(
+                    "--output {}: the CSV holds every model output already; --output adds sensor:<name>",
+                    m.name()
+                )))
+            }
+        }
+    }
     if a.out.as_ref().is_some_and(|o| o.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"))) {
+        if !chosen.is_empty() {
+            return Err(CliError::usage(
+                "--output sensor:<name> adds CSV columns; sensor topics in recordings come with the node's sensor \
+                 publishing",
+            ));
+        }
         return to_mcap(&a, &map, kind, speed, ramp, accel, sample_rate);
     }
+    let mut bank = if chosen.is_empty() {
+        None
+    } else {
+        Some(
+            crate::sensors::SensorBank::new(&specs, sample_rate, p.blank.pinion_teeth)
+                .map_err(|e| CliError::usage(e.to_string()))?,
+        )
+    };
+    let delay = bank.as_ref().map(|b| b.delay_samples()).unwrap_or(0);
     let control = config::step_control(&map)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
     let mut sim = Simulator::new(pair, SimConfig { kind, torque: a.torque, speed, sample_rate, control })
@@ -196,13 +229,32 @@ pub fn run(a: Args) -> CliResult {
         )),
         None => Box::new(std::io::BufWriter::new(std::io::stdout())),
     };
-    let header: Vec<String> = COLUMNS.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
+    let mut header: Vec<String> = COLUMNS.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
+    header.extend(chosen.iter().map(|(_, n, u)| format!("sensor_{n} [{u}]")));
+    // Rows wait `delay` samples for their sensor values.
+    let mut pending: std::collections::VecDeque<String> = std::collections::VecDeque::new();
+    let mut sensor_out = vec![0.0; bank.as_ref().map(|b| b.len()).unwrap_or(0)];
+    let mut stepped = 0usize;
+    let end = a.duration;
     let mut io_err = writeln!(out, "{}", header.join(",")).err();
     let bar = progress_bar(a.duration);
     let mut rows = 0u64;
     let mut last_t = 0.0;
-    let solved = sim.advance(a.duration, |s| {
+    // With sensors, `delay` samples past the end give the last rows their values.
+    let t_end = a.duration + delay as f64 / sample_rate;
+    let solved = sim.advance(t_end, |s| {
         if io_err.is_some() {
+            return;
+        }
+        if s.t > end + 0.5 / sample_rate {
+            // Past the end: only the sensors' delay line.
+            if let Some(b) = bank.as_mut() {
+                b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut sensor_out);
+                if let Some(row) = pending.pop_front() {
+                    let vals: Vec<String> = chosen.iter().map(|(i, _, _)| format!("{:.6e}", sensor_out[*i])).collect();
+                    io_err = writeln!(out, "{row},{}", vals.join(",")).err();
+                }
+            }
             return;
         }
         rows += 1;
@@ -210,8 +262,7 @@ pub fn run(a: Args) -> CliResult {
         if rows.is_multiple_of(4096) {
             bar.set_position((s.t * 1000.0) as u64);
         }
-        let r = writeln!(
-            out,
+        let row = format!(
             "{:.9},{:.6},{:.6},{:.6e},{:.6e},{:.6e},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{:.6}",
             s.t,
             s.mesh_force,
@@ -228,7 +279,21 @@ pub fn run(a: Args) -> CliResult {
             s.contact as u8,
             s.mesh_phase
         );
-        io_err = r.err();
+        match bank.as_mut() {
+            None => io_err = writeln!(out, "{row}").err(),
+            Some(b) => {
+                b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut sensor_out);
+                pending.push_back(row);
+                stepped += 1;
+                if stepped > delay {
+                    if let Some(row) = pending.pop_front() {
+                        let vals: Vec<String> =
+                            chosen.iter().map(|(i, _, _)| format!("{:.6e}", sensor_out[*i])).collect();
+                        io_err = writeln!(out, "{row},{}", vals.join(",")).err();
+                    }
+                }
+            }
+        }
     });
     bar.finish_and_clear();
     if let Err(e) = solved {

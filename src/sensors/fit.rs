@@ -284,3 +284,45 @@ pub fn realise_frf(sensor: &str, f: &FrfPath, sample_rate: f64) -> Result<(super
     }
     Ok((path, report))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::modal::ModalPath;
+
+    /// FRFs of a known modal model on 20 Hz – 11 kHz.
+    pub(crate) fn synthetic() -> (ModalPath, Vec<f64>, Vec<[Complex64; INPUTS]>) {
+        let m = ModalPath {
+            frequency_hz: vec![180.0, 420.0, 1100.0, 2600.0, 5400.0, 8200.0],
+            damping_ratio: vec![0.03, 0.025, 0.02, 0.02, 0.02, 0.02],
+            input_participation: (0..6)
+                .map(|k| {
+                    std::array::from_fn(|j| 0.05 + 0.04 * ((k * 7 + j * 3) % 5) as f64 - 0.06 * ((k + j) % 2) as f64)
+                })
+                .collect(),
+            output_participation: vec![0.1, 0.2, 0.35, 0.15, 0.25, 0.1],
+        };
+        let f: Vec<f64> = (0..=1098).map(|k| 20.0 + 10.0 * k as f64).collect();
+        let h = f.iter().map(|x| std::array::from_fn(|j| m.response(j, std::f64::consts::TAU * x))).collect();
+        (m, f, h)
+    }
+
+    #[test]
+    fn vector_fitting_recovers_a_modal_model() {
+        let (m, f, h) = synthetic();
+        let omega: Vec<f64> = f.iter().map(|x| std::f64::consts::TAU * x).collect();
+        let r = vector_fit(&omega, &h, 12).expect("fit");
+        let mut worst: f64 = 0.0;
+        for (x, hv) in f.iter().zip(&h) {
+            for j in 0..INPUTS {
+                worst = worst.max((r.response(j, std::f64::consts::TAU * x) - hv[j]).norm() / hv[j].norm());
+            }
+        }
+        assert!(worst < 1e-6, "worst relative residual {worst}");
+        let mut fit_f: Vec<f64> = r.poles.iter().map(|p| p.norm() / std::f64::consts::TAU).collect();
+        fit_f.sort_by(f64::total_cmp);
+        for (a, b) in fit_f.iter().zip(&m.frequency_hz) {
+            assert!((a - b).abs() < 1e-6 * b, "{fit_f:?}");
+        }
+    }
+}
