@@ -23,5 +23,48 @@ fn solver(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, solver);
+/// The sensor chain of issue 15's speed target: 8 sensors × 6 inputs × 20 modes at
+/// 25.6 kHz, with noise, ADC, A-weighting and 4 tracked orders each. One iteration is
+/// 25 600 samples, one second of signal: the reported time is the fraction of a core
+/// the chain takes (20 ms = 2 %), and time / 25 600 the cost per sample.
+fn sensor_chain(c: &mut Criterion) {
+    use hypoid_dynamics::sensors::chain::ChainSpec;
+    use hypoid_dynamics::sensors::modal::ModalPath;
+    use hypoid_dynamics::sensors::orders::OrderSpec;
+    use hypoid_dynamics::sensors::{SensorBank, SensorKind, SensorSpec, TransferPath};
+    let specs: Vec<SensorSpec> = (0..8)
+        .map(|i| SensorSpec {
+            name: format!("s{i}"),
+            kind: if i % 4 == 3 { SensorKind::Microphone } else { SensorKind::Accelerometer },
+            path: TransferPath::Modal(ModalPath {
+                frequency_hz: (0..20).map(|k| 120.0 * 1.24f64.powi(k) + 7.0 * i as f64).collect(),
+                damping_ratio: vec![0.02; 20],
+                input_participation: (0..20)
+                    .map(|k| std::array::from_fn(|j| 0.05 + 0.01 * ((k + j + i) % 5) as f64))
+                    .collect(),
+                output_participation: (0..20).map(|k| 0.1 + 0.02 * ((k + i) % 3) as f64).collect(),
+            }),
+            chain: ChainSpec { noise_rms: 0.003, adc_bits: 24, sensitivity: 0.0102, ..ChainSpec::default() },
+            orders: OrderSpec::default(),
+        })
+        .collect();
+    let Ok(mut bank) = SensorBank::new(&specs, 25600.0, 10) else { return };
+    let mut out = [0.0; 8];
+    let mut g = c.benchmark_group("sensor_bank_8x6x20_1s_25k6Hz");
+    g.sample_size(20);
+    g.bench_function("step", |b| {
+        b.iter(|| {
+            for n in 0..25600 {
+                let t = n as f64 / 25600.0;
+                let phase = std::f64::consts::TAU * 333.3 * t;
+                let f = 1000.0 + 200.0 * phase.sin();
+                bank.step(&[f, -f, 0.5 * f, f, 0.3 * f, -0.2 * f], phase, &mut out);
+            }
+            out[0]
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, solver, sensor_chain);
 criterion_main!(benches);

@@ -22,6 +22,49 @@ use rustfft::num_complex::Complex64;
 
 const FS: f64 = 25600.0;
 
+// A counting allocator, counting only on a thread that asks (the harness allocates on
+// its own threads): `SensorBank::step` must allocate nothing.
+struct Counting;
+static ALLOCS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+thread_local! {
+    static COUNT_HERE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+unsafe impl std::alloc::GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: std::alloc::Layout) -> *mut u8 {
+        if COUNT_HERE.try_with(|c| c.get()).unwrap_or(false) {
+            ALLOCS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        }
+        unsafe { std::alloc::System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(p, l) }
+    }
+}
+#[global_allocator]
+static A: Counting = Counting;
+
+#[test]
+fn stepping_the_bank_does_not_allocate() {
+    let mut specs = vec![spec("a", TransferPath::Modal(model())), spec("b", TransferPath::Modal(model()))];
+    specs[1].kind = SensorKind::Microphone;
+    specs[1].chain = ChainSpec { noise_rms: 0.01, adc_bits: 16, ..ChainSpec::default() };
+    let mut bank = SensorBank::new(&specs, FS, 10).expect("bank");
+    let mut out = [0.0; 2];
+    COUNT_HERE.with(|c| c.set(true));
+    let before = ALLOCS.load(std::sync::atomic::Ordering::SeqCst);
+    for n in 0..20_000 {
+        let t = n as f64 / FS;
+        bank.step(&[(TAU * 300.0 * t).sin(); 6], TAU * 300.0 * t, &mut out);
+        let _ = bank.levels(1);
+    }
+    bank.reset();
+    bank.step(&[1.0; 6], 0.0, &mut out);
+    let after = ALLOCS.load(std::sync::atomic::Ordering::SeqCst);
+    COUNT_HERE.with(|c| c.set(false));
+    assert_eq!(after - before, 0, "allocations in step/levels/reset");
+    assert!(bank.levels(1).windows == 0);
+}
+
 /// A housing-like model: 8 modes from 150 Hz to 9.2 kHz, 2–3 % damping, every input
 /// coupled, some participations negative (so inputs' responses have antiresonances).
 fn model() -> ModalPath {
@@ -251,12 +294,19 @@ fn malformed_uff_files_give_file_and_line_errors() {
     }
     // Cut mid-line too.
     mutants.push(("truncated mid-line".into(), good[..good.len() / 3].to_string()));
-    let first_data = 13; // 1-based line of the first data row of the first dataset
-    for (what, from, to) in
-        [("corrupt number", "e+01", "e+0x1"), ("corrupt exponent", "e-0", "ee-0"), ("NaN value", "e-0", "NaN")]
-    {
+    let first_data = 13; // index (0-based) of the first data row of the first dataset
+                         // Replace one number of a data line (its frequency, re or im).
+    for (what, token, bad) in [
+        ("corrupt frequency", 0, "2.2x0000e+02"),
+        ("corrupt real part", 1, "-1.2.3e-01"),
+        ("corrupt exponent", 2, "4.0e+0-1"),
+        ("NaN value", 1, "NaN"),
+        ("infinite value", 2, "inf"),
+    ] {
         let mut v = owned.clone();
-        v[first_data + 20] = v[first_data + 20].replacen(from, to, 1);
+        let mut toks: Vec<String> = v[first_data + 20].split_whitespace().map(str::to_string).collect();
+        toks[token] = bad.to_string();
+        v[first_data + 20] = format!("  {}", toks.join("  "));
         mutants.push((what.into(), join(&v)));
     }
     let mut v = owned.clone();
@@ -311,10 +361,14 @@ fn order_levels_equal_an_fft_over_whole_cycles() {
     let mut wave = vec![];
     let mut out = [0.0];
     sim.advance(0.6, |smp| {
+        // The model has mesh orders only: add a pinion runout (1× and 2× shaft order, as
+        // an eccentric pinion would) so the shaft orders have content too.
+        let shaft = smp.mesh_phase / 10.0;
+        let runout = 150.0 * (shaft + 0.3).cos() + 40.0 * (2.0 * shaft - 1.1).cos();
         let f = [
-            smp.pinion_bearing[0],
+            smp.pinion_bearing[0] + runout,
             smp.pinion_bearing[1],
-            smp.pinion_bearing[2],
+            smp.pinion_bearing[2] + 0.5 * runout,
             smp.gear_bearing[0],
             smp.gear_bearing[1],
             smp.gear_bearing[2],
@@ -334,7 +388,14 @@ fn order_levels_equal_an_fft_over_whole_cycles() {
     for o in &lv.orders[..lv.order_count] {
         let bin = (o.shaft_order * 2.0).round() as usize; // 2 revolutions in the window
         let want = rms_bin(bin);
-        assert!(want > 1e-6, "order {} has content: {want:e}", o.shaft_order);
+        eprintln!(
+            "shaft order {}: tracked {:.6e}, FFT {:.6e} ({:+.2e})",
+            o.shaft_order,
+            o.rms,
+            want,
+            o.rms / want - 1.0
+        );
+        assert!(want > 1e-3, "order {} has content: {want:e}", o.shaft_order);
         assert!((o.rms / want - 1.0).abs() < 0.005, "shaft order {}: {} against FFT {}", o.shaft_order, o.rms, want);
     }
     let rms = (wave[a..a + 1024].iter().map(|v| v * v).sum::<f64>() / 1024.0).sqrt();
