@@ -129,7 +129,8 @@ fn measured(bank: &mut SensorBank, j: usize, f: f64) -> Complex64 {
 /// 12 frequencies from 50 Hz to 10 kHz, on and between resonances.
 const FREQS: [f64; 12] = [50.0, 151.0, 300.0, 980.0, 1500.0, 2500.0, 3300.0, 5000.0, 6200.0, 7400.0, 9200.0, 10000.0];
 
-fn assert_close(got: Complex64, want: Complex64, what: &str, amp_tol: f64, deg_tol: f64) {
+/// Asserts and returns (|amplitude error|, |phase error| in degrees).
+fn assert_close(got: Complex64, want: Complex64, what: &str, amp_tol: f64, deg_tol: f64) -> (f64, f64) {
     let r = got / want;
     assert!(
         (r.norm() - 1.0).abs() < amp_tol && r.arg().to_degrees().abs() < deg_tol,
@@ -137,6 +138,7 @@ fn assert_close(got: Complex64, want: Complex64, what: &str, amp_tol: f64, deg_t
         100.0 * (r.norm() - 1.0),
         r.arg().to_degrees()
     );
+    ((r.norm() - 1.0).abs(), r.arg().to_degrees().abs())
 }
 
 #[test]
@@ -146,11 +148,20 @@ fn the_modal_path_follows_its_frf_within_half_a_percent_and_degree() {
     let rep = bank.report(0);
     eprintln!("modal path: {:?}", rep);
     assert!(rep.discretisation.amplitude < 0.005 && rep.discretisation.phase_deg < 0.5, "{rep:?}");
+    let mut worst = (0.0f64, 0.0f64);
     for j in [0, 4] {
         for f in FREQS {
-            assert_close(measured(&mut bank, j, f), closed_form(&m, j, f), &format!("input {j} at {f} Hz"), 0.005, 0.5);
+            let e = assert_close(
+                measured(&mut bank, j, f),
+                closed_form(&m, j, f),
+                &format!("input {j} at {f} Hz"),
+                0.005,
+                0.5,
+            );
+            worst = (worst.0.max(e.0), worst.1.max(e.1));
         }
     }
+    eprintln!("modal path, sine in at 12 frequencies: worst {:.4} % / {:.4}°", 100.0 * worst.0, worst.1);
 }
 
 fn frf_of(m: &ModalPath, f: &[f64], source: &str) -> frf::Frf {
@@ -170,17 +181,15 @@ fn the_frf_path_follows_its_data_within_half_a_percent_and_degree() {
     let mut bank = SensorBank::new(&[spec("acc", path)], FS, 10).expect("bank");
     let rep = bank.report(0);
     eprintln!("FRF path: {:?}", rep);
+    let mut worst = (0.0f64, 0.0f64);
     for j in [1, 3] {
         for fr in FREQS {
-            assert_close(
-                measured(&mut bank, j, fr),
-                closed_form(&m, j, fr),
-                &format!("input {j} at {fr} Hz"),
-                0.005,
-                0.5,
-            );
+            let want = closed_form(&m, j, fr);
+            let e = assert_close(measured(&mut bank, j, fr), want, &format!("input {j} at {fr} Hz"), 0.005, 0.5);
+            worst = (worst.0.max(e.0), worst.1.max(e.1));
         }
     }
+    eprintln!("FRF path, sine in at 12 frequencies: worst {:.4} % / {:.4}°", 100.0 * worst.0, worst.1);
 }
 
 #[test]
@@ -289,6 +298,8 @@ fn malformed_uff_files_give_file_and_line_errors() {
     let join = |v: &[String]| v.join("\n") + "\n";
     let owned: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
     let mut mutants: Vec<(String, String)> = vec![];
+    // Mutants whose error must point at one line (1-based).
+    let mut at_line: Vec<(String, usize)> = vec![];
     for cut in [1, 2, 7, 9, 12, 14, 500, n / 2, n - 2] {
         mutants.push((format!("truncated to {cut} lines"), join(&owned[..cut])));
     }
@@ -308,10 +319,13 @@ fn malformed_uff_files_give_file_and_line_errors() {
         toks[token] = bad.to_string();
         v[first_data + 20] = format!("  {}", toks.join("  "));
         mutants.push((what.into(), join(&v)));
+        at_line.push((what.to_string(), first_data + 21));
     }
     let mut v = owned.clone();
     v.swap(first_data + 30, first_data + 31);
     mutants.push(("frequencies out of order".into(), join(&v)));
+    // The second of the two swapped rows is the one that does not increase.
+    at_line.push(("frequencies out of order".into(), first_data + 32));
     let mut v = owned.clone();
     v[7] = v[7].replacen("    4 ", "    1 ", 1);
     mutants.push(("function type 1 (time response)".into(), join(&v)));
@@ -337,6 +351,9 @@ fn malformed_uff_files_give_file_and_line_errors() {
         };
         let s = e.to_string();
         assert!(s.starts_with("mutate.uff:") && e.line >= 1 && e.line <= n + 1, "{what}: {s}");
+        if let Some((_, l)) = at_line.iter().find(|(w, _)| w == what) {
+            assert_eq!(e.line, *l, "{what}: {s}");
+        }
         eprintln!("{what}: {s}");
     }
 }
@@ -481,4 +498,22 @@ fn waterfall_of_an_accelerometer_from_the_example_params() {
         .expect("run");
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope"));
+}
+
+/// The example params' three sensors load and realise within the bounds; their
+/// measured accuracy is printed for the README.
+#[test]
+fn the_example_sensors_realise_within_half_a_percent() {
+    let params = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/axle_housing_sensors.yaml");
+    let map = config::load_map(Some(&params), "hypoid_dynamics").expect("params");
+    let specs = config::sensor_specs(&map, params.parent()).expect("specs");
+    assert_eq!(specs.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["acc_pinion", "acc_gear", "mic"]);
+    let bank = SensorBank::new(&specs, FS, 10).expect("bank");
+    for i in 0..bank.len() {
+        let r = bank.report(i);
+        eprintln!("{}: {:?}", bank.name(i), r);
+        assert!(r.discretisation.amplitude < 0.005 && r.discretisation.phase_deg < 0.5, "{}: {r:?}", bank.name(i));
+    }
+    assert_eq!(bank.kind(2), SensorKind::Microphone);
+    assert_eq!(bank.kind(2).unit(), "Pa");
 }

@@ -141,6 +141,7 @@ pub fn forces_of(s: &Sample) -> [f64; 6] {
 /// the start, settled for `settle_cycles` or the bank's settling time if longer, then
 /// `cycles` mesh cycles recorded with the bank's fixed delay removed (each value goes
 /// with the inputs it belongs to).
+#[allow(clippy::too_many_arguments)] // the arguments of `steady_spectrum`, plus the sensors
 pub fn sensor_spectrum(
     pair: &GearPair,
     sim: SimConfig,

@@ -111,6 +111,8 @@ pub(crate) fn choose(s: &str, specs: &[crate::sensors::SensorSpec], allowed: &st
 
 /// (model, torque N·m, direction, points) of one sweep branch.
 type Branch = (ModelKind, f64, &'static str, Vec<SweepPoint>);
+/// A branch and its sensors' RMS per step, `[sensor][step]`.
+type BranchSensors = (Branch, Vec<Vec<f64>>);
 /// (file stem, title, y label, value, log scale) of one sweep plot.
 type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f64, bool);
 
@@ -250,7 +252,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         }
     }
     let several = kinds.len() > 1;
-    let results: Vec<Result<(Branch, Vec<Vec<f64>>), CliError>> = jobs
+    let results: Vec<Result<BranchSensors, CliError>> = jobs
         .into_par_iter()
         .map(|(k, t, d, f)| {
             let b = bar(&mp, f.len(), format!("{} {t} N·m {d}", k.name()));
@@ -277,7 +279,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             Ok(((k, t, d, r), rms))
         })
         .collect();
-    let results: Vec<(Branch, Vec<Vec<f64>>)> = results.into_iter().collect::<Result<_, _>>()?;
+    let results: Vec<BranchSensors> = results.into_iter().collect::<Result<_, _>>()?;
     let (results, sensor_rms): (Vec<Branch>, Vec<Vec<Vec<f64>>>) = results.into_iter().unzip();
     out_dir(&a.out)?;
     let mut csv = String::from(

@@ -235,7 +235,8 @@ pub fn realise<const S: usize, const H: usize>(
     }
     let dt = 1.0 / sample_rate;
     let poles = h.poles();
-    if let Some(p) = poles.iter().find(|p| !(p.re < 0.0) || !p.re.is_finite() || !p.im.is_finite()) {
+    // NaN fails every comparison: `is_finite` first.
+    if let Some(p) = poles.iter().find(|p| !p.re.is_finite() || !p.im.is_finite() || p.re >= 0.0) {
         return Err(format!("pole {p} is not stable (Re must be < 0)"));
     }
     let (dens, folded) = denominators(&poles, dt, sample_rate);

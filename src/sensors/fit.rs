@@ -314,8 +314,8 @@ mod tests {
         let r = vector_fit(&omega, &h, 12).expect("fit");
         let mut worst: f64 = 0.0;
         for (x, hv) in f.iter().zip(&h) {
-            for j in 0..INPUTS {
-                worst = worst.max((r.response(j, std::f64::consts::TAU * x) - hv[j]).norm() / hv[j].norm());
+            for (j, v) in hv.iter().enumerate() {
+                worst = worst.max((r.response(j, std::f64::consts::TAU * x) - v).norm() / v.norm());
             }
         }
         assert!(worst < 1e-6, "worst relative residual {worst}");

@@ -84,6 +84,10 @@ fn number(ctx: &Ctx, line: usize, tok: &str, what: &str) -> Result<f64, FrfError
     Ok(v)
 }
 
+fn shown(v: Option<i64>) -> String {
+    v.map_or_else(|| "missing".to_string(), |x| x.to_string())
+}
+
 fn integer(ctx: &Ctx, line: usize, tok: &str, what: &str) -> Result<i64, FrfError> {
     tok.parse().map_err(|_| ctx.err(line, format!("{what}: `{tok}` is not an integer")))
 }
@@ -174,20 +178,20 @@ fn dataset58(ctx: &Ctx, lines: &[(usize, &str)], header_line: usize, nodes: UffN
     let (ln8, r8) = need(7, "record 8")?;
     let adt = r8.split_whitespace().next().map(|x| integer(ctx, ln8, x, "abscissa data type")).transpose()?;
     if !matches!(adt, Some(0 | 1 | 18)) {
-        return Err(ctx.err(ln8, format!("abscissa data type {adt:?}: expected 18 (frequency) or 0/1")));
+        return Err(ctx.err(ln8, format!("abscissa data type {}: expected 18 (frequency) or 0/1", shown(adt))));
     }
     let (ln9, r9) = need(8, "record 9")?;
     let num = r9.split_whitespace().next().map(|x| integer(ctx, ln9, x, "ordinate data type")).transpose()?;
     if !matches!(num, Some(0 | 1 | 12 | 15)) {
         return Err(ctx.err(
             ln9,
-            format!("ordinate numerator data type {num:?}: expected 12 (acceleration), 15 (pressure) or 0/1"),
+            format!("ordinate numerator data type {}: expected 12 (acceleration), 15 (pressure) or 0/1", shown(num)),
         ));
     }
     let (ln10, r10) = need(9, "record 10")?;
     let den = r10.split_whitespace().next().map(|x| integer(ctx, ln10, x, "denominator data type")).transpose()?;
     if !matches!(den, Some(0 | 1 | 13)) {
-        return Err(ctx.err(ln10, format!("ordinate denominator data type {den:?}: expected 13 (force) or 0/1")));
+        return Err(ctx.err(ln10, format!("ordinate denominator data type {}: expected 13 (force) or 0/1", shown(den))));
     }
     need(10, "record 11")?;
     let per = if even { 2 } else { 3 };
@@ -232,7 +236,8 @@ fn dataset58(ctx: &Ctx, lines: &[(usize, &str)], header_line: usize, nodes: UffN
 fn check_axis(ctx: &Ctx, f: &[f64], lines: &[usize]) -> Result<usize, FrfError> {
     let skip = usize::from(f.first() == Some(&0.0));
     for k in skip..f.len() {
-        if !(f[k] > 0.0) {
+        // Finite by the number reader, so not > 0 is ≤ 0.
+        if f[k] <= 0.0 {
             return Err(ctx.err(lines[k], format!("frequency {} Hz must be > 0", f[k])));
         }
         if k > skip && f[k] <= f[k - 1] {
@@ -279,6 +284,10 @@ pub fn parse_uff58(text: &str, source_name: &str, nodes: UffNodes) -> Result<Frf
     if sets.is_empty() {
         return Err(ctx.err(all.len().max(1), "no dataset 58 (function at nodal DOF) in the file"));
     }
+    // Each axis on its own first, so a bad frequency is reported where it is.
+    for s in &sets {
+        check_axis(&ctx, &s.f, &s.lines)?;
+    }
     let first = &sets[0];
     for s in &sets[1..] {
         if s.response != first.response {
@@ -314,9 +323,6 @@ pub fn parse_uff58(text: &str, source_name: &str, nodes: UffNodes) -> Result<Frf
         })?;
     }
     let skip = check_axis(&ctx, &first.f, &first.lines)?;
-    for s in &sets {
-        check_axis(&ctx, &s.f, &s.lines)?;
-    }
     let n = first.f.len();
     Ok(Frf {
         source_name: source_name.to_string(),

@@ -307,7 +307,7 @@ impl SensorBank {
         self.phases[(n % ring as u64) as usize] = mesh_phase;
         // The value out now belongs to input sample n − D; the one before it (tracked
         // now) to n − D − 1, spanning the phase to n − D.
-        let tracked = n >= D as u64 + 1;
+        let tracked = n > D as u64;
         let mut rel = 0.0;
         let mut span = 0.0;
         if tracked {
@@ -334,8 +334,7 @@ impl SensorBank {
             let va = s.weighting.step(&s.wh);
             *o = v;
             if tracked {
-                let (pv, pa, pc) = s.prev;
-                if let Some(w) = s.tracker.push(n - 1, pv, pa, pc, rel, span, &self.phasors) {
+                if let Some(w) = s.tracker.push(n - 1, s.prev, rel, span, &self.phasors) {
                     let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
                     s.levels = SensorLevels {
                         rms: w.rms,

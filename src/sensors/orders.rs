@@ -148,20 +148,19 @@ impl Tracker {
         self.re = [0.0; MAX_ORDERS];
         self.im = [0.0; MAX_ORDERS];
     }
-    /// Add sample `index` (value `v`, A-weighted `va`) at phase `rel` from the reference
+    /// Add sample `index` (`reading`: value, A-weighted value, clipped) at phase `rel` from the reference
     /// (rad of mesh phase), spanning `span` rad to the next sample; `phasors` are
     /// (cos o φ, −sin o φ) of the bank's orders at this sample. Returns a finished window.
     #[inline]
     pub fn push(
         &mut self,
         index: u64,
-        v: f64,
-        va: f64,
-        clipped: bool,
+        reading: (f64, f64, bool),
         rel: f64,
         span: f64,
         phasors: &[(f64, f64)],
     ) -> Option<Window> {
+        let (v, va, clipped) = reading;
         // A little slack so a sample computed a rounding error short of a boundary
         // still starts the next window.
         let w = ((rel / self.window) + 1e-9).floor() as i64;
