@@ -8,7 +8,8 @@
 //! So the sensitivity matters only through the ADC: its step in units is
 //! 2·adc_range / 2^adc_bits / sensitivity.
 //!
-//! The noise is Gaussian, from SplitMix64 (Steele, Lea & Flood 2014) and Box–Muller,
+//! The noise is Gaussian, from SplitMix64 (Steele, Lea & Flood 2014) and Marsaglia's
+//! polar method,
 //! seeded per sensor: the same parameters give the same signal on every run and every
 //! machine. (Written here rather than taken from `rand` because `rand` documents that
 //! its seeded generators' streams may change between versions; recordings must
@@ -85,18 +86,26 @@ impl Chain {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
-    /// A standard normal deviate (Box–Muller, both of each pair used).
+    /// A uniform deviate in [0, 1), 53 bits.
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / 9_007_199_254_740_992.0
+    }
+    /// A standard normal deviate (Marsaglia's polar form of Box–Muller: no sine or
+    /// cosine, a quarter of the pairs rejected; both of each pair used).
     fn gauss(&mut self) -> f64 {
         if let Some(g) = self.spare.take() {
             return g;
         }
-        // u1 in (0, 1]: never ln(0).
-        let u1 = ((self.next_u64() >> 11) as f64 + 1.0) / 9_007_199_254_740_992.0;
-        let u2 = (self.next_u64() >> 11) as f64 / 9_007_199_254_740_992.0;
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+        loop {
+            let u = 2.0 * self.uniform() - 1.0;
+            let v = 2.0 * self.uniform() - 1.0;
+            let s = u * u + v * v;
+            if s > 0.0 && s < 1.0 {
+                let m = (-2.0 * s.ln() / s).sqrt();
+                self.spare = Some(v * m);
+                return u * m;
+            }
+        }
     }
     /// The reading of a true value `y` (units); `clipped` tells whether the ADC clipped.
     #[inline]

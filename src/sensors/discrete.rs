@@ -93,43 +93,104 @@ pub struct Section<const S: usize> {
 pub struct Discrete<const S: usize, const H: usize> {
     pub sections: Vec<Section<S>>,
     pub direct: [f64; H],
-    /// Section states (w(n−1), w(n−2)).
-    state: Vec<[f64; 2]>,
     /// Continuous poles realised as sections, and those left to the FIR taps.
     pub realised_poles: usize,
     pub folded_poles: usize,
     pub accuracy: Accuracy,
+    run: Runtime,
 }
 
-/// Σ a_i b_i over the shorter of the two (a section reads the newest `S` of the history).
+/// Sections per block of the stepping loop.
+const LANES: usize = 4;
+
+/// The sections as the stepping loop reads them: in blocks of [`LANES`] sections
+/// (padded with empty ones), numerators laid out `[block][tap][lane]`, so that a block's
+/// numerators accumulate in registers over the taps and its recursions follow in the
+/// same pass, vectorised across the lanes (per section the dot products of 18 terms
+/// would be reductions the compiler may not reorder).
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Runtime {
+    bt: Vec<f64>,
+    a1: Vec<f64>,
+    a2: Vec<f64>,
+    /// Section states w(n−1), w(n−2).
+    w1: Vec<f64>,
+    w2: Vec<f64>,
+    taps: usize,
+}
+
+impl Runtime {
+    fn of<const S: usize>(sections: &[Section<S>]) -> Runtime {
+        let k = sections.len().div_ceil(LANES) * LANES;
+        let mut bt = vec![0.0; S * k];
+        let (mut a1, mut a2) = (vec![0.0; k], vec![0.0; k]);
+        for (i, s) in sections.iter().enumerate() {
+            let (blk, lane) = (i / LANES, i % LANES);
+            for t in 0..S {
+                bt[(blk * S + t) * LANES + lane] = s.b[t];
+            }
+            a1[i] = s.a1;
+            a2[i] = s.a2;
+        }
+        Runtime { bt, a1, a2, w1: vec![0.0; k], w2: vec![0.0; k], taps: S }
+    }
+    /// Step every section on `hist` (`prime`: set the states to the steady values for
+    /// a constant input instead); the sum of their outputs.
+    #[inline]
+    fn run(&mut self, hist: &[f64], prime: bool) -> f64 {
+        let mut y = [0.0; LANES];
+        let blocks = self.bt.chunks_exact(self.taps * LANES);
+        let st = self.a1.chunks_exact(LANES).zip(self.a2.chunks_exact(LANES));
+        let ws = self.w1.chunks_exact_mut(LANES).zip(self.w2.chunks_exact_mut(LANES));
+        for ((b, (a1, a2)), (w1, w2)) in blocks.zip(st).zip(ws) {
+            let mut u = [0.0; LANES];
+            for (bt, h) in b.chunks_exact(LANES).zip(hist) {
+                for i in 0..LANES {
+                    u[i] += bt[i] * h;
+                }
+            }
+            for i in 0..LANES {
+                let v = if prime { u[i] / (1.0 + a1[i] + a2[i]) } else { u[i] - a1[i] * w1[i] - a2[i] * w2[i] };
+                w2[i] = if prime { v } else { w1[i] };
+                w1[i] = v;
+                y[i] += v;
+            }
+        }
+        (y[0] + y[1]) + (y[2] + y[3])
+    }
+}
+
+/// Σ a_i b_i over the shorter of the two, with four partial sums (vectorisable).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for i in 0..4 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 impl<const S: usize, const H: usize> Discrete<S, H> {
     /// One output sample from the input history (newest first).
     #[inline]
     pub fn step(&mut self, hist: &[f64; H]) -> f64 {
-        let mut y = dot(&self.direct, hist);
-        for (s, w) in self.sections.iter().zip(self.state.iter_mut()) {
-            let v = dot(&s.b, hist) - s.a1 * w[0] - s.a2 * w[1];
-            w[1] = w[0];
-            w[0] = v;
-            y += v;
-        }
-        y
+        dot(&self.direct, hist) + self.run.run(&hist[..S], false)
     }
     /// Set every state to its steady value for a constant input equal to `hist` (whose
     /// samples must all be equal): a run that starts under static load starts at rest.
     pub fn prime(&mut self, hist: &[f64; H]) {
-        for (s, w) in self.sections.iter().zip(self.state.iter_mut()) {
-            let v = dot(&s.b, hist) / (1.0 + s.a1 + s.a2);
-            *w = [v, v];
-        }
+        self.run.run(&hist[..S], true);
     }
     pub fn reset(&mut self) {
-        self.state.iter_mut().for_each(|w| *w = [0.0; 2]);
+        self.run.w1.iter_mut().for_each(|x| *x = 0.0);
+        self.run.w2.iter_mut().for_each(|x| *x = 0.0);
     }
     /// H_d(e^{jωT}) of input `j`.
     pub fn response(&self, j: usize, omega: f64, dt: f64) -> Complex64 {
@@ -295,11 +356,11 @@ pub fn realise<const S: usize, const H: usize>(
             direct[m * n_in + j] = x[c];
         }
     }
-    let state = vec![[0.0; 2]; sections.len()];
+    let run = Runtime::of(&sections);
     let mut d = Discrete {
         sections,
         direct,
-        state,
+        run,
         realised_poles: poles.len() - folded,
         folded_poles: folded,
         accuracy: Accuracy::default(),
