@@ -60,8 +60,9 @@ pub struct Chain {
     spec: ChainSpec,
     rng: u64,
     spare: Option<f64>,
-    /// ADC step, V (0: no ADC).
+    /// ADC step, V (0: no ADC), and its inverse.
     step_v: f64,
+    inv_step_v: f64,
     code_max: f64,
 }
 
@@ -73,7 +74,8 @@ impl Chain {
         } else {
             (0.0, 0.0)
         };
-        Chain { spec, rng: spec.noise_seed, spare: None, step_v, code_max }
+        let inv_step_v = if step_v > 0.0 { 1.0 / step_v } else { 0.0 };
+        Chain { spec, rng: spec.noise_seed, spare: None, step_v, inv_step_v, code_max }
     }
     pub fn reset(&mut self) {
         self.rng = self.spec.noise_seed;
@@ -115,7 +117,12 @@ impl Chain {
             v += self.spec.noise_rms * self.gauss();
         }
         if self.step_v > 0.0 {
-            let code = (v * self.spec.sensitivity / self.step_v).round();
+            // Round to nearest by the 1.5·2⁵² trick: the same as `round` but for halves
+            // (to even, as an ADC's dither would not care), without the libm call that
+            // baseline x86-64 makes of `round`; exact for |codes| < 2⁵¹ (adc_bits ≤ 32).
+            const MAGIC: f64 = 6_755_399_441_055_744.0;
+            let x = (v * self.spec.sensitivity * self.inv_step_v).clamp(-1e15, 1e15);
+            let code = (x + MAGIC) - MAGIC;
             let clipped = code.abs() > self.code_max;
             let code = code.clamp(-self.code_max - 1.0, self.code_max);
             return (code * self.step_v / self.spec.sensitivity, clipped);

@@ -184,9 +184,13 @@ pub struct SensorBank {
     phases: [f64; discrete::DELAY_SAMPLES + 2],
     samples: u64,
     reference_phase: f64,
-    /// Distinct shaft orders of all sensors, and their phasors at the tracked sample.
-    orders: Vec<f64>,
+    /// Phasors of the distinct shaft orders of all sensors at the tracked sample.
     phasors: Vec<(f64, f64)>,
+    /// Every order is a whole multiple `powers[i]` of 1/`base` shaft orders (`base` the
+    /// least common multiple of the windows' revolutions): its phasor is a power of one
+    /// sine and cosine per sample, not a sine and cosine of its own.
+    base: u32,
+    powers: Vec<u64>,
     pinion_teeth: u32,
 }
 
@@ -238,6 +242,18 @@ impl SensorBank {
             });
         }
         let phasors = vec![(1.0, 0.0); orders.len()];
+        let gcd = |mut a: u64, mut b: u64| {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a
+        };
+        let base = specs
+            .iter()
+            .map(|s| u64::from(s.orders.window_revolutions))
+            .fold(1u64, |l, r| (l / gcd(l, r) * r).min(1 << 20)) as u32;
+        // validate() made o·R whole for each sensor's R, so o·base is whole too.
+        let powers = orders.iter().map(|o| (o * f64::from(base)).round() as u64).collect();
         Ok(SensorBank {
             sensors,
             sample_rate: sample_rate_hz,
@@ -246,8 +262,9 @@ impl SensorBank {
             phases: [0.0; discrete::DELAY_SAMPLES + 2],
             samples: 0,
             reference_phase: 0.0,
-            orders,
             phasors,
+            base,
+            powers,
             pinion_teeth,
         })
     }
@@ -316,9 +333,11 @@ impl SensorBank {
             rel = a - self.reference_phase;
             span = (b - a).abs();
             let shaft = rel / self.pinion_teeth as f64;
-            for (p, o) in self.phasors.iter_mut().zip(&self.orders) {
-                let (s, c) = (o * shaft).sin_cos();
-                *p = (c, -s);
+            // e^{−jφ/base}, then each order's power of it by squaring.
+            let (sn, cs) = (shaft / f64::from(self.base)).sin_cos();
+            let root = (cs, -sn);
+            for (p, &m) in self.phasors.iter_mut().zip(&self.powers) {
+                *p = cpow(root, m);
             }
         }
         for (s, o) in self.sensors.iter_mut().zip(out.iter_mut()) {
@@ -372,6 +391,21 @@ impl SensorBank {
             s.prev = (0.0, 0.0, false);
         }
     }
+}
+
+/// z^m by squaring, z = (re, im).
+#[inline]
+fn cpow(mut z: (f64, f64), mut m: u64) -> (f64, f64) {
+    let mut r = (1.0, 0.0);
+    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    while m > 0 {
+        if m & 1 == 1 {
+            r = mul(r, z);
+        }
+        z = mul(z, z);
+        m >>= 1;
+    }
+    r
 }
 
 /// The continuous model of a path (modal, or the FRF's fit) realised at the rate.

@@ -163,7 +163,10 @@ impl Tracker {
         let (v, va, clipped) = reading;
         // A little slack so a sample computed a rounding error short of a boundary
         // still starts the next window.
-        let w = ((rel / self.window) + 1e-9).floor() as i64;
+        // floor() by truncation (baseline x86-64 calls libm for `floor`).
+        let x = rel / self.window + 1e-9;
+        let t = x as i64;
+        let w = if (t as f64) > x { t - 1 } else { t };
         let mut done = None;
         if w != self.current {
             let whole = (w == self.current + 1 && self.entered_low) || (w == self.current - 1 && self.entered_high);
