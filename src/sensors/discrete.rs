@@ -25,7 +25,7 @@
 //! whose band-limited equivalent is not causal; no causal filter of a few taps follows
 //! it to 0.78 of Nyquist. Measured on one 2 %-damped mode at 25.6 kHz, worst error over
 //! 50 Hz–10 kHz: without delay and 3 FIR taps 1.5 % (3 kHz mode); 16 taps 0.47 %; with
-//! D = 4 and 8 taps 0.63 % (10.5 kHz mode); with D = 8 and 16 taps ≤ 0.03 % / 0.02°
+//! D = 4 and 8 taps 0.63 % (10.5 kHz mode); with D = 8 and 16 taps ≤ 0.03 % / 0.03°
 //! for modes from 80 Hz to 10.5 kHz. The delay is the same for every sensor and rate and
 //! is compensated where samples get their times: offline the signal is shifted by D
 //! samples, and the node stamps a sensor sample D samples earlier.
