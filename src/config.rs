@@ -956,6 +956,48 @@ mod tests {
     }
 
     #[test]
+    fn an_frf_csv_loads_relative_to_the_params_and_its_errors_name_file_and_line() {
+        use crate::sensors::discrete::Continuous;
+        let dir = std::env::temp_dir().join(format!("hypoid_frf_csv_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let m = crate::sensors::modal::ModalPath {
+            frequency_hz: vec![300.0, 1200.0, 4000.0],
+            damping_ratio: vec![0.03, 0.02, 0.02],
+            input_participation: vec![[0.1, 0.05, 0.02, 0.08, 0.04, 0.03]; 3],
+            output_participation: vec![0.2, 0.3, 0.1],
+        };
+        let mut csv = String::from("frequency [Hz],pinion_x re,pinion_x im,...\n");
+        for k in 0..=600 {
+            let f = 20.0 + 20.0 * k as f64;
+            let cells: Vec<String> = (0..6)
+                .map(|j| {
+                    let h = m.response(j, std::f64::consts::TAU * f);
+                    format!("{:e},{:e}", h.re, h.im)
+                })
+                .collect();
+            csv += &format!("{f},{}\n", cells.join(","));
+        }
+        std::fs::write(dir.join("h.csv"), &csv).expect("write");
+        let mut map = default_map();
+        let set = |map: &mut ParamMap, k: &str, v: ParamValue| {
+            map.insert(k.to_string(), v);
+        };
+        set(&mut map, "sensors.names", ParamValue::StringArray(vec!["acc".into()]));
+        set(&mut map, "sensors.acc.kind", ParamValue::String("accelerometer".into()));
+        set(&mut map, "sensors.acc.path", ParamValue::String("frf".into()));
+        set(&mut map, "sensors.acc.frf.file", ParamValue::String("h.csv".into()));
+        set(&mut map, "sensors.acc.frf.poles", ParamValue::Integer(8));
+        let specs = sensor_specs(&map, Some(&dir)).expect("specs");
+        let bank = crate::sensors::SensorBank::new(&specs, 25600.0, 10).expect("bank");
+        assert!(bank.report(0).fit_residual < 1e-3, "{:?}", bank.report(0));
+        // A corrupt cell: the key, the file and its line.
+        std::fs::write(dir.join("h.csv"), csv.replacen("40,", "40,x", 1)).expect("write");
+        let e = sensor_specs(&map, Some(&dir)).expect_err("corrupt").to_string();
+        assert!(e.contains("sensors.acc.frf.file") && e.contains("h.csv:3:"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn override_values_follow_yaml_rules() {
         assert_eq!(parse_override_value("k", "2.5").unwrap(), ParamValue::Double(2.5));
         assert_eq!(parse_override_value("k", "true").unwrap(), ParamValue::Bool(true));

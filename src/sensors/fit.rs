@@ -18,7 +18,10 @@
 //! the shared unknowns (the "fast" form of Deschrijver, Mrozowski, Dhaene & De Zutter,
 //! IEEE MWCL 18(6), 2008). Rows are weighted by 1/|H| (relative error), with |H|
 //! floored at 0.1 % of each input's peak so noise at a deep antiresonance does not rule.
-//! Linear algebra is nalgebra's (QR, SVD, eigenvalues).
+//! Linear algebra is nalgebra's (QR, SVD, eigenvalues); the fitting itself is written
+//! here because no maintained Rust crate implements vector fitting (the reference
+//! implementations are Gustavsen's MATLAB `vectfit3` and Python ports such as
+//! scikit-rf's).
 
 use nalgebra::{DMatrix, DVector};
 use rustfft::num_complex::Complex64;

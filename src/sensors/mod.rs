@@ -340,7 +340,9 @@ impl SensorBank {
                 *p = cpow(root, m);
             }
         }
-        for (s, o) in self.sensors.iter_mut().zip(out.iter_mut()) {
+        debug_assert_eq!(out.len(), self.sensors.len(), "out.len() must be len()");
+        // Every sensor is stepped even if `out` is short, so none falls out of step.
+        for (i, s) in self.sensors.iter_mut().enumerate() {
             let y = s.path.step(&self.hist);
             let (v, clipped) = s.chain.apply(y);
             if !self.primed {
@@ -351,7 +353,9 @@ impl SensorBank {
                 s.wh[0] = v;
             }
             let va = s.weighting.step(&s.wh);
-            *o = v;
+            if let Some(o) = out.get_mut(i) {
+                *o = v;
+            }
             if tracked {
                 if let Some(w) = s.tracker.push(n - 1, s.prev, rel, span, &self.phasors) {
                     let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
