@@ -12,6 +12,8 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DynamicsWaveform.msg"
   "msg/MeshForce.msg"
+  "msg/SensorLevels.msg"
+  "msg/SensorWaveform.msg"
   "msg/TransmissionError.msg"
   DEPENDENCIES std_msgs
 )

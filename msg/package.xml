@@ -3,7 +3,7 @@
 <package format="3">
   <name>hypoid_msgs</name>
   <version>0.3.0</version>
-  <description>Messages of the hypoid_dynamics node: dynamic mesh force, transmission error and sample blocks of the dynamic response of a hypoid gear pair (SI units).</description>
+  <description>Messages of the hypoid_dynamics node: dynamic mesh force, transmission error, sample blocks of the dynamic response of a hypoid gear pair, and the signals and levels of its virtual NVH sensors (SI units).</description>
   <maintainer email="hypoid-dynamics@example.invalid">hypoid_dynamics maintainers</maintainer>
   <license>Apache-2.0</license>
 

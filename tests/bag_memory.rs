@@ -44,7 +44,7 @@ const BLOCK: usize = 4096;
 /// bag spans about 0.2 s of model time and `resim` stays quick.
 fn make_bag(dir: &Path) -> u64 {
     hypoid_dynamics::ros::bag_dir::create(dir).expect("bag dir");
-    let topics = hypoid_dynamics::ros::resim::topics("/hypoid_dynamics");
+    let topics = hypoid_dynamics::ros::resim::topics("/hypoid_dynamics", &[]);
     let params = hypoid_dynamics::ros::resim::params_metadata(&hypoid_dynamics::config::default_map());
     let mut stats = BagStats { topics: topics.clone(), files: vec![] };
     let t0: u64 = 1_000_000_000;

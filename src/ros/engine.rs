@@ -12,6 +12,7 @@ use super::msgs::{builtin_interfaces, geometry_msgs, hypoid_msgs, std_msgs};
 use super::node_params::Limits;
 use super::stats::RateLimit;
 use crate::physics::simulator::{Sample, Simulator};
+use crate::sensors::{SensorBank, SensorKind, SensorSpec};
 
 /// An incoming command or clock tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +34,16 @@ pub enum Out {
     Te(hypoid_msgs::TransmissionError),
     Wave(hypoid_msgs::DynamicsWaveform),
     Diag(super::msgs::diagnostic_msgs::DiagnosticArray),
+    /// Sensor i's waveform block.
+    SensorWave(usize, hypoid_msgs::SensorWaveform),
+    /// Sensor i's levels.
+    SensorLevels(usize, hypoid_msgs::SensorLevels),
+}
+
+/// Topic-table index of sensor i's waveform ([`super::recorder::topic_table`]); its
+/// levels follow it.
+pub const fn sensor_topic(i: usize) -> usize {
+    6 + 2 * i
 }
 
 impl Out {
@@ -45,6 +56,8 @@ impl Out {
             Out::Te(_) => 3,
             Out::Wave(_) => 4,
             Out::Diag(_) => 5,
+            Out::SensorWave(i, _) => sensor_topic(*i),
+            Out::SensorLevels(i, _) => sensor_topic(*i) + 1,
         }
     }
 
@@ -57,6 +70,8 @@ impl Out {
             Out::Te(x) => &x.header.stamp,
             Out::Wave(x) => &x.header.stamp,
             Out::Diag(x) => &x.header.stamp,
+            Out::SensorWave(_, x) => &x.header.stamp,
+            Out::SensorLevels(_, x) => &x.header.stamp,
         }
     }
 
@@ -71,6 +86,169 @@ impl Out {
             Out::Te(x) => (3, &x.header.stamp, cdr_payload(x)),
             Out::Wave(x) => (4, &x.header.stamp, cdr_payload(x)),
             Out::Diag(x) => (5, &x.header.stamp, cdr_payload(x)),
+            Out::SensorWave(_, x) => (self.topic(), &x.header.stamp, cdr_payload(x)),
+            Out::SensorLevels(_, x) => (self.topic(), &x.header.stamp, cdr_payload(x)),
+        }
+    }
+}
+
+/// The unit of a sensor's messages (ASCII, as the .msg files say).
+pub fn wire_unit(k: SensorKind) -> &'static str {
+    match k {
+        SensorKind::Accelerometer => "m/s^2",
+        SensorKind::Microphone => "Pa",
+    }
+}
+
+/// `dst` holding `src`, reusing its storage (no allocation when it is large enough).
+fn set_string(dst: &mut String, src: &str) {
+    if dst != src {
+        dst.clear();
+        dst.push_str(src);
+    }
+}
+
+/// The virtual sensors ([`crate::sensors`]) as the engine runs them: fed every waveform
+/// sample, they fill blocks of their own on DynamicsWaveform's sample grid, and emit
+/// their levels on the tick in which a window completes.
+struct Sensors {
+    bank: SensorBank,
+    /// Window length per sensor, pinion revolutions (for the order frequencies).
+    revolutions: Vec<f64>,
+    /// This sample's readings, one per sensor.
+    reading: Vec<f64>,
+    blocks: Vec<hypoid_msgs::SensorWaveform>,
+    /// Finished blocks of the current tick, in order.
+    done: std::collections::VecDeque<(usize, hypoid_msgs::SensorWaveform)>,
+    /// Samples stepped since the bank started, and the grid index of the first.
+    stepped: u64,
+    start_index: u64,
+    /// Windows of each sensor already emitted.
+    emitted: Vec<u64>,
+    spare_waves: Vec<hypoid_msgs::SensorWaveform>,
+    spare_levels: Vec<hypoid_msgs::SensorLevels>,
+}
+
+impl Sensors {
+    fn new(bank: SensorBank, specs: &[SensorSpec], block: usize, rate: f64) -> Sensors {
+        let n = bank.len();
+        let blocks = (0..n).map(|i| Sensors::empty_block(&bank, i, block, rate)).collect();
+        Sensors {
+            revolutions: specs.iter().map(|s| s.orders.window_revolutions as f64).collect(),
+            reading: vec![0.0; n],
+            blocks,
+            done: std::collections::VecDeque::with_capacity(64 * n.max(1)),
+            stepped: 0,
+            start_index: 0,
+            emitted: vec![0; n],
+            spare_waves: Vec::with_capacity(SPARE * n.max(1)),
+            spare_levels: Vec::with_capacity(SPARE * n.max(1)),
+            bank,
+        }
+    }
+
+    fn empty_block(bank: &SensorBank, i: usize, block: usize, rate: f64) -> hypoid_msgs::SensorWaveform {
+        hypoid_msgs::SensorWaveform {
+            header: std_msgs::Header::default(),
+            name: bank.name(i).to_string(),
+            unit: wire_unit(bank.kind(i)).to_string(),
+            sample_rate: rate,
+            first_index: 0,
+            samples: Vec::with_capacity(block),
+        }
+    }
+
+    /// Feed grid sample `index` (stamped `stamp0 + index / rate`); the readings that
+    /// come out are the inputs' of `delay_samples()` samples before, so the first ones
+    /// after a (re)start, which belong to no input, are not emitted.
+    fn push(&mut self, s: &Sample, index: u64, stamp0: f64, rate: f64, capacity: usize) {
+        if self.stepped == 0 {
+            self.start_index = index;
+        }
+        let f = [
+            s.pinion_bearing[0],
+            s.pinion_bearing[1],
+            s.pinion_bearing[2],
+            s.gear_bearing[0],
+            s.gear_bearing[1],
+            s.gear_bearing[2],
+        ];
+        self.bank.step(&f, s.mesh_phase, &mut self.reading);
+        self.stepped += 1;
+        let delay = self.bank.delay_samples() as u64;
+        if self.stepped <= delay {
+            return;
+        }
+        let at = self.start_index + self.stepped - 1 - delay;
+        for i in 0..self.blocks.len() {
+            let b = &mut self.blocks[i];
+            if b.samples.is_empty() {
+                b.first_index = at;
+                b.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + at as f64 / rate);
+            }
+            b.samples.push(self.reading[i]);
+            if b.samples.len() >= capacity {
+                let fresh = match self.spare_waves.pop() {
+                    Some(mut m) => {
+                        m.samples.clear();
+                        set_string(&mut m.name, &b.name);
+                        set_string(&mut m.unit, &b.unit);
+                        m.sample_rate = rate;
+                        m
+                    }
+                    None => Sensors::empty_block(&self.bank, i, capacity, rate),
+                };
+                self.done.push_back((i, std::mem::replace(b, fresh)));
+            }
+        }
+    }
+
+    /// The levels of each sensor whose window completed since the last call.
+    fn levels<F: FnMut(Out)>(&mut self, stamp0: f64, rate: f64, emit: &mut F) {
+        let delay = self.bank.delay_samples() as u64;
+        for i in 0..self.bank.len() {
+            let l = self.bank.levels(i);
+            if l.windows == self.emitted[i] {
+                continue;
+            }
+            self.emitted[i] = l.windows;
+            let last = (self.start_index + l.window_first_sample + l.window_samples).saturating_sub(1 + delay);
+            let duration = l.window_samples as f64 / rate;
+            let mut m = self.spare_levels.pop().unwrap_or_default();
+            set_string(&mut m.name, self.bank.name(i));
+            set_string(&mut m.unit, wire_unit(self.bank.kind(i)));
+            m.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + last as f64 / rate);
+            m.rms = l.rms;
+            m.a_weighted_rms = l.a_weighted_rms;
+            m.level_db = l.level_db;
+            m.window_duration = duration;
+            m.window_samples = l.window_samples;
+            m.clipped_samples = l.clipped_samples;
+            for v in [&mut m.shaft_order, &mut m.mesh_order, &mut m.order_frequency, &mut m.order_rms, &mut m.order_phase]
+            {
+                v.clear();
+            }
+            let shaft_hz = if duration > 0.0 { self.revolutions[i] / duration } else { 0.0 };
+            for o in &l.orders[..l.order_count] {
+                m.shaft_order.push(o.shaft_order);
+                m.mesh_order.push(o.mesh_order);
+                m.order_frequency.push(o.shaft_order * shaft_hz);
+                m.order_rms.push(o.rms);
+                m.order_phase.push(o.phase);
+            }
+            emit(Out::SensorLevels(i, m));
+        }
+    }
+
+    /// After a solver failure: the samples of the span are gone, the filters start
+    /// again from the next sample.
+    fn restart(&mut self) {
+        self.bank.reset();
+        self.stepped = 0;
+        self.emitted.iter_mut().for_each(|w| *w = 0);
+        self.done.clear();
+        for b in &mut self.blocks {
+            b.samples.clear();
         }
     }
 }
@@ -161,6 +339,8 @@ pub struct Engine {
     warn_limit: [RateLimit; 2],
     /// Storage of sent messages, given back by [`Engine::recycle`] for reuse.
     spare: Spare,
+    /// The virtual sensors, if any are configured.
+    sensors: Option<Sensors>,
 }
 
 /// Sent messages kept for their storage (bounded: what does not fit is dropped).
@@ -205,7 +385,25 @@ impl Engine {
             counters: EngineCounters::default(),
             warn_limit: Default::default(),
             spare: Spare { waves: Vec::with_capacity(SPARE), wrenches: Vec::with_capacity(SPARE) },
+            sensors: None,
         }
+    }
+
+    /// Run these sensors on the waveform samples from now on (none: `specs` empty).
+    pub fn with_sensors(mut self, specs: &[SensorSpec]) -> Result<Engine, crate::sensors::SensorError> {
+        self.sensors = if specs.is_empty() {
+            None
+        } else {
+            let teeth = self.sim.ode().z1.round() as u32;
+            let bank = SensorBank::new(specs, self.sample_rate, teeth)?;
+            Some(Sensors::new(bank, specs, self.block.capacity, self.sample_rate))
+        };
+        Ok(self)
+    }
+
+    /// The sensor bank, if sensors are configured.
+    pub fn sensor_bank(&self) -> Option<&SensorBank> {
+        self.sensors.as_ref().map(|s| &s.bank)
     }
 
     /// Take back the messages of a batch that was sent (emptying it), keeping their
@@ -217,6 +415,20 @@ impl Engine {
                 Out::Wave(w) if self.spare.waves.len() < SPARE => self.spare.waves.push(w),
                 Out::PinionBearing(w) | Out::GearBearing(w) if self.spare.wrenches.len() < SPARE => {
                     self.spare.wrenches.push(w)
+                }
+                Out::SensorWave(_, w) => {
+                    if let Some(s) = &mut self.sensors {
+                        if s.spare_waves.len() < s.spare_waves.capacity() {
+                            s.spare_waves.push(w);
+                        }
+                    }
+                }
+                Out::SensorLevels(_, l) => {
+                    if let Some(s) = &mut self.sensors {
+                        if s.spare_levels.len() < s.spare_levels.capacity() {
+                            s.spare_levels.push(l);
+                        }
+                    }
                 }
                 _ => {}
             }
@@ -317,12 +529,17 @@ impl Engine {
         let done = &mut self.done;
         let next_index = &mut self.next_index;
         let spare = &mut self.spare.waves;
+        let mut sensors = self.sensors.as_mut();
+        let capacity = block.capacity;
         let result = self.sim.advance(t, |s| {
             if block.len() == 0 {
                 block.msg.first_index = *next_index;
                 block.msg.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + *next_index as f64 / rate);
             }
             block.push(s);
+            if let Some(z) = sensors.as_deref_mut() {
+                z.push(s, *next_index, stamp0, rate, capacity);
+            }
             *next_index += 1;
             if block.len() >= block.capacity {
                 let fresh = match spare.pop() {
@@ -338,6 +555,12 @@ impl Engine {
                 while let Some(m) = self.done.pop_front() {
                     emit(Out::Wave(m));
                 }
+                if let Some(z) = &mut self.sensors {
+                    while let Some((i, m)) = z.done.pop_front() {
+                        emit(Out::SensorWave(i, m));
+                    }
+                    z.levels(stamp0, rate, &mut emit);
+                }
                 self.scalars(&mut emit);
             }
             Err(e) => {
@@ -346,6 +569,9 @@ impl Engine {
                 error!("solver failed ({e}); model reset to static equilibrium, samples of this tick discarded");
                 self.block = WaveBlock::new(self.block.capacity, rate);
                 self.done.clear();
+                if let Some(z) = &mut self.sensors {
+                    z.restart();
+                }
                 self.sim.reset_to_equilibrium();
             }
         }

@@ -285,7 +285,7 @@ mod tests {
     use super::*;
 
     fn stats() -> BagStats {
-        let topics = super::super::recorder::topic_table(|n| n.replace("~/", "/n/"));
+        let topics = super::super::recorder::topic_table(|n| n.replace("~/", "/n/"), &[]);
         let mut s = BagStats { topics, files: vec![] };
         let mut f0 = FileStats { path: "b_0.mcap".into(), ..Default::default() };
         f0.add(0, 1_000, 1);

@@ -69,10 +69,6 @@ pub const MAX_CATCH_UP: Duration = Duration::from_millis(100);
 const OUT_QUEUE: usize = 1024;
 /// Capacity of the command queue.
 const CMD_QUEUE: usize = 1024;
-/// Indices of the command topics in the topic table.
-const TOPIC_SPEED: usize = 6;
-const TOPIC_TORQUE: usize = 7;
-const TOPIC_CLOCK: usize = 8;
 
 /// Why the node could not start or run.
 #[derive(Debug, thiserror::Error)]
@@ -205,6 +201,8 @@ fn announce_type_hashes(p: &rustdds::DomainParticipant) {
         type_hash_user_data::<geometry_msgs::WrenchStamped>(),
         type_hash_user_data::<hypoid_msgs::TransmissionError>(),
         type_hash_user_data::<hypoid_msgs::DynamicsWaveform>(),
+        type_hash_user_data::<hypoid_msgs::SensorWaveform>(),
+        type_hash_user_data::<hypoid_msgs::SensorLevels>(),
         type_hash_user_data::<diagnostic_msgs::DiagnosticArray>(),
     ] {
         p.set_endpoint_user_data(&ty, ud);
@@ -242,9 +240,11 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     let domain = domain_id()?;
 
     // Topic table shared by the recorder and the message counters.
-    let mut topics = topic_table(|n| names.resolve(n));
+    let sensor_names = params.sensor_names();
+    let (topic_speed, topic_torque, topic_clock) = super::recorder::command_topics(sensor_names.len());
+    let mut topics = topic_table(|n| names.resolve(n), &sensor_names);
     if !params.use_sim_time {
-        topics.truncate(TOPIC_CLOCK);
+        topics.truncate(topic_clock);
     }
     // The bag directory and its first file are created here, so a path that cannot be
     // written is a bad parameter (exit 2) before anything runs; an existing path is
@@ -345,7 +345,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     let mut publisher =
         |t: &rustdds::Topic, q: Option<QosProfile>| node.create_publisher::<InBatch>(t, q).map_err(dds("publisher"));
     // In topic-table order ([`Out::topic`]).
-    let publishers = [
+    let mut publishers = vec![
         publisher(&t_mesh, scalar_qos.clone())?,
         publisher(&t_pb, scalar_qos.clone())?,
         publisher(&t_gb, scalar_qos.clone())?,
@@ -353,6 +353,13 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         publisher(&t_wave, None)?,
         publisher(&t_diag, None)?,
     ];
+    // Each sensor's waveform (reliable, as the model's waveform) and levels.
+    for name in &sensor_names {
+        let w = topic(&mut node, &format!("~/sensors/{name}/waveform"), type_name::<hypoid_msgs::SensorWaveform>())?;
+        let l = topic(&mut node, &format!("~/sensors/{name}/levels"), type_name::<hypoid_msgs::SensorLevels>())?;
+        publishers.push(node.create_publisher::<InBatch>(&w, None).map_err(dds("publisher"))?);
+        publishers.push(node.create_publisher::<InBatch>(&l, None).map_err(dds("publisher"))?);
+    }
 
     let spinner = node.spinner().map_err(dds("spinner"))?;
     let (spin_guard, spin_life) = super::watchdog::life();
@@ -398,16 +405,16 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
                 }
             };
             let speed =
-                sub_speed.async_stream().map(|r| r.map(|(m, _)| (TOPIC_SPEED, Input::Speed(m.data), cdr_payload(&m))));
+                sub_speed.async_stream().map(|r| r.map(|(m, _)| (topic_speed, Input::Speed(m.data), cdr_payload(&m))));
             let torque = sub_torque
                 .async_stream()
-                .map(|r| r.map(|(m, _)| (TOPIC_TORQUE, Input::Torque(m.data), cdr_payload(&m))));
+                .map(|r| r.map(|(m, _)| (topic_torque, Input::Torque(m.data), cdr_payload(&m))));
             let streams: Vec<futures::stream::BoxStream<'_, _>> = match &sub_clock {
                 Some(c) => vec![
                     speed.boxed(),
                     torque.boxed(),
                     c.async_stream()
-                        .map(|r| r.map(|(m, _)| (TOPIC_CLOCK, Input::Clock(m.clock.as_secs()), cdr_payload(&m))))
+                        .map(|r| r.map(|(m, _)| (topic_clock, Input::Clock(m.clock.as_secs()), cdr_payload(&m))))
                         .boxed(),
                 ],
                 None => vec![speed.boxed(), torque.boxed()],
@@ -622,6 +629,8 @@ impl serde::Serialize for InBatch {
             Some(Out::Te(m)) => m.serialize(s),
             Some(Out::Wave(m)) => m.serialize(s),
             Some(Out::Diag(m)) => m.serialize(s),
+            Some(Out::SensorWave(_, m)) => m.serialize(s),
+            Some(Out::SensorLevels(_, m)) => m.serialize(s),
             None => Err(serde::ser::Error::custom("no such message in the batch")),
         }
     }
@@ -742,7 +751,9 @@ impl RealTime {
             .map_err(|e| ConfigError::Invalid { key: "initial_torque".into(), problem: e.to_string() })?;
         let window = (p.publish_rate_hz.ceil() as usize).clamp(16, 20_000);
         Ok(RealTime {
-            engine: Engine::new(sim, p.sample_rate_hz, p.waveform_block, now_epoch()),
+            engine: Engine::new(sim, p.sample_rate_hz, p.waveform_block, now_epoch())
+                .with_sensors(&p.sensors)
+                .map_err(|e| ConfigError::Invalid { key: "sensors".into(), problem: e.to_string() })?,
             limits,
             out: Some(out),
             pool: super::batch::BatchPool::default(),

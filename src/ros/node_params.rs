@@ -53,6 +53,9 @@ pub struct NodeParams {
     pub publish_batch_period: f64,
     pub control: StepControl,
     pub model: ModelParams,
+    /// Virtual sensors (`sensors.*`; FRF files relative to the working directory, as
+    /// `mesh.tables`), none by default.
+    pub sensors: Vec<crate::sensors::SensorSpec>,
 }
 
 /// Parameters that may change while the node runs; the others need a restart.
@@ -131,12 +134,19 @@ impl NodeParams {
             waveform_block,
             control: config::step_control(map)?,
             model: config::model_params(map)?,
+            sensors: config::sensor_specs(map, None)?,
         })
     }
 }
 
 impl NodeParams {
     /// The model's start: initial operating point, sample rate and solver settings.
+    /// Names of the sensors, in order (their topics follow the outputs in the topic
+    /// table).
+    pub fn sensor_names(&self) -> Vec<String> {
+        self.sensors.iter().map(|s| s.name.clone()).collect()
+    }
+
     pub fn sim_config(&self) -> crate::physics::simulator::SimConfig {
         crate::physics::simulator::SimConfig {
             kind: self.kind,

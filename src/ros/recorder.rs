@@ -79,21 +79,34 @@ impl TopicSpec {
     }
 }
 
-/// The node's topic table, in [`super::engine::Out`] order, then the command topics and
-/// (index 8) /clock. `resolve` turns `~/x` and `/x` names into the recorded ones.
-pub fn topic_table(resolve: impl Fn(&str) -> String) -> Vec<TopicSpec> {
+/// The node's topic table, in [`super::engine::Out`] order (the six outputs, then each
+/// sensor's waveform and levels), then the command topics and /clock
+/// ([`command_topics`]). `resolve` turns `~/x` and `/x` names into the recorded ones.
+pub fn topic_table(resolve: impl Fn(&str) -> String, sensors: &[String]) -> Vec<TopicSpec> {
     use super::msgs::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs};
-    vec![
+    let mut t = vec![
         TopicSpec::of::<hypoid_msgs::MeshForce>(&resolve("~/mesh_force")),
         TopicSpec::of::<geometry_msgs::WrenchStamped>(&resolve("~/pinion_bearing_force")),
         TopicSpec::of::<geometry_msgs::WrenchStamped>(&resolve("~/gear_bearing_force")),
         TopicSpec::of::<hypoid_msgs::TransmissionError>(&resolve("~/transmission_error")),
         TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&resolve("~/waveform")),
         TopicSpec::of::<diagnostic_msgs::DiagnosticArray>(&resolve("/diagnostics")),
-        TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_speed")),
-        TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_torque")),
-        TopicSpec::of::<rosgraph_msgs::Clock>(&resolve("/clock")),
-    ]
+    ];
+    for name in sensors {
+        t.push(TopicSpec::of::<hypoid_msgs::SensorWaveform>(&resolve(&format!("~/sensors/{name}/waveform"))));
+        t.push(TopicSpec::of::<hypoid_msgs::SensorLevels>(&resolve(&format!("~/sensors/{name}/levels"))));
+    }
+    t.push(TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_speed")));
+    t.push(TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_torque")));
+    t.push(TopicSpec::of::<rosgraph_msgs::Clock>(&resolve("/clock")));
+    t
+}
+
+/// Indices in [`topic_table`] of `cmd/input_speed`, `cmd/input_torque` and `/clock`
+/// with `sensors` sensors.
+pub const fn command_topics(sensors: usize) -> (usize, usize, usize) {
+    let base = super::engine::sensor_topic(sensors);
+    (base, base + 1, base + 2)
 }
 
 /// A message to record.
@@ -188,8 +201,9 @@ pub fn default_dir() -> PathBuf {
 }
 
 /// Payload bytes a second the node records at `p`'s rates, before compression: the
-/// scalar topics at the publish rate, nine waveform channels at the sample rate, and
-/// /diagnostics once a second (about 2 kB).
+/// scalar topics at the publish rate, nine waveform channels and one per sensor at the
+/// sample rate, and /diagnostics once a second (about 2 kB). (Sensor levels, one message
+/// a window, are left out: tens of messages a second.)
 pub fn estimated_bytes_per_s(p: &super::node_params::NodeParams) -> f64 {
     use super::msgs::{geometry_msgs, hypoid_msgs};
     let header = |frame: &str| super::msgs::std_msgs::Header { frame_id: frame.into(), ..Default::default() };
@@ -197,7 +211,7 @@ pub fn estimated_bytes_per_s(p: &super::node_params::NodeParams) -> f64 {
     let wrench = cdr_payload(&geometry_msgs::WrenchStamped { header: header("pinion_bearing"), ..Default::default() });
     let te = cdr_payload(&hypoid_msgs::TransmissionError { header: header(""), ..Default::default() }).len();
     let per_tick = (mesh + 2 * wrench.len() + te + 4 * 31) as f64;
-    let per_sample = 8.0 * 8.0 + 1.0;
+    let per_sample = 8.0 * (8 + p.sensors.len()) as f64 + 1.0;
     p.publish_rate_hz * per_tick + p.sample_rate_hz * per_sample + 2000.0
 }
 
@@ -556,7 +570,7 @@ mod tests {
     #[test]
     fn flushes_on_time_under_a_sustained_backlog() {
         let dir = scratch("backlog");
-        let topics = topic_table(|n| n.replace("~/", "/t/"));
+        let topics = topic_table(|n| n.replace("~/", "/t/"), &[]);
         let r = Recorder::start(config(dir.clone(), 256, Duration::from_millis(50)), topics).expect("start");
         // 64 KiB of noise a message: zstd makes the writer far slower than a producer
         // that only clones it, so the 256-deep queue stays full (it would take the
@@ -603,7 +617,7 @@ mod tests {
     #[test]
     fn splits_are_files_of_the_bag_and_metadata_yaml_lists_them() {
         let dir = scratch("split").join("b");
-        let topics = topic_table(|n| n.replace("~/", "/t/"));
+        let topics = topic_table(|n| n.replace("~/", "/t/"), &[]);
         let mut cfg = config(dir.clone(), 1024, Duration::from_secs(1));
         cfg.max_bytes = 1000;
         let r = Recorder::start(cfg, topics).expect("start");
@@ -643,7 +657,7 @@ mod tests {
     fn a_batch_of_ticks_is_logged_at_the_ticks_spacing() {
         use super::super::msgs::{builtin_interfaces, hypoid_msgs};
         let dir = scratch("batch_log_time");
-        let topics = topic_table(|n| n.replace("~/", "/t/"));
+        let topics = topic_table(|n| n.replace("~/", "/t/"), &[]);
         let r = Recorder::start(config(dir.clone(), 64, Duration::from_millis(10)), topics).expect("start");
         let msgs: Vec<Out> = (0..5)
             .map(|k| {
@@ -675,7 +689,7 @@ mod tests {
             eprintln!("no /dev/full here: skipped");
             return;
         }
-        let topics = topic_table(|n| n.replace("~/", "/t/"));
+        let topics = topic_table(|n| n.replace("~/", "/t/"), &[]);
         let e = match super::super::bag::BagWriter::create(full, Compression::None, &topics) {
             Ok(_) => panic!("writing to /dev/full succeeded"),
             Err(e) => e.to_string(),

@@ -80,6 +80,8 @@ fn check_known(schema: &str, data: &[u8]) -> Option<Result<(), String>> {
         hypoid_msgs::MeshForce,
         hypoid_msgs::TransmissionError,
         hypoid_msgs::DynamicsWaveform,
+        hypoid_msgs::SensorWaveform,
+        hypoid_msgs::SensorLevels,
         geometry_msgs::WrenchStamped,
         diagnostic_msgs::DiagnosticArray,
         rosgraph_msgs::Clock

@@ -35,12 +35,15 @@ pub struct RunReport {
     pub solver_failures: u64,
 }
 
-/// The topic table of a node named `fqn` (no remaps).
-pub fn topics(fqn: &str) -> Vec<TopicSpec> {
-    super::recorder::topic_table(|rel| match rel.strip_prefix("~/") {
-        Some(r) => format!("{fqn}/{r}"),
-        None => rel.to_string(),
-    })
+/// The topic table of a node named `fqn` (no remaps) with these sensors.
+pub fn topics(fqn: &str, sensors: &[String]) -> Vec<TopicSpec> {
+    super::recorder::topic_table(
+        |rel| match rel.strip_prefix("~/") {
+            Some(r) => format!("{fqn}/{r}"),
+            None => rel.to_string(),
+        },
+        sensors,
+    )
 }
 
 /// Whole ticks of `period` in `duration` (s). The quotient of two decimal fractions
@@ -141,10 +144,14 @@ pub fn run(
     let pair = GearPair::new(&p.model).map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
     let sim = Simulator::new(pair, p.sim_config())
         .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
-    let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9);
-    let mut w = BagWriter::create(out, p.record_compression, &topics(fqn))?;
+    let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9)
+        .with_sensors(&p.sensors)
+        .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
+    let table = topics(fqn, &p.sensor_names());
+    let (topic_speed, topic_torque, _) = super::recorder::command_topics(p.sensors.len());
+    let mut w = BagWriter::create(out, p.record_compression, &table)?;
     w.write_metadata(super::bag::PARAMS_METADATA, params_metadata(map))?;
-    let mut seq = [0u32; 8];
+    let mut seq = vec![0u32; table.len()];
     let period = 1.0 / p.publish_rate_hz;
     let mut next_cmd = 0;
     let mut k: u64 = 0;
@@ -157,8 +164,8 @@ pub fn run(
         while next_cmd < cmds.len() && cmds[next_cmd].t <= t_start + 1e-12 {
             let c = cmds[next_cmd];
             let (topic, data) = match c.input {
-                Input::Speed(v) => (6, cdr_payload(&std_msgs::Float64 { data: v })),
-                Input::Torque(v) => (7, cdr_payload(&std_msgs::Float64 { data: v })),
+                Input::Speed(v) => (topic_speed, cdr_payload(&std_msgs::Float64 { data: v })),
+                Input::Torque(v) => (topic_torque, cdr_payload(&std_msgs::Float64 { data: v })),
                 Input::Clock(_) => (usize::MAX, vec![]),
             };
             if topic != usize::MAX {
