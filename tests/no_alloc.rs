@@ -80,7 +80,7 @@ fn run(kind: ModelKind) {
 fn tick(e: &mut Engine, pool: &mut BatchPool, t: f64) -> (usize, usize) {
     let cur = pool.current();
     e.tick(t, |m| cur.push(m));
-    let waves = cur.iter().filter(|m| matches!(m, Out::Wave(_))).count();
+    let waves = cur.iter().filter(|m| matches!(m, Out::Wave(_) | Out::SensorWave(..))).count();
     let b = pool.share();
     let (publisher, recorder) = (Arc::clone(&b), b);
     let n = publisher.len();
@@ -91,12 +91,21 @@ fn tick(e: &mut Engine, pool: &mut BatchPool, t: f64) -> (usize, usize) {
 
 #[test]
 fn the_tick_path_allocates_nothing_once_warm() {
-    for model in ["nlti", "nltv"] {
-        let mut map = config::default_map();
+    // The third case runs the example housing's three virtual sensors (issue 15) too.
+    for (model, sensors) in [("nlti", false), ("nltv", false), ("nlti", true)] {
+        let mut map = if sensors {
+            config::load_map(Some(std::path::Path::new("params/axle_housing_sensors.yaml")), "hypoid_dynamics")
+                .expect("sensor params")
+        } else {
+            config::default_map()
+        };
         map.insert("model".into(), config::ParamValue::String(model.into()));
         let p = NodeParams::from_map(&map).expect("defaults");
+        assert_eq!(p.sensors.len(), if sensors { 3 } else { 0 });
         let sim = Simulator::new(GearPair::new(&p.model).expect("pair"), p.sim_config()).expect("sim");
-        let mut e = Engine::new(sim, p.sample_rate_hz, p.waveform_block, 0.0);
+        let mut e =
+            Engine::new(sim, p.sample_rate_hz, p.waveform_block, 0.0).with_sensors(&p.sensors).expect("sensors");
+        let model = if sensors { "nlti with sensors" } else { model };
         let mut pool = BatchPool::default();
         e.recycle(pool.current());
         let dt = 1.0 / p.publish_rate_hz;

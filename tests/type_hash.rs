@@ -122,11 +122,13 @@ fn ours() -> BTreeMap<&'static str, &'static str> {
     m.insert("hypoid_msgs/msg/MeshForce", hypoid_msgs::MeshForce::TYPE_HASH);
     m.insert("hypoid_msgs/msg/TransmissionError", hypoid_msgs::TransmissionError::TYPE_HASH);
     m.insert("hypoid_msgs/msg/DynamicsWaveform", hypoid_msgs::DynamicsWaveform::TYPE_HASH);
+    m.insert("hypoid_msgs/msg/SensorWaveform", hypoid_msgs::SensorWaveform::TYPE_HASH);
+    m.insert("hypoid_msgs/msg/SensorLevels", hypoid_msgs::SensorLevels::TYPE_HASH);
     m
 }
 
 /// rosbags (PyPI, its own REP-2016 code) hashes the standard types from its ROS 2 Jazzy
-/// store and our three types from our .msg files; all must agree with build.rs. Prints
+/// store and our types from our .msg files; all must agree with build.rs. Prints
 /// the hypoid_msgs hashes (`--nocapture`).
 #[test]
 fn jazzy_store_agrees() {

@@ -224,7 +224,8 @@ impl Sensors {
             m.window_duration = duration;
             m.window_samples = l.window_samples;
             m.clipped_samples = l.clipped_samples;
-            for v in [&mut m.shaft_order, &mut m.mesh_order, &mut m.order_frequency, &mut m.order_rms, &mut m.order_phase]
+            for v in
+                [&mut m.shaft_order, &mut m.mesh_order, &mut m.order_frequency, &mut m.order_rms, &mut m.order_phase]
             {
                 v.clear();
             }

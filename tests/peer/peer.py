@@ -93,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="best-effort readers for the scalar topics (node run with scalar_qos:=best_effort)")
     p.add_argument("--reader-depth", type=int, default=0, help="history depth of our readers; 0 = keep all")
     p.add_argument("--waveform-all", action="store_true", help="also record every waveform array, not just mesh_force")
+    p.add_argument("--sensor", action="append", default=[], metavar="NAME",
+                   help="also subscribe to sensors/NAME/waveform and sensors/NAME/levels")
     return p
 
 
@@ -189,6 +191,39 @@ class WaveformRecorder(Recorder):
     def result(self):
         return {"count": self.count, "nonfinite": self.nonfinite, "first_t": self.first_t, "last_t": self.last_t,
                 "lengths_consistent": self.lengths_consistent, "blocks": self.blocks}
+
+
+class SensorWaveformRecorder(Recorder):
+    """One virtual sensor's waveform blocks, kept whole (contiguity, FFT)."""
+
+    def __init__(self, dp, dds_name, depth):
+        super().__init__(dp, "sensor_waveform", dds_name, rt.SensorWaveform, depth, None)
+        self.blocks = []
+
+    def add(self, t, m):
+        self.count += 1
+        if self.first_t is None:
+            self.first_t = t
+        self.last_t = t
+        xs = []
+        for x in m.samples:
+            if not math.isfinite(x):
+                self.nonfinite += 1
+            xs.append(finite(x))
+        self.blocks.append({"t": t, "stamp": finite(stamp_of(m)), "name": m.name, "unit": m.unit,
+                            "sample_rate": finite(m.sample_rate), "first_index": int(m.first_index),
+                            "length": len(xs), "samples": xs})
+
+    def result(self):
+        return {"count": self.count, "nonfinite": self.nonfinite, "first_t": self.first_t, "last_t": self.last_t,
+                "blocks": self.blocks}
+
+
+def levels_row(m):
+    return {"stamp": stamp_of(m), "name": m.name, "unit": m.unit, "rms": m.rms,
+            "a_weighted_rms": m.a_weighted_rms, "level_db": m.level_db, "window_duration": m.window_duration,
+            "window_samples": int(m.window_samples), "shaft_order": list(m.shaft_order),
+            "order_frequency": list(m.order_frequency), "order_rms": list(m.order_rms)}
 
 
 class DiagnosticsRecorder(Recorder):
@@ -296,6 +331,11 @@ def main(argv=None) -> int:
                                                    rt.TransmissionError, d, te_row, be)
         recorders["waveform"] = WaveformRecorder(dp, f"{base}/waveform", d, args.waveform_all)
         recorders["diagnostics"] = DiagnosticsRecorder(dp, d)
+        for name in args.sensor:
+            recorders[f"sensors/{name}/waveform"] = SensorWaveformRecorder(dp, f"{base}/sensors/{name}/waveform", d)
+            recorders[f"sensors/{name}/levels"] = Recorder(dp, f"sensors/{name}/levels",
+                                                           f"{base}/sensors/{name}/levels", rt.SensorLevels, d,
+                                                           levels_row)
     disc = DiscoveryInfo(dp)
 
     want_params = bool(args.get_param or args.set_param or args.list_params)

@@ -8,7 +8,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 
 def main(path):
-    out = {"topics": {}, "mesh_force": [], "waveform": []}
+    out = {"topics": {}, "mesh_force": [], "waveform": [], "sensors": {}}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         out["profile"] = reader.get_header().profile
@@ -28,8 +28,17 @@ def main(path):
             if channel.topic.endswith("/mesh_force"):
                 stamp = ros.header.stamp.sec * 1_000_000_000 + ros.header.stamp.nanosec
                 out["mesh_force"].append([stamp, ros.force, message.publish_time, message.log_time])
+            elif "/sensors/" in channel.topic:
+                # Virtual sensors: waveform blocks as [first_index, length, stamp ns, name,
+                # unit, sample_rate], levels as [stamp ns, rms, level_db, window_duration].
+                stamp = ros.header.stamp.sec * 1_000_000_000 + ros.header.stamp.nanosec
+                rows = out["sensors"].setdefault(channel.topic, [])
+                if channel.topic.endswith("/waveform"):
+                    rows.append([ros.first_index, len(ros.samples), stamp, ros.name, ros.unit, ros.sample_rate])
+                else:
+                    rows.append([stamp, ros.rms, ros.level_db, ros.window_duration])
             elif channel.topic.endswith("/waveform"):
-                out["waveform"].append([ros.first_index, len(ros.mesh_force)])
+                out["waveform"].append([ros.first_index, len(ros.mesh_force), ros.header.stamp.sec * 1_000_000_000 + ros.header.stamp.nanosec])
     print(json.dumps(out))
 
 

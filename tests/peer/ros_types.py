@@ -154,6 +154,34 @@ class DynamicsWaveform(IdlStruct, typename="hypoid_msgs::msg::dds_::DynamicsWave
     contact: sequence[uint8] = field(default_factory=list)
 
 
+@dataclass
+class SensorWaveform(IdlStruct, typename="hypoid_msgs::msg::dds_::SensorWaveform_"):
+    header: Header = field(default_factory=Header)
+    name: str = ""
+    unit: str = ""
+    sample_rate: float64 = 0.0
+    first_index: uint64 = 0
+    samples: sequence[float64] = field(default_factory=list)
+
+
+@dataclass
+class SensorLevels(IdlStruct, typename="hypoid_msgs::msg::dds_::SensorLevels_"):
+    header: Header = field(default_factory=Header)
+    name: str = ""
+    unit: str = ""
+    rms: float64 = 0.0
+    a_weighted_rms: float64 = 0.0
+    level_db: float64 = 0.0
+    window_duration: float64 = 0.0
+    window_samples: uint64 = 0
+    clipped_samples: uint64 = 0
+    shaft_order: sequence[float64] = field(default_factory=list)
+    mesh_order: sequence[float64] = field(default_factory=list)
+    order_frequency: sequence[float64] = field(default_factory=list)
+    order_rms: sequence[float64] = field(default_factory=list)
+    order_phase: sequence[float64] = field(default_factory=list)
+
+
 # --------------------------------------------------------------------------- rmw_dds_common
 # Jazzy layout (Iron and later): Gid is 16 octets. ros2-client's `jazzy` feature
 # publishes exactly this; Humble would be 24.
