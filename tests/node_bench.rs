@@ -7,7 +7,8 @@
 //! BENCH_RT_PRIORITY, BENCH_RECORD=1 (record to a file under target/tmp),
 //! BENCH_CHURN=1 (a second peer that joins and leaves every 5 s throughout),
 //! BENCH_PARAMS="name:=value ..." (more node parameters, e.g. publish_batch_period:=0.005),
-//! BENCH_NODE_BIN (another build of the node to run, for A/B comparisons).
+//! BENCH_NODE_BIN (another build of the node to run, for A/B comparisons),
+//! BENCH_PARAMS_FILE (a params file, e.g. benches/sensors_8x20.yaml: issue 15's sensor load).
 
 mod common;
 
@@ -58,6 +59,9 @@ fn node_at_default_rates() {
         .args([
             "node",
             "--ros-args",
+        ])
+        .args(std::env::var("BENCH_PARAMS_FILE").map(|f| vec!["--params-file".to_string(), f]).unwrap_or_default())
+        .args([
             "-p",
             &format!("record.enabled:={record}"),
             "-p",
