@@ -84,6 +84,8 @@ impl Out {
             Out::Te(x) => cdr_payload_into(x, buf),
             Out::Wave(x) => cdr_payload_into(x, buf),
             Out::Diag(x) => cdr_payload_into(x, buf),
+            Out::SensorWave(_, x) => cdr_payload_into(x, buf),
+            Out::SensorLevels(_, x) => cdr_payload_into(x, buf),
         }
         self.topic()
     }
