@@ -56,23 +56,9 @@ fn node_at_default_rates() {
     // BENCH_NODE_BIN: another build of the node, for A/B comparisons on the same machine.
     let bin = std::env::var("BENCH_NODE_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_hypoid_dynamics").into());
     let mut node = Command::new(bin)
-        .args([
-            "node",
-            "--ros-args",
-        ])
+        .args(["node", "--ros-args"])
         .args(std::env::var("BENCH_PARAMS_FILE").map(|f| vec!["--params-file".to_string(), f]).unwrap_or_default())
-        .args([
-            "-p",
-            &format!("record.enabled:={record}"),
-            "-p",
-            &rec,
-            "-p",
-            qos,
-            "-p",
-            &prio,
-            "-p",
-            &model,
-        ])
+        .args(["-p", &format!("record.enabled:={record}"), "-p", &rec, "-p", qos, "-p", &prio, "-p", &model])
         .args(
             std::env::var("BENCH_PARAMS")
                 .unwrap_or_default()

@@ -168,7 +168,11 @@ fn sensor_signals_reach_a_cyclone_peer_and_the_recording_as_the_library_computes
         }
         // After the offline bank has settled from its cold start, the node's readings are
         // the bank's on the forces of the same grid indices.
-        let tail: Vec<&(u64, f64)> = offline[s].iter().skip(settle as usize).collect();
+        // The sensor's blocks trail the forces' block of the same samples by a hand-off
+        // (the realisation's delay): the peer may stop after a forces block whose sensor
+        // block had not yet arrived, so compare up to the last sensor sample received.
+        let last_received = by_index.keys().max().copied().unwrap_or(0);
+        let tail: Vec<&(u64, f64)> = offline[s].iter().skip(settle as usize).filter(|x| x.0 <= last_received).collect();
         assert!(tail.len() > 25600, "{name}: {} samples to compare after {settle} of settling", tail.len());
         let rms = (tail.iter().map(|x| x.1 * x.1).sum::<f64>() / tail.len() as f64).sqrt();
         assert!(rms > 0.0);
