@@ -41,9 +41,9 @@ pub struct SweepPoint {
     pub pinion_bearing_rms: f64,
     /// RMS of the gear bearing force magnitude about its mean, N.
     pub gear_bearing_rms: f64,
-    /// Fraction of recorded time separated.
+    /// Fraction of recorded time separated (harmonic balance: of the period's samples).
     pub separated_fraction: f64,
-    /// Fraction of recorded time in back-side contact.
+    /// Fraction of recorded time in back-side contact (harmonic balance: of the samples).
     pub back_fraction: f64,
 }
 

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use super::limits::{self, OperatingLimits};
 use super::{parse_torques, CliError, CliResult, ParamsArg};
+use crate::analysis::sweep::SweepPoint;
 use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
-use crate::physics::hbm::gear::{Curve, CurvePoint, CurveSettings, GearHbm, Response, DEFAULT_HARMONICS};
+use crate::physics::hbm::gear::{Curve, CurvePoint, CurveSettings, GearHbm, DEFAULT_HARMONICS};
 use crate::plot::{line_chart, Dash, Series, DASHES, PALETTE};
 
 /// Most harmonics accepted: the work grows as H³ (dense LU of 2(2H+1) unknowns per
@@ -33,7 +34,7 @@ pub struct Args {
     /// Harmonics of the mesh frequency kept (1–100; the default from the convergence study).
     #[arg(long, default_value_t = DEFAULT_HARMONICS)]
     harmonics: usize,
-    /// nlti (nltv is not implemented in harmonic balance yet; default: the `model` parameter).
+    /// nlti or nltv (default: the `model` parameter).
     #[arg(long)]
     model: Option<String>,
     /// A `sweep` CSV (sweep.csv) to draw on the same axes.
@@ -113,12 +114,10 @@ pub fn run(a: Args) -> CliResult {
         Some(m) => config::parse_model_kind("--model", m)?,
         None => config::model_kind(&map)?,
     };
-    if kind != ModelKind::Nlti {
-        return Err(CliError::usage(format!(
-            "--model {}: harmonic balance is implemented for nlti only (nltv's phase-dependent mesh vectors are not yet \
-             in it; lti is linear: use `sweep --model lti`)",
-            kind.name()
-        )));
+    if kind == ModelKind::Lti {
+        return Err(CliError::usage(
+            "--model lti: harmonic balance is for the nonlinear models (nlti, nltv); lti is linear: use `sweep --model lti`",
+        ));
     }
     let lim = OperatingLimits::of(&map, &p)?;
     let torques = parse_torques(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
@@ -191,7 +190,7 @@ pub fn run(a: Args) -> CliResult {
     let doc = serde_json::json!({ "curves": docs });
     write(&a.out.join("hbm.json"), &doc.to_string())?;
     let mut files = vec![a.out.join("hbm.csv"), a.out.join("hbm.json")];
-    type Get = fn(&Response) -> f64;
+    type Get = fn(&SweepPoint) -> f64;
     let plots: [(&str, &str, &str, Get, usize); 2] = [
         ("hbm_mesh_force_rms", "Dynamic mesh force (harmonic balance)", "RMS mesh force [N]", |r| r.force_rms, 1),
         ("hbm_dte_rms", "Dynamic transmission error (harmonic balance)", "RMS DTE [m]", |r| r.dte_rms, 2),
@@ -250,7 +249,7 @@ pub fn run(a: Args) -> CliResult {
 
 /// The curve split where stability changes: stable runs solid, unstable dashed (each run
 /// shares its end point with the next so the line is unbroken).
-fn push_segments(data: &mut Vec<Line>, torque: f64, pts: &[CurvePoint], get: fn(&Response) -> f64, color: usize) {
+fn push_segments(data: &mut Vec<Line>, torque: f64, pts: &[CurvePoint], get: fn(&SweepPoint) -> f64, color: usize) {
     let mut labelled = [false, false];
     let mut i = 0;
     while i < pts.len() {

@@ -15,10 +15,11 @@
 //!   (§3), read over one mesh cycle as a Fourier series.
 //!
 //! Every piece is checked against the right-hand side at construction (the rates must be
-//! the time derivatives of the deflections, which holds for NLTI; the time-varying
-//! model's mesh vectors vary with the phase, so NLTV is refused here, not approximated).
-//! Contact is the law's own `classify`, so harmonic balance and time integration share
-//! one force function.
+//! the time derivatives of the deflections, which holds for NLTI). The time-varying
+//! model's mesh vectors vary with the phase, so it is not condensed this way: its
+//! system is built on all 9 coordinates in [`super::nltv`]; both go through the same
+//! continuation, outputs and stability here. Contact is the law's own `classify`, so
+//! harmonic balance and time integration share one force function.
 
 use nalgebra::{Complex, DMatrix, DVector, SVector};
 
@@ -26,10 +27,12 @@ use super::aft::Aft;
 use super::continuation::{continue_branch, Branch, ContinuationSettings};
 use super::floquet::{self, Bifurcation, Floquet};
 use super::newton::{NewtonSettings, Solver};
-use super::system::{Hb, HbError, LocalSystem, NonlinearLaw};
+use super::system::{At, Hb, HbError, LocalSystem, NonlinearLaw};
+use crate::analysis::sweep::SweepPoint;
 use crate::physics::backlash::{Contact, Deflection, MeshLaw};
 use crate::physics::dynamics::{GearPair, GearPairOde, ModelKind, PhaseSegment, State};
 use crate::physics::integrator::{HybridOde, StepControl};
+use crate::physics::simulator::sample_of;
 
 /// The three-branch law of [`MeshLaw`] on the channels (s, s_b).
 struct GearLaw {
@@ -37,7 +40,7 @@ struct GearLaw {
 }
 
 impl NonlinearLaw for GearLaw {
-    fn eval(&self, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
+    fn eval(&self, _at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
         let d = Deflection { s: u[0], sd: ud[0], sb: u[1], sbd: ud[1] };
         let c = self.law.classify(&d);
         f.iter_mut().chain(dfdu.iter_mut()).chain(dfdud.iter_mut()).for_each(|v| *v = 0.0);
@@ -69,9 +72,9 @@ pub struct GearHbm {
     /// Pinion torque, N·m.
     pub torque: f64,
     pub sys: LocalSystem,
-    /// δd = dte_w·q (+ dte0(τ)).
-    dte_w: [f64; 9],
-    dte0: Vec<f64>,
+    /// The balance's coordinates are scale[i]·q_i (NLTV scales the rotations a1, a3 to
+    /// lengths: [`super::nltv::system`]; NLTI's are the displacements themselves).
+    scale: [f64; 9],
     z1: f64,
 }
 
@@ -98,135 +101,129 @@ fn check(what: &str, a: f64, b: f64, scale: f64) -> Result<(), HbError> {
 
 impl GearHbm {
     pub fn new(pair: &GearPair, kind: ModelKind, torque: f64) -> Result<GearHbm, HbError> {
-        match kind {
-            ModelKind::Nlti => {}
-            other => {
-                return Err(HbError::Setup(format!(
-                    "harmonic balance is implemented for the nlti model only (asked for {}): the time-varying mesh \
-                     vectors of nltv are not yet in the condensed system",
-                    other.name()
-                )))
-            }
-        }
         if !(torque.is_finite() && torque > 0.0) {
             return Err(HbError::Setup(format!("torque must be finite and > 0 (drive), got {torque}")));
         }
+        let (sys, scale) =
+            match kind {
+                ModelKind::Nlti => (nlti_system(pair, torque)?, [1.0; 9]),
+                ModelKind::Nltv => super::nltv::system(pair, torque)?,
+                ModelKind::Lti => return Err(HbError::Setup(
+                    "harmonic balance is for the nonlinear models (nlti, nltv); lti is linear: use `sweep --model lti`"
+                        .into(),
+                )),
+            };
         let z1 = pair.params.blank.pinion_teeth as f64;
-        let wm0 = REFERENCE_SPEED * z1;
-        let ode = pair.ode(kind, pair.mesh.at_torque(torque), PhaseSegment::constant(0.0, 0.0, REFERENCE_SPEED));
-        let sep = |y: &State| ode.rhs(0.0, y, Contact::Separated);
-        let g = sep(&State::zeros());
-        let mut a = DMatrix::zeros(9, 9);
-        let mut b = DMatrix::zeros(9, 9);
-        for i in 0..9 {
-            let da = sep(&unit(i)) - g;
-            let db = sep(&unit(9 + i)) - g;
-            for r in 0..9 {
-                check("d q / dt", da[r], 0.0, 1.0)?;
-                check("d q / dt", db[r], if r == i { 1.0 } else { 0.0 }, 1.0)?;
-                a[(r, i)] = da[9 + r];
-                b[(r, i)] = db[9 + r];
-            }
-        }
-        let defl = |t: f64, y: &State| ode.outputs(t, y, Contact::BackSide).0.d;
-        let d0 = defl(0.0, &State::zeros());
-        let mut w = DMatrix::zeros(2, 9);
-        for i in 0..9 {
-            let dq = defl(0.0, &unit(i));
-            let dv = defl(0.0, &unit(9 + i));
-            let (ws, wc) = (dq.s - d0.s, dq.sb - d0.sb);
-            check("∂ṡ/∂q̇ = ∂s/∂q", dv.sd - d0.sd, ws, 1.0)?;
-            check("∂ṡb/∂q̇ = ∂sb/∂q", dv.sbd - d0.sbd, wc, 1.0)?;
-            check("∂s/∂q̇", dv.s - d0.s, 0.0, 1.0)?;
-            check("∂ṡ/∂q", dq.sd - d0.sd, 0.0, 1.0)?;
-            w[(0, i)] = ws;
-            w[(1, i)] = wc;
-        }
-        // Offsets over one mesh cycle (the LTE has at most 16 harmonics: 128 samples
-        // resolve them exactly), and their rates per unit mesh frequency.
-        let mut aft = Aft::new(40, 128);
-        let sample = |f: &dyn Fn(&Deflection) -> f64| -> Vec<f64> {
-            (0..128).map(|n| f(&defl(aft_tau(n, 128) / wm0, &State::zeros()))).collect()
-        };
-        let mut offset = vec![vec![0.0; 81], vec![0.0; 81]];
-        aft.analyze(&sample(&|d| d.s), &mut offset[0]);
-        aft.analyze(&sample(&|d| d.sb), &mut offset[1]);
-        let rates = [sample(&|d| d.sd / wm0), sample(&|d| d.sbd / wm0)];
-        let scale_r = offset[0].iter().chain(&offset[1]).fold(0.0f64, |m, v| m.max(v.abs()));
-        for (j, c) in offset.iter().enumerate() {
-            let mut dc = vec![0.0; 81];
-            super::aft::derivative(c, &mut dc);
-            let mut ds = vec![0.0; 128];
-            aft.synthesize(&dc, &mut ds);
-            for (x, y) in ds.iter().zip(&rates[j]) {
-                check("offset rate = d offset/dτ", *x, *y, scale_r)?;
-            }
-        }
-        // Where the forces act.
-        let ye = ode.equilibrium(0.0);
-        let m = ode.instant(0.0);
-        let c = ode.coast(0.0, &m);
-        let law = MeshLaw { km: m.km, kc: c.kc, cm: ode.law.cm };
-        let de = defl(0.0, &ye);
-        let fd = law.force(Contact::DriveSide, &de);
-        let fc = law.force(Contact::BackSide, &de);
-        let ds = ode.rhs(0.0, &ye, Contact::Separated);
-        let bd = (ode.rhs(0.0, &ye, Contact::DriveSide) - ds) / fd;
-        let bc = (ode.rhs(0.0, &ye, Contact::BackSide) - ds) / fc;
-        let mut bf = DMatrix::zeros(9, 2);
-        for r in 0..9 {
-            bf[(r, 0)] = bd[9 + r];
-            bf[(r, 1)] = bc[9 + r];
-        }
-        // A second state must give the same directions (the rhs is affine per state).
-        let y2 = ye * 1.7 + unit(16) * 1e-3;
-        let d2 = defl(0.0, &y2);
-        let s2 = ode.rhs(0.0, &y2, Contact::Separated);
-        let r2 = (ode.rhs(0.0, &y2, Contact::DriveSide) - s2) / law.force(Contact::DriveSide, &d2);
-        let bscale = bd.amax();
-        for r in 9..18 {
-            check("force direction", r2[r], bd[r], bscale)?;
-        }
-        // The engaged drive mesh into the linear part, so that A is regular (a2 has no
-        // stiffness of its own when the teeth are apart).
-        let wd = w.row(0).into_owned();
-        let bdv = bf.column(0).into_owned();
-        a += &bdv * &wd * law.km;
-        b += &bdv * &wd * law.cm;
-        let mut gv = DVector::zeros(9);
-        for r in 0..9 {
-            gv[r] = Complex::new(g[9 + r], 0.0);
-        }
-        // δd as read by the outputs (in NLTI the drive flank's n1·x1 − n2·x2 + a2).
-        let dte = |y: &State| ode.outputs(0.0, y, Contact::DriveSide).0.dte;
-        let dte00 = dte(&State::zeros());
-        let mut dte_w = [0.0; 9];
-        for (i, v) in dte_w.iter_mut().enumerate() {
-            *v = dte(&unit(i)) - dte00;
-        }
-        let mut dte0 = vec![0.0; 81];
-        aft.analyze(
-            &(0..128)
-                .map(|n| ode.outputs(aft_tau(n, 128) / wm0, &State::zeros(), Contact::DriveSide).0.dte)
-                .collect::<Vec<_>>(),
-            &mut dte0,
-        );
-        let z_scale = (ode.w0 / law.km).abs().max(1e-9);
-        let sys = LocalSystem {
-            a,
-            b,
-            forcing: vec![gv],
-            w,
-            bf,
-            kref: vec![law.km, 0.0],
-            cref: vec![law.cm, 0.0],
-            offset,
-            law: Box::new(GearLaw { law }),
-            z_scale,
-        };
-        Ok(GearHbm { pair: pair.clone(), kind, torque, sys, dte_w, dte0, z1 })
+        Ok(GearHbm { pair: pair.clone(), kind, torque, sys, scale, z1 })
     }
+}
 
+/// The NLTI pair at `torque` condensed onto the two flank deflections (module doc).
+fn nlti_system(pair: &GearPair, torque: f64) -> Result<LocalSystem, HbError> {
+    let kind = ModelKind::Nlti;
+    let z1 = pair.params.blank.pinion_teeth as f64;
+    let wm0 = REFERENCE_SPEED * z1;
+    let ode = pair.ode(kind, pair.mesh.at_torque(torque), PhaseSegment::constant(0.0, 0.0, REFERENCE_SPEED));
+    let sep = |y: &State| ode.rhs(0.0, y, Contact::Separated);
+    let g = sep(&State::zeros());
+    let mut a = DMatrix::zeros(9, 9);
+    let mut b = DMatrix::zeros(9, 9);
+    for i in 0..9 {
+        let da = sep(&unit(i)) - g;
+        let db = sep(&unit(9 + i)) - g;
+        for r in 0..9 {
+            check("d q / dt", da[r], 0.0, 1.0)?;
+            check("d q / dt", db[r], if r == i { 1.0 } else { 0.0 }, 1.0)?;
+            a[(r, i)] = da[9 + r];
+            b[(r, i)] = db[9 + r];
+        }
+    }
+    let defl = |t: f64, y: &State| ode.outputs(t, y, Contact::BackSide).0.d;
+    let d0 = defl(0.0, &State::zeros());
+    let mut w = DMatrix::zeros(2, 9);
+    for i in 0..9 {
+        let dq = defl(0.0, &unit(i));
+        let dv = defl(0.0, &unit(9 + i));
+        let (ws, wc) = (dq.s - d0.s, dq.sb - d0.sb);
+        check("∂ṡ/∂q̇ = ∂s/∂q", dv.sd - d0.sd, ws, 1.0)?;
+        check("∂ṡb/∂q̇ = ∂sb/∂q", dv.sbd - d0.sbd, wc, 1.0)?;
+        check("∂s/∂q̇", dv.s - d0.s, 0.0, 1.0)?;
+        check("∂ṡ/∂q", dq.sd - d0.sd, 0.0, 1.0)?;
+        w[(0, i)] = ws;
+        w[(1, i)] = wc;
+    }
+    // Offsets over one mesh cycle (the LTE has at most 16 harmonics: 128 samples
+    // resolve them exactly), and their rates per unit mesh frequency.
+    let mut aft = Aft::new(40, 128);
+    let sample = |f: &dyn Fn(&Deflection) -> f64| -> Vec<f64> {
+        (0..128).map(|n| f(&defl(aft_tau(n, 128) / wm0, &State::zeros()))).collect()
+    };
+    let mut offset = vec![vec![0.0; 81], vec![0.0; 81]];
+    aft.analyze(&sample(&|d| d.s), &mut offset[0]);
+    aft.analyze(&sample(&|d| d.sb), &mut offset[1]);
+    let rates = [sample(&|d| d.sd / wm0), sample(&|d| d.sbd / wm0)];
+    let scale_r = offset[0].iter().chain(&offset[1]).fold(0.0f64, |m, v| m.max(v.abs()));
+    for (j, c) in offset.iter().enumerate() {
+        let mut dc = vec![0.0; 81];
+        super::aft::derivative(c, &mut dc);
+        let mut ds = vec![0.0; 128];
+        aft.synthesize(&dc, &mut ds);
+        for (x, y) in ds.iter().zip(&rates[j]) {
+            check("offset rate = d offset/dτ", *x, *y, scale_r)?;
+        }
+    }
+    // Where the forces act.
+    let ye = ode.equilibrium(0.0);
+    let m = ode.instant(0.0);
+    let c = ode.coast(0.0, &m);
+    let law = MeshLaw { km: m.km, kc: c.kc, cm: ode.law.cm };
+    let de = defl(0.0, &ye);
+    let fd = law.force(Contact::DriveSide, &de);
+    let fc = law.force(Contact::BackSide, &de);
+    let ds = ode.rhs(0.0, &ye, Contact::Separated);
+    let bd = (ode.rhs(0.0, &ye, Contact::DriveSide) - ds) / fd;
+    let bc = (ode.rhs(0.0, &ye, Contact::BackSide) - ds) / fc;
+    let mut bf = DMatrix::zeros(9, 2);
+    for r in 0..9 {
+        bf[(r, 0)] = bd[9 + r];
+        bf[(r, 1)] = bc[9 + r];
+    }
+    // A second state must give the same directions (the rhs is affine per state).
+    let y2 = ye * 1.7 + unit(16) * 1e-3;
+    let d2 = defl(0.0, &y2);
+    let s2 = ode.rhs(0.0, &y2, Contact::Separated);
+    let r2 = (ode.rhs(0.0, &y2, Contact::DriveSide) - s2) / law.force(Contact::DriveSide, &d2);
+    let bscale = bd.amax();
+    for r in 9..18 {
+        check("force direction", r2[r], bd[r], bscale)?;
+    }
+    // The engaged drive mesh into the linear part, so that A is regular (a2 has no
+    // stiffness of its own when the teeth are apart).
+    let wd = w.row(0).into_owned();
+    let bdv = bf.column(0).into_owned();
+    a += &bdv * &wd * law.km;
+    b += &bdv * &wd * law.cm;
+    let mut gv = DVector::zeros(9);
+    for r in 0..9 {
+        gv[r] = Complex::new(g[9 + r], 0.0);
+    }
+    let z_scale = (ode.w0 / law.km).abs().max(1e-9);
+    let sys = LocalSystem {
+        a,
+        b,
+        forcing: vec![gv],
+        w,
+        bf,
+        kref: vec![law.km, 0.0],
+        cref: vec![law.cm, 0.0],
+        offset,
+        law: Box::new(GearLaw { law }),
+        z_scale,
+    };
+    Ok(sys)
+}
+
+impl GearHbm {
     /// The time integration's right-hand side at mesh frequency Ω (rad/s).
     pub fn ode_at(&self, omega: f64) -> GearPairOde {
         self.pair.ode(
@@ -256,8 +253,10 @@ impl GearHbm {
         Ok(z)
     }
 
-    /// Outputs of a solution, and its state at τ = 0 (t = 0) for time integration.
-    pub fn evaluate(&self, hb: &mut Hb, z: &DVector<f64>, omega: f64) -> Result<(Response, State), HbError> {
+    /// Outputs of a solution, and its state at τ = 0 (t = 0) for time integration. The
+    /// outputs are the time integration's own ([`sample_of`] at each AFT sample of the
+    /// periodic state), so that harmonic balance and `sweep` report the same quantities.
+    pub fn evaluate(&self, hb: &mut Hb, z: &DVector<f64>, omega: f64) -> Result<(SweepPoint, State), HbError> {
         let rec = hb.receptance(omega)?;
         let q = hb.coordinates(z, &rec);
         let nn = hb.aft.samples;
@@ -270,28 +269,28 @@ impl GearHbm {
             hb.aft.synthesize(&row, &mut qs[i]);
             super::aft::derivative(&row, &mut dc);
             hb.aft.synthesize(&dc, &mut vs[i]);
-            vs[i].iter_mut().for_each(|v| *v *= omega);
+            let d = self.scale[i];
+            vs[i].iter_mut().for_each(|v| *v *= omega / d);
+            qs[i].iter_mut().for_each(|v| *v /= d);
         }
-        let ch = hb.forces(z, omega);
-        let dte0: Vec<f64> = (0..nn).map(|n| series(&self.dte0, hb.aft.tau(n))).collect();
-        let pin = &self.pair.pinion;
-        let gear = &self.pair.gear;
+        let ode = self.ode_at(omega);
+        let state = |n: usize| State::from_fn(|i, _| if i < 9 { qs[i][n] } else { vs[i - 9][n] });
         let (mut force, mut dte, mut pb, mut gb) = (vec![], vec![], vec![], vec![]);
         let (mut sep, mut back) = (0usize, 0usize);
         for n in 0..nn {
-            let fd = ch.f[n];
-            let fc = ch.f[nn + n];
-            force.push(fd - fc);
-            if fd == 0.0 && fc == 0.0 {
-                sep += 1;
+            let t = hb.aft.tau(n) / omega;
+            let y = state(n);
+            let p = sample_of(&ode, t, &y, ode.classify(t, &y));
+            force.push(p.mesh_force);
+            dte.push(p.dte);
+            let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            pb.push(norm(p.pinion_bearing));
+            gb.push(norm(p.gear_bearing));
+            match p.contact {
+                Contact::Separated => sep += 1,
+                Contact::BackSide => back += 1,
+                Contact::DriveSide => {}
             }
-            if fc != 0.0 {
-                back += 1;
-            }
-            dte.push((0..9).map(|i| self.dte_w[i] * qs[i][n]).sum::<f64>() + dte0[n]);
-            let v3 = |o: usize, s: &Vec<Vec<f64>>| nalgebra::Vector3::new(s[o][n], s[o + 1][n], s[o + 2][n]);
-            pb.push(pin.force(&v3(0, &qs), &v3(0, &vs)).norm());
-            gb.push(gear.force(&v3(3, &qs), &v3(3, &vs)).norm());
         }
         let stats = |v: &[f64]| {
             let n = v.len() as f64;
@@ -301,7 +300,7 @@ impl GearHbm {
             (mean, rms, hi - lo)
         };
         let (fm, fr, fpp) = stats(&force);
-        let r = Response {
+        let r = SweepPoint {
             mesh_hz: omega / std::f64::consts::TAU,
             force_mean: fm,
             force_rms: fr,
@@ -312,12 +311,7 @@ impl GearHbm {
             separated_fraction: sep as f64 / nn as f64,
             back_fraction: back as f64 / nn as f64,
         };
-        let mut y = State::zeros();
-        for i in 0..9 {
-            y[i] = qs[i][0];
-            y[9 + i] = vs[i][0];
-        }
-        Ok((r, y))
+        Ok((r, state(0)))
     }
 
     /// Floquet multipliers of the solution whose state at t = 0 is `y0`, by the
@@ -341,50 +335,15 @@ impl GearHbm {
     }
 }
 
-/// A real Fourier series (layout of [`super::aft`]) at τ.
-fn series(c: &[f64], tau: f64) -> f64 {
-    let h = (c.len().saturating_sub(1)) / 2;
-    c.first().copied().unwrap_or(0.0)
-        + (1..=h)
-            .map(|k| {
-                let (s, co) = (k as f64 * tau).sin_cos();
-                c[2 * k - 1] * co + c[2 * k] * s
-            })
-            .sum::<f64>()
-}
-
 fn aft_tau(n: usize, nn: usize) -> f64 {
     std::f64::consts::TAU * n as f64 / nn as f64
-}
-
-/// Steady-state figures of one periodic solution, named as [`crate::analysis::sweep::SweepPoint`]'s.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Response {
-    /// Mesh frequency, Hz.
-    pub mesh_hz: f64,
-    /// Mean mesh force, N.
-    pub force_mean: f64,
-    /// RMS of the mesh force about its mean, N.
-    pub force_rms: f64,
-    /// Peak-to-peak mesh force, N.
-    pub force_pp: f64,
-    /// RMS of δd about its mean, m.
-    pub dte_rms: f64,
-    /// RMS of the pinion bearing force magnitude about its mean, N.
-    pub pinion_bearing_rms: f64,
-    /// RMS of the gear bearing force magnitude about its mean, N.
-    pub gear_bearing_rms: f64,
-    /// Fraction of the period separated.
-    pub separated_fraction: f64,
-    /// Fraction of the period in back-side contact.
-    pub back_fraction: f64,
 }
 
 /// One point of the frequency response curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CurvePoint {
     #[serde(flatten)]
-    pub response: Response,
+    pub response: SweepPoint,
     /// Asymptotically stable (all Floquet multipliers inside the unit circle).
     pub stable: bool,
     /// Largest |Floquet multiplier|.
@@ -397,7 +356,7 @@ pub struct CurvePoint {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct FoldPoint {
     #[serde(flatten)]
-    pub response: Response,
+    pub response: SweepPoint,
 }
 
 /// A change of stability between two neighbouring solutions.
@@ -607,6 +566,18 @@ impl GearHbm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A real Fourier series (layout of [`super::aft`]) at τ.
+    fn series(c: &[f64], tau: f64) -> f64 {
+        let h = (c.len().saturating_sub(1)) / 2;
+        c.first().copied().unwrap_or(0.0)
+            + (1..=h)
+                .map(|k| {
+                    let (s, co) = (k as f64 * tau).sin_cos();
+                    c[2 * k - 1] * co + c[2 * k] * s
+                })
+                .sum::<f64>()
+    }
 
     /// The system read from the right-hand side gives it back: at arbitrary states and
     /// times, in each contact state, A·q + B·q̇ + g + Bf·(f − kref·z − cref·ż) equals

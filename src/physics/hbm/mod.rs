@@ -13,6 +13,8 @@
 //! - [`continuation`]: arc-length continuation, folds;
 //! - [`floquet`]: monodromy matrix by the crate's integrator, multipliers, bifurcations;
 //! - [`gear`]: the NLTI hypoid pair as such a system, its frequency response;
+//! - [`nltv`]: the NLTV pair (phase-dependent mesh) on its 9 coordinates, the
+//!   time-varying terms evaluated by AFT with the backlash law;
 //! - [`oscillator`]: NLvib's 2-DOF benchmark with a unilateral spring.
 
 // Index loops here follow the subscripts of the equations (harmonic k, channel j,
@@ -24,5 +26,6 @@ pub mod continuation;
 pub mod floquet;
 pub mod gear;
 pub mod newton;
+pub mod nltv;
 pub mod oscillator;
 pub mod system;

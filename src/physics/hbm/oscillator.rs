@@ -15,7 +15,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector, SVector};
 
-use super::system::{LocalSystem, NonlinearLaw};
+use super::system::{At, LocalSystem, NonlinearLaw};
 use crate::physics::integrator::HybridOde;
 
 /// The NLvib 2-DOF chain with a unilateral spring on mass 1.
@@ -79,7 +79,7 @@ struct Unilateral {
 }
 
 impl NonlinearLaw for Unilateral {
-    fn eval(&self, u: &[f64], _ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
+    fn eval(&self, _at: At, u: &[f64], _ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
         let on = u[0] >= 0.0;
         f[0] = if on { self.k * u[0] } else { 0.0 };
         dfdu[0] = if on { self.k } else { 0.0 };

@@ -28,10 +28,22 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use super::aft::{self, Aft};
 
+/// Where in the period a law is evaluated: sample `n` of `samples` (τ = 2πn/samples)
+/// at the frequency Ω (rad/s of τ). A time-invariant law ignores it; a time-varying one
+/// (the NLTV mesh, [`super::nltv`]) reads its coefficients at τ and its rate terms
+/// scale with Ω.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct At {
+    pub n: usize,
+    pub samples: usize,
+    pub tau: f64,
+    pub omega: f64,
+}
+
 /// The nonlinear element: forces f (m) and their derivatives ∂f/∂u, ∂f/∂u̇ (m×m,
 /// row-major) at one instant, from the channel coordinates u and rates u̇ (SI).
 pub trait NonlinearLaw: Send + Sync {
-    fn eval(&self, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]);
+    fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]);
 }
 
 /// The system of the module doc.
@@ -227,7 +239,8 @@ impl<'a> Hb<'a> {
                 s.u[j * nn + i] = u[j];
                 s.ud[j * nn + i] = ud[j];
             }
-            self.sys.law.eval(&u, &ud, &mut f, &mut du, &mut dud);
+            let at = At { n: i, samples: nn, tau: self.aft.tau(i), omega };
+            self.sys.law.eval(at, &u, &ud, &mut f, &mut du, &mut dud);
             for j in 0..m {
                 s.f[j * nn + i] = f[j];
             }
