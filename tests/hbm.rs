@@ -136,75 +136,97 @@ fn nlvib_two_dof_unilateral_spring() {
 /// The mesh force RMS and DTE RMS of `sweep` (time integration, state carried between
 /// steps) against the stable HB solution nearest to it, at 21 frequencies from 100 to
 /// 2000 Hz, both directions, 113 and 509 N·m.
-#[test]
-fn gear_against_sweep() {
+/// RMS mesh force and DTE of harmonic balance against the stepped sweep (time
+/// integration: 300 settling cycles, 512 samples a cycle) at 21 frequencies 100–2000 Hz
+/// up and down, each sweep point against the nearest stable HB solution at its
+/// frequency; the full 9-coordinate balance of each. Returns the worst relative errors.
+fn against_sweep(kind: ModelKind, torque: f64) -> (f64, f64) {
     let (pair, control) = pair();
     let s = CurveSettings::default();
     let hz: Vec<f64> = frequencies(100.0, 2000.0, 95.0);
     assert!(hz.len() >= 20);
-    for torque in [113.0, 509.0] {
-        let g = GearHbm::new(&pair, ModelKind::Nlti, torque).expect("hbm");
-        let t = std::time::Instant::now();
-        let curve = g.curve(&s).expect("curve");
-        eprintln!(
-            "{torque} N·m: {} points in {:.2} s, folds at {:?} Hz, stability changes {:?}",
-            curve.points.len(),
-            t.elapsed().as_secs_f64(),
-            curve.folds.iter().map(|f| (f.response.mesh_hz * 10.0).round() / 10.0).collect::<Vec<_>>(),
-            curve
-                .stability_changes
-                .iter()
-                .map(|c| (c.kind.name(), c.from_hz.round(), c.to_hz.round()))
-                .collect::<Vec<_>>()
-        );
-        let mut worst = (0.0f64, 0.0f64);
-        for dir in ["up", "down"] {
-            let mut f = hz.clone();
-            if dir == "down" {
-                f.reverse();
-            }
-            let cfg = SweepConfig {
-                sim: SimConfig { kind: ModelKind::Nlti, torque, speed: 100.0, sample_rate: 1000.0, control },
-                mesh_hz: f,
-                settle_cycles: 300.0,
-                record_cycles: 20.0,
-                samples_per_cycle: 512.0,
-                lte_harmonics: None,
-                stiffness: None,
-            };
-            let pts = sweep(&pair, &cfg, |_| {}).expect("sweep");
-            for p in &pts {
-                let sols = g.solutions_at(&s, &curve, p.mesh_hz).expect("hb at frequency");
-                let best = sols
-                    .iter()
-                    .filter(|x| x.point.stable)
-                    .min_by(|a, b| {
-                        (a.point.response.force_rms - p.force_rms)
-                            .abs()
-                            .total_cmp(&(b.point.response.force_rms - p.force_rms).abs())
-                    })
-                    .expect("a stable HB solution");
-                let r = &best.point.response;
-                let ef = (r.force_rms - p.force_rms).abs() / p.force_rms;
-                let ed = (r.dte_rms - p.dte_rms).abs() / p.dte_rms;
-                let full = g.full_residual(&s, &best.z, p.mesh_hz).expect("full");
-                assert!(full < 1e-9, "{} Hz: full 9-coordinate balance {full:e}", p.mesh_hz);
-                eprintln!(
-                    "  {dir:>4} {:6.0} Hz: force RMS sweep {:8.2} HB {:8.2} ({:+.3} %), DTE RMS ({:+.3} %), sep {:.3}/{:.3}, {} HB solutions",
-                    p.mesh_hz,
-                    p.force_rms,
-                    r.force_rms,
-                    100.0 * (r.force_rms - p.force_rms) / p.force_rms,
-                    100.0 * (r.dte_rms - p.dte_rms) / p.dte_rms,
-                    p.separated_fraction,
-                    r.separated_fraction,
-                    sols.len()
-                );
-                worst = (worst.0.max(ef), worst.1.max(ed));
-            }
+    let g = GearHbm::new(&pair, kind, torque).expect("hbm");
+    let t = std::time::Instant::now();
+    let curve = g.curve(&s).expect("curve");
+    eprintln!(
+        "{} {torque} N·m: {} points in {:.2} s, folds at {:?} Hz, stability changes {:?}",
+        kind.name(),
+        curve.points.len(),
+        t.elapsed().as_secs_f64(),
+        curve.folds.iter().map(|f| (f.response.mesh_hz * 10.0).round() / 10.0).collect::<Vec<_>>(),
+        curve.stability_changes.iter().map(|c| (c.kind.name(), c.from_hz.round(), c.to_hz.round())).collect::<Vec<_>>()
+    );
+    let mut worst = (0.0f64, 0.0f64);
+    for dir in ["up", "down"] {
+        let mut f = hz.clone();
+        if dir == "down" {
+            f.reverse();
         }
-        eprintln!("{torque} N·m: worst force RMS error {:.3} %, DTE RMS {:.3} %", 100.0 * worst.0, 100.0 * worst.1);
+        let cfg = SweepConfig {
+            sim: SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control },
+            mesh_hz: f,
+            settle_cycles: 300.0,
+            record_cycles: 20.0,
+            samples_per_cycle: 512.0,
+            lte_harmonics: None,
+            stiffness: None,
+        };
+        let pts = sweep(&pair, &cfg, |_| {}).expect("sweep");
+        for p in &pts {
+            let sols = g.solutions_at(&s, &curve, p.mesh_hz).expect("hb at frequency");
+            let best = sols
+                .iter()
+                .filter(|x| x.point.stable)
+                .min_by(|a, b| {
+                    (a.point.response.force_rms - p.force_rms)
+                        .abs()
+                        .total_cmp(&(b.point.response.force_rms - p.force_rms).abs())
+                })
+                .expect("a stable HB solution");
+            let r = &best.point.response;
+            let ef = (r.force_rms - p.force_rms).abs() / p.force_rms;
+            let ed = (r.dte_rms - p.dte_rms).abs() / p.dte_rms;
+            let full =
+                g.full_residual(&CurveSettings { samples: best.samples, ..s }, &best.z, p.mesh_hz).expect("full");
+            assert!(full < 1e-9, "{} Hz: full 9-coordinate balance {full:e}", p.mesh_hz);
+            eprintln!(
+                "  {dir:>4} {:6.0} Hz: force RMS sweep {:8.2} HB {:8.2} ({:+.3} %), DTE RMS ({:+.3} %), sep {:.3}/{:.3}, {} HB solutions",
+                p.mesh_hz,
+                p.force_rms,
+                r.force_rms,
+                100.0 * (r.force_rms - p.force_rms) / p.force_rms,
+                100.0 * (r.dte_rms - p.dte_rms) / p.dte_rms,
+                p.separated_fraction,
+                r.separated_fraction,
+                sols.len()
+            );
+            worst = (worst.0.max(ef), worst.1.max(ed));
+        }
+    }
+    eprintln!(
+        "{} {torque} N·m: worst force RMS error {:.3} %, DTE RMS {:.3} %",
+        kind.name(),
+        100.0 * worst.0,
+        100.0 * worst.1
+    );
+    worst
+}
+
+#[test]
+fn gear_against_sweep() {
+    for torque in [113.0, 509.0] {
+        let worst = against_sweep(ModelKind::Nlti, torque);
         assert!(worst.0 < 0.01 && worst.1 < 0.01, "{torque} N·m: {worst:?}");
+    }
+}
+
+/// The same for the time-varying model (mesh vectors, km and LTE from the tables):
+/// within 1 % of its own time integration.
+#[test]
+fn nltv_against_sweep() {
+    for torque in [113.0, 509.0] {
+        let worst = against_sweep(ModelKind::Nltv, torque);
+        assert!(worst.0 < 0.01 && worst.1 < 0.01, "nltv {torque} N·m: {worst:?}");
     }
 }
 
@@ -335,10 +357,12 @@ fn gear_convergence_in_harmonics() {
 }
 
 #[test]
-fn nltv_is_refused_not_approximated() {
+fn linear_model_and_coast_torque_are_refused() {
     let (pair, _) = pair();
-    assert!(GearHbm::new(&pair, ModelKind::Nltv, 113.0).is_err());
+    assert!(GearHbm::new(&pair, ModelKind::Lti, 113.0).is_err());
     assert!(GearHbm::new(&pair, ModelKind::Nlti, -113.0).is_err());
+    assert!(GearHbm::new(&pair, ModelKind::Nltv, -113.0).is_err());
+    assert!(GearHbm::new(&pair, ModelKind::Nltv, f64::NAN).is_err());
 }
 
 /// Stability by two independent methods on NLvib's oscillator: Hill's method (the
@@ -482,7 +506,7 @@ fn hbm_command_line() {
     for bad in [
         vec!["hbm", "--torque", "113", "--from", "1450", "--to", "1250"],
         vec!["hbm", "--torque", "-113", "--from", "100", "--to", "200"],
-        vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--model", "nltv"],
+        vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--model", "lti"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--harmonics", "0"],
         vec!["hbm", "--torque", "abc", "--from", "100", "--to", "200"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--overlay", "/nonexistent.csv"],

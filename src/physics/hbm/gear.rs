@@ -487,16 +487,30 @@ pub struct Solution {
     pub floquet: Option<Floquet>,
     pub state: State,
     pub z: DVector<f64>,
+    /// AFT samples per period it was solved with.
+    pub samples: usize,
 }
 
 impl GearHbm {
     /// Every solution of `curve` at mesh frequency `hz`: each segment of the branch that
     /// crosses it, solved there by Newton from the segment's interpolation (duplicates,
     /// the same solution reached from two segments, removed).
+    ///
+    /// Why a finer AFT grid on failure: the mesh force jumps by the damping force cm·ṡ
+    /// when a flank re-engages (eq. (9)), so the sampled residual jumps where a sample
+    /// changes contact state. At a few frequencies the root of the N-sample balance
+    /// lies on such a jump and there is none to converge to (seen at 1340 Hz NLTI and
+    /// 1240 Hz NLTV, 113 N·m: the damped Newton stalls at 2e-5 and 3e-4 relative);
+    /// with 3N/2 (then 5N/4, 7N/4) samples, grids that do not contain the first one's
+    /// points, the jumps are elsewhere and Newton converges. The samples used are in
+    /// [`Solution::samples`].
     pub fn solutions_at(&self, s: &CurveSettings, curve: &Curve, hz: f64) -> Result<Vec<Solution>, HbError> {
-        let hb = Hb::new(&self.sys, s.harmonics, s.samples)?;
-        let mut solver = Solver::new(hb, s.newton);
         let w = Self::omega(hz);
+        let mut solvers = vec![];
+        let grids = [s.samples, s.samples * 3 / 2, s.samples * 5 / 4, s.samples * 7 / 4];
+        for n in grids {
+            solvers.push(Solver::new(Hb::new(&self.sys, s.harmonics, n)?, s.newton));
+        }
         let mut out: Vec<Solution> = vec![];
         for p in curve.branch.points.windows(2) {
             let (a, b) = (&p[0], &p[1]);
@@ -505,11 +519,25 @@ impl GearHbm {
             }
             let f = (w - a.omega) / (b.omega - a.omega);
             let guess = &a.z + (&b.z - &a.z) * f;
-            let (z, it) = solver.solve(&guess, w)?;
+            let mut found = None;
+            let mut last = None;
+            for (k, solver) in solvers.iter_mut().enumerate() {
+                match solver.solve(&guess, w) {
+                    Ok(v) => {
+                        found = Some((v, k));
+                        break;
+                    }
+                    Err(e @ HbError::NoConvergence { .. }) => last = Some(e),
+                    Err(e) => return Err(e),
+                }
+            }
+            let Some(((z, it), k)) = found else {
+                return Err(last.unwrap_or(HbError::NoConvergence { omega: w, residual: f64::NAN, iterations: 0 }));
+            };
             if out.iter().any(|o| (&o.z - &z).amax() < 1e-6 * self.sys.z_scale) {
                 continue;
             }
-            let (r, y) = self.evaluate(&mut solver.hb, &z, w)?;
+            let (r, y) = self.evaluate(&mut solvers[k].hb, &z, w)?;
             let fl = if s.stability { Some(self.stability(w, &y, s.control)?) } else { None };
             let (stable, mm) = fl.as_ref().map_or((true, f64::NAN), |f| (f.stable(), f.max_modulus()));
             out.push(Solution {
@@ -517,6 +545,7 @@ impl GearHbm {
                 floquet: fl,
                 state: y,
                 z,
+                samples: grids[k],
             });
         }
         Ok(out)
@@ -559,6 +588,7 @@ impl GearHbm {
             floquet: fl,
             state: y,
             z,
+            samples: s.samples,
         })
     }
 }

@@ -225,32 +225,40 @@ struct TvLaw {
     b0: M9,
     g0: V9,
     cm: f64,
-    /// The table of the grid last asked for (an Hb with another N rebuilds it once;
-    /// the one at construction is checked, the structure does not change with N).
-    table: Mutex<Arc<Table>>,
+    /// The tables of the grids asked for (the first, at construction, is checked; the
+    /// structure does not change with N).
+    table: Mutex<Vec<Arc<Table>>>,
 }
 
 impl TvLaw {
+    /// Tables kept: the curve's grid and the finer ones [`super::gear::GearHbm::solutions_at`]
+    /// retries with.
+    const TABLES: usize = 4;
+
     fn table(&self, samples: usize) -> Arc<Table> {
         let mut guard = self.table.lock().unwrap_or_else(|e| e.into_inner());
-        if guard.samples != samples {
-            let at = (0..samples)
-                .map(|n| std::f64::consts::TAU * n as f64 / samples as f64)
-                .map(|tau| self.reader.at(tau, false))
-                .collect::<Result<Vec<_>, _>>();
-            // Unchecked reading cannot fail (only the checks return errors).
-            if let Ok(at) = at {
-                *guard = Arc::new(Table { samples, at });
-            }
+        if let Some(t) = guard.iter().find(|t| t.samples == samples) {
+            return t.clone();
         }
-        guard.clone()
+        let at = (0..samples)
+            .map(|n| std::f64::consts::TAU * n as f64 / samples as f64)
+            .map(|tau| self.reader.at(tau, false))
+            .collect::<Result<Vec<_>, _>>()
+            // Unchecked reading returns no errors (only the checks do).
+            .unwrap_or_default();
+        let t = Arc::new(Table { samples, at });
+        if guard.len() >= Self::TABLES {
+            guard.remove(1);
+        }
+        guard.push(t.clone());
+        t
     }
 }
 
 impl NonlinearLaw for TvLaw {
     fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
         let table = self.table(at.samples);
-        let k = &table.at[at.n % table.at.len()];
+        let k = &table.at[at.n % table.at.len().max(1)];
         let (q, v) =
             (V9::from_column_slice(u).component_div(&self.d), V9::from_column_slice(ud).component_div(&self.d));
         let w = at.omega;
@@ -343,7 +351,8 @@ pub fn system(pair: &GearPair, torque: f64) -> Result<(LocalSystem, [f64; 9]), H
     let dd = M9::from_diagonal(&d);
     let dinv = M9::from_diagonal(&d.map(|v| 1.0 / v));
     let (a0s, b0s, g0s) = (dd * a0 * dinv, dd * b0 * dinv, g0.component_mul(&d));
-    let law = TvLaw { reader, d, a0, b0, g0, cm, table: Mutex::new(Arc::new(Table { samples: CHECKED_SAMPLES, at })) };
+    let law =
+        TvLaw { reader, d, a0, b0, g0, cm, table: Mutex::new(vec![Arc::new(Table { samples: CHECKED_SAMPLES, at })]) };
     let sys = LocalSystem {
         a: DMatrix::from_fn(9, 9, |r, c| a0s[(r, c)]),
         b: DMatrix::from_fn(9, 9, |r, c| b0s[(r, c)]),
