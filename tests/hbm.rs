@@ -5,9 +5,9 @@
 use hypoid_dynamics::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, JUMP_TOLERANCE};
 use hypoid_dynamics::config;
 use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
-use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings};
+use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings, Problem};
 use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation};
-use hypoid_dynamics::physics::hbm::gear::{CurveSettings, GearHbm, DEFAULT_HARMONICS};
+use hypoid_dynamics::physics::hbm::gear::{Curve, CurveSettings, GearHbm, TorqueProblem, DEFAULT_HARMONICS};
 use hypoid_dynamics::physics::hbm::newton::{NewtonSettings, Solver};
 use hypoid_dynamics::physics::hbm::oscillator::UnilateralChain;
 use hypoid_dynamics::physics::hbm::system::Hb;
@@ -230,19 +230,19 @@ fn nltv_against_sweep() {
     }
 }
 
-/// The folds at 113 N·m against the jumps of the stepped sweep (10 Hz steps, up and
-/// down, 1200–1500 Hz), and an unstable solution between them leaves when perturbed.
-#[test]
-fn gear_folds_and_unstable_branch() {
+/// The folds at 113 N·m against the jumps of the stepped sweep of the same model (10 Hz
+/// steps, up and down, 1200–1500 Hz): each fold within its jump's step, ± one step.
+/// Returns the curve's system, settings, curve and the (lower, upper) fold.
+fn folds_against_jumps(kind: ModelKind) -> (GearHbm, CurveSettings, Curve, f64, f64) {
     let (pair, control) = pair();
     let s = CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..Default::default() };
-    let g = GearHbm::new(&pair, ModelKind::Nlti, 113.0).expect("hbm");
+    let g = GearHbm::new(&pair, kind, 113.0).expect("hbm");
     let curve = g.curve(&s).expect("curve");
     let folds: Vec<f64> = curve.folds.iter().map(|f| f.response.mesh_hz).collect();
     let step = 10.0;
     let run = |f: Vec<f64>| {
         let cfg = SweepConfig {
-            sim: SimConfig { kind: ModelKind::Nlti, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
+            sim: SimConfig { kind, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
             mesh_hz: f,
             settle_cycles: 150.0,
             record_cycles: 20.0,
@@ -255,7 +255,7 @@ fn gear_folds_and_unstable_branch() {
     let up = run(frequencies(1200.0, 1500.0, step));
     let down = run(frequencies(1500.0, 1200.0, step));
     let j = jumps(&up, &down, JUMP_TOLERANCE);
-    eprintln!("113 N·m: HB folds at {folds:.2?} Hz; sweep {j}");
+    eprintln!("{} 113 N·m: HB folds at {folds:.2?} Hz; sweep {j}", kind.name());
     let (ju, jd) = (j.up.expect("up jump"), j.down.expect("down jump"));
     assert_eq!(folds.len(), 2, "two folds: {folds:?}");
     let (lo, hi) = (folds[0].min(folds[1]), folds[0].max(folds[1]));
@@ -264,6 +264,22 @@ fn gear_folds_and_unstable_branch() {
     let within = |fold: f64, a: f64, b: f64| fold >= a.min(b) - step && fold <= a.max(b) + step;
     assert!(within(hi, ju.from_hz, ju.to_hz), "upper fold {hi} vs up jump {ju}");
     assert!(within(lo, jd.from_hz, jd.to_hz), "lower fold {lo} vs down jump {jd}");
+    (g, s, curve, lo, hi)
+}
+
+#[test]
+fn nltv_folds_against_jumps() {
+    let (_, _, curve, _, _) = folds_against_jumps(ModelKind::Nltv);
+    // Stability by Floquet as for NLTI: the branch between the folds is unstable.
+    assert!(curve.points.iter().any(|p| !p.stable), "an unstable stretch between the folds");
+}
+
+/// The folds at 113 N·m against the jumps, and an unstable solution between them leaves
+/// when perturbed.
+#[test]
+fn gear_folds_and_unstable_branch() {
+    let (pair, control) = pair();
+    let (g, s, curve, lo, hi) = folds_against_jumps(ModelKind::Nlti);
     // Between the folds: three solutions, the middle one unstable by a real multiplier > 1.
     let mid = 0.5 * (lo + hi);
     let sols = g.solutions_at(&s, &curve, mid).expect("solutions");
@@ -513,5 +529,56 @@ fn hbm_command_line() {
     ] {
         let o = run(&bad);
         assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
+/// Continuation in torque at a fixed mesh frequency inside the 113 N·m jump band
+/// (1330 Hz): from 509 N·m (one solution) down to 60 N·m. Where the band covers
+/// 1330 Hz the response is three-valued in torque, so the branch folds twice; at
+/// 113 N·m the torque branch passes through each solution the frequency curve has at
+/// 1330 Hz (the same balance reached along the other parameter).
+#[test]
+fn torque_continuation_folds() {
+    let (pair, _) = pair();
+    let hz = 1330.0;
+    let s = CurveSettings { stability: false, ..Default::default() };
+    let g = GearHbm::new(&pair, ModelKind::Nlti, 509.0).expect("hbm");
+    let t = std::time::Instant::now();
+    let tc = g.torque_curve(&s, hz, 60.0).expect("torque curve");
+    let folds: Vec<f64> = tc.folds.iter().map(|f| f.torque_nm).collect();
+    eprintln!(
+        "{hz} Hz, 509 → 60 N·m: {} points in {:.2} s, folds in torque at {folds:.2?} N·m (force RMS {:?} N)",
+        tc.points.len(),
+        t.elapsed().as_secs_f64(),
+        tc.folds.iter().map(|f| f.point.response.force_rms.round()).collect::<Vec<_>>()
+    );
+    assert_eq!(folds.len(), 2, "an S-curve in torque: {folds:?}");
+    let last = tc.points.last().expect("points");
+    assert!((last.torque_nm - 60.0).abs() < 1e-9, "reaches 60 N·m: {}", last.torque_nm);
+    // Against the frequency curve at 113 N·m.
+    let g113 = GearHbm::new(&pair, ModelKind::Nlti, 113.0).expect("hbm");
+    let fc = g113.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..s }).expect("curve");
+    let at = g113.solutions_at(&s, &fc, hz).expect("solutions");
+    // Each crossing of 113 N·m solved there (Newton in Z at that torque) from the
+    // interpolation between the two branch points around it.
+    let mut prob = TorqueProblem::new(&pair, ModelKind::Nlti, hz, 509.0, &s).expect("problem");
+    let mut hb = Hb::new(&g113.sys, s.harmonics, s.samples).expect("hb");
+    let mut crossings = vec![];
+    for w in tc.branch.points.windows(2) {
+        if (w[0].omega - 113.0) * (w[1].omega - 113.0) > 0.0 {
+            continue;
+        }
+        let f = (113.0 - w[0].omega) / (w[1].omega - w[0].omega);
+        let guess = &w[0].z + (&w[1].z - &w[0].z) * f;
+        let (z, _) = prob.solve(&guess, 113.0).expect("solve at 113 N·m");
+        crossings.push(g113.evaluate(&mut hb, &z, GearHbm::omega(hz)).expect("outputs").0.force_rms);
+    }
+    let mut from_freq: Vec<f64> = at.iter().map(|x| x.point.response.force_rms).collect();
+    from_freq.sort_by(f64::total_cmp);
+    eprintln!("  at 113 N·m: torque branch crosses at force RMS {crossings:.1?} N; frequency curve {from_freq:.1?} N");
+    assert_eq!(crossings.len(), from_freq.len());
+    for c in &crossings {
+        let near = from_freq.iter().map(|f| (f - c).abs() / f).fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-6, "crossing {c} N against {from_freq:?}");
     }
 }

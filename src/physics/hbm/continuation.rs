@@ -1,5 +1,6 @@
-//! Pseudo-arclength continuation of harmonic balance solutions in the frequency Ω, with
-//! step control, fold detection and refinement.
+//! Pseudo-arclength continuation of harmonic balance solutions in one parameter (the
+//! frequency Ω, or the torque at a fixed frequency: [`Problem`]), with step control, fold
+//! detection and refinement. Below, Ω stands for the parameter.
 //!
 //! Variables scaled to order one: y = (Z/z_scale, Ω/Ω_scale). Predictor along the unit
 //! tangent t (the null vector of [∂R/∂Z ∂R/∂Ω], oriented by the previous one), corrector
@@ -14,7 +15,40 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::newton::Solver;
-use super::system::HbError;
+use super::system::{Eval, HbError};
+
+/// What the continuation follows: R(z, p) = 0 in the unknowns z and one parameter p > 0
+/// (the frequency Ω for [`Solver`], the torque for [`super::gear::TorqueProblem`]).
+pub trait Problem {
+    /// Typical size of z (tolerances and arc length).
+    fn z_scale(&self) -> f64;
+    /// Converged when max|R| ≤ tol·z_scale.
+    fn tol(&self) -> f64;
+    /// R and, if asked, ∂R/∂z at (z, p).
+    fn eval(&mut self, z: &DVector<f64>, p: f64, jacobian: bool) -> Result<Eval, HbError>;
+    /// ∂R/∂p.
+    fn d_param(&mut self, z: &DVector<f64>, p: f64) -> Result<DVector<f64>, HbError>;
+    /// Newton at fixed p from z0: the solution and its iterations.
+    fn solve(&mut self, z0: &DVector<f64>, p: f64) -> Result<(DVector<f64>, usize), HbError>;
+}
+
+impl Problem for Solver<'_> {
+    fn z_scale(&self) -> f64 {
+        self.hb.sys.z_scale
+    }
+    fn tol(&self) -> f64 {
+        self.newton.tol
+    }
+    fn eval(&mut self, z: &DVector<f64>, p: f64, jacobian: bool) -> Result<Eval, HbError> {
+        Solver::eval(self, z, p, jacobian)
+    }
+    fn d_param(&mut self, z: &DVector<f64>, p: f64) -> Result<DVector<f64>, HbError> {
+        self.d_omega(z, p)
+    }
+    fn solve(&mut self, z0: &DVector<f64>, p: f64) -> Result<(DVector<f64>, usize), HbError> {
+        Solver::solve(self, z0, p)
+    }
+}
 
 /// Continuation settings (Ω in rad/s of τ).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,8 +101,8 @@ pub struct Branch {
     pub branch_points: Vec<usize>,
 }
 
-struct Scaled<'s, 'a> {
-    solver: &'s mut Solver<'a>,
+struct Scaled<'s, P: Problem> {
+    solver: &'s mut P,
     zs: f64,
     ws: f64,
 }
@@ -82,7 +116,7 @@ struct Corrected {
     det_aug: f64,
 }
 
-impl Scaled<'_, '_> {
+impl<P: Problem> Scaled<'_, P> {
     fn split(&self, y: &DVector<f64>) -> (DVector<f64>, f64) {
         let d = y.len() - 1;
         (y.rows(0, d) * self.zs, y[d] * self.ws)
@@ -93,7 +127,7 @@ impl Scaled<'_, '_> {
         let (z, w) = self.split(y);
         let e = self.solver.eval(&z, w, true)?;
         let jz = e.jacobian.ok_or(HbError::SingularJacobian { omega: w })?;
-        let dw = self.solver.d_omega(&z, w)? * (self.ws / self.zs);
+        let dw = self.solver.d_param(&z, w)? * (self.ws / self.zs);
         let d = jz.nrows();
         let mut j = DMatrix::zeros(d, d + 1);
         j.view_mut((0, 0), (d, d)).copy_from(&jz);
@@ -160,11 +194,15 @@ impl Scaled<'_, '_> {
 
 /// Follow the branch from a solution `z0` at `s.omega_start` (solved here first) to
 /// `s.omega_end`.
-pub fn continue_branch(solver: &mut Solver, z0: &DVector<f64>, s: &ContinuationSettings) -> Result<Branch, HbError> {
+pub fn continue_branch<P: Problem>(
+    solver: &mut P,
+    z0: &DVector<f64>,
+    s: &ContinuationSettings,
+) -> Result<Branch, HbError> {
     let (z, it0) = solver.solve(z0, s.omega_start)?;
-    let tol = solver.newton.tol;
+    let tol = solver.tol();
     let max_corr = s.max_corrector_iter;
-    let mut sc = Scaled { zs: solver.hb.sys.z_scale, ws: s.omega_scale, solver };
+    let mut sc = Scaled { zs: solver.z_scale(), ws: s.omega_scale, solver };
     let d = z.len();
     let mut y = DVector::zeros(d + 1);
     y.rows_mut(0, d).copy_from(&(&z / sc.zs));
@@ -270,8 +308,8 @@ pub fn continue_branch(solver: &mut Solver, z0: &DVector<f64>, s: &ContinuationS
 /// solution of most extreme Ω found (Ω is quadratic in arc length there, so its error
 /// is far below the arc-length resolution).
 #[allow(clippy::too_many_arguments)]
-fn locate_fold(
-    sc: &mut Scaled,
+fn locate_fold<P: Problem>(
+    sc: &mut Scaled<P>,
     y0: &DVector<f64>,
     t0: &DVector<f64>,
     span: f64,

@@ -24,10 +24,10 @@
 use nalgebra::{Complex, DMatrix, DVector, SVector};
 
 use super::aft::Aft;
-use super::continuation::{continue_branch, Branch, ContinuationSettings};
+use super::continuation::{continue_branch, Branch, ContinuationSettings, Problem};
 use super::floquet::{self, Bifurcation, Floquet};
 use super::newton::{NewtonSettings, Solver};
-use super::system::{At, Hb, HbError, LocalSystem, NonlinearLaw};
+use super::system::{At, Eval, Hb, HbError, LocalSystem, NonlinearLaw};
 use crate::analysis::sweep::SweepPoint;
 use crate::physics::backlash::{Contact, Deflection, MeshLaw};
 use crate::physics::dynamics::{GearPair, GearPairOde, ModelKind, PhaseSegment, State};
@@ -590,6 +590,194 @@ impl GearHbm {
             z,
             samples: s.samples,
         })
+    }
+}
+
+/// The balance at a fixed mesh frequency with the pinion torque as the parameter: for
+/// continuation in torque ([`GearHbm::torque_curve`]). Each torque has its own system
+/// (mesh stiffness, LTE, static load and, in NLTV, the blended tables change with it), so
+/// it is built when the torque changes; the last two are kept (a residual and its
+/// difference quotient in torque alternate between two).
+pub struct TorqueProblem<'p> {
+    pair: &'p GearPair,
+    kind: ModelKind,
+    omega: f64,
+    harmonics: usize,
+    samples: usize,
+    newton: NewtonSettings,
+    z_scale: f64,
+    cache: Vec<GearHbm>,
+}
+
+impl<'p> TorqueProblem<'p> {
+    pub fn new(
+        pair: &'p GearPair,
+        kind: ModelKind,
+        hz: f64,
+        torque: f64,
+        s: &CurveSettings,
+    ) -> Result<TorqueProblem<'p>, HbError> {
+        let g = GearHbm::new(pair, kind, torque)?;
+        Ok(TorqueProblem {
+            pair,
+            kind,
+            omega: GearHbm::omega(hz),
+            harmonics: s.harmonics,
+            samples: s.samples,
+            newton: s.newton,
+            // One scale for the whole branch: the first torque's static deflection.
+            z_scale: g.sys.z_scale,
+            cache: vec![g],
+        })
+    }
+
+    /// The system at `torque` (built if it is not one of the last two).
+    pub fn at(&mut self, torque: f64) -> Result<&GearHbm, HbError> {
+        if let Some(i) = self.cache.iter().position(|g| g.torque == torque) {
+            return Ok(&self.cache[i]);
+        }
+        let g = GearHbm::new(self.pair, self.kind, torque)?;
+        if self.cache.len() >= 2 {
+            self.cache.remove(0);
+        }
+        self.cache.push(g);
+        Ok(&self.cache[self.cache.len() - 1])
+    }
+}
+
+impl Problem for TorqueProblem<'_> {
+    fn z_scale(&self) -> f64 {
+        self.z_scale
+    }
+    fn tol(&self) -> f64 {
+        self.newton.tol
+    }
+    fn eval(&mut self, z: &DVector<f64>, torque: f64, jacobian: bool) -> Result<Eval, HbError> {
+        let (h, n, w) = (self.harmonics, self.samples, self.omega);
+        let g = self.at(torque)?;
+        let mut hb = Hb::new(&g.sys, h, n)?;
+        let rec = hb.receptance(w)?;
+        let e = hb.eval(z, &rec, jacobian);
+        if !e.residual.iter().all(|v| v.is_finite()) {
+            return Err(HbError::NonFinite { omega: w });
+        }
+        Ok(e)
+    }
+    /// By a forward difference (relative step 1e-6 of the torque): the system is rebuilt
+    /// at the shifted torque, smooth in it through km(T), eL(T) and W0 = T/Λ.
+    fn d_param(&mut self, z: &DVector<f64>, torque: f64) -> Result<DVector<f64>, HbError> {
+        let dt = 1e-6 * torque.abs().max(1e-9);
+        let r0 = self.eval(z, torque, false)?.residual;
+        let r1 = self.eval(z, torque + dt, false)?.residual;
+        Ok((r1 - r0) / dt)
+    }
+    fn solve(&mut self, z0: &DVector<f64>, torque: f64) -> Result<(DVector<f64>, usize), HbError> {
+        let (h, n, w, newton) = (self.harmonics, self.samples, self.omega, self.newton);
+        let g = self.at(torque)?;
+        let mut solver = Solver::new(Hb::new(&g.sys, h, n)?, newton);
+        solver.solve(z0, w)
+    }
+}
+
+/// One point of a response against torque.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TorquePoint {
+    /// Pinion torque, N·m.
+    pub torque_nm: f64,
+    #[serde(flatten)]
+    pub point: CurvePoint,
+}
+
+/// The response at one mesh frequency against torque.
+#[derive(Debug, Clone)]
+pub struct TorqueCurve {
+    pub mesh_hz: f64,
+    pub points: Vec<TorquePoint>,
+    /// Folds in torque: where a slow torque ramp at this speed jumps, N·m and figures.
+    pub folds: Vec<TorquePoint>,
+    pub stability_changes: Vec<TorqueStabilityChange>,
+    /// The continuation's raw branch (Z and torque per point).
+    pub branch: Branch,
+}
+
+/// A change of stability between two neighbouring solutions of a torque curve.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TorqueStabilityChange {
+    pub kind: Bifurcation,
+    /// Between these torques, N·m.
+    pub from_nm: f64,
+    pub to_nm: f64,
+}
+
+impl GearHbm {
+    /// The response at mesh frequency `hz` from torque `from` to `to` (N·m, drive) by
+    /// continuation in torque, with stability and folds in torque. `self` is the system at
+    /// `from` (its start is solved from the linear response there); `s.from_hz`/`s.to_hz`
+    /// are not used.
+    pub fn torque_curve(&self, s: &CurveSettings, hz: f64, to: f64) -> Result<TorqueCurve, HbError> {
+        let from = self.torque;
+        if !(to.is_finite() && to > 0.0 && to != from) {
+            return Err(HbError::Setup(format!("torque range {from} → {to} N·m: the end must be > 0 and differ")));
+        }
+        let w = Self::omega(hz);
+        let z0 = {
+            let hb = Hb::new(&self.sys, s.harmonics, s.samples)?;
+            Self::linear_guess(&hb, w)?
+        };
+        let mut prob = TorqueProblem::new(&self.pair, self.kind, hz, from, s)?;
+        let span = (to - from).abs();
+        let cs = ContinuationSettings {
+            omega_start: from,
+            omega_end: to,
+            // Arc length: torque in units of a tenth of the range, like Ω in 100 Hz.
+            omega_scale: 0.1 * span,
+            ds: 0.05,
+            ds_max: 0.5,
+            ds_min: 1e-7,
+            // At most 2 % of the range a step.
+            max_step_omega: 0.2,
+            max_steps: 20000,
+            target_iter: 4,
+            max_corrector_iter: 12,
+        };
+        let branch = continue_branch(&mut prob, &z0, &cs)?;
+        let mut points = vec![];
+        let mut floq = vec![];
+        for p in &branch.points {
+            let t = p.omega;
+            let g = prob.at(t)?;
+            let mut hb = Hb::new(&g.sys, s.harmonics, s.samples)?;
+            let (r, y) = g.evaluate(&mut hb, &p.z, w)?;
+            let (stable, mm) = if s.stability {
+                let f = g.stability(w, &y, s.control)?;
+                let out = (f.stable(), f.max_modulus());
+                floq.push(f);
+                out
+            } else {
+                (true, f64::NAN)
+            };
+            let point = CurvePoint { response: r, stable, max_multiplier: mm, newton_iterations: p.iterations };
+            points.push(TorquePoint { torque_nm: t, point });
+        }
+        let mut folds = vec![];
+        for f in &branch.folds {
+            let g = prob.at(f.omega)?;
+            let mut hb = Hb::new(&g.sys, s.harmonics, s.samples)?;
+            let r = g.evaluate(&mut hb, &f.z, w)?.0;
+            let point = CurvePoint { response: r, stable: false, max_multiplier: f64::NAN, newton_iterations: 0 };
+            folds.push(TorquePoint { torque_nm: f.omega, point });
+        }
+        let mut changes = vec![];
+        for (i, p) in floq.windows(2).enumerate() {
+            if let Some(kind) = floquet::crossing(&p[0], &p[1]) {
+                changes.push(TorqueStabilityChange {
+                    kind,
+                    from_nm: points[i].torque_nm,
+                    to_nm: points[i + 1].torque_nm,
+                });
+            }
+        }
+        Ok(TorqueCurve { mesh_hz: hz, points, folds, stability_changes: changes, branch })
     }
 }
 
