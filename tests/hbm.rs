@@ -519,10 +519,34 @@ fn hbm_command_line() {
     for f in ["hbm.csv", "hbm.json", "hbm_mesh_force_rms.png", "hbm_dte_rms.svg"] {
         assert!(out.join(f).exists(), "{f}");
     }
+    // Continuation in torque at one frequency: folds in torque in the JSON.
+    let o = run(&[
+        "hbm",
+        "--continue-in",
+        "torque",
+        "--at-hz",
+        "1330",
+        "--torque",
+        "509",
+        "--torque-to",
+        "60",
+        "--no-stability",
+        "--json",
+        "--out",
+        out.to_str().unwrap_or("."),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(doc["folds"].as_array().map(|f| f.len()), Some(2), "two folds in torque");
+    assert!(doc["points"][0].get("torque_nm").is_some() && doc["points"][0].get("force_rms").is_some());
+    assert!(out.join("hbm_torque.csv").exists());
     for bad in [
         vec!["hbm", "--torque", "113", "--from", "1450", "--to", "1250"],
         vec!["hbm", "--torque", "-113", "--from", "100", "--to", "200"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--model", "lti"],
+        vec!["hbm", "--torque", "113", "--continue-in", "torque", "--at-hz", "1330"],
+        vec!["hbm", "--torque", "113,200", "--continue-in", "torque", "--at-hz", "1330", "--torque-to", "60"],
+        vec!["hbm", "--torque", "113", "--continue-in", "speed", "--from", "100", "--to", "200"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--harmonics", "0"],
         vec!["hbm", "--torque", "abc", "--from", "100", "--to", "200"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--overlay", "/nonexistent.csv"],

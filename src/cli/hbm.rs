@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::limits::{self, OperatingLimits};
-use super::{parse_torques, CliError, CliResult, ParamsArg};
+use super::{BandArgs, CliError, CliResult, ParamsArg};
 use crate::analysis::sweep::SweepPoint;
 use crate::config;
 use crate::physics::dynamics::{GearPair, ModelKind};
@@ -22,15 +22,19 @@ const MAX_HARMONICS: usize = 100;
 pub struct Args {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque(s), N·m, comma-separated (drive: > 0).
-    #[arg(long, allow_hyphen_values = true)]
-    torque: String,
-    /// Lowest mesh frequency, Hz.
+    #[command(flatten)]
+    band: BandArgs,
+    /// frequency (the response against mesh frequency, --from to --to, at each --torque)
+    /// or torque (at --at-hz, from the one --torque to --torque-to: where a load change at
+    /// that speed jumps, and its hysteresis in torque).
+    #[arg(long, default_value = "frequency")]
+    continue_in: String,
+    /// With --continue-in torque: the mesh frequency, Hz.
     #[arg(long, allow_negative_numbers = true)]
-    from: f64,
-    /// Highest mesh frequency, Hz (> --from).
+    at_hz: Option<f64>,
+    /// With --continue-in torque: the end torque, N·m (drive, > 0).
     #[arg(long, allow_negative_numbers = true)]
-    to: f64,
+    torque_to: Option<f64>,
     /// Harmonics of the mesh frequency kept (1–100; the default from the convergence study).
     #[arg(long, default_value_t = DEFAULT_HARMONICS)]
     harmonics: usize,
@@ -104,6 +108,94 @@ fn read_overlay(path: &Path) -> Result<Overlay, CliError> {
     Ok(out)
 }
 
+/// The settings shared by both continuations.
+fn settings(a: &Args) -> CurveSettings {
+    CurveSettings {
+        harmonics: a.harmonics,
+        samples: (4 * a.harmonics + 1).next_power_of_two().max(256),
+        stability: !a.no_stability,
+        ..Default::default()
+    }
+}
+
+/// `--continue-in torque`: the response at one mesh frequency against torque, as
+/// `hbm_torque.csv` and `hbm_torque.json` (points with `torque_nm` beside sweep's field
+/// names, `stable`, and the folds in torque).
+fn torque_run(
+    a: &Args,
+    lim: &OperatingLimits,
+    p: &crate::physics::params::ModelParams,
+    kind: ModelKind,
+    torques: &[f64],
+    inputs: &[(String, PathBuf)],
+) -> CliResult {
+    let (Some(hz), Some(to)) = (a.at_hz, a.torque_to) else {
+        return Err(CliError::usage("--continue-in torque needs --at-hz HZ and --torque-to N·m"));
+    };
+    if a.band.from.is_some() || a.band.to.is_some() || a.overlay.is_some() {
+        return Err(CliError::usage("--continue-in torque takes --at-hz, not --from/--to/--overlay"));
+    }
+    let &[from] = torques else {
+        return Err(CliError::usage("--continue-in torque: give one start --torque (and --torque-to)"));
+    };
+    let hz = lim.mesh_hz("--at-hz", hz)?;
+    lim.torque("--torque-to", to, true)?;
+    if !(to > 0.0 && to != from) {
+        return Err(CliError::usage(format!("--torque-to {to}: drive (> 0) and not the start torque {from}")));
+    }
+    for n in ["hbm_torque.csv", "hbm_torque.json"] {
+        limits::not_an_input("--out", &a.out.join(n), inputs)?;
+    }
+    let pair = GearPair::new(p).map_err(CliError::usage)?;
+    let g = GearHbm::new(&pair, kind, from).map_err(CliError::usage)?;
+    let c = g
+        .torque_curve(&settings(a), hz, to)
+        .map_err(|e| CliError::runtime(format!("harmonic balance in torque at {hz} Hz: {e}")))?;
+    std::fs::create_dir_all(&a.out).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
+    let mut csv = String::from(
+        "mesh_frequency [Hz],torque [N*m],mesh_force_rms [N],dte_rms [m],separated_fraction [-],stable,max_floquet_multiplier [-],model\n",
+    );
+    for q in &c.points {
+        let r = &q.point.response;
+        let _ = writeln!(
+            csv,
+            "{hz},{},{},{:e},{},{},{},{}",
+            q.torque_nm,
+            r.force_rms,
+            r.dte_rms,
+            r.separated_fraction,
+            q.point.stable,
+            q.point.max_multiplier,
+            kind.name()
+        );
+    }
+    write(&a.out.join("hbm_torque.csv"), &csv)?;
+    let doc = serde_json::json!({
+        "model": kind.name(), "mesh_hz": hz, "torque_from_nm": from, "torque_to_nm": to, "harmonics": a.harmonics,
+        "stability_computed": !a.no_stability, "points": c.points, "folds": c.folds,
+        "stability_changes": c.stability_changes,
+    });
+    write(&a.out.join("hbm_torque.json"), &doc.to_string())?;
+    if a.json {
+        println!("{doc}");
+    } else {
+        let folds: Vec<String> = c.folds.iter().map(|f| format!("{:.2} N·m", f.torque_nm)).collect();
+        eprintln!(
+            "{} at {hz} Hz, {from} → {to} N·m: {} points, {} unstable; folds in torque {}",
+            kind.name(),
+            c.points.len(),
+            c.points.iter().filter(|q| !q.point.stable).count(),
+            if folds.is_empty() { "none".into() } else { folds.join(", ") }
+        );
+        eprintln!(
+            "wrote {}\nwrote {}",
+            a.out.join("hbm_torque.csv").display(),
+            a.out.join("hbm_torque.json").display()
+        );
+    }
+    Ok(())
+}
+
 pub fn run(a: Args) -> CliResult {
     let (map, p) = a.params.model()?;
     let inputs = a.params.inputs(&map);
@@ -120,31 +212,33 @@ pub fn run(a: Args) -> CliResult {
         ));
     }
     let lim = OperatingLimits::of(&map, &p)?;
-    let torques = parse_torques(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
+    let torques = a.band.torques(&lim)?;
     for &t in &torques {
-        lim.torque("--torque", t, true)?;
         if t <= 0.0 {
             return Err(CliError::usage(format!(
                 "--torque {t}: harmonic balance is implemented for drive torques (> 0)"
             )));
         }
     }
-    let (lo, hi) = (lim.mesh_hz("--from", a.from)?, lim.mesh_hz("--to", a.to)?);
+    limits::count("--harmonics", a.harmonics, 1, MAX_HARMONICS, "harmonics of the balance")?;
+    match a.continue_in.as_str() {
+        "frequency" => {}
+        "torque" => return torque_run(&a, &lim, &p, kind, &torques, &inputs),
+        other => {
+            return Err(CliError::usage(format!("--continue-in {other}: frequency or torque")));
+        }
+    }
+    if a.at_hz.is_some() || a.torque_to.is_some() {
+        return Err(CliError::usage("--at-hz and --torque-to go with --continue-in torque"));
+    }
+    let (lo, hi) = a.band.band(&lim)?;
     limits::positive("--from", lo)?;
     if lo >= hi {
         return Err(CliError::usage(format!("--from {lo} Hz must be below --to {hi} Hz")));
     }
-    limits::count("--harmonics", a.harmonics, 1, MAX_HARMONICS, "harmonics of the balance")?;
     let overlay = a.overlay.as_deref().map(read_overlay).transpose()?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    let settings = CurveSettings {
-        from_hz: lo,
-        to_hz: hi,
-        harmonics: a.harmonics,
-        samples: (4 * a.harmonics + 1).next_power_of_two().max(256),
-        stability: !a.no_stability,
-        ..Default::default()
-    };
+    let settings = CurveSettings { from_hz: lo, to_hz: hi, ..settings(&a) };
     let mut curves: Vec<(f64, Curve)> = vec![];
     for &t in &torques {
         let g = GearHbm::new(&pair, kind, t).map_err(CliError::usage)?;

@@ -156,6 +156,47 @@ impl ParamsArg {
     }
 }
 
+/// `--torque`, `--from`, `--to` of the frequency-response subcommands (`sweep`, `hbm`):
+/// one definition so their parsing and limits stay alike.
+#[derive(clap::Args, Debug, Clone)]
+pub struct BandArgs {
+    /// Pinion torque(s), N·m, comma-separated (sweep: each is swept, in parallel, < 0 is
+    /// coast, ≠ 0; hbm: drive, > 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub torque: String,
+    /// Lowest mesh frequency, Hz (its pinion speed within limits.max_speed).
+    #[arg(long, allow_negative_numbers = true)]
+    pub from: Option<f64>,
+    /// Highest mesh frequency, Hz (≥ --from; sweep: --direction says which way it is swept).
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: Option<f64>,
+}
+
+impl BandArgs {
+    /// The torques, each within the operating limits.
+    pub fn torques(&self, lim: &limits::OperatingLimits) -> Result<Vec<f64>, CliError> {
+        let torques = parse_torques(&self.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
+        for &t in &torques {
+            lim.torque("--torque", t, true)?;
+        }
+        Ok(torques)
+    }
+
+    /// (--from, --to) in Hz, both given and within the speed limit, from ≤ to.
+    pub fn band(&self, lim: &limits::OperatingLimits) -> Result<(f64, f64), CliError> {
+        let need = |name: &str, v: Option<f64>| v.ok_or_else(|| CliError::usage(format!("{name} HZ is required")));
+        let (lo, hi) =
+            (lim.mesh_hz("--from", need("--from", self.from)?)?, lim.mesh_hz("--to", need("--to", self.to)?)?);
+        if lo > hi {
+            return Err(CliError::usage(format!(
+                "--from {lo} Hz is above --to {hi} Hz: give the band low to high (sweep --direction down sweeps it \
+                 from --to down to --from)"
+            )));
+        }
+        Ok((lo, hi))
+    }
+}
+
 /// Parse a comma-separated list of pinion torques, N·m (finite; < 0 is coast).
 pub fn parse_torques(s: &str) -> Result<Vec<f64>, String> {
     s.split(',')

@@ -9,7 +9,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use super::limits::{self, OperatingLimits};
-use super::{parse_torques, CliError, CliResult, ParamsArg};
+use super::{CliError, CliResult, ParamsArg};
 use crate::analysis::spectrum::{steady_spectrum, Output};
 use crate::analysis::sweep::{
     describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
@@ -69,15 +69,8 @@ type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f6
 pub struct SweepArgs {
     #[command(flatten)]
     params: ParamsArg,
-    /// Pinion torque(s), N·m, comma-separated (each is swept, in parallel; < 0: coast; ≠ 0).
-    #[arg(long, allow_hyphen_values = true)]
-    torque: String,
-    /// Lowest mesh frequency, Hz (its pinion speed within limits.max_speed).
-    #[arg(long, allow_negative_numbers = true)]
-    from: f64,
-    /// Highest mesh frequency, Hz (≥ --from; --direction says which way it is swept).
-    #[arg(long, allow_negative_numbers = true)]
-    to: f64,
+    #[command(flatten)]
+    band: super::BandArgs,
     /// Step, Hz (at most 10000 steps per branch).
     #[arg(long, allow_negative_numbers = true)]
     step: f64,
@@ -122,17 +115,8 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     };
     let kind_name = kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
     let lim = OperatingLimits::of(&map, &p)?;
-    let torques = parse_torques(&a.torque).map_err(|e| CliError::usage(format!("--torque: {e}")))?;
-    for &t in &torques {
-        lim.torque("--torque", t, true)?;
-    }
-    let (lo, hi) = (lim.mesh_hz("--from", a.from)?, lim.mesh_hz("--to", a.to)?);
-    if lo > hi {
-        return Err(CliError::usage(format!(
-            "--from {lo} Hz is above --to {hi} Hz: give the band low to high (--direction down sweeps it from --to \
-             down to --from)"
-        )));
-    }
+    let torques = a.band.torques(&lim)?;
+    let (lo, hi) = a.band.band(&lim)?;
     limits::positive("--step", a.step)?;
     let points = ((hi - lo) / a.step + 1e-9).floor() + 1.0;
     if points > limits::MAX_SWEEP_POINTS as f64 {
