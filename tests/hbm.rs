@@ -6,7 +6,7 @@ use hypoid_dynamics::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, J
 use hypoid_dynamics::config;
 use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
 use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings, Problem};
-use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation};
+use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation, Orbit};
 use hypoid_dynamics::physics::hbm::gear::{Curve, CurveSettings, GearHbm, TorqueProblem, DEFAULT_HARMONICS};
 use hypoid_dynamics::physics::hbm::newton::{NewtonSettings, Solver};
 use hypoid_dynamics::physics::hbm::oscillator::UnilateralChain;
@@ -19,6 +19,22 @@ fn pair() -> (GearPair, StepControl) {
     let map = config::default_map();
     let pair = GearPair::new(&config::model_params(&map).expect("params")).expect("geometry");
     (pair, config::step_control(&map).expect("solver"))
+}
+
+/// NLvib's continuation range, Ω from 0.8 down to 0.5, steps up to 0.01.
+fn nlvib_continuation() -> ContinuationSettings {
+    ContinuationSettings {
+        omega_start: 0.8,
+        omega_end: 0.5,
+        omega_scale: 0.8,
+        ds: 0.01,
+        ds_max: 0.05,
+        ds_min: 1e-8,
+        max_step_omega: 0.01,
+        max_steps: 5000,
+        target_iter: 4,
+        max_corrector_iter: 12,
+    }
 }
 
 /// NLvib's `twoDOFoscillator_unilateralSpring.m`: the same system, H = 21, N = 2¹⁰,
@@ -34,18 +50,7 @@ fn nlvib_two_dof_unilateral_spring() {
     let sys = osc.local_system();
     let hb = Hb::new(&sys, 21, 1024).expect("hb");
     let mut solver = Solver::new(hb, NewtonSettings::default());
-    let cs = ContinuationSettings {
-        omega_start: 0.8,
-        omega_end: 0.5,
-        omega_scale: 0.8,
-        ds: 0.01,
-        ds_max: 0.05,
-        ds_min: 1e-8,
-        max_step_omega: 0.01,
-        max_steps: 5000,
-        target_iter: 4,
-        max_corrector_iter: 12,
-    };
+    let cs = nlvib_continuation();
     let b = continue_branch(&mut solver, &DVector::zeros(43), &cs).expect("continuation");
     let last = b.points.last().expect("points");
     assert!((last.omega - 0.5).abs() < 1e-12, "the branch reaches Ω = 0.5: ends at {}", last.omega);
@@ -65,7 +70,11 @@ fn nlvib_two_dof_unilateral_spring() {
         }
         let sys_t = UnilateralChain { omega: p.omega, ..osc };
         let period = std::f64::consts::TAU / p.omega;
-        let f = floquet::multipliers(&sys_t, 0.0, &y, period, control, &SVector::repeat(1.0), 1e-6).expect("monodromy");
+        let f = floquet::multipliers(
+            &sys_t,
+            &Orbit { t0: 0.0, y0: y, period, control, scale: SVector::repeat(1.0), rel: 1e-6 },
+        )
+        .expect("monodromy");
         rows.push((p.omega, amp, f, y));
     }
     let folds: Vec<f64> = b.folds.iter().map(|f| f.omega).collect();
@@ -339,9 +348,9 @@ fn gear_convergence_in_harmonics() {
     let base = CurveSettings { from_hz: 900.0, to_hz: 1500.0, stability: false, ..Default::default() };
     let curve = g.curve(&base).expect("curve");
     // 1000 Hz (in contact throughout), 1330 Hz upper branch, 1450 Hz (separating).
-    // (1340 Hz until issue 13's angles: with them `solutions_at(1340 Hz)` fails, the
-    // fixed-frequency Newton from one segment's interpolated guess stalls at a residual
-    // of 2.2e-5 after 30 iterations; reported in the README.)
+    // (1340 Hz until issue 13's angles; there the 256-sample balance has no root on one
+    // segment, which `solutions_at` now handles on a finer grid, but the study keeps
+    // 1330 Hz so that every H is solved on the same 512-sample grid.)
     for (hz, pick_max) in [(1000.0, false), (1330.0, true), (1450.0, true)] {
         let sols = g.solutions_at(&base, &curve, hz).expect("solutions");
         let start = sols
@@ -392,18 +401,7 @@ fn nlvib_hill_against_monodromy() {
     let (h, nn) = (21, 1024);
     let hb = Hb::new(&sys, h, nn).expect("hb");
     let mut solver = Solver::new(hb, NewtonSettings::default());
-    let cs = ContinuationSettings {
-        omega_start: 0.8,
-        omega_end: 0.5,
-        omega_scale: 0.8,
-        ds: 0.01,
-        ds_max: 0.05,
-        ds_min: 1e-8,
-        max_step_omega: 0.01,
-        max_steps: 5000,
-        target_iter: 4,
-        max_corrector_iter: 12,
-    };
+    let cs = nlvib_continuation();
     let b = continue_branch(&mut solver, &DVector::zeros(43), &cs).expect("continuation");
     let l = 2 * h + 1;
     let n = 2;
@@ -458,7 +456,11 @@ fn nlvib_hill_against_monodromy() {
             y[2 + i] = w * (1..=h).map(|k| k as f64 * q[(i, 2 * k)]).sum::<f64>();
         }
         let sys_t = UnilateralChain { omega: w, ..osc };
-        let f = floquet::multipliers(&sys_t, 0.0, &y, period, control, &SVector::repeat(1.0), 1e-6).expect("monodromy");
+        let f = floquet::multipliers(
+            &sys_t,
+            &Orbit { t0: 0.0, y0: y, period, control, scale: SVector::repeat(1.0), rel: 1e-6 },
+        )
+        .expect("monodromy");
         let mono_max = f.max_modulus();
         let e = (hill_max - mono_max).abs();
         eprintln!("  Ω = {w:.4}: max |μ| Hill {hill_max:.4}, monodromy {mono_max:.4} (difference {e:.1e})");

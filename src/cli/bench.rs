@@ -22,7 +22,7 @@ pub struct Args {
     sample_rate: f64,
     /// Also time a stepped sweep: 100–2000 Hz in 5 Hz steps, up and down, 113 N·m (the
     /// two branches in parallel, as `sweep` runs them), per model (NLTV and NLTI), and the
-    /// same band by harmonic balance (NLTI, every branch with stability, one thread).
+    /// same band by harmonic balance (NLTI and NLTV, every branch with stability, one thread).
     #[arg(long)]
     sweep: bool,
     /// One JSON document on stdout.
@@ -137,43 +137,49 @@ pub fn run(a: Args) -> CliResult {
             sweeps.push(serde_json::json!({"model": kind.name(), "wall_s": w}));
         }
     }
-    let mut hbm = serde_json::Value::Null;
+    let mut hbm = vec![];
     if a.sweep {
-        // The same band and torque by harmonic balance: both branches and the unstable
-        // one between them, with Floquet stability at every point, on one thread.
+        // The same band and torque by harmonic balance, both nonlinear models: both
+        // branches and the unstable one between them, with Floquet stability at every
+        // point, on one thread.
         use crate::physics::hbm::gear::{CurveSettings, GearHbm};
-        let g = GearHbm::new(&pair, ModelKind::Nlti, 113.0).map_err(CliError::runtime)?;
-        let s = CurveSettings { from_hz: SWEEP.0, to_hz: SWEEP.1, ..Default::default() };
-        let mut w = vec![];
-        let mut cpu = vec![];
-        let mut last = None;
-        for _ in 0..a.repeat {
-            let (start, c0) = (std::time::Instant::now(), thread_cpu_seconds());
-            let c = g.curve(&s).map_err(|e| CliError::runtime(format!("harmonic balance: {e}")))?;
-            w.push(start.elapsed().as_secs_f64());
-            cpu.push(thread_cpu_seconds() - c0);
-            last = Some(c);
+        for kind in [ModelKind::Nlti, ModelKind::Nltv] {
+            let g = GearHbm::new(&pair, kind, 113.0).map_err(CliError::runtime)?;
+            let s = CurveSettings { from_hz: SWEEP.0, to_hz: SWEEP.1, ..Default::default() };
+            let mut w = vec![];
+            let mut cpu = vec![];
+            let mut last = None;
+            for _ in 0..a.repeat {
+                let (start, c0) = (std::time::Instant::now(), thread_cpu_seconds());
+                let c = g.curve(&s).map_err(|e| CliError::runtime(format!("harmonic balance: {e}")))?;
+                w.push(start.elapsed().as_secs_f64());
+                cpu.push(thread_cpu_seconds() - c0);
+                last = Some(c);
+            }
+            w.sort_by(f64::total_cmp);
+            cpu.sort_by(f64::total_cmp);
+            let (n, unstable, folds) = last.map_or((0, 0, vec![]), |c| {
+                let u = c.points.iter().filter(|p| !p.stable).count();
+                (c.points.len(), u, c.folds.iter().map(|f| f.response.mesh_hz).collect::<Vec<_>>())
+            });
+            if !a.json {
+                println!(
+                    "hbm_{}_113Nm_100-2000Hz_H{}_stability  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs), median {:.2} s CPU of its one thread (min {:.2}, max {:.2}); {n} points, {unstable} unstable, folds at {:.1?} Hz",
+                    kind.name(),
+                    s.harmonics,
+                    w[w.len() / 2],
+                    w[0],
+                    w[w.len() - 1],
+                    a.repeat,
+                    cpu[cpu.len() / 2],
+                    cpu[0],
+                    cpu[cpu.len() - 1],
+                    folds
+                );
+            }
+            hbm.push(serde_json::json!({"model": kind.name(), "torque_nm": 113.0, "harmonics": s.harmonics,
+                "wall_s": w, "cpu_s": cpu, "points": n, "unstable_points": unstable, "folds_hz": folds}));
         }
-        w.sort_by(f64::total_cmp);
-        cpu.sort_by(f64::total_cmp);
-        let (n, unstable, folds) = last.map_or((0, 0, vec![]), |c| {
-            let u = c.points.iter().filter(|p| !p.stable).count();
-            (c.points.len(), u, c.folds.iter().map(|f| f.response.mesh_hz).collect::<Vec<_>>())
-        });
-        if !a.json {
-            println!(
-                "hbm_nlti_113Nm_100-2000Hz_H{}_stability  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs), median {:.2} s CPU of its one thread; {n} points, {unstable} unstable, folds at {:.1?} Hz",
-                s.harmonics,
-                w[w.len() / 2],
-                w[0],
-                w[w.len() - 1],
-                a.repeat,
-                cpu[cpu.len() / 2],
-                folds
-            );
-        }
-        hbm = serde_json::json!({"model": "nlti", "torque_nm": 113.0, "harmonics": s.harmonics, "wall_s": w,
-            "cpu_s": cpu, "points": n, "unstable_points": unstable, "folds_hz": folds});
     }
     if a.json {
         println!(

@@ -113,41 +113,35 @@ fn flow<const N: usize, S: HybridOde<N>>(
     Ok(it.y)
 }
 
-/// The monodromy matrix at the orbit through (t0, y0), period `period` (s), by
-/// forward differences with perturbation `rel`·`scale[j]` on state j.
-pub fn monodromy<const N: usize, S: HybridOde<N>>(
-    sys: &S,
-    t0: f64,
-    y0: &SVector<f64, N>,
-    period: f64,
-    control: StepControl,
-    scale: &SVector<f64, N>,
-    rel: f64,
-) -> Result<SMatrix<f64, N, N>, SolverError> {
+/// A periodic orbit to test, and how: the state y0 at t0, the period (s), the
+/// integrator settings, and the forward-difference perturbation rel·scale[j] on state j.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Orbit<const N: usize> {
+    pub t0: f64,
+    pub y0: SVector<f64, N>,
+    pub period: f64,
+    pub control: StepControl,
+    pub scale: SVector<f64, N>,
+    pub rel: f64,
+}
+
+/// The monodromy matrix of an orbit by forward differences.
+pub fn monodromy<const N: usize, S: HybridOde<N>>(sys: &S, o: &Orbit<N>) -> Result<SMatrix<f64, N, N>, SolverError> {
     let mut m = SMatrix::<f64, N, N>::zeros();
-    let base = flow(sys, t0, *y0, period, control)?;
+    let base = flow(sys, o.t0, o.y0, o.period, o.control)?;
     for j in 0..N {
-        let h = rel * scale[j];
-        let mut yp = *y0;
+        let h = o.rel * o.scale[j];
+        let mut yp = o.y0;
         yp[j] += h;
-        let col = (flow(sys, t0, yp, period, control)? - base) / h;
+        let col = (flow(sys, o.t0, yp, o.period, o.control)? - base) / h;
         m.set_column(j, &col);
     }
     Ok(m)
 }
 
-/// Floquet multipliers of the orbit through (t0, y0).
-pub fn multipliers<const N: usize, S: HybridOde<N>>(
-    sys: &S,
-    t0: f64,
-    y0: &SVector<f64, N>,
-    period: f64,
-    control: StepControl,
-    scale: &SVector<f64, N>,
-    rel: f64,
-) -> Result<Floquet, SolverError> {
-    let m = monodromy(sys, t0, y0, period, control, scale, rel)?;
-    Ok(Floquet { multipliers: eigenvalues(m) })
+/// Floquet multipliers of an orbit.
+pub fn multipliers<const N: usize, S: HybridOde<N>>(sys: &S, o: &Orbit<N>) -> Result<Floquet, SolverError> {
+    Ok(Floquet { multipliers: eigenvalues(monodromy(sys, o)?) })
 }
 
 /// Eigenvalues of a small real matrix (via nalgebra's real Schur form).
@@ -187,8 +181,9 @@ mod tests {
         let sys = Lin { w0: 2.0, zeta: 0.05, om: 1.3 };
         let period = std::f64::consts::TAU / sys.om;
         let control = StepControl { rtol: 1e-11, atol: 1e-13, h_max: 0.01, ..Default::default() };
-        let f = multipliers(&sys, 0.0, &Vector2::new(0.1, 0.0), period, control, &Vector2::new(1.0, 2.0), 1e-5)
-            .expect("integration");
+        let orbit =
+            Orbit { t0: 0.0, y0: Vector2::new(0.1, 0.0), period, control, scale: Vector2::new(1.0, 2.0), rel: 1e-5 };
+        let f = multipliers(&sys, &orbit).expect("integration");
         let a = Matrix2::new(0.0, 1.0, -4.0, -0.2);
         let mut exact: Vec<Complex<f64>> = eigenvalues(a).iter().map(|l| (l * period).exp()).collect();
         let mut got = f.multipliers.clone();

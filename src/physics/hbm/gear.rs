@@ -330,7 +330,7 @@ impl GearHbm {
                 base * omega
             }
         });
-        floquet::multipliers(&ode, 0.0, y0, period, control, &scale, 1e-4)
+        floquet::multipliers(&ode, &floquet::Orbit { t0: 0.0, y0: *y0, period, control, scale, rel: 1e-4 })
             .map_err(|e| HbError::Setup(format!("stability at {} Hz: {e}", omega / std::f64::consts::TAU)))
     }
 }
