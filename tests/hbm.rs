@@ -339,12 +339,12 @@ fn gear_folds_and_unstable_branch() {
     }
 }
 
-/// RMS mesh force and DTE against the number of harmonics at three frequencies; the
-/// default must be within 0.5 % of H = 80.
-#[test]
-fn gear_convergence_in_harmonics() {
+/// RMS mesh force and DTE against the number of harmonics at three frequencies, 113 N·m;
+/// the default must be within 0.5 % of the largest H given.
+fn convergence_in_harmonics(kind: ModelKind, hs: &[usize]) {
     let (pair, _) = pair();
-    let g = GearHbm::new(&pair, ModelKind::Nlti, 113.0).expect("hbm");
+    let g = GearHbm::new(&pair, kind, 113.0).expect("hbm");
+    let top = hs[hs.len() - 1];
     let base = CurveSettings { from_hz: 900.0, to_hz: 1500.0, stability: false, ..Default::default() };
     let curve = g.curve(&base).expect("curve");
     // 1000 Hz (in contact throughout), 1330 Hz upper branch, 1450 Hz (separating).
@@ -361,11 +361,11 @@ fn gear_convergence_in_harmonics() {
             })
             .expect("solution");
         let reference = g
-            .resolve(&CurveSettings { harmonics: 80, samples: 512, ..base }, &start.z, DEFAULT_HARMONICS, hz)
-            .expect("H = 80");
+            .resolve(&CurveSettings { harmonics: top, samples: 512, ..base }, &start.z, DEFAULT_HARMONICS, hz)
+            .expect("reference H");
         let rf = reference.point.response;
-        let mut line = format!("{hz} Hz (sep {:.3}):", rf.separated_fraction);
-        for h in [5, 10, 15, 20, 25, 30, 40, 60, 80] {
+        let mut line = format!("{} {hz} Hz (sep {:.3}):", kind.name(), rf.separated_fraction);
+        for &h in hs {
             let sol = g
                 .resolve(&CurveSettings { harmonics: h, samples: 512, ..base }, &start.z, DEFAULT_HARMONICS, hz)
                 .expect("solve");
@@ -379,6 +379,17 @@ fn gear_convergence_in_harmonics() {
         }
         eprintln!("{line}");
     }
+}
+
+#[test]
+fn gear_convergence_in_harmonics() {
+    convergence_in_harmonics(ModelKind::Nlti, &[5, 10, 15, 20, 25, 30, 40, 60, 80]);
+}
+
+/// NLTV against H = 40 (9·81 unknowns; the same 0.5 % bound for the default).
+#[test]
+fn nltv_convergence_in_harmonics() {
+    convergence_in_harmonics(ModelKind::Nltv, &[5, 10, 15, 20, 30, 40]);
 }
 
 #[test]

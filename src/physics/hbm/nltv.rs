@@ -367,3 +367,58 @@ pub fn system(pair: &GearPair, torque: f64) -> Result<(LocalSystem, [f64; 9]), H
     };
     Ok((sys, d.into()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 9-coordinate system gives the time integration's right-hand side back: at
+    /// sample phases of a grid other than the checked one, at random states about the
+    /// equilibrium and a speed other than the reference, the reference part plus φ
+    /// (in the scaled coordinates, scaled back) equals `GearPairOde::rhs` in the contact
+    /// state the ODE classifies.
+    #[test]
+    fn the_nine_coordinate_system_is_the_time_integrations() {
+        let map = crate::config::default_map();
+        let pair = GearPair::new(&crate::config::model_params(&map).expect("params")).expect("geometry");
+        let (sys, d) = system(&pair, 113.0).expect("nltv system");
+        let z1 = pair.params.blank.pinion_teeth as f64;
+        let omega = std::f64::consts::TAU * 1333.0;
+        let ode = pair.ode(ModelKind::Nltv, pair.mesh.at_torque(113.0), PhaseSegment::constant(0.0, 0.0, omega / z1));
+        let samples = 100;
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let (mut worst, mut modes) = (0.0f64, [0usize; 3]);
+        for n in (0..samples).step_by(7) {
+            let tau = std::f64::consts::TAU * n as f64 / samples as f64;
+            let t = tau / omega;
+            let eq = ode.equilibrium(t);
+            for _ in 0..4 {
+                let mut y = eq;
+                for i in 0..9 {
+                    y[i] += 2e-5 * rnd() * eq.amax().max(1e-6) * 10.0;
+                    y[9 + i] += 2e-2 * rnd();
+                }
+                // a2 over ±2.5 backlash widths: every contact state.
+                y[7] += 5.0 * pair.params.mesh.backlash * rnd();
+                let u: Vec<f64> = (0..9).map(|i| y[i] * d[i]).collect();
+                let ud: Vec<f64> = (0..9).map(|i| y[9 + i] * d[i]).collect();
+                let (mut f, mut du, mut dud) = (vec![0.0; 9], vec![0.0; 81], vec![0.0; 81]);
+                sys.law.eval(At { n, samples, tau, omega }, &u, &ud, &mut f, &mut du, &mut dud);
+                let mode = ode.classify(t, &y);
+                modes[mode as usize] += 1;
+                let r = ode.rhs(t, &y, mode);
+                for i in 0..9 {
+                    let lin: f64 = (0..9).map(|c| sys.a[(i, c)] * u[c] + sys.b[(i, c)] * ud[c]).sum();
+                    let acc = (lin + sys.forcing[0][i].re + f[i]) / d[i];
+                    worst = worst.max((acc - r[9 + i]).abs() / (1.0 + r[9 + i].abs()));
+                }
+            }
+        }
+        assert!(worst < 1e-9, "relative difference {worst:e} (contact states {modes:?})");
+        assert!(modes.iter().all(|&m| m > 0), "every contact state visited: {modes:?}");
+    }
+}
