@@ -8,9 +8,10 @@
 //! The step grows when the corrector converges in fewer than `target_iter` iterations and
 //! shrinks when it needs more or fails; it passes turning points because Ω is an unknown.
 //! A fold (saddle-node) is where the tangent's Ω component changes sign; it is located by
-//! bisection of the arc length between the two points that bracket it. The sign of
-//! det ∂R/∂Z changes there too (recorded per point); a sign change of the augmented
-//! Jacobian's determinant marks a branch point (reported, not followed).
+//! bisection of the arc length between the two points that bracket it. (The sign of
+//! det ∂R/∂Z changes there too; it is not computed: it cost one more LU per point, a
+//! fifth of the NLTV curve's time, and the fold is found from Ω.) A sign change of the
+//! augmented Jacobian's determinant marks a branch point (reported, not followed).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -78,8 +79,6 @@ pub struct BranchPoint {
     /// dΩ/ds of the unit tangent (scaled): > 0 while the branch runs towards higher Ω.
     pub tangent_omega: f64,
     pub iterations: usize,
-    /// Sign of det ∂R/∂Z.
-    pub det_sign: f64,
     /// Sign of the augmented Jacobian's determinant.
     pub det_augmented_sign: f64,
 }
@@ -112,7 +111,6 @@ struct Corrected {
     y: DVector<f64>,
     t: DVector<f64>,
     iterations: usize,
-    det: f64,
     det_aug: f64,
 }
 
@@ -167,10 +165,8 @@ impl<P: Problem> Scaled<'_, P> {
             let (r, j) = self.jac(&y)?;
             let norm = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if norm <= tol {
-                let d = j.nrows();
-                let det = j.view((0, 0), (d, d)).clone_owned().lu().determinant().signum();
                 let (tn, det_aug) = self.tangent(&j, t)?;
-                return Ok(Corrected { y, t: tn, iterations: it, det, det_aug });
+                return Ok(Corrected { y, t: tn, iterations: it, det_aug });
             }
             if it == max_iter || !norm.is_finite() {
                 break;
@@ -211,14 +207,12 @@ pub fn continue_branch<P: Problem>(
     let mut seed = DVector::zeros(d + 1);
     seed[d] = dir;
     let (_, j) = sc.jac(&y)?;
-    let det = j.view((0, 0), (d, d)).clone_owned().lu().determinant().signum();
     let (mut t, mut det_aug) = sc.tangent(&j, &seed)?;
     let mut points = vec![BranchPoint {
         z: z.clone(),
         omega: s.omega_start,
         tangent_omega: t[d],
         iterations: it0,
-        det_sign: det,
         det_augmented_sign: det_aug,
     }];
     let mut folds = vec![];
@@ -251,7 +245,6 @@ pub fn continue_branch<P: Problem>(
                     omega: w,
                     tangent_omega: t[d],
                     iterations: c.iterations,
-                    det_sign: c.det,
                     det_augmented_sign: c.det_aug,
                 });
                 // A fold: Ω turns between the last three solutions (the solutions, not the
