@@ -276,25 +276,18 @@ fn folds_against_jumps(kind: ModelKind) -> (GearHbm, CurveSettings, Curve, f64, 
     (g, s, curve, lo, hi)
 }
 
-#[test]
-fn nltv_folds_against_jumps() {
-    let (_, _, curve, _, _) = folds_against_jumps(ModelKind::Nltv);
-    // Stability by Floquet as for NLTI: the branch between the folds is unstable.
-    assert!(curve.points.iter().any(|p| !p.stable), "an unstable stretch between the folds");
-}
-
 /// The folds at 113 N·m against the jumps, and an unstable solution between them leaves
 /// when perturbed.
-#[test]
-fn gear_folds_and_unstable_branch() {
+fn folds_and_unstable_branch(kind: ModelKind) {
     let (pair, control) = pair();
-    let (g, s, curve, lo, hi) = folds_against_jumps(ModelKind::Nlti);
+    let (g, s, curve, lo, hi) = folds_against_jumps(kind);
     // Between the folds: three solutions, the middle one unstable by a real multiplier > 1.
     let mid = 0.5 * (lo + hi);
     let sols = g.solutions_at(&s, &curve, mid).expect("solutions");
     let unstable: Vec<_> = sols.iter().filter(|x| !x.point.stable).collect();
     eprintln!(
-        "at {mid:.1} Hz: {} solutions, force RMS {:?}, stable {:?}, max |μ| {:?}",
+        "{} at {mid:.1} Hz: {} solutions, force RMS {:?}, stable {:?}, max |μ| {:?}",
+        kind.name(),
         sols.len(),
         sols.iter().map(|x| x.point.response.force_rms.round()).collect::<Vec<_>>(),
         sols.iter().map(|x| x.point.stable).collect::<Vec<_>>(),
@@ -308,7 +301,7 @@ fn gear_folds_and_unstable_branch() {
     for sign in [1.0, -1.0] {
         let mut sim = Simulator::new(
             pair.clone(),
-            SimConfig { kind: ModelKind::Nlti, torque: 113.0, speed: omega / 10.0, sample_rate: 64.0 * mid, control },
+            SimConfig { kind, torque: 113.0, speed: omega / 10.0, sample_rate: 64.0 * mid, control },
         )
         .expect("sim");
         let mut y = u.state;
@@ -334,9 +327,26 @@ fn gear_folds_and_unstable_branch() {
         eprintln!(
             "  unstable solution (force RMS {ur:.1} N) perturbed by {sign:+}e-3·z: after 400 cycles {rms:.1} N (nearest stable {nearest_stable:.1} N)"
         );
-        assert!((rms - ur).abs() > 0.05 * ur, "left the unstable solution");
+        // Left it: nearer the stable solution than half their distance (in NLTV the
+        // middle and upper solutions differ by < 1 % in RMS, so a fixed margin would not do).
+        assert!(
+            (rms - nearest_stable).abs() < 0.5 * (ur - nearest_stable).abs(),
+            "left the unstable solution: {rms} N against unstable {ur} N, stable {nearest_stable} N"
+        );
         assert!((rms - nearest_stable).abs() < 0.02 * nearest_stable, "settled on a stable one");
     }
+}
+
+#[test]
+fn gear_folds_and_unstable_branch() {
+    folds_and_unstable_branch(ModelKind::Nlti);
+}
+
+/// The same for NLTV: its folds against its own sweep's jumps, the middle solution
+/// unstable by Floquet, and leaving when perturbed.
+#[test]
+fn nltv_folds_and_unstable_branch() {
+    folds_and_unstable_branch(ModelKind::Nltv);
 }
 
 /// RMS mesh force and DTE against the number of harmonics at three frequencies, 113 N·m;
