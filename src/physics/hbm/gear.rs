@@ -740,7 +740,13 @@ impl GearHbm {
             target_iter: 4,
             max_corrector_iter: 12,
         };
-        let branch = continue_branch(&mut prob, &z0, &cs)?;
+        // The parameter is the torque here: say so (HbError's fields name it Ω).
+        let branch = continue_branch(&mut prob, &z0, &cs).map_err(|e| match e {
+            HbError::StepTooSmall { omega, reason } => HbError::Setup(format!(
+                "continuation in torque stopped at {omega} N·m: step below the minimum ({reason})"
+            )),
+            other => other,
+        })?;
         let mut points = vec![];
         let mut floq = vec![];
         for p in &branch.points {
