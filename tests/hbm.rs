@@ -5,9 +5,9 @@
 use hypoid_dynamics::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, JUMP_TOLERANCE};
 use hypoid_dynamics::config;
 use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
-use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings};
-use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation};
-use hypoid_dynamics::physics::hbm::gear::{CurveSettings, GearHbm, DEFAULT_HARMONICS};
+use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings, Problem};
+use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation, Orbit};
+use hypoid_dynamics::physics::hbm::gear::{Curve, CurveSettings, GearHbm, TorqueProblem, DEFAULT_HARMONICS};
 use hypoid_dynamics::physics::hbm::newton::{NewtonSettings, Solver};
 use hypoid_dynamics::physics::hbm::oscillator::UnilateralChain;
 use hypoid_dynamics::physics::hbm::system::Hb;
@@ -19,6 +19,22 @@ fn pair() -> (GearPair, StepControl) {
     let map = config::default_map();
     let pair = GearPair::new(&config::model_params(&map).expect("params")).expect("geometry");
     (pair, config::step_control(&map).expect("solver"))
+}
+
+/// NLvib's continuation range, Ω from 0.8 down to 0.5, steps up to 0.01.
+fn nlvib_continuation() -> ContinuationSettings {
+    ContinuationSettings {
+        omega_start: 0.8,
+        omega_end: 0.5,
+        omega_scale: 0.8,
+        ds: 0.01,
+        ds_max: 0.05,
+        ds_min: 1e-8,
+        max_step_omega: 0.01,
+        max_steps: 5000,
+        target_iter: 4,
+        max_corrector_iter: 12,
+    }
 }
 
 /// NLvib's `twoDOFoscillator_unilateralSpring.m`: the same system, H = 21, N = 2¹⁰,
@@ -34,18 +50,7 @@ fn nlvib_two_dof_unilateral_spring() {
     let sys = osc.local_system();
     let hb = Hb::new(&sys, 21, 1024).expect("hb");
     let mut solver = Solver::new(hb, NewtonSettings::default());
-    let cs = ContinuationSettings {
-        omega_start: 0.8,
-        omega_end: 0.5,
-        omega_scale: 0.8,
-        ds: 0.01,
-        ds_max: 0.05,
-        ds_min: 1e-8,
-        max_step_omega: 0.01,
-        max_steps: 5000,
-        target_iter: 4,
-        max_corrector_iter: 12,
-    };
+    let cs = nlvib_continuation();
     let b = continue_branch(&mut solver, &DVector::zeros(43), &cs).expect("continuation");
     let last = b.points.last().expect("points");
     assert!((last.omega - 0.5).abs() < 1e-12, "the branch reaches Ω = 0.5: ends at {}", last.omega);
@@ -65,7 +70,11 @@ fn nlvib_two_dof_unilateral_spring() {
         }
         let sys_t = UnilateralChain { omega: p.omega, ..osc };
         let period = std::f64::consts::TAU / p.omega;
-        let f = floquet::multipliers(&sys_t, 0.0, &y, period, control, &SVector::repeat(1.0), 1e-6).expect("monodromy");
+        let f = floquet::multipliers(
+            &sys_t,
+            &Orbit { t0: 0.0, y0: y, period, control, scale: SVector::repeat(1.0), rel: 1e-6 },
+        )
+        .expect("monodromy");
         rows.push((p.omega, amp, f, y));
     }
     let folds: Vec<f64> = b.folds.iter().map(|f| f.omega).collect();
@@ -136,91 +145,113 @@ fn nlvib_two_dof_unilateral_spring() {
 /// The mesh force RMS and DTE RMS of `sweep` (time integration, state carried between
 /// steps) against the stable HB solution nearest to it, at 21 frequencies from 100 to
 /// 2000 Hz, both directions, 113 and 509 N·m.
-#[test]
-fn gear_against_sweep() {
+/// RMS mesh force and DTE of harmonic balance against the stepped sweep (time
+/// integration: 300 settling cycles, 512 samples a cycle) at 21 frequencies 100–2000 Hz
+/// up and down, each sweep point against the nearest stable HB solution at its
+/// frequency; the full 9-coordinate balance of each. Returns the worst relative errors.
+fn against_sweep(kind: ModelKind, torque: f64) -> (f64, f64) {
     let (pair, control) = pair();
     let s = CurveSettings::default();
     let hz: Vec<f64> = frequencies(100.0, 2000.0, 95.0);
     assert!(hz.len() >= 20);
-    for torque in [113.0, 509.0] {
-        let g = GearHbm::new(&pair, ModelKind::Nlti, torque).expect("hbm");
-        let t = std::time::Instant::now();
-        let curve = g.curve(&s).expect("curve");
-        eprintln!(
-            "{torque} N·m: {} points in {:.2} s, folds at {:?} Hz, stability changes {:?}",
-            curve.points.len(),
-            t.elapsed().as_secs_f64(),
-            curve.folds.iter().map(|f| (f.response.mesh_hz * 10.0).round() / 10.0).collect::<Vec<_>>(),
-            curve
-                .stability_changes
-                .iter()
-                .map(|c| (c.kind.name(), c.from_hz.round(), c.to_hz.round()))
-                .collect::<Vec<_>>()
-        );
-        let mut worst = (0.0f64, 0.0f64);
-        for dir in ["up", "down"] {
-            let mut f = hz.clone();
-            if dir == "down" {
-                f.reverse();
-            }
-            let cfg = SweepConfig {
-                sim: SimConfig { kind: ModelKind::Nlti, torque, speed: 100.0, sample_rate: 1000.0, control },
-                mesh_hz: f,
-                settle_cycles: 300.0,
-                record_cycles: 20.0,
-                samples_per_cycle: 512.0,
-                lte_harmonics: None,
-                stiffness: None,
-            };
-            let pts = sweep(&pair, &cfg, |_| {}).expect("sweep");
-            for p in &pts {
-                let sols = g.solutions_at(&s, &curve, p.mesh_hz).expect("hb at frequency");
-                let best = sols
-                    .iter()
-                    .filter(|x| x.point.stable)
-                    .min_by(|a, b| {
-                        (a.point.response.force_rms - p.force_rms)
-                            .abs()
-                            .total_cmp(&(b.point.response.force_rms - p.force_rms).abs())
-                    })
-                    .expect("a stable HB solution");
-                let r = &best.point.response;
-                let ef = (r.force_rms - p.force_rms).abs() / p.force_rms;
-                let ed = (r.dte_rms - p.dte_rms).abs() / p.dte_rms;
-                let full = g.full_residual(&s, &best.z, p.mesh_hz).expect("full");
-                assert!(full < 1e-9, "{} Hz: full 9-coordinate balance {full:e}", p.mesh_hz);
-                eprintln!(
-                    "  {dir:>4} {:6.0} Hz: force RMS sweep {:8.2} HB {:8.2} ({:+.3} %), DTE RMS ({:+.3} %), sep {:.3}/{:.3}, {} HB solutions",
-                    p.mesh_hz,
-                    p.force_rms,
-                    r.force_rms,
-                    100.0 * (r.force_rms - p.force_rms) / p.force_rms,
-                    100.0 * (r.dte_rms - p.dte_rms) / p.dte_rms,
-                    p.separated_fraction,
-                    r.separated_fraction,
-                    sols.len()
-                );
-                worst = (worst.0.max(ef), worst.1.max(ed));
-            }
+    let g = GearHbm::new(&pair, kind, torque).expect("hbm");
+    let t = std::time::Instant::now();
+    let curve = g.curve(&s).expect("curve");
+    eprintln!(
+        "{} {torque} N·m: {} points in {:.2} s, folds at {:?} Hz, stability changes {:?}",
+        kind.name(),
+        curve.points.len(),
+        t.elapsed().as_secs_f64(),
+        curve.folds.iter().map(|f| (f.response.mesh_hz * 10.0).round() / 10.0).collect::<Vec<_>>(),
+        curve.stability_changes.iter().map(|c| (c.kind.name(), c.from_hz.round(), c.to_hz.round())).collect::<Vec<_>>()
+    );
+    let mut worst = (0.0f64, 0.0f64);
+    for dir in ["up", "down"] {
+        let mut f = hz.clone();
+        if dir == "down" {
+            f.reverse();
         }
-        eprintln!("{torque} N·m: worst force RMS error {:.3} %, DTE RMS {:.3} %", 100.0 * worst.0, 100.0 * worst.1);
+        let cfg = SweepConfig {
+            sim: SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control },
+            mesh_hz: f,
+            settle_cycles: 300.0,
+            record_cycles: 20.0,
+            samples_per_cycle: 512.0,
+            lte_harmonics: None,
+            stiffness: None,
+        };
+        let pts = sweep(&pair, &cfg, |_| {}).expect("sweep");
+        for p in &pts {
+            let sols = g.solutions_at(&s, &curve, p.mesh_hz).expect("hb at frequency");
+            let best = sols
+                .iter()
+                .filter(|x| x.point.stable)
+                .min_by(|a, b| {
+                    (a.point.response.force_rms - p.force_rms)
+                        .abs()
+                        .total_cmp(&(b.point.response.force_rms - p.force_rms).abs())
+                })
+                .expect("a stable HB solution");
+            let r = &best.point.response;
+            let ef = (r.force_rms - p.force_rms).abs() / p.force_rms;
+            let ed = (r.dte_rms - p.dte_rms).abs() / p.dte_rms;
+            let full =
+                g.full_residual(&CurveSettings { samples: best.samples, ..s }, &best.z, p.mesh_hz).expect("full");
+            assert!(full < 1e-9, "{} Hz: full 9-coordinate balance {full:e}", p.mesh_hz);
+            eprintln!(
+                "  {dir:>4} {:6.0} Hz: force RMS sweep {:8.2} HB {:8.2} ({:+.3} %), DTE RMS ({:+.3} %), sep {:.3}/{:.3}, {} HB solutions",
+                p.mesh_hz,
+                p.force_rms,
+                r.force_rms,
+                100.0 * (r.force_rms - p.force_rms) / p.force_rms,
+                100.0 * (r.dte_rms - p.dte_rms) / p.dte_rms,
+                p.separated_fraction,
+                r.separated_fraction,
+                sols.len()
+            );
+            worst = (worst.0.max(ef), worst.1.max(ed));
+        }
+    }
+    eprintln!(
+        "{} {torque} N·m: worst force RMS error {:.3} %, DTE RMS {:.3} %",
+        kind.name(),
+        100.0 * worst.0,
+        100.0 * worst.1
+    );
+    worst
+}
+
+#[test]
+fn gear_against_sweep() {
+    for torque in [113.0, 509.0] {
+        let worst = against_sweep(ModelKind::Nlti, torque);
         assert!(worst.0 < 0.01 && worst.1 < 0.01, "{torque} N·m: {worst:?}");
     }
 }
 
-/// The folds at 113 N·m against the jumps of the stepped sweep (10 Hz steps, up and
-/// down, 1200–1500 Hz), and an unstable solution between them leaves when perturbed.
+/// The same for the time-varying model (mesh vectors, km and LTE from the tables):
+/// within 1 % of its own time integration.
 #[test]
-fn gear_folds_and_unstable_branch() {
+fn nltv_against_sweep() {
+    for torque in [113.0, 509.0] {
+        let worst = against_sweep(ModelKind::Nltv, torque);
+        assert!(worst.0 < 0.01 && worst.1 < 0.01, "nltv {torque} N·m: {worst:?}");
+    }
+}
+
+/// The folds at 113 N·m against the jumps of the stepped sweep of the same model (10 Hz
+/// steps, up and down, 1200–1500 Hz): each fold within its jump's step, ± one step.
+/// Returns the curve's system, settings, curve and the (lower, upper) fold.
+fn folds_against_jumps(kind: ModelKind) -> (GearHbm, CurveSettings, Curve, f64, f64) {
     let (pair, control) = pair();
     let s = CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..Default::default() };
-    let g = GearHbm::new(&pair, ModelKind::Nlti, 113.0).expect("hbm");
+    let g = GearHbm::new(&pair, kind, 113.0).expect("hbm");
     let curve = g.curve(&s).expect("curve");
     let folds: Vec<f64> = curve.folds.iter().map(|f| f.response.mesh_hz).collect();
     let step = 10.0;
     let run = |f: Vec<f64>| {
         let cfg = SweepConfig {
-            sim: SimConfig { kind: ModelKind::Nlti, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
+            sim: SimConfig { kind, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
             mesh_hz: f,
             settle_cycles: 150.0,
             record_cycles: 20.0,
@@ -233,7 +264,7 @@ fn gear_folds_and_unstable_branch() {
     let up = run(frequencies(1200.0, 1500.0, step));
     let down = run(frequencies(1500.0, 1200.0, step));
     let j = jumps(&up, &down, JUMP_TOLERANCE);
-    eprintln!("113 N·m: HB folds at {folds:.2?} Hz; sweep {j}");
+    eprintln!("{} 113 N·m: HB folds at {folds:.2?} Hz; sweep {j}", kind.name());
     let (ju, jd) = (j.up.expect("up jump"), j.down.expect("down jump"));
     assert_eq!(folds.len(), 2, "two folds: {folds:?}");
     let (lo, hi) = (folds[0].min(folds[1]), folds[0].max(folds[1]));
@@ -242,12 +273,21 @@ fn gear_folds_and_unstable_branch() {
     let within = |fold: f64, a: f64, b: f64| fold >= a.min(b) - step && fold <= a.max(b) + step;
     assert!(within(hi, ju.from_hz, ju.to_hz), "upper fold {hi} vs up jump {ju}");
     assert!(within(lo, jd.from_hz, jd.to_hz), "lower fold {lo} vs down jump {jd}");
+    (g, s, curve, lo, hi)
+}
+
+/// The folds at 113 N·m against the jumps, and an unstable solution between them leaves
+/// when perturbed.
+fn folds_and_unstable_branch(kind: ModelKind) {
+    let (pair, control) = pair();
+    let (g, s, curve, lo, hi) = folds_against_jumps(kind);
     // Between the folds: three solutions, the middle one unstable by a real multiplier > 1.
     let mid = 0.5 * (lo + hi);
     let sols = g.solutions_at(&s, &curve, mid).expect("solutions");
     let unstable: Vec<_> = sols.iter().filter(|x| !x.point.stable).collect();
     eprintln!(
-        "at {mid:.1} Hz: {} solutions, force RMS {:?}, stable {:?}, max |μ| {:?}",
+        "{} at {mid:.1} Hz: {} solutions, force RMS {:?}, stable {:?}, max |μ| {:?}",
+        kind.name(),
         sols.len(),
         sols.iter().map(|x| x.point.response.force_rms.round()).collect::<Vec<_>>(),
         sols.iter().map(|x| x.point.stable).collect::<Vec<_>>(),
@@ -261,7 +301,7 @@ fn gear_folds_and_unstable_branch() {
     for sign in [1.0, -1.0] {
         let mut sim = Simulator::new(
             pair.clone(),
-            SimConfig { kind: ModelKind::Nlti, torque: 113.0, speed: omega / 10.0, sample_rate: 64.0 * mid, control },
+            SimConfig { kind, torque: 113.0, speed: omega / 10.0, sample_rate: 64.0 * mid, control },
         )
         .expect("sim");
         let mut y = u.state;
@@ -287,23 +327,40 @@ fn gear_folds_and_unstable_branch() {
         eprintln!(
             "  unstable solution (force RMS {ur:.1} N) perturbed by {sign:+}e-3·z: after 400 cycles {rms:.1} N (nearest stable {nearest_stable:.1} N)"
         );
-        assert!((rms - ur).abs() > 0.05 * ur, "left the unstable solution");
+        // Left it: nearer the stable solution than half their distance (in NLTV the
+        // middle and upper solutions differ by < 1 % in RMS, so a fixed margin would not do).
+        assert!(
+            (rms - nearest_stable).abs() < 0.5 * (ur - nearest_stable).abs(),
+            "left the unstable solution: {rms} N against unstable {ur} N, stable {nearest_stable} N"
+        );
         assert!((rms - nearest_stable).abs() < 0.02 * nearest_stable, "settled on a stable one");
     }
 }
 
-/// RMS mesh force and DTE against the number of harmonics at three frequencies; the
-/// default must be within 0.5 % of H = 80.
 #[test]
-fn gear_convergence_in_harmonics() {
+fn gear_folds_and_unstable_branch() {
+    folds_and_unstable_branch(ModelKind::Nlti);
+}
+
+/// The same for NLTV: its folds against its own sweep's jumps, the middle solution
+/// unstable by Floquet, and leaving when perturbed.
+#[test]
+fn nltv_folds_and_unstable_branch() {
+    folds_and_unstable_branch(ModelKind::Nltv);
+}
+
+/// RMS mesh force and DTE against the number of harmonics at three frequencies, 113 N·m;
+/// the default must be within 0.5 % of the largest H given.
+fn convergence_in_harmonics(kind: ModelKind, hs: &[usize]) {
     let (pair, _) = pair();
-    let g = GearHbm::new(&pair, ModelKind::Nlti, 113.0).expect("hbm");
+    let g = GearHbm::new(&pair, kind, 113.0).expect("hbm");
+    let top = hs[hs.len() - 1];
     let base = CurveSettings { from_hz: 900.0, to_hz: 1500.0, stability: false, ..Default::default() };
     let curve = g.curve(&base).expect("curve");
     // 1000 Hz (in contact throughout), 1330 Hz upper branch, 1450 Hz (separating).
-    // (1340 Hz until issue 13's angles: with them `solutions_at(1340 Hz)` fails, the
-    // fixed-frequency Newton from one segment's interpolated guess stalls at a residual
-    // of 2.2e-5 after 30 iterations; reported in the README.)
+    // (1340 Hz until issue 13's angles; there the 256-sample balance has no root on one
+    // segment, which `solutions_at` now handles on a finer grid, but the study keeps
+    // 1330 Hz so that every H is solved on the same 512-sample grid.)
     for (hz, pick_max) in [(1000.0, false), (1330.0, true), (1450.0, true)] {
         let sols = g.solutions_at(&base, &curve, hz).expect("solutions");
         let start = sols
@@ -314,11 +371,11 @@ fn gear_convergence_in_harmonics() {
             })
             .expect("solution");
         let reference = g
-            .resolve(&CurveSettings { harmonics: 80, samples: 512, ..base }, &start.z, DEFAULT_HARMONICS, hz)
-            .expect("H = 80");
+            .resolve(&CurveSettings { harmonics: top, samples: 512, ..base }, &start.z, DEFAULT_HARMONICS, hz)
+            .expect("reference H");
         let rf = reference.point.response;
-        let mut line = format!("{hz} Hz (sep {:.3}):", rf.separated_fraction);
-        for h in [5, 10, 15, 20, 25, 30, 40, 60, 80] {
+        let mut line = format!("{} {hz} Hz (sep {:.3}):", kind.name(), rf.separated_fraction);
+        for &h in hs {
             let sol = g
                 .resolve(&CurveSettings { harmonics: h, samples: 512, ..base }, &start.z, DEFAULT_HARMONICS, hz)
                 .expect("solve");
@@ -335,10 +392,23 @@ fn gear_convergence_in_harmonics() {
 }
 
 #[test]
-fn nltv_is_refused_not_approximated() {
+fn gear_convergence_in_harmonics() {
+    convergence_in_harmonics(ModelKind::Nlti, &[5, 10, 15, 20, 25, 30, 40, 60, 80]);
+}
+
+/// NLTV against H = 40 (9·81 unknowns; the same 0.5 % bound for the default).
+#[test]
+fn nltv_convergence_in_harmonics() {
+    convergence_in_harmonics(ModelKind::Nltv, &[5, 10, 15, 20, 30, 40]);
+}
+
+#[test]
+fn linear_model_and_coast_torque_are_refused() {
     let (pair, _) = pair();
-    assert!(GearHbm::new(&pair, ModelKind::Nltv, 113.0).is_err());
+    assert!(GearHbm::new(&pair, ModelKind::Lti, 113.0).is_err());
     assert!(GearHbm::new(&pair, ModelKind::Nlti, -113.0).is_err());
+    assert!(GearHbm::new(&pair, ModelKind::Nltv, -113.0).is_err());
+    assert!(GearHbm::new(&pair, ModelKind::Nltv, f64::NAN).is_err());
 }
 
 /// Stability by two independent methods on NLvib's oscillator: Hill's method (the
@@ -352,18 +422,7 @@ fn nlvib_hill_against_monodromy() {
     let (h, nn) = (21, 1024);
     let hb = Hb::new(&sys, h, nn).expect("hb");
     let mut solver = Solver::new(hb, NewtonSettings::default());
-    let cs = ContinuationSettings {
-        omega_start: 0.8,
-        omega_end: 0.5,
-        omega_scale: 0.8,
-        ds: 0.01,
-        ds_max: 0.05,
-        ds_min: 1e-8,
-        max_step_omega: 0.01,
-        max_steps: 5000,
-        target_iter: 4,
-        max_corrector_iter: 12,
-    };
+    let cs = nlvib_continuation();
     let b = continue_branch(&mut solver, &DVector::zeros(43), &cs).expect("continuation");
     let l = 2 * h + 1;
     let n = 2;
@@ -418,7 +477,11 @@ fn nlvib_hill_against_monodromy() {
             y[2 + i] = w * (1..=h).map(|k| k as f64 * q[(i, 2 * k)]).sum::<f64>();
         }
         let sys_t = UnilateralChain { omega: w, ..osc };
-        let f = floquet::multipliers(&sys_t, 0.0, &y, period, control, &SVector::repeat(1.0), 1e-6).expect("monodromy");
+        let f = floquet::multipliers(
+            &sys_t,
+            &Orbit { t0: 0.0, y0: y, period, control, scale: SVector::repeat(1.0), rel: 1e-6 },
+        )
+        .expect("monodromy");
         let mono_max = f.max_modulus();
         let e = (hill_max - mono_max).abs();
         eprintln!("  Ω = {w:.4}: max |μ| Hill {hill_max:.4}, monodromy {mono_max:.4} (difference {e:.1e})");
@@ -479,15 +542,90 @@ fn hbm_command_line() {
     for f in ["hbm.csv", "hbm.json", "hbm_mesh_force_rms.png", "hbm_dte_rms.svg"] {
         assert!(out.join(f).exists(), "{f}");
     }
+    // Continuation in torque at one frequency: folds in torque in the JSON.
+    let o = run(&[
+        "hbm",
+        "--continue-in",
+        "torque",
+        "--at-hz",
+        "1330",
+        "--torque",
+        "509",
+        "--torque-to",
+        "60",
+        "--no-stability",
+        "--json",
+        "--out",
+        out.to_str().unwrap_or("."),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(doc["folds"].as_array().map(|f| f.len()), Some(2), "two folds in torque");
+    assert!(doc["points"][0].get("torque_nm").is_some() && doc["points"][0].get("force_rms").is_some());
+    assert!(out.join("hbm_torque.csv").exists());
     for bad in [
         vec!["hbm", "--torque", "113", "--from", "1450", "--to", "1250"],
         vec!["hbm", "--torque", "-113", "--from", "100", "--to", "200"],
-        vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--model", "nltv"],
+        vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--model", "lti"],
+        vec!["hbm", "--torque", "113", "--continue-in", "torque", "--at-hz", "1330"],
+        vec!["hbm", "--torque", "113,200", "--continue-in", "torque", "--at-hz", "1330", "--torque-to", "60"],
+        vec!["hbm", "--torque", "113", "--continue-in", "speed", "--from", "100", "--to", "200"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--harmonics", "0"],
         vec!["hbm", "--torque", "abc", "--from", "100", "--to", "200"],
         vec!["hbm", "--torque", "113", "--from", "100", "--to", "200", "--overlay", "/nonexistent.csv"],
     ] {
         let o = run(&bad);
         assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
+/// Continuation in torque at a fixed mesh frequency inside the 113 N·m jump band
+/// (1330 Hz): from 509 N·m (one solution) down to 60 N·m. Where the band covers
+/// 1330 Hz the response is three-valued in torque, so the branch folds twice; at
+/// 113 N·m the torque branch passes through each solution the frequency curve has at
+/// 1330 Hz (the same balance reached along the other parameter).
+#[test]
+fn torque_continuation_folds() {
+    let (pair, _) = pair();
+    let hz = 1330.0;
+    let s = CurveSettings { stability: false, ..Default::default() };
+    let g = GearHbm::new(&pair, ModelKind::Nlti, 509.0).expect("hbm");
+    let t = std::time::Instant::now();
+    let tc = g.torque_curve(&s, hz, 60.0).expect("torque curve");
+    let folds: Vec<f64> = tc.folds.iter().map(|f| f.torque_nm).collect();
+    eprintln!(
+        "{hz} Hz, 509 → 60 N·m: {} points in {:.2} s, folds in torque at {folds:.2?} N·m (force RMS {:?} N)",
+        tc.points.len(),
+        t.elapsed().as_secs_f64(),
+        tc.folds.iter().map(|f| f.point.response.force_rms.round()).collect::<Vec<_>>()
+    );
+    assert_eq!(folds.len(), 2, "an S-curve in torque: {folds:?}");
+    let last = tc.points.last().expect("points");
+    assert!((last.torque_nm - 60.0).abs() < 1e-9, "reaches 60 N·m: {}", last.torque_nm);
+    // Against the frequency curve at 113 N·m.
+    let g113 = GearHbm::new(&pair, ModelKind::Nlti, 113.0).expect("hbm");
+    let fc = g113.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..s }).expect("curve");
+    let at = g113.solutions_at(&s, &fc, hz).expect("solutions");
+    // Each crossing of 113 N·m solved there (Newton in Z at that torque) from the
+    // interpolation between the two branch points around it.
+    let mut prob = TorqueProblem::new(&pair, ModelKind::Nlti, hz, 509.0, &s).expect("problem");
+    let mut hb = Hb::new(&g113.sys, s.harmonics, s.samples).expect("hb");
+    let mut crossings = vec![];
+    for w in tc.branch.points.windows(2) {
+        if (w[0].omega - 113.0) * (w[1].omega - 113.0) > 0.0 {
+            continue;
+        }
+        let f = (113.0 - w[0].omega) / (w[1].omega - w[0].omega);
+        let guess = &w[0].z + (&w[1].z - &w[0].z) * f;
+        let (z, _) = prob.solve(&guess, 113.0).expect("solve at 113 N·m");
+        crossings.push(g113.evaluate(&mut hb, &z, GearHbm::omega(hz)).expect("outputs").0.force_rms);
+    }
+    let mut from_freq: Vec<f64> = at.iter().map(|x| x.point.response.force_rms).collect();
+    from_freq.sort_by(f64::total_cmp);
+    eprintln!("  at 113 N·m: torque branch crosses at force RMS {crossings:.1?} N; frequency curve {from_freq:.1?} N");
+    assert_eq!(crossings.len(), from_freq.len());
+    for c in &crossings {
+        let near = from_freq.iter().map(|f| (f - c).abs() / f).fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-6, "crossing {c} N against {from_freq:?}");
     }
 }
