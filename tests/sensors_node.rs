@@ -102,8 +102,9 @@ fn sensor_signals_reach_a_cyclone_peer_and_the_recording_as_the_library_computes
         .iter()
         .map(|k| common::f64s(&b[*k]))
         .collect();
-        for k in 0..cols[0].len() {
-            forces.insert(first + k as u64, [cols[0][k], cols[1][k], cols[2][k], cols[3][k], cols[4][k], cols[5][k]]);
+        let n = cols.iter().map(Vec::len).min().unwrap_or(0);
+        for (k, i) in (first..first + n as u64).enumerate() {
+            forces.insert(i, std::array::from_fn(|c| cols[c][k]));
         }
     }
 
@@ -125,12 +126,10 @@ fn sensor_signals_reach_a_cyclone_peer_and_the_recording_as_the_library_computes
     let (&first, _) = forces.iter().next().expect("forces");
     let mut offline: Vec<Vec<(u64, f64)>> = vec![vec![]; SENSORS.len()];
     let mut y = vec![0.0; SENSORS.len()];
-    let mut expect = first;
-    for (&i, f) in &forces {
+    for (expect, (&i, f)) in (first..).zip(&forces) {
         if i != expect {
             break; // the peer's waveform had a gap: compare what came before it
         }
-        expect += 1;
         bank.step(f, 0.0, &mut y);
         let k = i - first;
         if k >= delay {
