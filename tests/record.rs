@@ -52,22 +52,11 @@ fn sigint_and_wait(mut child: Child) -> (Option<i32>, String) {
 
 /// The independent reader's summary of a bag.
 fn decode(bag: &Path) -> Value {
-    let out =
-        Command::new(common::python()).arg(common::peer_dir().join("read_bag.py")).arg(bag).output().expect("python");
-    assert!(out.status.success(), "read_bag.py: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("json")
+    common::read_bag(bag)
 }
 
-/// `topic=count` pairs from the node's shutdown log line.
 fn node_counts(log: &str) -> Vec<(String, u64)> {
-    let line =
-        log.lines().find(|l| l.contains("message counts:")).unwrap_or_else(|| panic!("no counts in log:\n{log}"));
-    line.split("message counts:")
-        .nth(1)
-        .unwrap_or("")
-        .split_whitespace()
-        .filter_map(|kv| kv.split_once('=').and_then(|(k, v)| Some((k.to_string(), v.parse().ok()?))))
-        .collect()
+    common::node_counts(log)
 }
 
 #[test]

@@ -109,11 +109,7 @@ fn recorded(log: &str) -> (u64, u64) {
 fn decode(bag: &Path) -> Value {
     let files = hypoid_dynamics::ros::bag_dir::files(bag).expect("bag directory").files;
     assert_eq!(files.len(), 1, "{files:?}");
-    let bag = &files[0];
-    let out =
-        Command::new(common::python()).arg(common::peer_dir().join("read_bag.py")).arg(bag).output().expect("python");
-    assert!(out.status.success(), "read_bag.py: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("json")
+    common::read_bag(&files[0])
 }
 
 /// Blocks `[first_index, length]` are contiguous: each starts where the last ended.

@@ -13,7 +13,6 @@ use std::time::{Duration, Instant};
 
 use hypoid_dynamics::config;
 use hypoid_dynamics::sensors::SensorBank;
-use serde_json::Value;
 
 const PARAMS: &str = "params/axle_housing_sensors.yaml";
 const SENSORS: [&str; 3] = ["acc_pinion", "acc_gear", "mic"];
@@ -33,13 +32,6 @@ fn bag_dir() -> PathBuf {
     let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sensors_node");
     let _ = std::fs::remove_dir_all(&p);
     p
-}
-
-fn decode(file: &Path) -> Value {
-    let out =
-        Command::new(common::python()).arg(common::peer_dir().join("read_bag.py")).arg(file).output().expect("python");
-    assert!(out.status.success(), "read_bag.py: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("json")
 }
 
 fn contiguous(blocks: &[(u64, u64)]) -> Vec<(u64, u64)> {
@@ -203,17 +195,8 @@ fn sensor_signals_reach_a_cyclone_peer_and_the_recording_as_the_library_computes
     assert!(compared > 3 * 25600);
 
     // The recording: every sensor topic, typed, contiguous, as many as the node counted.
-    let d = decode(&bag.join("sensors_node_0.mcap"));
-    let counts: Vec<(String, u64)> = log
-        .lines()
-        .find(|l| l.contains("message counts:"))
-        .and_then(|l| l.split("message counts:").nth(1))
-        .map(|s| {
-            s.split_whitespace()
-                .filter_map(|kv| kv.split_once('=').and_then(|(k, v)| Some((k.to_string(), v.parse().ok()?))))
-                .collect()
-        })
-        .unwrap_or_default();
+    let d = common::read_bag(&bag.join("sensors_node_0.mcap"));
+    let counts = common::node_counts(&log);
     for name in SENSORS {
         for (what, ty) in [("waveform", "hypoid_msgs/msg/SensorWaveform"), ("levels", "hypoid_msgs/msg/SensorLevels")] {
             let topic = format!("/hypoid_dynamics/sensors/{name}/{what}");

@@ -400,3 +400,25 @@ pub fn write_tmp(name: &str, text: &str) -> PathBuf {
     f.write_all(text.as_bytes()).expect("write tmp file");
     p
 }
+
+// ------------------------------------------------------------------ recordings
+
+/// The independent reader's summary of one MCAP file (tests/peer/read_bag.py: PyPI
+/// `mcap` + `mcap-ros2-support`).
+pub fn read_bag(file: &Path) -> Value {
+    let out = Command::new(python()).arg(peer_dir().join("read_bag.py")).arg(file).output().expect("python");
+    assert!(out.status.success(), "read_bag.py: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+/// `topic=count` pairs from the node's shutdown log line ("message counts: ...").
+pub fn node_counts(log: &str) -> Vec<(String, u64)> {
+    let line =
+        log.lines().find(|l| l.contains("message counts:")).unwrap_or_else(|| panic!("no counts in log:\n{log}"));
+    line.split("message counts:")
+        .nth(1)
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|kv| kv.split_once('=').and_then(|(k, v)| Some((k.to_string(), v.parse().ok()?))))
+        .collect()
+}
