@@ -129,12 +129,6 @@ pub fn steady_samples(
     Ok(x)
 }
 
-/// Forces of a sample as the sensors take them: pinion x, y, z then gear x, y, z.
-pub fn forces_of(s: &Sample) -> [f64; 6] {
-    let (p, g) = (s.pinion_bearing, s.gear_bearing);
-    [p[0], p[1], p[2], g[0], g[1], g[2]]
-}
-
 /// Steady-state spectrum of a virtual sensor at a mesh frequency: the model sampled at
 /// a whole number of samples per mesh cycle, at least `min_rate` Hz (the sensors'
 /// discretisation holds to 0.39 of the rate), the bank built at that rate and fed from
@@ -183,7 +177,7 @@ pub fn sensor_samples(
     let mut x = Vec::with_capacity(n);
     let mut k = 0usize;
     s.advance((total as f64 - 0.5) / rate, |smp| {
-        bank.step(&forces_of(smp), smp.mesh_phase, &mut out);
+        bank.step(&smp.bearing_forces(), smp.mesh_phase, &mut out);
         if k >= first && x.len() < n {
             x.push(out[sensor]);
         }

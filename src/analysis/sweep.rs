@@ -121,9 +121,7 @@ pub fn sweep_with_sensors<P: FnMut(usize)>(
         }
         let t_settle = sim.time() + settle;
         match bank.as_deref_mut() {
-            Some(b) => {
-                sim.advance(t_settle, |s| b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut out_buf))?
-            }
+            Some(b) => sim.advance(t_settle, |s| b.step(&s.bearing_forces(), s.mesh_phase, &mut out_buf))?,
             None => sim.advance(t_settle, |_| {})?,
         }
         let rate = match bank.as_ref() {
@@ -142,7 +140,7 @@ pub fn sweep_with_sensors<P: FnMut(usize)>(
         let mut sens: Vec<(f64, f64, f64)> = vec![(0.0, 0.0, 0.0); n_sensors];
         sim.advance(t1, |s| {
             if let Some(b) = bank.as_deref_mut() {
-                b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut out_buf);
+                b.step(&s.bearing_forces(), s.mesh_phase, &mut out_buf);
             }
             if s.t < last {
                 let pb =

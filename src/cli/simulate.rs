@@ -249,7 +249,7 @@ pub fn run(a: Args) -> CliResult {
         if s.t > end + 0.5 / sample_rate {
             // Past the end: only the sensors' delay line.
             if let Some(b) = bank.as_mut() {
-                b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut sensor_out);
+                b.step(&s.bearing_forces(), s.mesh_phase, &mut sensor_out);
                 if let Some(row) = pending.pop_front() {
                     let vals: Vec<String> = chosen.iter().map(|(i, _, _)| format!("{:.6e}", sensor_out[*i])).collect();
                     io_err = writeln!(out, "{row},{}", vals.join(",")).err();
@@ -282,7 +282,7 @@ pub fn run(a: Args) -> CliResult {
         match bank.as_mut() {
             None => io_err = writeln!(out, "{row}").err(),
             Some(b) => {
-                b.step(&crate::analysis::spectrum::forces_of(s), s.mesh_phase, &mut sensor_out);
+                b.step(&s.bearing_forces(), s.mesh_phase, &mut sensor_out);
                 pending.push_back(row);
                 stepped += 1;
                 if stepped > delay {

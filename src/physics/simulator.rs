@@ -46,6 +46,15 @@ pub struct Sample {
     pub torque: f64,
 }
 
+impl Sample {
+    /// The six bearing force components, N: pinion x, y, z (S1) then gear x, y, z (S2),
+    /// the inputs of the virtual sensors ([`crate::sensors::SensorBank::step`]).
+    pub fn bearing_forces(&self) -> [f64; 6] {
+        let (p, g) = (self.pinion_bearing, self.gear_bearing);
+        [p[0], p[1], p[2], g[0], g[1], g[2]]
+    }
+}
+
 /// A command the model cannot take.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CommandError {

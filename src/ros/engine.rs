@@ -180,15 +180,7 @@ impl Sensors {
         if self.stepped == 0 {
             self.start_index = index;
         }
-        let f = [
-            s.pinion_bearing[0],
-            s.pinion_bearing[1],
-            s.pinion_bearing[2],
-            s.gear_bearing[0],
-            s.gear_bearing[1],
-            s.gear_bearing[2],
-        ];
-        self.bank.step(&f, s.mesh_phase, &mut self.reading);
+        self.bank.step(&s.bearing_forces(), s.mesh_phase, &mut self.reading);
         self.stepped += 1;
         let delay = self.bank.delay_samples() as u64;
         if self.stepped <= delay {
