@@ -384,3 +384,119 @@ fn a_burst_of_writes_wakes_the_event_loop_once() {
     ws[2].write(Sample { data: 2.0 }, None).expect("write");
     assert_eq!(rustdds::wakes_by_this_thread() - before, 2, "wakes are not held after a panic");
 }
+
+/// An RTPS header of one participant (GUID prefix `p`).
+fn rtps_header(p: u8) -> Vec<u8> {
+    let mut h = b"RTPS\x02\x04\x01\x12".to_vec();
+    h.extend_from_slice(&[p; 12]);
+    h
+}
+
+#[test]
+fn a_packed_message_is_read_as_if_it_came_alone() {
+    // PATCH(pack-datagrams), the merge itself: the receiver state the first message
+    // leaves (a destination, a timestamp) is reset before the second's submessages.
+    let mut a = rtps_header(7);
+    a.extend_from_slice(&[0x0e, 0x01, 12, 0]); // INFO_DST to participant 3…
+    a.extend_from_slice(&[3; 12]);
+    a.extend_from_slice(&[0x09, 0x01, 8, 0, 1, 2, 3, 4, 5, 6, 7, 8]); // INFO_TS, valid
+    let mut b = rtps_header(7);
+    b.extend_from_slice(&[0x07, 0x01, 4, 0, 9, 9, 9, 9]);
+    let mut packed = a.clone();
+    assert!(rustdds::append_message(&mut packed, &b, 1500));
+    let mut want = a.clone();
+    want.extend_from_slice(&[0x0e, 0x01, 12, 0]); // INFO_DST GUIDPREFIX_UNKNOWN
+    want.extend_from_slice(&[0; 12]);
+    want.extend_from_slice(&[0x09, 0x03, 0, 0]); // INFO_TS, InvalidateFlag
+    want.extend_from_slice(&b[20..]);
+    assert_eq!(packed, want);
+    // Nothing to reset: appended as it is.
+    let mut packed = b.clone();
+    assert!(rustdds::append_message(&mut packed, &b, 1500));
+    assert_eq!(packed.len(), b.len() * 2 - 20);
+    // Refused: another participant's header, a malformed message, over the limit,
+    // after a submessage that runs to the end of its message.
+    let mut other = rtps_header(8);
+    other.extend_from_slice(&b[20..]);
+    let mut p = b.clone();
+    assert!(!rustdds::append_message(&mut p, &other, 1500));
+    let mut bad = rtps_header(7);
+    bad.extend_from_slice(&[0x07, 0x01, 40, 0, 9]);
+    assert!(!rustdds::append_message(&mut p, &bad, 1500));
+    assert!(!rustdds::append_message(&mut p, &b, 2 * b.len() - 21));
+    assert_eq!(p, b, "unchanged when refused");
+    let mut open = rtps_header(7);
+    open.extend_from_slice(&[0x15, 0x01, 0, 0, 9, 9, 9, 9]);
+    assert!(!rustdds::append_message(&mut open, &b, 1500));
+}
+
+#[test]
+fn a_burst_on_three_topics_leaves_as_one_datagram() {
+    // PATCH(pack-datagrams), end to end: the three writers' messages of one burst go
+    // out packed, and every sample arrives with its own source timestamp (topic b is
+    // written without one, after topic a's: a reset that failed would give it a's).
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let domain = common::free_domain();
+    let (a, b) = (participant(domain), participant(domain));
+    let q = qos(100);
+    let topics = ["pack_a", "pack_b", "pack_c"];
+    let ws: Vec<Writer> = topics.iter().map(|t| writer(&a, t, "Sample", &q)).collect();
+    let mut rs: Vec<Reader> = topics.iter().map(|t| reader(&b, t, "Sample", &q)).collect();
+    for (w, r) in ws.iter().zip(rs.iter_mut()) {
+        assert!(wait_matched(w, r, Duration::from_secs(10)), "not matched");
+    }
+    let stamp = |k: usize| rustdds::Timestamp::from_ticks(1_000_000_000 + k as u64);
+    let mut most_packed = 0;
+    let mut got: Vec<Vec<(f64, Option<rustdds::Timestamp>)>> = vec![vec![]; 3];
+    for burst in 0..5 {
+        std::thread::sleep(Duration::from_millis(50));
+        let (_, packed0) = rustdds::datagram_counts();
+        rustdds::with_deferred_wakes(|| {
+            for (i, w) in ws.iter().enumerate() {
+                let ts = (i != 1).then(|| stamp(10 * burst + i));
+                w.write(Sample { data: (10 * burst + i) as f64 }, ts).expect("write");
+            }
+        });
+        std::thread::sleep(Duration::from_millis(50));
+        most_packed = most_packed.max(rustdds::datagram_counts().1 - packed0);
+        for (g, r) in got.iter_mut().zip(rs.iter_mut()) {
+            while let Ok(Some(x)) = r.take_next_sample() {
+                if x.value().data >= 0.0 {
+                    g.push((x.value().data, x.sample_info().source_timestamp()));
+                }
+            }
+        }
+    }
+    eprintln!("measured: at most {most_packed} messages of one burst packed onto another");
+    assert!(most_packed >= 2, "the burst's three messages were not packed into one datagram");
+    for (i, g) in got.iter().enumerate() {
+        let want: Vec<_> = (0..5).map(|k| ((10 * k + i) as f64, (i != 1).then(|| stamp(10 * k + i)))).collect();
+        assert_eq!(g, &want, "topic {}", topics[i]);
+    }
+}
+
+#[test]
+fn a_writer_waiting_for_acknowledgements_is_woken() {
+    // PATCH(notify-only-waiters): the send buffer skips its condvar notify when nobody
+    // waits. A thread in `wait_for_acknowledgments` does wait on it: if it were not
+    // counted, it would sleep its whole max_wait (5 s here) every time instead of
+    // waking at the ACKNACK.
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let domain = common::free_domain();
+    let (a, b) = (participant(domain), participant(domain));
+    let q = qos(100);
+    let w = writer(&a, "acked", "Sample", &q);
+    let mut r = reader(&b, "acked", "Sample", &q);
+    assert!(wait_matched(&w, &mut r, Duration::from_secs(10)), "not matched");
+    let mut longest = Duration::ZERO;
+    for k in 0..20 {
+        w.write(Sample { data: k as f64 }, None).expect("write");
+        let t0 = Instant::now();
+        let acked = w.wait_for_acknowledgments(Duration::from_secs(5));
+        longest = longest.max(t0.elapsed());
+        assert!(matches!(acked, Ok(true)), "write {k} not acknowledged in 5 s: {acked:?}");
+        while let Ok(Some(_)) = r.take_next_sample() {}
+    }
+    eprintln!("measured: longest wait for an acknowledgement {:.1} ms", longest.as_secs_f64() * 1e3);
+    assert!(longest < Duration::from_millis(2500), "a waiter slept to its timeout ({longest:?}): not woken");
+}
