@@ -2,16 +2,20 @@
 //! frequency Ω, or the torque at a fixed frequency: [`Problem`]), with step control, fold
 //! detection and refinement. Below, Ω stands for the parameter.
 //!
-//! Variables scaled to order one: y = (Z/z_scale, Ω/Ω_scale). Predictor along the unit
-//! tangent t (the null vector of [∂R/∂Z ∂R/∂Ω], oriented by the previous one), corrector
-//! by Newton on R(y) = 0 with t·(y − y_pred) = 0 (Keller 1977; Krack & Gross 2019, §4.3).
-//! The step grows when the corrector converges in fewer than `target_iter` iterations and
-//! shrinks when it needs more or fails; it passes turning points because Ω is an unknown.
-//! A fold (saddle-node) is where the tangent's Ω component changes sign; it is located by
-//! bisection of the arc length between the two points that bracket it. (The sign of
-//! det ∂R/∂Z changes there too; it is not computed: it cost one more LU per point, a
-//! fifth of the NLTV curve's time, and the fold is found from Ω.) A sign change of the
-//! augmented Jacobian's determinant marks a branch point (reported, not followed).
+//! Variables scaled to order one: y = (Z/z_scale, Ω/Ω_scale). Predictor along the
+//! secant of the last two solutions (the first step along the unit tangent, the null
+//! vector of [∂R/∂Z ∂R/∂Ω]), corrector on R(y) = 0 with t·(y − y_pred) = 0 (Keller
+//! 1977; Krack & Gross 2019, §4.3; the secant predictor: Allgower & Georg 1990, §2.2).
+//! The corrector reuses one LU factorisation of the augmented Jacobian over many
+//! points, with Broyden updates, and renews it only when its steps stop contracting
+//! ([`Factor`], `Scaled::correct`): the continuation's cost is then mostly residual
+//! evaluations, not dense factorisations. The step follows the predictor's error
+//! (`step_factor`) and shrinks when the corrector fails; it passes turning points
+//! because Ω is an unknown. A fold (saddle-node) is where Ω turns between solutions; it
+//! is located by repeated shorter steps between the two points that bracket it. (The
+//! sign of det ∂R/∂Z changes there too; it is not computed: it cost one more LU per
+//! point, and the fold is found from Ω.) A sign change of the augmented Jacobian's
+//! determinant between factorisations marks a branch point (reported, not followed).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -31,6 +35,12 @@ pub trait Problem {
     fn d_param(&mut self, z: &DVector<f64>, p: f64) -> Result<DVector<f64>, HbError>;
     /// Newton at fixed p from z0: the solution and its iterations.
     fn solve(&mut self, z0: &DVector<f64>, p: f64) -> Result<(DVector<f64>, usize), HbError>;
+    /// Continue with the plain predictor–corrector (the tangent at every point, Newton
+    /// with a new factorisation at every iterate, the step by iteration count) rather
+    /// than the chord–Broyden corrector with the secant predictor.
+    fn plain(&self) -> bool {
+        false
+    }
 }
 
 impl Problem for Solver<'_> {
@@ -66,8 +76,12 @@ pub struct ContinuationSettings {
     /// flat stretches where arc length is almost all Ω).
     pub max_step_omega: f64,
     pub max_steps: usize,
-    /// Corrector iterations aimed at.
+    /// Renewals of the factorisation in one corrector above which the step does not
+    /// grow (it was the corrector's Newton iterations aimed at before the chord
+    /// corrector: see `step_factor`).
     pub target_iter: usize,
+    /// Bounds the corrector: at most 3× this many linear solves, and at most
+    /// min(this, [`MAX_RENEWALS`]) renewals of the factorisation.
     pub max_corrector_iter: usize,
 }
 
@@ -76,7 +90,8 @@ pub struct ContinuationSettings {
 pub struct BranchPoint {
     pub z: DVector<f64>,
     pub omega: f64,
-    /// dΩ/ds of the unit tangent (scaled): > 0 while the branch runs towards higher Ω.
+    /// dΩ/ds of the unit secant from the previous point (the tangent at the first), scaled:
+    /// > 0 while the branch runs towards higher Ω.
     pub tangent_omega: f64,
     pub iterations: usize,
     /// Sign of the augmented Jacobian's determinant.
@@ -98,26 +113,98 @@ pub struct Branch {
     pub folds: Vec<Fold>,
     /// Indices after which the augmented determinant changed sign (branch points).
     pub branch_points: Vec<usize>,
+    /// LU factorisations of the augmented Jacobian made along the branch (its fold
+    /// refinements included): the continuation's main cost.
+    pub factorisations: usize,
 }
 
 struct Scaled<'s, P: Problem> {
     solver: &'s mut P,
     zs: f64,
     ws: f64,
+    /// The factorisation the chord corrector reuses (see [`Factor`]).
+    factor: Option<Factor>,
+    /// Factorisations made (for the cost report in the tests and README).
+    factorisations: usize,
+    /// [`Problem::plain`].
+    plain: bool,
 }
 
-/// Result of a corrector: the point, its tangent and iterations.
+/// An LU factorisation of the augmented Jacobian A_f = [∂R/∂y; r_fᵀ] at some point of
+/// the branch, reused by the corrector at the following points for as long as it
+/// converges fast with it (the chord, or modified Newton, method: Deuflhard 2011,
+/// §2.1.4; the Jacobian reuse of stiff ODE solvers).
+///
+/// Why: on the NLTV system (279 unknowns) one dense LU with its Jacobian costs as
+/// much as some twenty residual evaluations, while between neighbouring points the
+/// Jacobian often changes little. The converged points are unchanged (the same
+/// residual tolerance decides convergence); only the path to them is cheaper.
+///
+/// The corrector's constraint row t (the predictor's direction) changes every step;
+/// the factor is used with it by a rank-one replacement of the last row (Sherman &
+/// Morrison 1950): with u = A_f⁻¹·e_d (the factor's unnormalised tangent, r_f·u = 1),
+/// A = A_f + e_d·(t − r_f)ᵀ has A⁻¹b = x − u·(t·x − b_d)/(t·u), x = A_f⁻¹b. It needs
+/// t·u ≠ 0: the factor is renewed when t turns more than [`ROW_COSINE`] away from the
+/// factor's tangent.
+struct Factor {
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// A_f⁻¹·e_d.
+    u: DVector<f64>,
+    /// u/|u|.
+    tangent: DVector<f64>,
+    det_sign: f64,
+}
+
+impl Factor {
+    /// A⁻¹·b for the factor with its last row replaced by `t` (the struct doc).
+    fn solve(&self, t: &DVector<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
+        let d = b.len() - 1;
+        let x = self.lu.solve(b)?;
+        let tu = t.dot(&self.u);
+        if !(tu.is_finite() && tu.abs() > f64::EPSILON) {
+            return None;
+        }
+        let c = (t.dot(&x) - b[d]) / tu;
+        Some(x - &self.u * c)
+    }
+}
+
+/// Result of a corrector: the point, the secant from the point it started at
+/// (unit), the linear solves it took and the sign of the augmented determinant of the
+/// factorisation it used.
 struct Corrected {
     y: DVector<f64>,
     t: DVector<f64>,
     iterations: usize,
     det_aug: f64,
+    /// |y − predictor| (scaled).
+    distance: f64,
+    /// Factorisations renewed in this corrector.
+    renewals: usize,
 }
+
+/// Chord steps shrinking the residual's max-norm by less than this, twice in a row,
+/// renew the factorisation. One renewal (Jacobian and LU) costs about 20–40 residual
+/// evaluations on the NLTV system, so a contraction of 1/2 per step is still cheaper
+/// than renewing; on the NLTV curve at 113 N·m 0.2, 0.35 and 0.5 took the same time
+/// within the machine's noise (389, 290 and 242 factorisations).
+const CHORD_CONTRACTION: f64 = 0.5;
+
+/// The factor's tangent and the predictor's direction must agree to this cosine (45°),
+/// else the factor is renewed: the row replacement of [`Factor`] divides by their
+/// product, and a branch turned this far from the factor's point has another Jacobian.
+const ROW_COSINE: f64 = 0.7;
 
 impl<P: Problem> Scaled<'_, P> {
     fn split(&self, y: &DVector<f64>) -> (DVector<f64>, f64) {
         let d = y.len() - 1;
         (y.rows(0, d) * self.zs, y[d] * self.ws)
+    }
+
+    /// Scaled residual at y.
+    fn residual(&mut self, y: &DVector<f64>) -> Result<DVector<f64>, HbError> {
+        let (z, w) = self.split(y);
+        Ok(self.solver.eval(&z, w, false)?.residual / self.zs)
     }
 
     /// Scaled residual and [∂R/∂Z, ∂R/∂Ω] (scaled) at y.
@@ -133,51 +220,133 @@ impl<P: Problem> Scaled<'_, P> {
         Ok((e.residual / self.zs, j))
     }
 
-    /// Unit tangent oriented along `prev`, and the sign of the augmented determinant.
-    fn tangent(&self, j: &DMatrix<f64>, prev: &DVector<f64>) -> Result<(DVector<f64>, f64), HbError> {
-        let d = j.nrows();
-        let mut a = DMatrix::zeros(d + 1, d + 1);
-        a.view_mut((0, 0), (d, d + 1)).copy_from(j);
-        a.set_row(d, &prev.transpose());
-        let mut rhs = DVector::zeros(d + 1);
-        rhs[d] = 1.0;
-        let lu = a.lu();
-        let det = lu.determinant().signum();
-        let t = lu.solve(&rhs).ok_or(HbError::SingularJacobian { omega: f64::NAN })?;
-        let n = t.norm();
-        if !(n.is_finite() && n > 0.0) {
-            return Err(HbError::SingularJacobian { omega: f64::NAN });
+    /// B⁻¹·g: the factor (with its last row replaced by `t`) and then the Broyden
+    /// updates in order.
+    fn apply(
+        &self,
+        g: &DVector<f64>,
+        t: &DVector<f64>,
+        updates: &[(DVector<f64>, DVector<f64>, f64)],
+        at: f64,
+    ) -> Result<DVector<f64>, HbError> {
+        let f = self.factor.as_ref().ok_or(HbError::SingularJacobian { omega: at * self.ws })?;
+        let mut h = f.solve(t, g).ok_or(HbError::SingularJacobian { omega: at * self.ws })?;
+        for (a, s, c) in updates {
+            let k = s.dot(&h) / c;
+            h.axpy(k, a, 1.0);
         }
-        Ok((t / n, det))
+        Ok(h)
     }
 
-    /// Newton from the predictor `pred` on R = 0, t·(y − pred) = 0.
+    /// y + λ·dy, its residual and the residual's max-norm.
+    fn trial(
+        &mut self,
+        y: &DVector<f64>,
+        dy: &DVector<f64>,
+        lam: f64,
+    ) -> Result<(DVector<f64>, DVector<f64>, f64), HbError> {
+        let yt = y + dy * lam;
+        let d = yt.len() - 1;
+        if yt[d] <= 0.0 {
+            return Err(HbError::NonFinite { omega: yt[d] * self.ws });
+        }
+        let rt = self.residual(&yt)?;
+        let n = max_abs(&rt);
+        Ok((yt, rt, n))
+    }
+
+    /// Renews the factorisation at y with constraint row `row`; returns the residual at y.
+    fn refactor(&mut self, y: &DVector<f64>, row: &DVector<f64>) -> Result<DVector<f64>, HbError> {
+        let (r, j) = self.jac(y)?;
+        let d = j.nrows();
+        let mut a = DMatrix::zeros(d + 1, d + 1);
+        a.view_mut((0, 0), (d, d + 1)).copy_from(&j);
+        a.set_row(d, &row.transpose());
+        let lu = a.lu();
+        let det_sign = lu.determinant().signum();
+        let mut e = DVector::zeros(d + 1);
+        e[d] = 1.0;
+        let u = lu.solve(&e).ok_or(HbError::SingularJacobian { omega: y[d] * self.ws })?;
+        let n = u.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return Err(HbError::SingularJacobian { omega: y[d] * self.ws });
+        }
+        self.factor = Some(Factor { tangent: &u / n, lu, u, det_sign });
+        self.factorisations += 1;
+        Ok(r)
+    }
+
+    /// Unit tangent of the factorised point (the null vector of its ∂R/∂y, oriented
+    /// by the row it was made with: t·row > 0), and the sign of the augmented determinant.
+    fn factor_tangent(&self) -> Result<(DVector<f64>, f64), HbError> {
+        let f = self.factor.as_ref().ok_or(HbError::SingularJacobian { omega: f64::NAN })?;
+        Ok((f.tangent.clone(), f.det_sign))
+    }
+
+    /// Corrector from the predictor `pred` = `from` + step·`t` on R = 0 with the
+    /// arc-length condition t·(y − pred) = 0. Steps with the kept factorisation (the
+    /// chord method, improved by Broyden's update after each step) while they shrink
+    /// the residual; the factorisation is renewed at the current iterate when a step
+    /// does not, or when two in a row shrink it by less than [`CHORD_CONTRACTION`]
+    /// (from a renewal the step is Newton's, halved if it does not decrease the
+    /// residual). Fails after [`MAX_RENEWALS`] renewals, [`MAX_STALLS`] Newton steps
+    /// without decrease, or 3·`max_iter` solves.
     fn correct(
         &mut self,
+        from: &DVector<f64>,
+        pred: &DVector<f64>,
+        t: &DVector<f64>,
+        tol: f64,
+        max_iter: usize,
+        fallback: bool,
+    ) -> Result<Corrected, HbError> {
+        if self.plain {
+            let mut c = self.correct_newton(from, pred, t, tol, max_iter)?;
+            c.t = self.factor_tangent()?.0;
+            return Ok(c);
+        }
+        match self.correct_fast(from, pred, t, tol, max_iter) {
+            Ok(c) => Ok(c),
+            // Where the fast corrector gives up at every step (next to the kinks of the
+            // sampled balance: 1240 Hz NLTV over 900–1500 Hz, and the fold in torque at
+            // 68 N·m NLTI at 1330 Hz, both 113 N·m), plain Newton with a fresh Jacobian
+            // at every iterate and no damping, the corrector before the reuse, still
+            // converges after a non-monotone start. With `fallback` (the caller's
+            // last attempts failed) it is tried before the step is halved again, so
+            // that the continuation does not stop where the plain one passed.
+            Err(HbError::NoConvergence { .. }) if fallback => self.correct_newton(from, pred, t, tol, max_iter),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The plain Newton corrector (a renewed factorisation at every iterate, full steps).
+    fn correct_newton(
+        &mut self,
+        from: &DVector<f64>,
         pred: &DVector<f64>,
         t: &DVector<f64>,
         tol: f64,
         max_iter: usize,
     ) -> Result<Corrected, HbError> {
+        let d = pred.len() - 1;
         let mut y = pred.clone();
-        let d = y.len() - 1;
         for it in 0..=max_iter {
-            let (r, j) = self.jac(&y)?;
-            let norm = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let r = self.refactor(&y, t)?;
+            let norm = max_abs(&r);
             if norm <= tol {
-                let (tn, det_aug) = self.tangent(&j, t)?;
-                return Ok(Corrected { y, t: tn, iterations: it, det_aug });
+                let s = &y - from;
+                let n = s.norm();
+                if !(n.is_finite() && n > 0.0) {
+                    return Err(HbError::NonFinite { omega: y[d] * self.ws });
+                }
+                let det_aug = self.factor.as_ref().map_or(1.0, |f| f.det_sign);
+                let distance = (&y - pred).norm();
+                return Ok(Corrected { t: s / n, y, iterations: it, det_aug, distance, renewals: it + 1 });
             }
             if it == max_iter || !norm.is_finite() {
                 break;
             }
-            let mut a = DMatrix::zeros(d + 1, d + 1);
-            a.view_mut((0, 0), (d, d + 1)).copy_from(&j);
-            a.set_row(d, &t.transpose());
-            let mut g = DVector::zeros(d + 1);
-            g.rows_mut(0, d).copy_from(&r);
-            g[d] = t.dot(&(&y - pred));
-            let dy = a.lu().solve(&(-g)).ok_or(HbError::SingularJacobian { omega: y[d] * self.ws })?;
+            let dy = -self.apply(&augmented(&r, t, &y, pred), t, &[], y[d])?;
             y += dy;
             if y[d] <= 0.0 {
                 return Err(HbError::NonFinite { omega: y[d] * self.ws });
@@ -186,6 +355,193 @@ impl<P: Problem> Scaled<'_, P> {
         let (_, w) = self.split(&y);
         Err(HbError::NoConvergence { omega: w, residual: f64::NAN, iterations: max_iter })
     }
+
+    /// The chord–Broyden corrector of [`Scaled::correct`].
+    fn correct_fast(
+        &mut self,
+        from: &DVector<f64>,
+        pred: &DVector<f64>,
+        t: &DVector<f64>,
+        tol: f64,
+        max_iter: usize,
+    ) -> Result<Corrected, HbError> {
+        let d = pred.len() - 1;
+        let mut y = pred.clone();
+        let stale_row = self.factor.as_ref().is_none_or(|f| f.tangent.dot(t) < ROW_COSINE);
+        // `fresh`: the factor was made at the current iterate (its step is Newton's).
+        let (mut r, mut fresh) = if stale_row { (self.refactor(&y, t)?, true) } else { (self.residual(&y)?, false) };
+        let mut renewals = usize::from(stale_row);
+        let mut norm = max_abs(&r);
+        let (mut solves, mut stalls, mut slow) = (0, 0, 0);
+        // Broyden's updates of the factor's inverse since it was made (see `step`),
+        // and the next step when the last update already gave it.
+        let mut updates: Vec<(DVector<f64>, DVector<f64>, f64)> = vec![];
+        let mut next: Option<DVector<f64>> = None;
+        loop {
+            if norm <= tol {
+                let s = &y - from;
+                let n = s.norm();
+                let det_aug = self.factor.as_ref().map_or(1.0, |f| f.det_sign);
+                if !(n.is_finite() && n > 0.0) {
+                    return Err(HbError::NonFinite { omega: y[d] * self.ws });
+                }
+                let distance = (&y - pred).norm();
+                return Ok(Corrected { t: s / n, y, iterations: solves, det_aug, distance, renewals });
+            }
+            if solves >= 3 * max_iter
+                || renewals > MAX_RENEWALS.min(max_iter)
+                || stalls >= MAX_STALLS
+                || !norm.is_finite()
+            {
+                break;
+            }
+            let dy = match next.take() {
+                Some(v) => v,
+                None => {
+                    solves += 1;
+                    -self.apply(&augmented(&r, t, &y, pred), t, &updates, y[d])?
+                }
+            };
+            let before = norm;
+            let (mut yt, mut rt, mut nt) = self.trial(&y, &dy, 1.0)?;
+            let mut lam = 1.0;
+            if fresh && nt >= before {
+                // A Newton step that does not decrease the residual: the residual is
+                // only piecewise smooth (the contact pattern changes within the step),
+                // so halve it, as the fixed-frequency Newton does.
+                let mut l = 0.5;
+                for _ in 0..BACKTRACKS {
+                    let (y2, r2, n2) = self.trial(&y, &dy, l)?;
+                    if n2 < nt {
+                        (yt, rt, nt, lam) = (y2, r2, n2, l);
+                    }
+                    if nt < before {
+                        break;
+                    }
+                    l *= 0.5;
+                }
+                if nt >= before {
+                    stalls += 1;
+                }
+            }
+            // A Newton step (from a fresh factor) is taken even when it does not
+            // decrease the residual (as before the reuse: a kink can block a decrease
+            // for one iteration); a chord step only when it does.
+            let accepted = fresh || nt < before;
+            fresh = false;
+            slow = if nt > CHORD_CONTRACTION * before { slow + 1 } else { 0 };
+            if accepted {
+                y = yt;
+                r = rt;
+                norm = nt;
+            }
+            if norm <= tol {
+                continue;
+            }
+            // Renew the factorisation when a step made no progress, or when the
+            // steps stay slow (two in a row: the first step from a stale factor is
+            // often slow, and the update below mends that).
+            if !accepted || slow >= 2 {
+                r = self.refactor(&y, t)?;
+                norm = max_abs(&r);
+                renewals += 1;
+                fresh = true;
+                updates.clear();
+                continue;
+            }
+            // Broyden's ("good") update of the inverse with the step just taken,
+            // Δ = λ·dy: h_{k+1}(x) = h_k(x) + a·(Δ·h_k(x))/c, a = Δ − h_k(ΔF),
+            // c = Δ·h_k(ΔF) (Kelley 1995, §7.3). h_k(F_new) is computed once and
+            // gives both h_k(ΔF) = h_k(F_new) + dy (h_k(F_old) = −dy) and the next step.
+            solves += 1;
+            let h_new = self.apply(&augmented(&r, t, &y, pred), t, &updates, y[d])?;
+            let delta = &dy * lam;
+            let h_df = &h_new + &dy;
+            let c = delta.dot(&h_df);
+            if c.abs() > 1e-12 * delta.norm_squared() && c.is_finite() {
+                let a = &delta - &h_df;
+                let next_h = &h_new + &a * (delta.dot(&h_new) / c);
+                updates.push((a, delta, c));
+                next = Some(-next_h);
+            } else {
+                next = Some(-h_new);
+            }
+        }
+        let (_, w) = self.split(&y);
+        Err(HbError::NoConvergence { omega: w, residual: f64::NAN, iterations: solves })
+    }
+}
+
+/// The secant predictor's error relative to the step aimed at: for a branch of
+/// curvature κ it is about κ·step, the angle the branch turns per step, so this is
+/// ~17° a step (the turn at which a step is rejected is 25°, see [`continue_branch`]).
+/// Chosen so that the NLTV curve at 113 N·m has about as many points as with the
+/// iteration-count control used before the chord corrector (568 against 556; 0.2 gave
+/// 677, 0.5 gave 530 and more failed steps).
+const PREDICTOR_ERROR: f64 = 0.3;
+
+/// Step factor after an accepted point (Allgower & Georg 1990, §6.1, with the
+/// predictor distance as the measure): sqrt(nominal / observed) of the relative
+/// predictor error, limited to [1/2, 2]; not above 1 when the corrector needed more
+/// renewals of the factorisation than `target_iter` Newton iterations would (the
+/// corrector struggles: the contact pattern changes within the step).
+fn step_factor(step: f64, c: &Corrected, target_iter: usize) -> f64 {
+    let rel = c.distance / step.max(f64::MIN_POSITIVE);
+    let fac = (PREDICTOR_ERROR / rel.max(1e-12)).sqrt().clamp(0.5, 2.0);
+    if c.renewals > target_iter {
+        fac.min(1.0)
+    } else {
+        fac
+    }
+}
+
+/// The corrector's residual [R; t·(y − pred)].
+fn augmented(r: &DVector<f64>, t: &DVector<f64>, y: &DVector<f64>, pred: &DVector<f64>) -> DVector<f64> {
+    let d = r.len();
+    let mut g = DVector::zeros(d + 1);
+    g.rows_mut(0, d).copy_from(r);
+    g[d] = t.dot(&(y - pred));
+    g
+}
+
+/// Successive turns of Ω closer than this (relative) are one zigzag of the sampled
+/// balance rather than a pair of folds. The sampled mesh force is piecewise linear
+/// in Z with kinks where a sample changes contact state, so near a fold the branch
+/// of the N-sample balance can turn back and forth within a few hundredths of a Hz
+/// (seen on the NLTI curve at 113 N·m: turns at 1380.236, 1380.205 and 1380.220 Hz,
+/// one fold); a hysteresis this narrow (0.14 Hz at 1400 Hz) would be far below the
+/// fold's own reproducibility (its position moves by some 0.5 Hz with the path that
+/// reaches it) and below any physical meaning.
+const FOLD_ZIGZAG: f64 = 1e-4;
+
+/// Factorisations renewed in one corrector before it gives up (the continuation then
+/// halves the step). Where more are needed the corrector is on the non-smooth part of
+/// the balance next to a fold, where Newton creeps by halved steps (seen at 1355 Hz
+/// NLTV, 113 N·m: ten renewals for a factor 5 in the residual); a shorter step gets
+/// there for less.
+const MAX_RENEWALS: usize = 4;
+
+/// Failed correctors in a row (each followed by halving the step) after which the
+/// plain Newton corrector is tried too (`Scaled::correct`): a failure or two is usually
+/// a step across a change of the contact pattern that a shorter one passes cheaply.
+const FALLBACK_AFTER: usize = 2;
+
+/// Jumps over a gap of the sampled balance tried before the continuation stops.
+const MAX_JUMPS: i32 = 4;
+
+/// Halvings of a Newton step that does not decrease the residual.
+const BACKTRACKS: usize = 3;
+
+/// Newton steps (each with its halvings) in one corrector that do not decrease the
+/// residual before it gives up: near a fold on the separating branch the undamped
+/// Newton iteration on the piecewise-linear balance can cycle between two contact
+/// patterns (seen at 1355 Hz NLTV, 113 N·m: a 2-cycle at a relative residual of 2.5e-4),
+/// and every further iteration would cost a factorisation; the continuation then
+/// halves its step, as it did after `max_corrector_iter` iterations before.
+const MAX_STALLS: usize = 2;
+
+fn max_abs(v: &DVector<f64>) -> f64 {
+    v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
 }
 
 /// Follow the branch from a solution `z0` at `s.omega_start` (solved here first) to
@@ -198,7 +554,8 @@ pub fn continue_branch<P: Problem>(
     let (z, it0) = solver.solve(z0, s.omega_start)?;
     let tol = solver.tol();
     let max_corr = s.max_corrector_iter;
-    let mut sc = Scaled { zs: solver.z_scale(), ws: s.omega_scale, solver };
+    let plain = solver.plain();
+    let mut sc = Scaled { zs: solver.z_scale(), ws: s.omega_scale, solver, factor: None, factorisations: 0, plain };
     let d = z.len();
     let mut y = DVector::zeros(d + 1);
     y.rows_mut(0, d).copy_from(&(&z / sc.zs));
@@ -206,8 +563,8 @@ pub fn continue_branch<P: Problem>(
     let dir = (s.omega_end - s.omega_start).signum();
     let mut seed = DVector::zeros(d + 1);
     seed[d] = dir;
-    let (_, j) = sc.jac(&y)?;
-    let (mut t, mut det_aug) = sc.tangent(&j, &seed)?;
+    sc.refactor(&y, &seed)?;
+    let (mut t, mut det_aug) = sc.factor_tangent()?;
     let mut points = vec![BranchPoint {
         z: z.clone(),
         omega: s.omega_start,
@@ -215,9 +572,11 @@ pub fn continue_branch<P: Problem>(
         iterations: it0,
         det_augmented_sign: det_aug,
     }];
-    let mut folds = vec![];
+    let mut folds: Vec<Fold> = vec![];
     let mut branch_points = vec![];
     let mut ds = s.ds;
+    // Failed correctors since the last accepted point, and jumps tried (the Err arm).
+    let (mut failures, mut jumps) = (0, 0);
     let end = s.omega_end / sc.ws;
     // (y, tangent, step taken from it) of each accepted point, for fold refinement.
     let mut hist: Vec<(DVector<f64>, DVector<f64>, f64)> = vec![];
@@ -225,14 +584,22 @@ pub fn continue_branch<P: Problem>(
         // Cap the Ω advance per step.
         let step = ds.min(s.max_step_omega / t[d].abs().max(1e-12));
         let pred = &y + &t * step;
-        match sc.correct(&pred, &t, tol, max_corr) {
+        match sc.correct(&y, &pred, &t, tol, max_corr, failures >= FALLBACK_AFTER) {
             // A turn sharper than ~25° in one step may have jumped between parts of
             // the curve (or reversed along it): retry with half the step.
             Ok(c) if c.t.dot(&t) < 0.9 && step > 4.0 * s.ds_min => {
                 ds = step * 0.5;
             }
             Ok(c) => {
+                failures = 0;
+                jumps = 0;
                 hist.push((y.clone(), t.clone(), step));
+                let fac = if plain {
+                    // The iteration-count control of the plain corrector.
+                    ((s.target_iter as f64) / (c.iterations.max(1) as f64)).sqrt().clamp(0.5, 2.0)
+                } else {
+                    step_factor(step, &c, s.target_iter)
+                };
                 if c.det_aug != det_aug {
                     branch_points.push(points.len());
                 }
@@ -256,10 +623,18 @@ pub fn continue_branch<P: Problem>(
                     if (w1 - w0) * (w2 - w1) < 0.0 {
                         let (ya, ta, sa) = &hist[hist.len() - 2];
                         let span = sa + step;
-                        folds.push(locate_fold(&mut sc, ya, ta, span, (w1 - w0).signum(), tol, max_corr, n - 2));
+                        let f = locate_fold(&mut sc, ya, ta, span, (w1 - w0).signum(), tol, max_corr, n - 2);
+                        // Two successive turns within FOLD_ZIGZAG of each other in Ω are
+                        // a zigzag of the sampled balance, not two folds: drop both.
+                        match folds.last() {
+                            Some(g) if (f.omega - g.omega).abs() <= FOLD_ZIGZAG * f.omega.abs() => {
+                                folds.pop();
+                            }
+                            _ => folds.push(f),
+                        }
                     }
                 }
-                let fac = ((s.target_iter as f64) / (c.iterations.max(1) as f64)).sqrt().clamp(0.5, 2.0);
+
                 ds = (step * fac).min(s.ds_max).max(s.ds_min);
                 if (y[d] - end) * dir >= 0.0 {
                     break;
@@ -270,9 +645,19 @@ pub fn continue_branch<P: Problem>(
                 }
             }
             Err(e) => {
+                failures += 1;
                 ds = step * 0.5;
                 if ds < s.ds_min {
-                    return Err(HbError::StepTooSmall { omega: y[d] * sc.ws, reason: e.to_string() });
+                    // No solution near the last point at any step: the sampled balance
+                    // jumps there (a sample changes contact state, and the damping force
+                    // cm·ṡ appears at once, eq. (9)), so its branch has a gap, which the
+                    // shrinking steps approach without end. Jump it: steps of 2, 4, 8…
+                    // times the initial one, up to `ds_max`.
+                    jumps += 1;
+                    ds = (s.ds * f64::powi(2.0, jumps)).min(s.ds_max);
+                    if jumps > MAX_JUMPS {
+                        return Err(HbError::StepTooSmall { omega: y[d] * sc.ws, reason: e.to_string() });
+                    }
                 }
             }
         }
@@ -291,7 +676,7 @@ pub fn continue_branch<P: Problem>(
             }
         }
     }
-    Ok(Branch { points, folds, branch_points })
+    Ok(Branch { points, folds, branch_points, factorisations: sc.factorisations })
 }
 
 /// The fold after y0 (tangent t0), within arc length `span` of it, where Ω, moving in
@@ -320,7 +705,7 @@ fn locate_fold<P: Problem>(
         let mut cur = base.clone();
         let mut turned = false;
         for _ in 0..40 {
-            match sc.correct(&(&cur.0 + &cur.1 * h), &cur.1, tol, max_corr) {
+            match sc.correct(&cur.0, &(&cur.0 + &cur.1 * h), &cur.1, tol, max_corr, false) {
                 Ok(c) if (c.y[d] - cur.0[d]) * dir < 0.0 => {
                     turned = true;
                     break;

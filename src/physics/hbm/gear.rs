@@ -348,7 +348,8 @@ pub struct CurvePoint {
     pub stable: bool,
     /// Largest |Floquet multiplier|.
     pub max_multiplier: f64,
-    /// Newton iterations of the corrector.
+    /// Linear solves of the corrector (chord and Newton steps, see
+    /// [`super::continuation`]); Newton iterations for a fixed-frequency solve.
     pub newton_iterations: usize,
 }
 
@@ -382,6 +383,9 @@ pub struct CurveSettings {
     pub newton: NewtonSettings,
     /// Largest frequency step of the continuation, Hz.
     pub max_step_hz: f64,
+    /// With `stability`: the monodromy is integrated at every this-many-th point of
+    /// the curve (and wherever [`GearHbm::curve`] needs it); 1 = at every point.
+    pub stability_stride: usize,
 }
 
 /// The default number of harmonics: in the convergence study (tests/hbm.rs, README) the
@@ -392,6 +396,10 @@ pub struct CurveSettings {
 pub const DEFAULT_HARMONICS: usize = 15;
 /// Samples per period of the AFT.
 pub const DEFAULT_SAMPLES: usize = 256;
+/// Points between monodromy samples along a curve (see [`GearHbm::curve`]): on the
+/// 100–2000 Hz curves at 113 and 509 N·m, NLTI and NLTV, the flags so obtained equal
+/// those of the monodromy at every point (tests/hbm_speed.rs, `sparse_stability_equals_full`).
+pub const DEFAULT_STABILITY_STRIDE: usize = 12;
 
 impl Default for CurveSettings {
     fn default() -> Self {
@@ -404,6 +412,7 @@ impl Default for CurveSettings {
             control: StepControl { rtol: 1e-9, atol: 1e-15, h_max: 1e-3, ..Default::default() },
             newton: NewtonSettings::default(),
             max_step_hz: 10.0,
+            stability_stride: DEFAULT_STABILITY_STRIDE,
         }
     }
 }
@@ -418,8 +427,10 @@ pub struct Curve {
     pub branch_points_hz: Vec<f64>,
     /// The continuation's raw branch (Z and Ω per point).
     pub branch: Branch,
-    /// Floquet multipliers per point (empty without stability).
-    pub floquet: Vec<Floquet>,
+    /// Floquet multipliers per point where the monodromy was integrated (None where
+    /// the flag was carried over from its neighbours, see [`GearHbm::curve`]; empty
+    /// without stability).
+    pub floquet: Vec<Option<Floquet>>,
     /// Initial states of each point for time integration.
     pub states: Vec<State>,
 }
@@ -445,38 +456,131 @@ impl GearHbm {
             max_corrector_iter: 12,
         };
         let branch = continue_branch(&mut solver, &z0, &cs)?;
-        let mut points = vec![];
+        let mut responses = vec![];
         let mut states = vec![];
-        let mut floq = vec![];
         for p in &branch.points {
             let (r, y) = self.evaluate(&mut solver.hb, &p.z, p.omega)?;
-            let (stable, mm) = if s.stability {
-                let f = self.stability(p.omega, &y, s.control)?;
-                let out = (f.stable(), f.max_modulus());
-                floq.push(f);
-                out
-            } else {
-                (true, f64::NAN)
-            };
-            points.push(CurvePoint { response: r, stable, max_multiplier: mm, newton_iterations: p.iterations });
+            responses.push(r);
             states.push(y);
+        }
+        let floq = if s.stability { self.sparse_stability(s, &branch, &responses, &states)? } else { vec![] };
+        let mut points = vec![];
+        let mut last_known: Option<&Floquet> = None;
+        for (i, (p, r)) in branch.points.iter().zip(&responses).enumerate() {
+            let (stable, mm) = match floq.get(i) {
+                Some(Some(f)) => {
+                    last_known = Some(f);
+                    (f.stable(), f.max_modulus())
+                }
+                // Between two monodromy samples of equal verdict: theirs (the struct
+                // doc of `sparse_stability`); |μ| is not known here.
+                Some(None) => (last_known.is_none_or(|f| f.stable()), f64::NAN),
+                None => (true, f64::NAN),
+            };
+            points.push(CurvePoint { response: *r, stable, max_multiplier: mm, newton_iterations: p.iterations });
         }
         let mut folds = vec![];
         for f in &branch.folds {
             folds.push(FoldPoint { response: self.evaluate(&mut solver.hb, &f.z, f.omega)?.0 });
         }
         let mut changes = vec![];
-        for (i, w) in floq.windows(2).enumerate() {
-            if let Some(kind) = floquet::crossing(&w[0], &w[1]) {
+        let known: Vec<(usize, &Floquet)> =
+            floq.iter().enumerate().filter_map(|(i, f)| f.as_ref().map(|f| (i, f))).collect();
+        for w in known.windows(2) {
+            let ((i, a), (j, b)) = (w[0], w[1]);
+            if let Some(kind) = floquet::crossing(a, b) {
                 changes.push(StabilityChange {
                     kind,
                     from_hz: points[i].response.mesh_hz,
-                    to_hz: points[i + 1].response.mesh_hz,
+                    to_hz: points[j].response.mesh_hz,
                 });
             }
         }
         let bp = branch.branch_points.iter().map(|&i| branch.points[i].omega / std::f64::consts::TAU).collect();
         Ok(Curve { points, folds, stability_changes: changes, branch_points_hz: bp, branch, floquet: floq, states })
+    }
+}
+
+impl GearHbm {
+    /// Floquet multipliers along a branch, by the monodromy at a subset of its points
+    /// (None elsewhere), such that every point's stability is known:
+    ///
+    /// - at every `s.stability_stride`-th point and the last;
+    /// - at both points around each fold (a real multiplier crosses +1 there);
+    /// - at both points around each change of the contact pattern (a flank starts or
+    ///   stops separating, or the back flank starts or stops touching: at such a
+    ///   grazing the monodromy, with its saltation at the switches, jumps);
+    /// - then, between two sampled points whose numbers of unstable multipliers
+    ///   differ, at the middle point, repeatedly, until the change lies between
+    ///   neighbours (where the monodromy at every point would put it).
+    ///
+    /// A point not sampled lies between two sampled points with the same number of
+    /// unstable multipliers and no fold or grazing between them, and takes their
+    /// verdict. Why this holds: the multipliers move continuously along a branch
+    /// except at grazing; the number outside the unit circle changes only at a
+    /// bifurcation, and the one period-one bifurcations a harmonic balance branch
+    /// passes without a fold (period doubling, Neimark–Sacker) would have to enter and
+    /// leave within one stride to be missed. That is what the stride is chosen
+    /// against: the default is validated by the monodromy at every point on the
+    /// curves of the test (see [`DEFAULT_STABILITY_STRIDE`]). Costs on the NLTV curve
+    /// at 113 N·m: about 70 of its 568 points instead of all (README).
+    pub fn sparse_stability(
+        &self,
+        s: &CurveSettings,
+        branch: &Branch,
+        responses: &[SweepPoint],
+        states: &[State],
+    ) -> Result<Vec<Option<Floquet>>, HbError> {
+        let n = branch.points.len();
+        let mut out: Vec<Option<Floquet>> = vec![None; n];
+        if n == 0 {
+            return Ok(out);
+        }
+        let stride = s.stability_stride.max(1);
+        let mut need = vec![false; n];
+        for i in (0..n).step_by(stride) {
+            need[i] = true;
+        }
+        need[n - 1] = true;
+        for f in &branch.folds {
+            for i in [f.index.saturating_sub(1), f.index] {
+                if i < n {
+                    need[i] = true;
+                }
+            }
+        }
+        let pattern = |r: &SweepPoint| (r.separated_fraction > 0.0, r.back_fraction > 0.0);
+        for i in 1..n {
+            if pattern(&responses[i - 1]) != pattern(&responses[i]) {
+                need[i - 1] = true;
+                need[i] = true;
+            }
+        }
+        let at = |i: usize, out: &mut Vec<Option<Floquet>>| -> Result<(), HbError> {
+            if out[i].is_none() {
+                out[i] = Some(self.stability(branch.points[i].omega, &states[i], s.control)?);
+            }
+            Ok(())
+        };
+        for i in 0..n {
+            if need[i] {
+                at(i, &mut out)?;
+            }
+        }
+        // Bisect every bracket whose ends differ in their number of unstable multipliers.
+        loop {
+            let known: Vec<usize> = (0..n).filter(|&i| out[i].is_some()).collect();
+            let split = known.windows(2).find_map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let count = |i: usize| out[i].as_ref().map(Floquet::unstable_count);
+                (b > a + 1 && count(a) != count(b)).then_some((a + b) / 2)
+            });
+            match split {
+                Some(m) => at(m, &mut out)?,
+                None => break,
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -648,6 +752,14 @@ impl<'p> TorqueProblem<'p> {
 impl Problem for TorqueProblem<'_> {
     fn z_scale(&self) -> f64 {
         self.z_scale
+    }
+    /// In torque every evaluation rebuilds or switches the system (one per torque), the
+    /// step is limited by the torque range rather than by factorisations, and on the
+    /// NLTI S-curve at 1330 Hz the chord corrector with the secant predictor stalls at a
+    /// gap of the sampled balance next to the fold at 68.4 N·m, which the plain one
+    /// passes: keep the plain one here.
+    fn plain(&self) -> bool {
+        true
     }
     fn tol(&self) -> f64 {
         self.newton.tol

@@ -255,16 +255,24 @@ impl TvLaw {
     }
 }
 
-impl NonlinearLaw for TvLaw {
-    fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
+impl TvLaw {
+    /// The sample's coefficients, q, q̇ (unscaled), deflections and contact state.
+    fn state(&self, at: At, u: &[f64], ud: &[f64]) -> (Arc<Table>, V9, V9, Deflection, Contact) {
         let table = self.table(at.samples);
         let k = &table.at[at.n % table.at.len().max(1)];
         let (q, v) =
             (V9::from_column_slice(u).component_div(&self.d), V9::from_column_slice(ud).component_div(&self.d));
+        let d = k.deflection(&q, &v, at.omega);
+        let mode = k.law(self.cm).classify(&d);
+        (table.clone(), q, v, d, mode)
+    }
+}
+
+impl NonlinearLaw for TvLaw {
+    fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
+        let (table, q, v, d, mode) = self.state(at, u, ud);
+        let k = &table.at[at.n % table.at.len().max(1)];
         let w = at.omega;
-        let d = k.deflection(&q, &v, w);
-        let law = k.law(self.cm);
-        let mode = law.classify(&d);
         let mut ja = k.a - self.a0;
         let mut jb = k.b - self.b0;
         let phi = ja * q + jb * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm);
@@ -289,6 +297,14 @@ impl NonlinearLaw for TvLaw {
                 dfdud[r * 9 + c] = jb[(r, c)] * s;
             }
         }
+    }
+
+    /// φ alone (the same expression as in `eval`, without the two 9×9 derivatives).
+    fn force(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], _: &mut [f64], _: &mut [f64]) {
+        let (table, q, v, d, mode) = self.state(at, u, ud);
+        let k = &table.at[at.n % table.at.len().max(1)];
+        let phi = (k.a - self.a0) * q + (k.b - self.b0) * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm);
+        f.copy_from_slice(phi.component_mul(&self.d).as_slice());
     }
 }
 

@@ -44,6 +44,14 @@ pub struct At {
 /// row-major) at one instant, from the channel coordinates u and rates u̇ (SI).
 pub trait NonlinearLaw: Send + Sync {
     fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]);
+
+    /// The forces alone, for a residual without its Jacobian; `dfdu`, `dfdud` are
+    /// scratch (m×m) that the default passes to [`NonlinearLaw::eval`]. A law whose
+    /// derivatives cost much more than its forces (the NLTV mesh: two 9×9 matrices a
+    /// sample) skips them.
+    fn force(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
+        self.eval(at, u, ud, f, dfdu, dfdud);
+    }
 }
 
 /// The system of the module doc.
@@ -182,6 +190,7 @@ impl<'a> Hb<'a> {
         let wc = s.w.map(|v| Complex::new(v, 0.0));
         let bfc = s.bf.map(|v| Complex::new(v, 0.0));
         let zero = DVector::<Complex<f64>>::zeros(n);
+        let w_identity = s.w.nrows() == n && s.w == DMatrix::<f64>::identity(n, n);
         let mut out = Receptance { omega, r: vec![], p: vec![], hb: vec![], he: vec![] };
         for k in 0..=h {
             let kw = k as f64 * omega;
@@ -192,8 +201,15 @@ impl<'a> Hb<'a> {
             let (Some(hb), Some(he)) = (lu.solve(&bfc), lu.solve(e)) else {
                 return Err(HbError::SingularLinear { harmonic: k, omega });
             };
-            out.r.push(&wc * &hb);
-            out.p.push(&wc * &he);
+            // W = I (the NLTV system balances all coordinates): W·X is X, and the 9×9
+            // complex products would cost more than the LU.
+            if w_identity {
+                out.r.push(hb.clone());
+                out.p.push(he.clone());
+            } else {
+                out.r.push(&wc * &hb);
+                out.p.push(&wc * &he);
+            }
             out.hb.push(hb);
             out.he.push(he);
         }
@@ -218,7 +234,13 @@ impl<'a> Hb<'a> {
     /// Channel coordinates u, u̇ (SI) and forces f with their derivatives at every sample
     /// (channel-major; derivatives [n][j][l]).
     pub fn forces(&mut self, z: &DVector<f64>, omega: f64) -> ChannelSamples {
+        self.samples(z, omega, true)
+    }
+
+    /// [`Hb::forces`]; without `jacobian` the derivatives are left empty (not computed).
+    fn samples(&mut self, z: &DVector<f64>, omega: f64, jacobian: bool) -> ChannelSamples {
         let (m, nn) = (self.sys.m(), self.aft.samples);
+        let nd = if jacobian { nn * m * m } else { 0 };
         let (zs, dzs) = self.channel_samples(z);
         let mut s = ChannelSamples {
             u: vec![0.0; m * nn],
@@ -226,8 +248,8 @@ impl<'a> Hb<'a> {
             z: zs,
             zd: dzs.iter().map(|v| v * omega).collect(),
             f: vec![0.0; m * nn],
-            dfdu: vec![0.0; nn * m * m],
-            dfdud: vec![0.0; nn * m * m],
+            dfdu: vec![0.0; nd],
+            dfdud: vec![0.0; nd],
             samples: nn,
         };
         let (mut u, mut ud, mut f) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
@@ -240,12 +262,16 @@ impl<'a> Hb<'a> {
                 s.ud[j * nn + i] = ud[j];
             }
             let at = At { n: i, samples: nn, tau: self.aft.tau(i), omega };
-            self.sys.law.eval(at, &u, &ud, &mut f, &mut du, &mut dud);
+            if jacobian {
+                self.sys.law.eval(at, &u, &ud, &mut f, &mut du, &mut dud);
+                s.dfdu[i * m * m..(i + 1) * m * m].copy_from_slice(&du);
+                s.dfdud[i * m * m..(i + 1) * m * m].copy_from_slice(&dud);
+            } else {
+                self.sys.law.force(at, &u, &ud, &mut f, &mut du, &mut dud);
+            }
             for j in 0..m {
                 s.f[j * nn + i] = f[j];
             }
-            s.dfdu[i * m * m..(i + 1) * m * m].copy_from_slice(&du);
-            s.dfdud[i * m * m..(i + 1) * m * m].copy_from_slice(&dud);
         }
         s
     }
@@ -291,7 +317,7 @@ impl<'a> Hb<'a> {
     /// Residual Z − (R·Φ(Z) + P) and, if asked, its Jacobian in Z.
     pub fn eval(&mut self, z: &DVector<f64>, rec: &Receptance, jacobian: bool) -> Eval {
         let omega = rec.omega;
-        let s = self.forces(z, omega);
+        let s = self.samples(z, omega, jacobian);
         let phi = self.phi(&s);
         let residual = z - self.apply_receptance(rec, &phi);
         if !jacobian {
@@ -362,7 +388,7 @@ impl<'a> Hb<'a> {
     /// Fourier coefficients of all n coordinates (n × L, row i = coordinate i) of a
     /// solution Z: Q_k = S_k⁻¹(E_k + Bf·Φ_k).
     pub fn coordinates(&mut self, z: &DVector<f64>, rec: &Receptance) -> DMatrix<f64> {
-        let s = self.forces(z, rec.omega);
+        let s = self.samples(z, rec.omega, false);
         let phi = self.phi(&s);
         let (n, m, l, h) = (self.sys.n(), self.sys.m(), self.l(), self.aft.harmonics);
         let mut q = DMatrix::zeros(n, l);
