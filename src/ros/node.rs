@@ -17,7 +17,8 @@
 //! - the ros2-client spinner thread (discovery, parameter services, graph).
 //!
 //! Hand-offs are per batch, not per message or tick: the loop wakes once every
-//! `publish_batch_period` (5 ms by default, 5 ticks at 1 kHz; 0: at each tick),
+//! `publish_batch_period` (10 ms by default, 10 ticks at 1 kHz and one waveform block;
+//! 0: at each tick),
 //! computes the ticks that came due, each with the commands that had arrived by its
 //! own deadline ([`super::commands`]), and hands them over as one batch; the publisher
 //! wakes once per batch, and the recorder drains its queue every 10 ms. Outputs leave

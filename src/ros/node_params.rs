@@ -195,7 +195,7 @@ mod tests {
 
     #[test]
     fn the_publish_batch_period_is_bounded_and_named_when_wrong() {
-        assert_eq!(NodeParams::from_map(&config::default_map()).map(|p| p.publish_batch_period).ok(), Some(0.005));
+        assert_eq!(NodeParams::from_map(&config::default_map()).map(|p| p.publish_batch_period).ok(), Some(0.010));
         assert!(with("publish_batch_period", ParamValue::Double(0.0)).is_ok());
         for bad in [-0.001, 0.2, f64::NAN, f64::INFINITY] {
             let e = with("publish_batch_period", ParamValue::Double(bad)).err().map(|e| e.to_string());
