@@ -478,9 +478,21 @@ fn resim_is_deterministic() {
 fn replay_publishes_the_recording_to_a_dds_peer() {
     let domain = common::free_domain();
     let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bags/runup_1000_6000rpm_509Nm.mcap");
-    let peer =
-        common::spawn_peer(domain, ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "20", "--duration", "8"]);
-    std::thread::sleep(Duration::from_millis(1500));
+    let ready = tmp("replay_peer.ready");
+    let _ = std::fs::remove_file(&ready);
+    let ready_arg = ready.display().to_string();
+    let peer = common::spawn_peer(
+        domain,
+        ["--node-fqn", "/hypoid_dynamics", "--wait-discovery", "30", "--duration", "8", "--ready-file", &ready_arg],
+    );
+    // The replay starts once the peer's readers exist: under load Python's start-up
+    // took longer than the fixed 1.5 s this test once slept, and a quarter of the
+    // replay went out before anyone listened (1 run in 4 with two builds beside it).
+    let t = std::time::Instant::now();
+    while !ready.exists() {
+        assert!(t.elapsed() < Duration::from_secs(60), "the peer never got ready");
+        std::thread::sleep(Duration::from_millis(20));
+    }
     // --delay: the peer must have matched before the first message (volatile QoS:
     // what goes out before is not delivered; 0.5 s was too short on a loaded machine).
     let rep = bin().args(["replay", "--delay", "3"]).arg(&bag).envs(common::node_env(domain)).output().expect("replay");
@@ -491,7 +503,17 @@ fn replay_publishes_the_recording_to_a_dds_peer() {
     let (msgs, _, _) = hypoid_dynamics::ros::bag::read(&bag, true).expect("bag");
     let recorded: Vec<&hypoid_dynamics::ros::bag::BagMessage> =
         msgs.iter().filter(|m| m.topic == "/hypoid_dynamics/mesh_force").collect();
-    assert!(stamps.len() as f64 > 0.8 * recorded.len() as f64, "received {} of {}", stamps.len(), recorded.len());
+    assert!(
+        stamps.len() as f64 > 0.8 * recorded.len() as f64,
+        "received {} of {} (first {:?} s, last {:?} s; the bag's {:?}–{:?} ns; peer discovery {})",
+        stamps.len(),
+        recorded.len(),
+        stamps.first(),
+        stamps.last(),
+        recorded.first().map(|m| m.publish_time),
+        recorded.last().map(|m| m.publish_time),
+        r["discovery"]
+    );
     // Values arrive as recorded (stamps near epoch 0 are exact in f64).
     for (s, f) in stamps.iter().zip(&forces).step_by(101) {
         let ns = (s * 1e9).round() as u64;

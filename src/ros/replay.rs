@@ -35,8 +35,23 @@ impl rustdds::no_key::SerializerAdapter<Raw> for RawAdapter {
     }
 }
 
-/// History depth of the replay's writers (samples per topic).
+/// History depth of the replay's writers of waveform blocks (DynamicsWaveform,
+/// SensorWaveform: up to a few hundred KB each): 1 s of the node's 100 Hz blocks.
 pub const REPLAY_DEPTH: usize = 100;
+
+/// History depth of every other writer: the node's own depth (1 s of the 1 kHz
+/// scalars), so a subscriber that falls behind or needs a repair after a lost datagram
+/// under load keeps what it would have kept from the node.
+pub const REPLAY_DEPTH_SMALL: usize = 1000;
+
+/// The depth of a topic of type `ty` (`pkg/msg/Type`).
+pub fn replay_depth(ty: &str) -> usize {
+    if ty.ends_with("Waveform") {
+        REPLAY_DEPTH
+    } else {
+        REPLAY_DEPTH_SMALL
+    }
+}
 
 /// Replay settings.
 #[derive(Debug, Clone)]
@@ -127,23 +142,26 @@ pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -
         let _ = futures::executor::block_on(spinner.spin());
     });
     // With keep-last writers that never block, a reader further behind than the depth
-    // loses samples: 10 (0.01 s of 1 kHz scalars) was little on a loaded machine. Not
-    // the node's 1000: the writers hold `depth` samples of each topic whatever their
-    // size, and a bag of 200 KB waveform blocks then made replay hold 220 MB.
-    let depth = REPLAY_DEPTH as _;
-    let qos: rustdds::QosPolicies =
-        (&QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth })).into();
-    let publisher = participant.create_publisher(&qos).map_err(|e| format!("publisher: {e:?}"))?;
+    // loses samples: 10 (0.01 s of 1 kHz scalars) was little on a loaded machine, and
+    // 100 for every topic lost a quarter of a run-up's mesh_force to a Cyclone peer once
+    // in 18 runs under load. The writers hold `depth` samples whatever their size, and
+    // 1000 waveform blocks of 200 KB would make replay hold 220 MB: so the node's 1000
+    // for the small messages, 100 for the waveform blocks ([`replay_depth`]).
+    let qos_of = |depth: usize| -> rustdds::QosPolicies {
+        (&QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: depth as _ })).into()
+    };
+    let publisher = participant.create_publisher(&qos_of(REPLAY_DEPTH)).map_err(|e| format!("publisher: {e:?}"))?;
     let mut writers = std::collections::BTreeMap::new();
     if cfg.clock && !types.contains_key("/clock") {
         types.insert("/clock".into(), known::<rosgraph_msgs::Clock>());
     }
     for (t, ty) in &types {
+        let qos = qos_of(replay_depth(ty));
         let topic = participant
             .create_topic(format!("rt{t}"), dds_type_name(ty), &qos, rustdds::TopicKind::NoKey)
             .map_err(|e| format!("topic {t}: {e:?}"))?;
         let w = publisher
-            .create_datawriter_no_key::<Raw, RawAdapter>(&topic, None)
+            .create_datawriter_no_key::<Raw, RawAdapter>(&topic, Some(qos))
             .map_err(|e| format!("writer {t}: {e:?}"))?;
         writers.insert(t.clone(), w);
     }

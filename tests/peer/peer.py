@@ -92,6 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--best-effort-scalars", action="store_true",
                    help="best-effort readers for the scalar topics (node run with scalar_qos:=best_effort)")
     p.add_argument("--reader-depth", type=int, default=0, help="history depth of our readers; 0 = keep all")
+    p.add_argument("--ready-file", default=None, metavar="PATH",
+                   help="create PATH once every reader and writer exists (a test starts a finite "
+                        "publisher such as replay only then: Python's start-up under load can take "
+                        "longer than any fixed sleep)")
     p.add_argument("--waveform-all", action="store_true", help="also record every waveform array, not just mesh_force")
     p.add_argument("--sensor", action="append", default=[], metavar="NAME",
                    help="also subscribe to sensors/NAME/waveform and sensors/NAME/levels")
@@ -356,6 +360,11 @@ def main(argv=None) -> int:
         c = ReadCondition(r, ANY_STATE)
         ws.attach(c)
         conds.append(c)
+
+    if args.ready_file:
+        with open(args.ready_file + ".tmp", "w") as f:
+            f.write("ready\n")
+        os.replace(args.ready_file + ".tmp", args.ready_file)
 
     clock = time.monotonic
     t_start = [None]  # scenario origin; None during discovery (times then relative to launch)
