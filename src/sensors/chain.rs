@@ -8,12 +8,24 @@
 //! So the sensitivity matters only through the ADC: its step in units is
 //! 2·adc_range / 2^adc_bits / sensitivity.
 //!
-//! The noise is Gaussian, from SplitMix64 (Steele, Lea & Flood 2014) and Marsaglia's
-//! polar method,
-//! seeded per sensor: the same parameters give the same signal on every run and every
-//! machine. (Written here rather than taken from `rand` because `rand` documents that
-//! its seeded generators' streams may change between versions; recordings must
-//! reproduce.)
+//! The noise is Gaussian, from SplitMix64 (Steele, Lea & Flood 2014) and the ziggurat
+//! method (Marsaglia & Tsang 2000, "The Ziggurat Method for Generating Random
+//! Variables", J. Stat. Softw. 5(8)), seeded per sensor: the same parameters give the
+//! same signal on every run. (Written here rather than taken from `rand`/`rand_distr`
+//! because `rand` documents that its seeded generators' streams may change between
+//! versions; recordings must reproduce.)
+//!
+//! The ziggurat rather than Marsaglia's polar method (used before): the polar method
+//! takes a logarithm and a square root per pair and rejects a quarter of the pairs, a
+//! data-dependent branch; the ziggurat returns after one 64-bit draw, a table look-up,
+//! a multiplication and a comparison 98.5 % of the time (256 layers), the exponential
+//! or logarithm only in the rest. Measured in the 8-sensor bench, the noise went from
+//! about a fifth of a sensor's cost to a few nanoseconds. As Doornik (2005, "An
+//! Improved Ziggurat Method to Generate Normal Random Samples") points out, the
+//! original took the layer and the abscissa from the same 32 bits; here the layer is
+//! the low 8 bits of a 64-bit draw and the abscissa its high 52, disjoint. The tables
+//! are computed once (the layers' recursion of Marsaglia & Tsang with their r and v
+//! for 256 layers) and shared by every chain.
 
 /// The chain's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -54,12 +66,45 @@ impl ChainSpec {
     }
 }
 
+/// Layers of the ziggurat.
+const LAYERS: usize = 256;
+/// Start of the base layer's tail and the area of every layer under e^{−x²/2}, for 256
+/// layers (Marsaglia & Tsang 2000).
+const ZIG_R: f64 = 3.654_152_885_361_009;
+const ZIG_V: f64 = 0.004_928_673_233_99;
+
+/// The ziggurat's layer edges x_i (decreasing from x_0 = v / f(r), x_1 = r, to x_256 =
+/// 0) and f(x_i) = e^{−x_i²/2}.
+#[derive(Debug)]
+struct Ziggurat {
+    x: [f64; LAYERS + 1],
+    f: [f64; LAYERS + 1],
+}
+
+impl Ziggurat {
+    fn shared() -> &'static Ziggurat {
+        static TABLES: std::sync::OnceLock<Ziggurat> = std::sync::OnceLock::new();
+        TABLES.get_or_init(|| {
+            let f = |x: f64| (-0.5 * x * x).exp();
+            let mut x = [0.0; LAYERS + 1];
+            x[0] = ZIG_V / f(ZIG_R);
+            x[1] = ZIG_R;
+            for i in 2..LAYERS {
+                // Layer i − 1 spans [0, x_{i−1}] × [f(x_{i−1}), f(x_i)], area v.
+                x[i] = (-2.0 * (ZIG_V / x[i - 1] + f(x[i - 1])).ln()).sqrt();
+            }
+            x[LAYERS] = 0.0;
+            Ziggurat { x, f: x.map(f) }
+        })
+    }
+}
+
 /// The chain's running state.
 #[derive(Debug, Clone)]
 pub struct Chain {
     spec: ChainSpec,
     rng: u64,
-    spare: Option<f64>,
+    zig: &'static Ziggurat,
     /// ADC step, V (0: no ADC), and its inverse.
     step_v: f64,
     inv_step_v: f64,
@@ -75,11 +120,10 @@ impl Chain {
             (0.0, 0.0)
         };
         let inv_step_v = if step_v > 0.0 { 1.0 / step_v } else { 0.0 };
-        Chain { spec, rng: spec.noise_seed, spare: None, step_v, inv_step_v, code_max }
+        Chain { spec, rng: spec.noise_seed, zig: Ziggurat::shared(), step_v, inv_step_v, code_max }
     }
     pub fn reset(&mut self) {
         self.rng = self.spec.noise_seed;
-        self.spare = None;
     }
     fn next_u64(&mut self) -> u64 {
         self.rng = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -88,24 +132,44 @@ impl Chain {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
-    /// A uniform deviate in [0, 1), 53 bits.
+    /// A uniform deviate in (0, 1], 53 bits (never 0: it goes into logarithms).
     fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / 9_007_199_254_740_992.0
+        ((self.next_u64() >> 11) + 1) as f64 / 9_007_199_254_740_992.0
     }
-    /// A standard normal deviate (Marsaglia's polar form of Box–Muller: no sine or
-    /// cosine, a quarter of the pairs rejected; both of each pair used).
+    /// A standard normal deviate by the ziggurat (see the module's doc).
+    #[inline]
     fn gauss(&mut self) -> f64 {
-        if let Some(g) = self.spare.take() {
-            return g;
-        }
+        let z = self.zig;
         loop {
-            let u = 2.0 * self.uniform() - 1.0;
-            let v = 2.0 * self.uniform() - 1.0;
-            let s = u * u + v * v;
-            if s > 0.0 && s < 1.0 {
-                let m = (-2.0 * s.ln() / s).sqrt();
-                self.spare = Some(v * m);
-                return u * m;
+            let bits = self.next_u64();
+            let i = (bits & 0xff) as usize;
+            // The high 52 bits, centred: u in (−1, 1), never 0 or ±1.
+            let u = ((bits >> 12) as f64 + 0.5) / 2_251_799_813_685_248.0 - 1.0;
+            let x = u * z.x[i];
+            // Inside the layer's rectangle under the next one's edge: accept.
+            if x.abs() < z.x[i + 1] {
+                return x;
+            }
+            if i == 0 {
+                // The base layer beyond r: the normal tail (Marsaglia 1964).
+                return self.tail(u < 0.0);
+            }
+            // The wedge: accept if under the curve.
+            let y = z.f[i + 1] + (z.f[i] - z.f[i + 1]) * self.uniform();
+            if y < (-0.5 * x * x).exp() {
+                return x;
+            }
+        }
+    }
+    /// A normal deviate beyond ±r (Marsaglia 1964: x = r − ln(u₁)/r, accepted if
+    /// −2 ln u₂ > (x − r)²).
+    #[cold]
+    fn tail(&mut self, negative: bool) -> f64 {
+        loop {
+            let a = -self.uniform().ln() / ZIG_R;
+            let b = -self.uniform().ln();
+            if 2.0 * b > a * a {
+                return if negative { -(ZIG_R + a) } else { ZIG_R + a };
             }
         }
     }
@@ -146,6 +210,48 @@ mod tests {
         assert_eq!(c.apply(0.0).0, x[0]);
         let mut other = Chain::new(ChainSpec { noise_seed: 8, ..spec });
         assert_ne!(other.apply(0.0).0, x[0]);
+    }
+
+    #[test]
+    fn the_ziggurat_has_the_normal_distribution() {
+        let z = Ziggurat::shared();
+        // Layers decreasing to 0, each of area v (the top one closes at x = 0).
+        assert!(z.x.windows(2).all(|w| w[0] > w[1]) && z.x[LAYERS] == 0.0);
+        for i in 1..LAYERS {
+            let area = z.x[i] * (z.f[i + 1] - z.f[i]);
+            assert!((area / ZIG_V - 1.0).abs() < 1e-6, "layer {i}: {area}");
+        }
+        // Against the normal distribution: the fractions beyond 1, 2, 3 and r (3.654) σ
+        // (from erfc), the moments, the sign, over 4 million draws (binomial errors of a
+        // fraction p: √(p/n), at most 2.4e-4 here; the bounds are ~5 of them).
+        let mut c = Chain::new(ChainSpec { noise_rms: 1.0, noise_seed: 3, ..ChainSpec::default() });
+        let n = 4_000_000;
+        let (mut m2, mut m4, mut pos) = (0.0, 0.0, 0usize);
+        let mut beyond = [0usize; 4];
+        let edges = [1.0, 2.0, 3.0, ZIG_R];
+        for _ in 0..n {
+            let g = c.gauss();
+            m2 += g * g;
+            m4 += g * g * g * g;
+            pos += usize::from(g > 0.0);
+            for (b, e) in beyond.iter_mut().zip(edges) {
+                *b += usize::from(g.abs() > e);
+            }
+        }
+        let nf = n as f64;
+        assert!((m2 / nf - 1.0).abs() < 0.004, "variance {}", m2 / nf);
+        assert!((m4 / nf - 3.0).abs() < 0.03, "fourth moment {}", m4 / nf);
+        assert!((pos as f64 / nf - 0.5).abs() < 0.0015, "positive {pos}");
+        // P(|g| > k) = erfc(k/√2).
+        for (b, want) in beyond.iter().zip([
+            0.317_310_507_862_914,
+            0.045_500_263_896_358,
+            0.002_699_796_063_26,
+            2.580_324_876_539e-4,
+        ]) {
+            let got = *b as f64 / nf;
+            assert!((got - want).abs() < 5.0 * (want / nf).sqrt() + 1e-6, "{got} against {want}");
+        }
     }
 
     #[test]

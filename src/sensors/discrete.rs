@@ -103,54 +103,84 @@ pub struct Discrete<const S: usize, const H: usize> {
 /// Sections per block of the stepping loop.
 const LANES: usize = 4;
 
-/// The sections as the stepping loop reads them: in blocks of [`LANES`] sections
-/// (padded with empty ones), numerators laid out `[block][tap][lane]`, so that a block's
-/// numerators accumulate in registers over the taps and its recursions follow in the
-/// same pass, vectorised across the lanes (per section the dot products of 18 terms
-/// would be reductions the compiler may not reorder).
+/// The filter as the stepping loop runs it: the same transfer function as `sections`
+/// and `direct`, rearranged to take fewer multiplications per sample.
+///
+/// - Each section's numerator is split into its z⁰ tap and a strictly proper rest,
+///   b(z)/a(z) = b₀ + (b′₁ z⁻¹ + b′₂ z⁻²)/a(z) with b′₁ = b₁ − b₀a₁, b′₂ = b₂ − b₀a₂
+///   (per input); the b₀ of all sections are added to the direct FIR's z⁰ taps. A
+///   section then takes 2 taps per input instead of 3 (12 products for six inputs, not
+///   18), and the FIR is no longer than it was. Equal in exact arithmetic; the
+///   sections' states differ from the fitted form's by b₀·x, of the same size, so the
+///   round-off is alike (checked against the fitted form in the tests below).
+/// - The sections are in blocks of [`LANES`] (padded with empty ones), numerators laid
+///   out `[block][tap][lane]`, so that a block's numerators accumulate in registers
+///   over the taps and its recursions follow in the same pass, vectorised across the
+///   lanes (per section the dot products would be reductions the compiler may not
+///   reorder). The x(n−1) and x(n−2) taps accumulate separately, halving the chain
+///   of dependent additions.
 #[derive(Debug, Clone, PartialEq, Default)]
 struct Runtime {
+    /// The direct FIR with every section's b₀ added to its z⁰ taps (`H` values).
+    fir: Vec<f64>,
+    /// b′₁ then b′₂ of every input, `[block][tap][lane]`.
     bt: Vec<f64>,
     a1: Vec<f64>,
     a2: Vec<f64>,
-    /// Section states w(n−1), w(n−2).
+    /// Section states v(n−1), v(n−2).
     w1: Vec<f64>,
     w2: Vec<f64>,
-    taps: usize,
+    inputs: usize,
 }
 
 impl Runtime {
-    fn of<const S: usize>(sections: &[Section<S>]) -> Runtime {
+    fn of<const S: usize>(sections: &[Section<S>], direct: &[f64]) -> Runtime {
+        let n = S / TAPS;
         let k = sections.len().div_ceil(LANES) * LANES;
-        let mut bt = vec![0.0; S * k];
+        let mut bt = vec![0.0; 2 * n * k];
         let (mut a1, mut a2) = (vec![0.0; k], vec![0.0; k]);
+        let mut fir = direct.to_vec();
         for (i, s) in sections.iter().enumerate() {
             let (blk, lane) = (i / LANES, i % LANES);
-            for t in 0..S {
-                bt[(blk * S + t) * LANES + lane] = s.b[t];
+            for j in 0..n {
+                let (b0, b1, b2) = (s.b[j], s.b[n + j], s.b[2 * n + j]);
+                fir[j] += b0;
+                bt[(blk * 2 * n + j) * LANES + lane] = b1 - b0 * s.a1;
+                bt[(blk * 2 * n + n + j) * LANES + lane] = b2 - b0 * s.a2;
             }
             a1[i] = s.a1;
             a2[i] = s.a2;
         }
-        Runtime { bt, a1, a2, w1: vec![0.0; k], w2: vec![0.0; k], taps: S }
+        Runtime { fir, bt, a1, a2, w1: vec![0.0; k], w2: vec![0.0; k], inputs: n }
     }
-    /// Step every section on `hist` (`prime`: set the states to the steady values for
-    /// a constant input instead); the sum of their outputs.
+    /// Step every section on `hist` (the whole newest-first history; `prime`: set the
+    /// states to the steady values for a constant input instead); the sum of their
+    /// outputs (without the z⁰ taps, which are in `fir`).
     #[inline]
     fn run(&mut self, hist: &[f64], prime: bool) -> f64 {
+        let n = self.inputs;
+        let (h1, h2) = (&hist[n..2 * n], &hist[2 * n..3 * n]);
         let mut y = [0.0; LANES];
-        let blocks = self.bt.chunks_exact(self.taps * LANES);
+        let blocks = self.bt.chunks_exact(2 * n * LANES);
         let st = self.a1.chunks_exact(LANES).zip(self.a2.chunks_exact(LANES));
         let ws = self.w1.chunks_exact_mut(LANES).zip(self.w2.chunks_exact_mut(LANES));
         for ((b, (a1, a2)), (w1, w2)) in blocks.zip(st).zip(ws) {
+            let (b1, b2) = b.split_at(n * LANES);
             let mut u = [0.0; LANES];
-            for (bt, h) in b.chunks_exact(LANES).zip(hist) {
+            let mut u2 = [0.0; LANES];
+            for (bt, h) in b1.chunks_exact(LANES).zip(h1) {
                 for i in 0..LANES {
                     u[i] += bt[i] * h;
                 }
             }
+            for (bt, h) in b2.chunks_exact(LANES).zip(h2) {
+                for i in 0..LANES {
+                    u2[i] += bt[i] * h;
+                }
+            }
             for i in 0..LANES {
-                let v = if prime { u[i] / (1.0 + a1[i] + a2[i]) } else { u[i] - a1[i] * w1[i] - a2[i] * w2[i] };
+                let u = u[i] + u2[i];
+                let v = if prime { u / (1.0 + a1[i] + a2[i]) } else { u - a1[i] * w1[i] - a2[i] * w2[i] };
                 w2[i] = if prime { v } else { w1[i] };
                 w1[i] = v;
                 y[i] += v;
@@ -160,33 +190,34 @@ impl Runtime {
     }
 }
 
-/// Σ a_i b_i over the shorter of the two, with four partial sums (vectorisable).
+/// Σ a_i b_i over the shorter of the two, with eight partial sums (vectorisable, and
+/// chains of dependent additions an eighth as long).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let mut acc = [0.0; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
-        for i in 0..4 {
+        for i in 0..8 {
             acc[i] += x[i] * y[i];
         }
     }
     let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
 }
 
 impl<const S: usize, const H: usize> Discrete<S, H> {
     /// One output sample from the input history (newest first).
     #[inline]
     pub fn step(&mut self, hist: &[f64; H]) -> f64 {
-        dot(&self.direct, hist) + self.run.run(&hist[..S], false)
+        dot(&self.run.fir, hist) + self.run.run(hist, false)
     }
     /// Set every state to its steady value for a constant input equal to `hist` (whose
     /// samples must all be equal): a run that starts under static load starts at rest.
     pub fn prime(&mut self, hist: &[f64; H]) {
-        self.run.run(&hist[..S], true);
+        self.run.run(hist, true);
     }
     pub fn reset(&mut self) {
         self.run.w1.iter_mut().for_each(|x| *x = 0.0);
@@ -356,7 +387,7 @@ pub fn realise<const S: usize, const H: usize>(
             direct[m * n_in + j] = x[c];
         }
     }
-    let run = Runtime::of(&sections);
+    let run = Runtime::of(&sections, &direct);
     let mut d = Discrete {
         sections,
         direct,
@@ -458,6 +489,74 @@ mod tests {
             assert_eq!(d.folded_poles, usize::from(f > 12000.0));
             assert!(d.response(0, 0.0, 1.0 / 25600.0).norm() < 1e-12, "{f} Hz static");
         }
+    }
+
+    /// Two modes seen from two inputs with different participations.
+    struct TwoInputs;
+    impl Continuous for TwoInputs {
+        fn poles(&self) -> Vec<Complex64> {
+            [(120.0, 0.02), (2500.0, 0.03), (9000.0, 0.02)]
+                .iter()
+                .map(|&(f, z): &(f64, f64)| {
+                    let w = std::f64::consts::TAU * f;
+                    Complex64::new(-z * w, w * (1.0 - z * z).sqrt())
+                })
+                .collect()
+        }
+        fn inputs(&self) -> usize {
+            2
+        }
+        fn response(&self, j: usize, omega: f64) -> Complex64 {
+            let s = Complex64::new(0.0, omega);
+            let part = [[0.3, -0.2], [0.5, 0.4], [-0.1, 0.7]];
+            [(120.0, 0.02), (2500.0, 0.03), (9000.0, 0.02)]
+                .iter()
+                .zip(part)
+                .map(|(&(f, z), p): (&(f64, f64), [f64; 2])| {
+                    let w = std::f64::consts::TAU * f;
+                    p[j] * s * s / (s * s + s * 2.0 * z * w + w * w)
+                })
+                .sum()
+        }
+    }
+
+    #[test]
+    fn the_stepping_form_equals_the_fitted_sections() {
+        let mut d: Discrete<6, 32> = realise(&TwoInputs, 25600.0, 50.0).expect("realise");
+        // The fitted form, stepped directly: w_k = Σ b x − a1 w_k(n−1) − a2 w_k(n−2).
+        let mut w = vec![(0.0, 0.0); d.sections.len()];
+        let mut hist = [0.0; 32];
+        let mut peak: f64 = 0.0;
+        let mut worst: f64 = 0.0;
+        for n in 0..20_000 {
+            let t = n as f64 / 25600.0;
+            let x = [
+                1000.0 * (std::f64::consts::TAU * 333.0 * t).sin() + 50.0 * (std::f64::consts::TAU * 7100.0 * t).cos(),
+                -400.0 + 300.0 * (std::f64::consts::TAU * 2480.0 * t).sin(),
+            ];
+            hist.copy_within(0..30, 2);
+            hist[..2].copy_from_slice(&x);
+            if n == 0 {
+                hist = [x[0], x[1]].repeat(16).try_into().expect("32");
+                d.prime(&hist);
+                for (s, w) in d.sections.iter().zip(&mut w) {
+                    let u: f64 = s.b.iter().zip(&hist).map(|(b, h)| b * h).sum();
+                    let v = u / (1.0 + s.a1 + s.a2);
+                    *w = (v, v);
+                }
+            }
+            let mut want: f64 = d.direct.iter().zip(&hist).map(|(b, h)| b * h).sum();
+            for (s, w) in d.sections.iter().zip(&mut w) {
+                let u: f64 = s.b.iter().zip(&hist).map(|(b, h)| b * h).sum();
+                let v = u - s.a1 * w.0 - s.a2 * w.1;
+                *w = (v, w.0);
+                want += v;
+            }
+            let got = d.step(&hist);
+            peak = peak.max(want.abs());
+            worst = worst.max((got - want).abs());
+        }
+        assert!(peak > 1.0 && worst < 1e-11 * peak, "worst {worst:e} on a peak of {peak}");
     }
 
     #[test]

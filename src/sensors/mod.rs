@@ -43,6 +43,49 @@ pub const INPUT_NAMES: [&str; INPUTS] = ["pinion_x", "pinion_y", "pinion_z", "ge
 /// Newest-first history of the six inputs, as the paths read it.
 const HIST: usize = INPUTS * DIRECT_TAPS;
 
+/// A newest-first history of `N` values kept in a buffer of twice that length: each
+/// value is written twice, `N` apart, and the write position moves down by one sample
+/// a step, so the window is always one contiguous slice and a step writes one sample
+/// instead of moving the whole history.
+#[derive(Debug, Clone)]
+struct History<const N: usize, const B: usize> {
+    buf: [f64; B],
+    pos: usize,
+}
+
+impl<const N: usize, const B: usize> History<N, B> {
+    const OK: () = assert!(B == 2 * N);
+    fn new() -> Self {
+        let () = Self::OK;
+        History { buf: [0.0; B], pos: 0 }
+    }
+    /// Every sample equal to `x` (a slice of `w` values, `w` dividing `N`).
+    fn fill(&mut self, x: &[f64]) {
+        for c in self.buf.chunks_exact_mut(x.len()) {
+            c.copy_from_slice(x);
+        }
+        self.pos = 0;
+    }
+    /// The newest sample `x` in front of the others; the oldest drops out.
+    #[inline]
+    fn push(&mut self, x: &[f64]) {
+        let w = x.len();
+        self.pos = if self.pos == 0 { N - w } else { self.pos - w };
+        let p = self.pos;
+        self.buf[p..p + w].copy_from_slice(x);
+        self.buf[p + N..p + N + w].copy_from_slice(x);
+    }
+    /// The window, newest first.
+    #[inline]
+    fn window(&self) -> &[f64; N] {
+        match self.buf[self.pos..].first_chunk::<N>() {
+            Some(w) => w,
+            // pos < N ≤ B − N always.
+            None => unreachable!("history position {} out of its buffer", self.pos),
+        }
+    }
+}
+
 /// The discrete form of one sensor's path.
 type Path = Discrete<{ INPUTS * TAPS }, HIST>;
 
@@ -165,7 +208,7 @@ struct Sensor {
     chain: Chain,
     weighting: Weighting,
     /// Newest-first history of the reading, for the weighting filter.
-    wh: [f64; DIRECT_TAPS],
+    wh: History<DIRECT_TAPS, { 2 * DIRECT_TAPS }>,
     tracker: Tracker,
     report: PathReport,
     levels: SensorLevels,
@@ -178,7 +221,7 @@ struct Sensor {
 pub struct SensorBank {
     sensors: Vec<Sensor>,
     sample_rate: f64,
-    hist: [f64; HIST],
+    hist: History<HIST, { 2 * HIST }>,
     primed: bool,
     /// Mesh phases of the last D + 2 samples (D the path delay), ring.
     phases: [f64; discrete::DELAY_SAMPLES + 2],
@@ -234,7 +277,7 @@ impl SensorBank {
                 path,
                 chain: Chain::new(s.chain),
                 weighting,
-                wh: [0.0; DIRECT_TAPS],
+                wh: History::new(),
                 tracker: Tracker::new(so, index, pinion_teeth, s.orders.window_revolutions),
                 report,
                 levels: SensorLevels::default(),
@@ -257,7 +300,7 @@ impl SensorBank {
         Ok(SensorBank {
             sensors,
             sample_rate: sample_rate_hz,
-            hist: [0.0; HIST],
+            hist: History::new(),
             primed: false,
             phases: [0.0; discrete::DELAY_SAMPLES + 2],
             samples: 0,
@@ -309,16 +352,13 @@ impl SensorBank {
         const D: usize = discrete::DELAY_SAMPLES;
         let ring = self.phases.len();
         if !self.primed {
-            for k in 0..DIRECT_TAPS {
-                self.hist[k * INPUTS..(k + 1) * INPUTS].copy_from_slice(forces);
-            }
+            self.hist.fill(forces);
             for s in &mut self.sensors {
-                s.path.prime(&self.hist);
+                s.path.prime(self.hist.window());
             }
             self.reference_phase = mesh_phase;
         } else {
-            self.hist.copy_within(0..HIST - INPUTS, INPUTS);
-            self.hist[..INPUTS].copy_from_slice(forces);
+            self.hist.push(forces);
         }
         let n = self.samples;
         self.phases[(n % ring as u64) as usize] = mesh_phase;
@@ -342,17 +382,17 @@ impl SensorBank {
         }
         debug_assert_eq!(out.len(), self.sensors.len(), "out.len() must be len()");
         // Every sensor is stepped even if `out` is short, so none falls out of step.
+        let hist = self.hist.window();
         for (i, s) in self.sensors.iter_mut().enumerate() {
-            let y = s.path.step(&self.hist);
+            let y = s.path.step(hist);
             let (v, clipped) = s.chain.apply(y);
             if !self.primed {
-                s.wh = [v; DIRECT_TAPS];
-                s.weighting.prime(&s.wh);
+                s.wh.fill(&[v]);
+                s.weighting.prime(s.wh.window());
             } else {
-                s.wh.copy_within(0..DIRECT_TAPS - 1, 1);
-                s.wh[0] = v;
+                s.wh.push(&[v]);
             }
-            let va = s.weighting.step(&s.wh);
+            let va = s.weighting.step(s.wh.window());
             if let Some(o) = out.get_mut(i) {
                 *o = v;
             }
@@ -385,7 +425,7 @@ impl SensorBank {
     pub fn reset(&mut self) {
         self.primed = false;
         self.samples = 0;
-        self.hist = [0.0; HIST];
+        self.hist = History::new();
         for s in &mut self.sensors {
             s.path.reset();
             s.weighting.reset();
