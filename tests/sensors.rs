@@ -517,3 +517,35 @@ fn the_example_sensors_realise_within_half_a_percent() {
     assert_eq!(bank.kind(2), SensorKind::Microphone);
     assert_eq!(bank.kind(2).unit(), "Pa");
 }
+
+/// The AVX2 build of the stepping loop gives the baseline build's values bit for bit
+/// (the same on a CPU without AVX2, where both are the baseline).
+#[test]
+fn the_wide_and_the_baseline_step_agree_exactly() {
+    let mut specs = vec![spec("a", TransferPath::Modal(model())), spec("b", TransferPath::Modal(model()))];
+    specs[1].kind = SensorKind::Microphone;
+    specs[1].chain = ChainSpec { noise_rms: 0.01, adc_bits: 16, ..ChainSpec::default() };
+    let mut wide = SensorBank::new(&specs, FS, 10).expect("bank");
+    let mut base = SensorBank::new(&specs, FS, 10).expect("bank");
+    wide.set_wide(true);
+    base.set_wide(false);
+    let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+    for n in 0..30_000 {
+        let t = n as f64 / FS;
+        let f = [
+            1000.0 + 300.0 * (TAU * 333.3 * t).sin(),
+            -200.0 * (TAU * 1210.0 * t).cos(),
+            50.0 * (TAU * 7300.0 * t).sin(),
+            800.0,
+            -100.0 * (TAU * 95.0 * t).sin(),
+            20.0 * (TAU * 4400.0 * t).cos(),
+        ];
+        wide.step(&f, TAU * 333.3 * t, &mut a);
+        base.step(&f, TAU * 333.3 * t, &mut b);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "sample {n}");
+    }
+    for i in 0..2 {
+        assert_eq!(wide.levels(i), base.levels(i));
+        assert!(wide.levels(i).windows > 0);
+    }
+}

@@ -156,7 +156,7 @@ impl Runtime {
     /// Step every section on `hist` (the whole newest-first history; `prime`: set the
     /// states to the steady values for a constant input instead); the sum of their
     /// outputs (without the z⁰ taps, which are in `fir`).
-    #[inline]
+    #[inline(always)]
     fn run(&mut self, hist: &[f64], prime: bool) -> f64 {
         let n = self.inputs;
         let (h1, h2) = (&hist[n..2 * n], &hist[2 * n..3 * n]);
@@ -192,7 +192,7 @@ impl Runtime {
 
 /// Σ a_i b_i over the shorter of the two, with eight partial sums (vectorisable, and
 /// chains of dependent additions an eighth as long).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -209,8 +209,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl<const S: usize, const H: usize> Discrete<S, H> {
-    /// One output sample from the input history (newest first).
-    #[inline]
+    /// One output sample from the input history (newest first). Inlined, so that it is
+    /// compiled for the caller's target features (see [`crate::sensors::SensorBank::step`]).
+    #[inline(always)]
     pub fn step(&mut self, hist: &[f64; H]) -> f64 {
         dot(&self.run.fir, hist) + self.run.run(hist, false)
     }

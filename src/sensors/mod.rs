@@ -235,6 +235,8 @@ pub struct SensorBank {
     base: u32,
     powers: Vec<u64>,
     pinion_teeth: u32,
+    /// Step with 256-bit vectors (the CPU has AVX2; see [`SensorBank::step`]).
+    wide: bool,
 }
 
 fn invalid(name: &str, problem: impl std::fmt::Display) -> SensorError {
@@ -309,6 +311,7 @@ impl SensorBank {
             base,
             powers,
             pinion_teeth,
+            wide: avx2(),
         })
     }
     pub fn len(&self) -> usize {
@@ -348,7 +351,34 @@ impl SensorBank {
     /// One waveform sample in: the six bearing force components (pinion x,y,z in S1
     /// then gear x,y,z in S2, N — Sample.pinion_bearing / gear_bearing) and the mesh
     /// phase (rad); each sensor's value out (out.len() == len()). No allocation, no locks.
+    ///
+    /// On x86-64 CPUs with AVX2 the same code runs compiled for 256-bit vectors (four
+    /// sections or taps per instruction instead of two), chosen once in `new`. The
+    /// results are bit for bit those of the baseline build: the loops' lanes are
+    /// independent sums in a fixed order, and Rust fuses no multiply-add on its own, so
+    /// only the vector width differs (`tests/sensors.rs` checks it).
     pub fn step(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is true only where the CPU reports AVX2 (`avx2()`).
+            unsafe { self.step_avx2(forces, mesh_phase, out) };
+            return;
+        }
+        self.step_any(forces, mesh_phase, out);
+    }
+    /// Use the AVX2 build of [`SensorBank::step`] where the CPU has it (the default) or
+    /// not (`false`: the baseline x86-64 build, for comparing the two).
+    #[doc(hidden)]
+    pub fn set_wide(&mut self, wide: bool) {
+        self.wide = wide && avx2();
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+        self.step_any(forces, mesh_phase, out);
+    }
+    #[inline(always)]
+    fn step_any(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
         const D: usize = discrete::DELAY_SAMPLES;
         let ring = self.phases.len();
         if !self.primed {
@@ -434,6 +464,18 @@ impl SensorBank {
             s.levels = SensorLevels::default();
             s.prev = (0.0, 0.0, false);
         }
+    }
+}
+
+/// Whether the CPU has AVX2 (std caches the answer).
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
