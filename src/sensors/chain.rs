@@ -11,21 +11,21 @@
 //! The noise is Gaussian, from SplitMix64 (Steele, Lea & Flood 2014) and the ziggurat
 //! method (Marsaglia & Tsang 2000, "The Ziggurat Method for Generating Random
 //! Variables", J. Stat. Softw. 5(8)), seeded per sensor: the same parameters give the
-//! same signal on every run. (Written here rather than taken from `rand`/`rand_distr`
-//! because `rand` documents that its seeded generators' streams may change between
-//! versions; recordings must reproduce.)
+//! same signal on every run (and across machines as far as their libm's `exp` and `ln`
+//! agree: the tables and the rare wedge and tail draws use them, as the polar method's
+//! `ln` did). Written here rather than taken from `rand`/`rand_distr` because `rand`
+//! documents that its seeded generators' streams may change between versions;
+//! recordings must reproduce.
 //!
 //! The ziggurat rather than Marsaglia's polar method (used before): the polar method
 //! takes a logarithm and a square root per pair and rejects a quarter of the pairs, a
 //! data-dependent branch; the ziggurat returns after one 64-bit draw, a table look-up,
-//! a multiplication and a comparison 98.5 % of the time (256 layers), the exponential
-//! or logarithm only in the rest. Measured in the 8-sensor bench, the noise went from
-//! about a fifth of a sensor's cost to a few nanoseconds. As Doornik (2005, "An
-//! Improved Ziggurat Method to Generate Normal Random Samples") points out, the
-//! original took the layer and the abscissa from the same 32 bits; here the layer is
-//! the low 8 bits of a 64-bit draw and the abscissa its high 52, disjoint. The tables
-//! are computed once (the layers' recursion of Marsaglia & Tsang with their r and v
-//! for 256 layers) and shared by every chain.
+//! a multiplication and a comparison 98.5 % of the time (256 layers), with `exp` or `ln`
+//! only in the rest. As Doornik (2005, "An Improved Ziggurat Method to Generate Normal
+//! Random Samples") points out, the original took the layer and the abscissa from the
+//! same 32 bits; here the layer is the low 8 bits of a 64-bit draw and the abscissa its
+//! high 52, disjoint. The tables are computed once (the layers' recursion of Marsaglia
+//! & Tsang with their r and v for 256 layers) and shared by every chain.
 
 /// The chain's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
