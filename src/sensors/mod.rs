@@ -43,6 +43,49 @@ pub const INPUT_NAMES: [&str; INPUTS] = ["pinion_x", "pinion_y", "pinion_z", "ge
 /// Newest-first history of the six inputs, as the paths read it.
 const HIST: usize = INPUTS * DIRECT_TAPS;
 
+/// A newest-first history of `N` values kept in a buffer of twice that length: each
+/// value is written twice, `N` apart, and the write position moves down by one sample
+/// a step, so the window is always one contiguous slice and a step writes one sample
+/// instead of moving the whole history.
+#[derive(Debug, Clone)]
+struct History<const N: usize, const B: usize> {
+    buf: [f64; B],
+    pos: usize,
+}
+
+impl<const N: usize, const B: usize> History<N, B> {
+    const OK: () = assert!(B == 2 * N);
+    fn new() -> Self {
+        let () = Self::OK;
+        History { buf: [0.0; B], pos: 0 }
+    }
+    /// Every sample equal to `x` (a slice of `w` values, `w` dividing `N`).
+    fn fill(&mut self, x: &[f64]) {
+        for c in self.buf.chunks_exact_mut(x.len()) {
+            c.copy_from_slice(x);
+        }
+        self.pos = 0;
+    }
+    /// The newest sample `x` in front of the others; the oldest drops out.
+    #[inline]
+    fn push(&mut self, x: &[f64]) {
+        let w = x.len();
+        self.pos = if self.pos == 0 { N - w } else { self.pos - w };
+        let p = self.pos;
+        self.buf[p..p + w].copy_from_slice(x);
+        self.buf[p + N..p + N + w].copy_from_slice(x);
+    }
+    /// The window, newest first.
+    #[inline]
+    fn window(&self) -> &[f64; N] {
+        match self.buf[self.pos..].first_chunk::<N>() {
+            Some(w) => w,
+            // pos < N ≤ B − N always.
+            None => unreachable!("history position {} out of its buffer", self.pos),
+        }
+    }
+}
+
 /// The discrete form of one sensor's path.
 type Path = Discrete<{ INPUTS * TAPS }, HIST>;
 
@@ -165,7 +208,7 @@ struct Sensor {
     chain: Chain,
     weighting: Weighting,
     /// Newest-first history of the reading, for the weighting filter.
-    wh: [f64; DIRECT_TAPS],
+    wh: History<DIRECT_TAPS, { 2 * DIRECT_TAPS }>,
     tracker: Tracker,
     report: PathReport,
     levels: SensorLevels,
@@ -178,7 +221,7 @@ struct Sensor {
 pub struct SensorBank {
     sensors: Vec<Sensor>,
     sample_rate: f64,
-    hist: [f64; HIST],
+    hist: History<HIST, { 2 * HIST }>,
     primed: bool,
     /// Mesh phases of the last D + 2 samples (D the path delay), ring.
     phases: [f64; discrete::DELAY_SAMPLES + 2],
@@ -192,6 +235,8 @@ pub struct SensorBank {
     base: u32,
     powers: Vec<u64>,
     pinion_teeth: u32,
+    /// Step with 256-bit vectors (the CPU has AVX2; see [`SensorBank::step`]).
+    wide: bool,
 }
 
 fn invalid(name: &str, problem: impl std::fmt::Display) -> SensorError {
@@ -234,7 +279,7 @@ impl SensorBank {
                 path,
                 chain: Chain::new(s.chain),
                 weighting,
-                wh: [0.0; DIRECT_TAPS],
+                wh: History::new(),
                 tracker: Tracker::new(so, index, pinion_teeth, s.orders.window_revolutions),
                 report,
                 levels: SensorLevels::default(),
@@ -257,7 +302,7 @@ impl SensorBank {
         Ok(SensorBank {
             sensors,
             sample_rate: sample_rate_hz,
-            hist: [0.0; HIST],
+            hist: History::new(),
             primed: false,
             phases: [0.0; discrete::DELAY_SAMPLES + 2],
             samples: 0,
@@ -266,6 +311,7 @@ impl SensorBank {
             base,
             powers,
             pinion_teeth,
+            wide: avx2(),
         })
     }
     pub fn len(&self) -> usize {
@@ -305,20 +351,44 @@ impl SensorBank {
     /// One waveform sample in: the six bearing force components (pinion x,y,z in S1
     /// then gear x,y,z in S2, N — Sample.pinion_bearing / gear_bearing) and the mesh
     /// phase (rad); each sensor's value out (out.len() == len()). No allocation, no locks.
+    ///
+    /// On x86-64 CPUs with AVX2 the same code runs compiled for 256-bit vectors (four
+    /// sections or taps per instruction instead of two), chosen once in `new`. The
+    /// results are bit for bit those of the baseline build: the loops' lanes are
+    /// independent sums in a fixed order, and Rust fuses no multiply-add on its own, so
+    /// only the vector width differs (`tests/sensors.rs` checks it).
     pub fn step(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is true only where the CPU reports AVX2 (`avx2()`).
+            unsafe { self.step_avx2(forces, mesh_phase, out) };
+            return;
+        }
+        self.step_any(forces, mesh_phase, out);
+    }
+    /// Use the AVX2 build of [`SensorBank::step`] where the CPU has it (the default) or
+    /// not (`false`: the baseline x86-64 build, for comparing the two).
+    #[doc(hidden)]
+    pub fn set_wide(&mut self, wide: bool) {
+        self.wide = wide && avx2();
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+        self.step_any(forces, mesh_phase, out);
+    }
+    #[inline(always)]
+    fn step_any(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
         const D: usize = discrete::DELAY_SAMPLES;
         let ring = self.phases.len();
         if !self.primed {
-            for k in 0..DIRECT_TAPS {
-                self.hist[k * INPUTS..(k + 1) * INPUTS].copy_from_slice(forces);
-            }
+            self.hist.fill(forces);
             for s in &mut self.sensors {
-                s.path.prime(&self.hist);
+                s.path.prime(self.hist.window());
             }
             self.reference_phase = mesh_phase;
         } else {
-            self.hist.copy_within(0..HIST - INPUTS, INPUTS);
-            self.hist[..INPUTS].copy_from_slice(forces);
+            self.hist.push(forces);
         }
         let n = self.samples;
         self.phases[(n % ring as u64) as usize] = mesh_phase;
@@ -342,17 +412,17 @@ impl SensorBank {
         }
         debug_assert_eq!(out.len(), self.sensors.len(), "out.len() must be len()");
         // Every sensor is stepped even if `out` is short, so none falls out of step.
+        let hist = self.hist.window();
         for (i, s) in self.sensors.iter_mut().enumerate() {
-            let y = s.path.step(&self.hist);
+            let y = s.path.step(hist);
             let (v, clipped) = s.chain.apply(y);
             if !self.primed {
-                s.wh = [v; DIRECT_TAPS];
-                s.weighting.prime(&s.wh);
+                s.wh.fill(&[v]);
+                s.weighting.prime(s.wh.window());
             } else {
-                s.wh.copy_within(0..DIRECT_TAPS - 1, 1);
-                s.wh[0] = v;
+                s.wh.push(&[v]);
             }
-            let va = s.weighting.step(&s.wh);
+            let va = s.weighting.step(s.wh.window());
             if let Some(o) = out.get_mut(i) {
                 *o = v;
             }
@@ -385,7 +455,7 @@ impl SensorBank {
     pub fn reset(&mut self) {
         self.primed = false;
         self.samples = 0;
-        self.hist = [0.0; HIST];
+        self.hist = History::new();
         for s in &mut self.sensors {
             s.path.reset();
             s.weighting.reset();
@@ -394,6 +464,18 @@ impl SensorBank {
             s.levels = SensorLevels::default();
             s.prev = (0.0, 0.0, false);
         }
+    }
+}
+
+/// Whether the CPU has AVX2 (std caches the answer).
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
