@@ -629,3 +629,263 @@ fn torque_continuation_folds() {
         assert!(near < 1e-6, "crossing {c} N against {from_freq:?}");
     }
 }
+
+/// The state at t = 0 of a 2-DOF solution of the oscillator from its coordinates' Fourier
+/// coefficients (H harmonics of the base frequency `wb`): q = Σ c_k, q̇ = wb·Σ k·s_k.
+fn chain_state(q: &nalgebra::DMatrix<f64>, wb: f64) -> SVector<f64, 4> {
+    let h = (q.ncols() - 1) / 2;
+    let mut y = SVector::<f64, 4>::zeros();
+    for i in 0..2 {
+        y[i] = q[(i, 0)] + (1..=h).map(|k| q[(i, 2 * k - 1)]).sum::<f64>();
+        y[2 + i] = wb * (1..=h).map(|k| k as f64 * q[(i, 2 * k)]).sum::<f64>();
+    }
+    y
+}
+
+/// Branch switching at NLvib's period doubling (issue 14): the period-one branch of
+/// `nlvib_two_dof_unilateral_spring`, its period doublings from the monodromy; at the
+/// first one (near the amplitude peak) the period-2 balance (42 harmonics of Ω/2, 2048
+/// samples over 2T: the same resolution) is entered along the null vector of its odd
+/// block and continued until the sub-harmonic part returns to zero, which must happen
+/// inside the other period doubling's bracket. NLvib's example reports a period doubling
+/// on this branch (Krack & Gross 2019, the example's header), not where its period-2
+/// branch goes; the expectation is the usual one for a pair of period doublings on one
+/// branch, a period-2 "bubble" between them. Then: the doubling mode against the
+/// monodromy's eigenvector of μ ≈ −1; a stable period-2 solution against a time
+/// integration from its state (stays period-2; amplitudes to the truncation level);
+/// the period-one solution at that Ω unstable with a multiplier < −1.
+#[test]
+#[ignore = "unfinished (issue 14): the switch fails, see the README's \"Not done\"; run with --ignored"]
+fn nlvib_period_doubling_branch() {
+    use hypoid_dynamics::physics::hbm::subharmonic::{self, embed, follow_period_doubling};
+    let osc = UnilateralChain::nlvib();
+    let sys = osc.local_system();
+    let (h, nn) = (21, 1024);
+    let mut solver = Solver::new(Hb::new(&sys, h, nn).expect("hb"), NewtonSettings::default());
+    let cs = nlvib_continuation();
+    let b = continue_branch(&mut solver, &DVector::zeros(2 * h + 1), &cs).expect("continuation");
+    let control = StepControl { rtol: 1e-10, atol: 1e-12, h_max: 0.05, ..Default::default() };
+    let orbit = |w: f64, y: SVector<f64, 4>, periods: f64| Orbit {
+        t0: 0.0,
+        y0: y,
+        period: periods * std::f64::consts::TAU / w,
+        control,
+        scale: SVector::repeat(1.0),
+        rel: 1e-6,
+    };
+    let mut fl = vec![];
+    for p in &b.points {
+        let rec = solver.hb.receptance(p.omega).expect("rec");
+        let y = chain_state(&solver.hb.coordinates(&p.z, &rec), p.omega);
+        let sys_t = UnilateralChain { omega: p.omega, ..osc };
+        fl.push(floquet::multipliers(&sys_t, &orbit(p.omega, y, 1.0)).expect("monodromy"));
+    }
+    let pd: Vec<usize> =
+        (1..fl.len()).filter(|&i| floquet::crossing(&fl[i - 1], &fl[i]) == Some(Bifurcation::PeriodDoubling)).collect();
+    let om = |i: usize| b.points[i].omega;
+    eprintln!(
+        "period doublings (monodromy) between Ω = {:?}",
+        pd.iter().map(|&i| format!("{:.5}–{:.5}", om(i - 1), om(i))).collect::<Vec<_>>()
+    );
+    // The two around the amplitude peak (the branch runs from Ω = 0.8 down); a third one
+    // lies in the Neimark–Sacker region near 0.58, where the branch is already unstable.
+    assert!(pd.len() >= 2, "two period doublings on the branch");
+    let mut bad: Vec<String> = vec![];
+    // The HB's own test: the sign of det J_oo of the period-2 balance at the embedded
+    // period-one solutions changes inside each bracket.
+    let mut s2 = Solver::new(Hb::with_period_multiple(&sys, 2 * h, 2 * nn, 2).expect("hb2"), NewtonSettings::default());
+    let mut modes = vec![];
+    for p in &b.points {
+        modes.push(subharmonic::doubling_mode(&mut s2, &embed(&p.z, 1, h, 2), p.omega).expect("mode"));
+    }
+    let hb_pd: Vec<usize> = (1..modes.len()).filter(|&i| modes[i].det_sign != modes[i - 1].det_sign).collect();
+    eprintln!(
+        "  det J_oo changes sign between Ω = {:?}",
+        hb_pd.iter().map(|&i| format!("{:.5}–{:.5}", om(i - 1), om(i))).collect::<Vec<_>>()
+    );
+    // Reported, not required: det J_oo changes sign at every real eigenvalue of the odd
+    // block through zero, and with the stiff unilateral spring the truncated block has
+    // many spurious ones (the unreliability of Hill's method for non-smooth forces,
+    // `nlvib_hill_against_monodromy`); the monodromy decides where the doublings are.
+    for &i in &pd[..2] {
+        eprintln!(
+            "  monodromy bracket ending at Ω = {:.5}: det J_oo changes sign there too: {}",
+            om(i),
+            hb_pd.contains(&i)
+        );
+    }
+    // The doubling mode against the monodromy's eigenvector of its real multiplier
+    // nearest −1 (at the bracket point nearer the doubling, by the mode's σ_min). The
+    // switch is made at the lower doubling (0.739): the upper one lies 5e-5 from the fold
+    // at 0.7556, where the even block is singular too and a step of the sub-harmonic
+    // part moves the even part by far more than the step (tried: the corrector halves
+    // its step to nothing and the branch does not develop).
+    let (a, c) = (pd[1] - 1, pd[1]);
+    let at = if modes[a].sigma_min < modes[c].sigma_min { a } else { c };
+    let p = &b.points[at];
+    let z2 = embed(&p.z, 1, h, 2);
+    assert!(solver.hb.forces(&p.z, p.omega).f.iter().any(|f| *f != 0.0), "in contact at the doubling");
+    // The period-2 Jacobian there is block-diagonal in the parity of the harmonics (the
+    // subharmonic module doc), with the spring engaged.
+    let jac = s2.eval(&z2, p.omega, true).expect("jac").jacobian.expect("jacobian");
+    let mut coupling = 0.0f64;
+    for r in 0..z2.len() {
+        for c in 0..z2.len() {
+            if subharmonic::is_subharmonic(r, 2) != subharmonic::is_subharmonic(c, 2) {
+                coupling = coupling.max(jac[(r, c)].abs());
+            }
+        }
+    }
+    if coupling >= 1e-12 {
+        bad.push(format!("odd–even coupling {coupling:e}"));
+    }
+    let rec2 = s2.hb.receptance(p.omega).expect("rec");
+    let eps = 1e-6;
+    let dq = (s2.hb.coordinates(&(&z2 + &modes[at].direction * eps), &rec2) - s2.hb.coordinates(&z2, &rec2)) / eps;
+    let dy = chain_state(&dq, p.omega / 2.0);
+    let rec = solver.hb.receptance(p.omega).expect("rec");
+    let y1 = chain_state(&solver.hb.coordinates(&p.z, &rec), p.omega);
+    let sys_t = UnilateralChain { omega: p.omega, ..osc };
+    let mono = floquet::monodromy(&sys_t, &orbit(p.omega, y1, 1.0)).expect("monodromy");
+    let mu = fl[at]
+        .multipliers
+        .iter()
+        .filter(|m| m.im.abs() < 1e-9)
+        .min_by(|x, y| (x.re + 1.0).abs().total_cmp(&(y.re + 1.0).abs()))
+        .expect("a real multiplier")
+        .re;
+    let md = nalgebra::DMatrix::from_fn(4, 4, |i, j| mono[(i, j)] - if i == j { mu } else { 0.0 });
+    let svd = md.svd(false, true);
+    let vt = svd.v_t.expect("v");
+    let imin = (0..4).min_by(|&x, &y| svd.singular_values[x].total_cmp(&svd.singular_values[y])).expect("min");
+    let ev = DVector::from_fn(4, |i, _| vt[(imin, i)]);
+    let dyv = DVector::from_fn(4, |i, _| dy[i]);
+    let cos = ev.dot(&dyv).abs() / (ev.norm() * dyv.norm());
+    eprintln!(
+        "  switch at Ω = {:.5} (σ_min/σ_max of J_oo {:.2e}); monodromy multiplier {mu:.4}; |cos| between the \
+         doubling mode's state and its eigenvector {cos:.6}",
+        p.omega, modes[at].sigma_min
+    );
+    if cos <= 0.98 {
+        bad.push(format!("the doubling mode is not the Floquet eigensolution of μ ≈ −1: |cos| {cos}"));
+    }
+    // Switch and follow.
+    let t = std::time::Instant::now();
+    let sb = follow_period_doubling(&mut s2, &p.z, p.omega, 0.01, &cs).expect("period-2 branch");
+    let rejoin = sb.rejoin_omega.unwrap_or(f64::NAN);
+    let (lo, hi) = (om(pd[0] - 1).min(om(pd[0])), om(pd[0] - 1).max(om(pd[0])));
+    let peak = sb.sub_amplitude.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "  period-2 branch: {} points in {:.2} s, from Ω = {:.5}, rejoins at Ω = {rejoin:.5} (bracket {lo:.5}–{hi:.5}); \
+         largest sub-harmonic part {peak:.4}; {} folds",
+        sb.branch.points.len(),
+        t.elapsed().as_secs_f64(),
+        sb.from_omega,
+        sb.branch.folds.len()
+    );
+    if !(rejoin >= lo && rejoin <= hi) {
+        bad.push(format!("rejoins at {rejoin}, outside the other period doubling's bracket {lo}–{hi}"));
+    }
+    if peak <= 0.05 {
+        bad.push(format!("no sub-harmonic part to speak of: {peak}"));
+    }
+    let mut worst_full = 0.0f64;
+    for q in &sb.branch.points {
+        let rec = s2.hb.receptance(q.omega).expect("rec");
+        let c = s2.hb.coordinates(&q.z, &rec);
+        worst_full = worst_full.max(s2.hb.full_residual(&c, q.omega));
+    }
+    eprintln!("  full 2-DOF balance over 2T: worst relative residual {worst_full:.1e}");
+    if worst_full >= 1e-8 {
+        bad.push(format!("the full balance over 2T has residual {worst_full:e}"));
+    }
+    // Stability of the period-2 solutions (monodromy over 2T); the stable one of largest
+    // sub-harmonic part.
+    let mut best: Option<(usize, SVector<f64, 4>, f64)> = None;
+    let mut stable_count = 0;
+    for (i, q) in sb.branch.points.iter().enumerate().skip(1) {
+        let rec = s2.hb.receptance(q.omega).expect("rec");
+        let y = chain_state(&s2.hb.coordinates(&q.z, &rec), q.omega / 2.0);
+        let sys_t = UnilateralChain { omega: q.omega, ..osc };
+        let f = floquet::multipliers(&sys_t, &orbit(q.omega, y, 2.0)).expect("monodromy");
+        if f.stable() {
+            stable_count += 1;
+            if best.is_none_or(|(j, _, _)| sb.sub_amplitude[i] > sb.sub_amplitude[j]) {
+                best = Some((i, y, f.max_modulus()));
+            }
+        }
+    }
+    let (ib, y2, mm) = best.expect("a stable period-2 solution");
+    let q = &sb.branch.points[ib];
+    let w = q.omega;
+    eprintln!(
+        "  {stable_count} of {} period-2 points stable; at Ω = {w:.5} max |μ| (over 2T) {mm:.4}, sub-harmonic part {:.4}",
+        sb.branch.points.len() - 1,
+        sb.sub_amplitude[ib]
+    );
+    // The period-one solution at that Ω, on the branch between the two doublings.
+    let (i0, i1) = (pd[0], pd[1]);
+    let seg = (i0..i1).find(|&i| (om(i) - w) * (om(i + 1) - w) <= 0.0).expect("the period-one branch crosses Ω");
+    let f = (w - om(seg)) / (om(seg + 1) - om(seg));
+    let guess = &b.points[seg].z + (&b.points[seg + 1].z - &b.points[seg].z) * f;
+    let (z1, _) = solver.solve(&guess, w).expect("period one at Ω");
+    if (&z1 - &guess).amax() >= 0.05 {
+        bad.push("Newton left the period-one segment".into());
+    }
+    let rec = solver.hb.receptance(w).expect("rec");
+    let y1 = chain_state(&solver.hb.coordinates(&z1, &rec), w);
+    let sys_t = UnilateralChain { omega: w, ..osc };
+    let f1 = floquet::multipliers(&sys_t, &orbit(w, y1, 1.0)).expect("monodromy");
+    let most_negative = f1.multipliers.iter().filter(|m| m.im.abs() < 1e-9).map(|m| m.re).fold(f64::INFINITY, f64::min);
+    eprintln!("  period one at Ω = {w:.5}: multipliers {:.4?}", f1.multipliers);
+    if most_negative >= -1.0 {
+        bad.push(format!("the period-one solution has no multiplier < −1: {most_negative}"));
+    }
+    // Time integration from the period-2 state: 300 periods of 2T, then 10 more sampled.
+    let period = std::f64::consts::TAU / w;
+    let mut it = Integrator::new(0.0, y2, sys_t.classify(0.0, &y2), control);
+    it.advance(&sys_t, 600.0 * period, |_, _, _, _| {}).expect("integration");
+    let n = 4000;
+    let t0 = it.t;
+    let mut xs = vec![];
+    for k in 1..=n {
+        let t = t0 + 20.0 * period * k as f64 / n as f64;
+        it.advance(&sys_t, t, |_, _, _, _| {}).expect("integration");
+        xs.push((t, it.y));
+    }
+    // Period 2 (x(t + 2T) = x(t)), not period one (x(t + T) ≠ x(t)): per 200 samples a period.
+    let spt = n / 20;
+    let (mut d1, mut d2) = (0.0f64, 0.0f64);
+    for i in 0..n - 2 * spt {
+        d1 = d1.max((xs[i + spt].1 - xs[i].1).amax());
+        d2 = d2.max((xs[i + 2 * spt].1 - xs[i].1).amax());
+    }
+    let rec = s2.hb.receptance(w).expect("rec");
+    let c2 = s2.hb.coordinates(&q.z, &rec);
+    let amp_hb = |k: usize| c2[(1, 2 * k - 1)].hypot(c2[(1, 2 * k)]);
+    let amp_t = |k: usize| {
+        let wk = w * k as f64 / 2.0;
+        let (c, s) =
+            xs.iter().fold((0.0, 0.0), |(c, s), (t, y)| (c + y[1] * (wk * t).cos(), s + y[1] * (wk * t).sin()));
+        2.0 * c.hypot(s) / n as f64
+    };
+    let (e_half, e_one) = ((amp_t(1) - amp_hb(1)).abs() / amp_hb(1), (amp_t(2) - amp_hb(2)).abs() / amp_hb(2));
+    eprintln!(
+        "  time integration from it, after 300·2T: max |x(t+T) − x(t)| {d1:.3e}, max |x(t+2T) − x(t)| {d2:.3e}; q2 at Ω/2 \
+         HB {:.6} / time {:.6} (error {e_half:.2e}), at Ω HB {:.6} / time {:.6} (error {e_one:.2e})",
+        amp_hb(1),
+        amp_t(1),
+        amp_hb(2),
+        amp_t(2)
+    );
+    if d2 >= 1e-3 * d1 {
+        bad.push(format!("does not stay period-2: {d2:e} against {d1:e}"));
+    }
+    if d1 <= 1e-2 {
+        bad.push(format!("period one in time: {d1:e}"));
+    }
+    if !(e_half < 5e-3 && e_one < 2e-3) {
+        bad.push(format!("HB against time integration: {e_half:e}, {e_one:e}"));
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}

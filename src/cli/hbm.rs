@@ -276,7 +276,7 @@ pub fn run(a: Args) -> CliResult {
         .map(|(t, c)| {
             serde_json::json!({
                 "model": kind.name(), "torque_nm": t, "harmonics": a.harmonics, "stability_computed": !a.no_stability,
-                "points": c.points, "folds": c.folds, "stability_changes": c.stability_changes,
+                "period_multiple": 1, "points": c.points, "folds": c.folds, "stability_changes": c.stability_changes,
                 "branch_points_hz": c.branch_points_hz,
             })
         })

@@ -301,7 +301,18 @@ impl<P: Problem> Scaled<'_, P> {
         fallback: bool,
     ) -> Result<Corrected, HbError> {
         if self.plain {
-            let mut c = self.correct_newton(from, pred, t, tol, max_iter)?;
+            // The mirror of the fallback below: where plain Newton fails after two
+            // halvings (the torque continuation next to a gap of the sampled balance,
+            // 63.5 N·m NLTV at 1300 Hz), the chord–Broyden corrector with its halved
+            // Newton steps is tried too.
+            let mut c = match self.correct_newton(from, pred, t, tol, max_iter) {
+                Ok(c) => c,
+                Err(HbError::NoConvergence { .. }) if fallback => {
+                    self.factor = None;
+                    self.correct_fast(from, pred, t, tol, max_iter)?
+                }
+                Err(e) => return Err(e),
+            };
             c.t = self.factor_tangent()?.0;
             return Ok(c);
         }
@@ -319,6 +330,27 @@ impl<P: Problem> Scaled<'_, P> {
         }
     }
 
+    /// The corrector's result at the converged point y: the unit secant from `from`,
+    /// the distance from the predictor `pred` and the current factor's determinant sign.
+    fn converged(
+        &self,
+        from: &DVector<f64>,
+        pred: &DVector<f64>,
+        y: DVector<f64>,
+        iterations: usize,
+        renewals: usize,
+    ) -> Result<Corrected, HbError> {
+        let d = y.len() - 1;
+        let s = &y - from;
+        let n = s.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return Err(HbError::NonFinite { omega: y[d] * self.ws });
+        }
+        let det_aug = self.factor.as_ref().map_or(1.0, |f| f.det_sign);
+        let distance = (&y - pred).norm();
+        Ok(Corrected { t: s / n, y, iterations, det_aug, distance, renewals })
+    }
+
     /// The plain Newton corrector (a renewed factorisation at every iterate, full steps).
     fn correct_newton(
         &mut self,
@@ -334,14 +366,7 @@ impl<P: Problem> Scaled<'_, P> {
             let r = self.refactor(&y, t)?;
             let norm = max_abs(&r);
             if norm <= tol {
-                let s = &y - from;
-                let n = s.norm();
-                if !(n.is_finite() && n > 0.0) {
-                    return Err(HbError::NonFinite { omega: y[d] * self.ws });
-                }
-                let det_aug = self.factor.as_ref().map_or(1.0, |f| f.det_sign);
-                let distance = (&y - pred).norm();
-                return Ok(Corrected { t: s / n, y, iterations: it, det_aug, distance, renewals: it + 1 });
+                return self.converged(from, pred, y, it, it + 1);
             }
             if it == max_iter || !norm.is_finite() {
                 break;
@@ -379,14 +404,7 @@ impl<P: Problem> Scaled<'_, P> {
         let mut next: Option<DVector<f64>> = None;
         loop {
             if norm <= tol {
-                let s = &y - from;
-                let n = s.norm();
-                let det_aug = self.factor.as_ref().map_or(1.0, |f| f.det_sign);
-                if !(n.is_finite() && n > 0.0) {
-                    return Err(HbError::NonFinite { omega: y[d] * self.ws });
-                }
-                let distance = (&y - pred).norm();
-                return Ok(Corrected { t: s / n, y, iterations: solves, det_aug, distance, renewals });
+                return self.converged(from, pred, y, solves, renewals);
             }
             if solves >= 3 * max_iter
                 || renewals > MAX_RENEWALS.min(max_iter)
@@ -526,6 +544,10 @@ const MAX_RENEWALS: usize = 4;
 /// a step across a change of the contact pattern that a shorter one passes cheaply.
 const FALLBACK_AFTER: usize = 2;
 
+/// A corrector's distance from its predictor, over the step, beyond which the point is
+/// rejected (see `follow`).
+const MAX_CORRECTION: f64 = 0.5;
+
 /// Jumps over a gap of the sampled balance tried before the continuation stops.
 const MAX_JUMPS: i32 = 4;
 
@@ -552,8 +574,6 @@ pub fn continue_branch<P: Problem>(
     s: &ContinuationSettings,
 ) -> Result<Branch, HbError> {
     let (z, it0) = solver.solve(z0, s.omega_start)?;
-    let tol = solver.tol();
-    let max_corr = s.max_corrector_iter;
     let plain = solver.plain();
     let mut sc = Scaled { zs: solver.z_scale(), ws: s.omega_scale, solver, factor: None, factorisations: 0, plain };
     let d = z.len();
@@ -564,9 +584,65 @@ pub fn continue_branch<P: Problem>(
     let mut seed = DVector::zeros(d + 1);
     seed[d] = dir;
     sc.refactor(&y, &seed)?;
-    let (mut t, mut det_aug) = sc.factor_tangent()?;
+    let (t, det_aug) = sc.factor_tangent()?;
+    follow(sc, y, t, det_aug, it0, s, &mut |_| false)
+}
+
+/// Follow a branch from the point `z` at `omega` (a solution, not solved again) with
+/// the first predictor along `direction` (δz, δΩ, unscaled), to `s.omega_end` or until
+/// `stop` (called with the points so far after each accepted one) returns true.
+///
+/// For branch switching ([`super::subharmonic`]): at a bifurcation the tangent of the
+/// branch through the point is not the null vector of ∂R/∂y (there are two), so the
+/// caller gives the new branch's direction; the first corrector then fixes the
+/// projection on it (t·(y − y_pred) = 0, Keller 1977), which keeps it off the old branch
+/// when the direction is orthogonal to that (Seydel 2010, §5.6.1).
+pub fn continue_from<P: Problem>(
+    solver: &mut P,
+    z: &DVector<f64>,
+    omega: f64,
+    direction: &DVector<f64>,
+    s: &ContinuationSettings,
+    stop: &mut dyn FnMut(&[BranchPoint]) -> bool,
+) -> Result<Branch, HbError> {
+    let plain = solver.plain();
+    let sc = Scaled { zs: solver.z_scale(), ws: s.omega_scale, solver, factor: None, factorisations: 0, plain };
+    let d = z.len();
+    if direction.len() != d + 1 {
+        return Err(HbError::Setup(format!("direction of {} components for {} unknowns + 1", direction.len(), d)));
+    }
+    let mut y = DVector::zeros(d + 1);
+    y.rows_mut(0, d).copy_from(&(z / sc.zs));
+    y[d] = omega / sc.ws;
+    let mut t = DVector::zeros(d + 1);
+    t.rows_mut(0, d).copy_from(&(direction.rows(0, d) / sc.zs));
+    t[d] = direction[d] / sc.ws;
+    let n = t.norm();
+    if !(n.is_finite() && n > 0.0) {
+        return Err(HbError::Setup("branch direction of zero length".into()));
+    }
+    t /= n;
+    follow(sc, y, t, 1.0, 0, &ContinuationSettings { omega_start: omega, ..*s }, stop)
+}
+
+/// The predictor–corrector loop of [`continue_branch`] and [`continue_from`], from the
+/// solution y (scaled) with tangent t.
+fn follow<P: Problem>(
+    mut sc: Scaled<P>,
+    mut y: DVector<f64>,
+    mut t: DVector<f64>,
+    mut det_aug: f64,
+    it0: usize,
+    s: &ContinuationSettings,
+    stop: &mut dyn FnMut(&[BranchPoint]) -> bool,
+) -> Result<Branch, HbError> {
+    let tol = sc.solver.tol();
+    let max_corr = s.max_corrector_iter;
+    let plain = sc.plain;
+    let d = y.len() - 1;
+    let dir = (s.omega_end - s.omega_start).signum();
     let mut points = vec![BranchPoint {
-        z: z.clone(),
+        z: y.rows(0, d) * sc.zs,
         omega: s.omega_start,
         tangent_omega: t[d],
         iterations: it0,
@@ -588,6 +664,15 @@ pub fn continue_branch<P: Problem>(
             // A turn sharper than ~25° in one step may have jumped between parts of
             // the curve (or reversed along it): retry with half the step.
             Ok(c) if c.t.dot(&t) < 0.9 && step > 4.0 * s.ds_min => {
+                ds = step * 0.5;
+            }
+            // A corrected point farther from the predictor than half the step has left
+            // the branch it was predicted on (seen in torque at 1330 Hz NLTV, 85.2 N·m:
+            // from the lower branch onto the upper). With the secant (the chord
+            // corrector) the turn test above already rejects it (a turn of 25° is a
+            // distance of 0.48 steps); the plain corrector returns the tangent at the new
+            // point, parallel on a neighbouring branch, so it needs this test.
+            Ok(c) if c.distance > MAX_CORRECTION * step && step > 4.0 * s.ds_min => {
                 ds = step * 0.5;
             }
             Ok(c) => {
@@ -636,7 +721,7 @@ pub fn continue_branch<P: Problem>(
                 }
 
                 ds = (step * fac).min(s.ds_max).max(s.ds_min);
-                if (y[d] - end) * dir >= 0.0 {
+                if (y[d] - end) * dir >= 0.0 || stop(&points) {
                     break;
                 }
                 // Back well below the start: the branch does not reach the end.

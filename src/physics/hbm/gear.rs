@@ -261,6 +261,9 @@ impl GearHbm {
         let q = hb.coordinates(z, &rec);
         let nn = hb.aft.samples;
         let l = hb.l();
+        // The samples span k excitation periods (a period-k balance); the rates and times
+        // are in the base frequency Ω/k.
+        let wb = hb.base_omega(omega);
         let mut qs = vec![vec![0.0; nn]; 9];
         let mut vs = vec![vec![0.0; nn]; 9];
         let mut dc = vec![0.0; l];
@@ -270,7 +273,7 @@ impl GearHbm {
             super::aft::derivative(&row, &mut dc);
             hb.aft.synthesize(&dc, &mut vs[i]);
             let d = self.scale[i];
-            vs[i].iter_mut().for_each(|v| *v *= omega / d);
+            vs[i].iter_mut().for_each(|v| *v *= wb / d);
             qs[i].iter_mut().for_each(|v| *v /= d);
         }
         let ode = self.ode_at(omega);
@@ -278,7 +281,7 @@ impl GearHbm {
         let (mut force, mut dte, mut pb, mut gb) = (vec![], vec![], vec![], vec![]);
         let (mut sep, mut back) = (0usize, 0usize);
         for n in 0..nn {
-            let t = hb.aft.tau(n) / omega;
+            let t = hb.aft.tau(n) / wb;
             let y = state(n);
             let p = sample_of(&ode, t, &y, ode.classify(t, &y));
             force.push(p.mesh_force);
@@ -317,8 +320,19 @@ impl GearHbm {
     /// Floquet multipliers of the solution whose state at t = 0 is `y0`, by the
     /// monodromy of the time integration ([`floquet`]).
     pub fn stability(&self, omega: f64, y0: &State, control: StepControl) -> Result<Floquet, HbError> {
+        self.stability_over(omega, y0, control, 1)
+    }
+
+    /// [`GearHbm::stability`] of a period-k solution: the monodromy over k mesh periods.
+    pub fn stability_over(
+        &self,
+        omega: f64,
+        y0: &State,
+        control: StepControl,
+        periods: usize,
+    ) -> Result<Floquet, HbError> {
         let ode = self.ode_at(omega);
-        let period = std::f64::consts::TAU / omega;
+        let period = periods as f64 * std::f64::consts::TAU / omega;
         // Perturb each displacement by a fraction of the static deflection scale, each
         // rate by that times Ω.
         let zs = self.sys.z_scale;

@@ -15,7 +15,8 @@
 //! - [`gear`]: the NLTI hypoid pair as such a system, its frequency response;
 //! - [`nltv`]: the NLTV pair (phase-dependent mesh) on its 9 coordinates, the
 //!   time-varying terms evaluated by AFT with the backlash law;
-//! - [`oscillator`]: NLvib's 2-DOF benchmark with a unilateral spring.
+//! - [`oscillator`]: NLvib's 2-DOF benchmark with a unilateral spring;
+//! - [`subharmonic`]: period-k balances, branch switching at period doublings.
 
 // Index loops here follow the subscripts of the equations (harmonic k, channel j,
 // sample n) across several arrays at once; iterator chains would hide that.
@@ -28,4 +29,5 @@ pub mod gear;
 pub mod newton;
 pub mod nltv;
 pub mod oscillator;
+pub mod subharmonic;
 pub mod system;

@@ -23,6 +23,16 @@
 //! equation, and [`Hb::full_residual`] checks the full n-coordinate balance of a solution
 //! (tested). Φ(Z) comes by AFT: Z → samples of u, u̇ → f → FFT; its Jacobian is the
 //! Galerkin matrix of ∂f/∂u, ∂f/∂u̇ sampled ([`super::aft::Aft::add_product_matrix`]).
+//!
+//! **Sub-harmonic (period-k) solutions** ([`Hb::with_period_multiple`]): the same balance
+//! written in the base frequency Ω/k, i.e. over k excitation periods (Krack & Gross 2019,
+//! §2.4, where the base frequency of a sub-harmonic response is Ω/ν). Harmonic j of the
+//! base has frequency jΩ/k; the excitation E and the offset r, periodic in the excitation
+//! period, occupy the harmonics j = k·i only (E_j = E_{j/k}, else 0), and a law read at
+//! an instant gets the excitation phase kτ_b (τ_b = Ωt/k the base phase). Ω stays the
+//! excitation frequency in every interface (`receptance(Ω)`, [`At::omega`]); only the
+//! harmonic frequencies and the rates ż = (Ω/k)·dz/dτ_b use the base. For k = 1 every
+//! expression is the one above.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -128,6 +138,8 @@ pub struct Receptance {
 pub struct Hb<'a> {
     pub sys: &'a LocalSystem,
     pub aft: Aft,
+    /// k: the balance spans k excitation periods, in harmonics of Ω/k (module doc).
+    multiple: usize,
     /// r_j(τ_n) and r_j′(τ_n) (per unit τ), channel-major.
     r: Vec<f64>,
     rd: Vec<f64>,
@@ -141,6 +153,24 @@ pub struct Eval {
 
 impl<'a> Hb<'a> {
     pub fn new(sys: &'a LocalSystem, harmonics: usize, samples: usize) -> Result<Hb<'a>, HbError> {
+        Self::with_period_multiple(sys, harmonics, samples, 1)
+    }
+
+    /// The balance over `multiple` = k excitation periods, in `harmonics` harmonics of
+    /// Ω/k on `samples` samples of the k periods (module doc). `samples` must be a
+    /// multiple of k, so that every sample's excitation phase kτ_b is one of the
+    /// samples' phases (a law tabulated per sample, as the NLTV mesh is, reads it there).
+    pub fn with_period_multiple(
+        sys: &'a LocalSystem,
+        harmonics: usize,
+        samples: usize,
+        multiple: usize,
+    ) -> Result<Hb<'a>, HbError> {
+        if multiple == 0 || samples % multiple != 0 {
+            return Err(HbError::Setup(format!(
+                "period multiple {multiple}: must be ≥ 1 and divide the {samples} samples"
+            )));
+        }
         if samples <= 2 * harmonics {
             return Err(HbError::Setup(format!(
                 "{samples} samples per period cannot hold {harmonics} harmonics (need > 2H)"
@@ -148,6 +178,7 @@ impl<'a> Hb<'a> {
         }
         let aft = Aft::new(harmonics, samples);
         let (m, nn) = (sys.m(), samples);
+        let kf = multiple as f64;
         let mut r = vec![0.0; m * nn];
         let mut rd = vec![0.0; m * nn];
         for j in 0..m {
@@ -157,17 +188,30 @@ impl<'a> Hb<'a> {
                 let t = aft.tau(i);
                 let mut v = c.first().copied().unwrap_or(0.0);
                 let mut d = 0.0;
+                // Harmonic k of the excitation is harmonic k·multiple of the base; d is
+                // dr/dτ_b.
                 for k in 1..=kmax {
-                    let (s, co) = (k as f64 * t).sin_cos();
+                    let kb = k as f64 * kf;
+                    let (s, co) = (kb * t).sin_cos();
                     let (a, b) = (c[2 * k - 1], c[2 * k]);
                     v += a * co + b * s;
-                    d += k as f64 * (b * co - a * s);
+                    d += kb * (b * co - a * s);
                 }
                 r[j * nn + i] = v;
                 rd[j * nn + i] = d;
             }
         }
-        Ok(Hb { sys, aft, r, rd })
+        Ok(Hb { sys, aft, multiple, r, rd })
+    }
+
+    /// k of [`Hb::with_period_multiple`] (1: the excitation period).
+    pub fn period_multiple(&self) -> usize {
+        self.multiple
+    }
+
+    /// The base frequency Ω/k of the harmonics at excitation frequency Ω.
+    pub fn base_omega(&self, omega: f64) -> f64 {
+        omega / self.multiple as f64
     }
 
     /// Coefficients per channel, 2H + 1.
@@ -192,12 +236,13 @@ impl<'a> Hb<'a> {
         let zero = DVector::<Complex<f64>>::zeros(n);
         let w_identity = s.w.nrows() == n && s.w == DMatrix::<f64>::identity(n, n);
         let mut out = Receptance { omega, r: vec![], p: vec![], hb: vec![], he: vec![] };
+        let wb = self.base_omega(omega);
         for k in 0..=h {
-            let kw = k as f64 * omega;
+            let kw = k as f64 * wb;
             let sk =
                 DMatrix::<Complex<f64>>::identity(n, n) * Complex::new(-kw * kw, 0.0) - &b * Complex::new(0.0, kw) - &a;
             let lu = sk.lu();
-            let e = s.forcing.get(k).unwrap_or(&zero);
+            let e = if k % self.multiple == 0 { s.forcing.get(k / self.multiple).unwrap_or(&zero) } else { &zero };
             let (Some(hb), Some(he)) = (lu.solve(&bfc), lu.solve(e)) else {
                 return Err(HbError::SingularLinear { harmonic: k, omega });
             };
@@ -242,11 +287,12 @@ impl<'a> Hb<'a> {
         let (m, nn) = (self.sys.m(), self.aft.samples);
         let nd = if jacobian { nn * m * m } else { 0 };
         let (zs, dzs) = self.channel_samples(z);
+        let wb = self.base_omega(omega);
         let mut s = ChannelSamples {
             u: vec![0.0; m * nn],
             ud: vec![0.0; m * nn],
             z: zs,
-            zd: dzs.iter().map(|v| v * omega).collect(),
+            zd: dzs.iter().map(|v| v * wb).collect(),
             f: vec![0.0; m * nn],
             dfdu: vec![0.0; nd],
             dfdud: vec![0.0; nd],
@@ -257,11 +303,13 @@ impl<'a> Hb<'a> {
         for i in 0..nn {
             for j in 0..m {
                 u[j] = s.z[j * nn + i] + self.r[j * nn + i];
-                ud[j] = s.zd[j * nn + i] + omega * self.rd[j * nn + i];
+                ud[j] = s.zd[j * nn + i] + wb * self.rd[j * nn + i];
                 s.u[j * nn + i] = u[j];
                 s.ud[j * nn + i] = ud[j];
             }
-            let at = At { n: i, samples: nn, tau: self.aft.tau(i), omega };
+            // The excitation phase of sample i (for k = 1, sample i itself).
+            let ne = (self.multiple * i) % nn;
+            let at = At { n: ne, samples: nn, tau: self.aft.tau(ne), omega };
             if jacobian {
                 self.sys.law.eval(at, &u, &ud, &mut f, &mut du, &mut dud);
                 s.dfdu[i * m * m..(i + 1) * m * m].copy_from_slice(&du);
@@ -317,6 +365,7 @@ impl<'a> Hb<'a> {
     /// Residual Z − (R·Φ(Z) + P) and, if asked, its Jacobian in Z.
     pub fn eval(&mut self, z: &DVector<f64>, rec: &Receptance, jacobian: bool) -> Eval {
         let omega = rec.omega;
+        let wb = self.base_omega(omega);
         let s = self.samples(z, omega, jacobian);
         let phi = self.phi(&s);
         let residual = z - self.apply_receptance(rec, &phi);
@@ -325,7 +374,8 @@ impl<'a> Hb<'a> {
         }
         let (m, l, nn, h) = (self.sys.m(), self.l(), self.aft.samples, self.aft.harmonics);
         let dim = m * l;
-        // dΦ/dZ, block (j, c) = T(∂f_j/∂u_c) + Ω·T(∂f_j/∂u̇_c)·D − δ_jc(kref + cref·Ω·D).
+        // dΦ/dZ, block (j, c) = T(∂f_j/∂u_c) + Ω_b·T(∂f_j/∂u̇_c)·D − δ_jc(kref + cref·Ω_b·D),
+        // Ω_b = Ω/k the base frequency.
         let mut dphi = DMatrix::<f64>::zeros(dim, dim);
         let mut g = vec![0.0; nn];
         let mut blk = vec![0.0; l * l];
@@ -345,13 +395,13 @@ impl<'a> Hb<'a> {
                     *gi = s.dfdud[i * m * m + idx];
                 }
                 if g.iter().any(|v| *v != 0.0) {
-                    self.aft.add_product_matrix(&g, omega, &mut blk_d);
+                    self.aft.add_product_matrix(&g, wb, &mut blk_d);
                 }
                 if j == c {
                     let (kr, cr) = (self.sys.kref[j], self.sys.cref[j]);
                     for q in 0..l {
                         blk[q * l + q] -= kr;
-                        blk_d[q * l + q] -= cr * omega;
+                        blk_d[q * l + q] -= cr * wb;
                     }
                 }
                 aft::times_derivative(&mut blk_d, l);
@@ -425,8 +475,9 @@ impl<'a> Hb<'a> {
         let (a, b) = (&self.sys.a, &self.sys.b);
         let (mut worst, mut size) = (0.0f64, 0.0f64);
         let zero = DVector::<Complex<f64>>::zeros(n);
+        let wb = self.base_omega(omega);
         for k in 0..=h {
-            let kw = k as f64 * omega;
+            let kw = k as f64 * wb;
             let qk = DVector::<Complex<f64>>::from_fn(n, |i, _| {
                 if k == 0 {
                     Complex::new(q[(i, 0)], 0.0)
@@ -437,7 +488,8 @@ impl<'a> Hb<'a> {
             let ac = a.map(|v| Complex::new(v, 0.0));
             let bc = b.map(|v| Complex::new(v, 0.0));
             let sq = qk.map(|v| v * (-kw * kw)) - &bc * &qk * Complex::new(0.0, kw) - &ac * &qk;
-            let e = self.sys.forcing.get(k).unwrap_or(&zero);
+            let e =
+                if k % self.multiple == 0 { self.sys.forcing.get(k / self.multiple).unwrap_or(&zero) } else { &zero };
             let mut res = &sq - e;
             for c in 0..m {
                 let pk = if k == 0 {
