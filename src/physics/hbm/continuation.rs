@@ -301,18 +301,7 @@ impl<P: Problem> Scaled<'_, P> {
         fallback: bool,
     ) -> Result<Corrected, HbError> {
         if self.plain {
-            // The mirror of the fallback below: where plain Newton fails after two
-            // halvings (the torque continuation next to a gap of the sampled balance,
-            // 63.5 N·m NLTV at 1300 Hz), the chord–Broyden corrector with its halved
-            // Newton steps is tried too.
-            let mut c = match self.correct_newton(from, pred, t, tol, max_iter) {
-                Ok(c) => c,
-                Err(HbError::NoConvergence { .. }) if fallback => {
-                    self.factor = None;
-                    self.correct_fast(from, pred, t, tol, max_iter)?
-                }
-                Err(e) => return Err(e),
-            };
+            let mut c = self.correct_newton(from, pred, t, tol, max_iter)?;
             c.t = self.factor_tangent()?.0;
             return Ok(c);
         }
