@@ -533,10 +533,6 @@ const MAX_RENEWALS: usize = 4;
 /// a step across a change of the contact pattern that a shorter one passes cheaply.
 const FALLBACK_AFTER: usize = 2;
 
-/// A corrector's distance from its predictor, over the step, beyond which the point is
-/// rejected (see `follow`).
-const MAX_CORRECTION: f64 = 0.5;
-
 /// Jumps over a gap of the sampled balance tried before the continuation stops.
 const MAX_JUMPS: i32 = 4;
 
@@ -653,15 +649,6 @@ fn follow<P: Problem>(
             // A turn sharper than ~25° in one step may have jumped between parts of
             // the curve (or reversed along it): retry with half the step.
             Ok(c) if c.t.dot(&t) < 0.9 && step > 4.0 * s.ds_min => {
-                ds = step * 0.5;
-            }
-            // A corrected point farther from the predictor than half the step has left
-            // the branch it was predicted on (seen in torque at 1330 Hz NLTV, 85.2 N·m:
-            // from the lower branch onto the upper). With the secant (the chord
-            // corrector) the turn test above already rejects it (a turn of 25° is a
-            // distance of 0.48 steps); the plain corrector returns the tangent at the new
-            // point, parallel on a neighbouring branch, so it needs this test.
-            Ok(c) if c.distance > MAX_CORRECTION * step && step > 4.0 * s.ds_min => {
                 ds = step * 0.5;
             }
             Ok(c) => {

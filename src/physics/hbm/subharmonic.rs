@@ -54,7 +54,7 @@ pub fn embed(z: &DVector<f64>, m: usize, harmonics: usize, k: usize) -> DVector<
 /// Whether coefficient `i` of one channel (layout of [`super::aft`]) belongs to a
 /// harmonic that is not a multiple of k (a sub-harmonic of the excitation).
 pub fn is_subharmonic(i: usize, k: usize) -> bool {
-    i > 0 && (i + 1) / 2 % k != 0
+    i > 0 && !i.div_ceil(2).is_multiple_of(k)
 }
 
 /// The part of `z` (m channels) at harmonics not multiple of k; zero elsewhere.
@@ -144,7 +144,7 @@ pub fn follow_period_doubling(
 ) -> Result<SubharmonicBranch, HbError> {
     let m = solver.hb.sys.m();
     let h2 = solver.hb.aft.harmonics;
-    if solver.hb.period_multiple() != 2 || h2 % 2 != 0 || z1.len() != m * (h2 + 1) {
+    if solver.hb.period_multiple() != 2 || !h2.is_multiple_of(2) || z1.len() != m * (h2 + 1) {
         return Err(HbError::Setup(format!(
             "period doubling: a period-2 balance of 2H harmonics for a solution of H (got {h2} harmonics, {} coefficients)",
             z1.len()

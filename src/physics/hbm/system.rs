@@ -166,7 +166,7 @@ impl<'a> Hb<'a> {
         samples: usize,
         multiple: usize,
     ) -> Result<Hb<'a>, HbError> {
-        if multiple == 0 || samples % multiple != 0 {
+        if multiple == 0 || !samples.is_multiple_of(multiple) {
             return Err(HbError::Setup(format!(
                 "period multiple {multiple}: must be ≥ 1 and divide the {samples} samples"
             )));
