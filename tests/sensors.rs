@@ -43,11 +43,18 @@ unsafe impl std::alloc::GlobalAlloc for Counting {
 #[global_allocator]
 static A: Counting = Counting;
 
-#[test]
-fn stepping_the_bank_does_not_allocate() {
+/// Two sensors on the same modal path: an accelerometer, and a microphone with a noise
+/// floor and a 16-bit ADC (so every part of the chain runs).
+fn accelerometer_and_noisy_microphone() -> Vec<SensorSpec> {
     let mut specs = vec![spec("a", TransferPath::Modal(model())), spec("b", TransferPath::Modal(model()))];
     specs[1].kind = SensorKind::Microphone;
     specs[1].chain = ChainSpec { noise_rms: 0.01, adc_bits: 16, ..ChainSpec::default() };
+    specs
+}
+
+#[test]
+fn stepping_the_bank_does_not_allocate() {
+    let specs = accelerometer_and_noisy_microphone();
     let mut bank = SensorBank::new(&specs, FS, 10).expect("bank");
     let mut out = [0.0; 2];
     COUNT_HERE.with(|c| c.set(true));
@@ -522,9 +529,7 @@ fn the_example_sensors_realise_within_half_a_percent() {
 /// (the same on a CPU without AVX2, where both are the baseline).
 #[test]
 fn the_wide_and_the_baseline_step_agree_exactly() {
-    let mut specs = vec![spec("a", TransferPath::Modal(model())), spec("b", TransferPath::Modal(model()))];
-    specs[1].kind = SensorKind::Microphone;
-    specs[1].chain = ChainSpec { noise_rms: 0.01, adc_bits: 16, ..ChainSpec::default() };
+    let specs = accelerometer_and_noisy_microphone();
     let mut wide = SensorBank::new(&specs, FS, 10).expect("bank");
     let mut base = SensorBank::new(&specs, FS, 10).expect("bank");
     wide.set_wide(true);
