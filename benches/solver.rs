@@ -63,6 +63,29 @@ fn sensor_chain(c: &mut Criterion) {
             out[0]
         })
     });
+    // The node's way: the samples of one 1 ms tick (25 or 26) at a time.
+    let mut forces = vec![[0.0; 6]; 26];
+    let mut phases = vec![0.0; 26];
+    let mut outs = vec![0.0; 8 * 26];
+    g.bench_function("step_block_tick", |b| {
+        b.iter(|| {
+            let (mut n, mut tick) = (0, 0);
+            while n < 25600 {
+                tick += 1;
+                let len = tick * 128 / 5 - n;
+                for k in 0..len {
+                    let t = (n + k) as f64 / 25600.0;
+                    let phase = std::f64::consts::TAU * 333.3 * t;
+                    let f = 1000.0 + 200.0 * phase.sin();
+                    forces[k] = [f, -f, 0.5 * f, f, 0.3 * f, -0.2 * f];
+                    phases[k] = phase;
+                }
+                bank.step_block(&forces[..len], &phases[..len], &mut outs[..8 * len]);
+                n += len;
+            }
+            outs[0]
+        })
+    });
     g.finish();
 }
 

@@ -64,11 +64,18 @@ fn stepping_the_bank_does_not_allocate() {
         bank.step(&[(TAU * 300.0 * t).sin(); 6], TAU * 300.0 * t, &mut out);
         let _ = bank.levels(1);
     }
+    // In blocks, as the node steps it (one tick's samples, and more than BLOCK).
+    let forces = [[0.5; 6]; 100];
+    let phases: [f64; 100] = std::array::from_fn(|k| 0.01 * k as f64);
+    let mut outs = [0.0; 200];
+    for len in [26, 100] {
+        bank.step_block(&forces[..len], &phases[..len], &mut outs[..2 * len]);
+    }
     bank.reset();
     bank.step(&[1.0; 6], 0.0, &mut out);
     let after = ALLOCS.load(std::sync::atomic::Ordering::SeqCst);
     COUNT_HERE.with(|c| c.set(false));
-    assert_eq!(after - before, 0, "allocations in step/levels/reset");
+    assert_eq!(after - before, 0, "allocations in step/step_block/levels/reset");
     assert!(bank.levels(1).windows == 0);
 }
 
@@ -552,5 +559,61 @@ fn the_wide_and_the_baseline_step_agree_exactly() {
     for i in 0..2 {
         assert_eq!(wide.levels(i), base.levels(i));
         assert!(wide.levels(i).windows > 0);
+    }
+}
+
+/// Stepping in blocks of any length (the node's ticks, pieces longer than the bank's
+/// BLOCK, single samples) gives the values of stepping sample by sample, bit for bit,
+/// in the AVX2 and in the baseline build, and the same levels.
+#[test]
+fn blocks_of_any_length_equal_single_steps() {
+    let specs = accelerometer_and_noisy_microphone();
+    let input = |n: usize| {
+        let t = n as f64 / FS;
+        let f = [
+            1000.0 + 300.0 * (TAU * 333.3 * t).sin(),
+            -200.0 * (TAU * 1210.0 * t).cos(),
+            50.0 * (TAU * 7300.0 * t).sin(),
+            800.0,
+            -100.0 * (TAU * 95.0 * t).sin(),
+            20.0 * (TAU * 4400.0 * t).cos(),
+        ];
+        (f, TAU * 333.3 * t)
+    };
+    let total = 30_000;
+    let mut single = SensorBank::new(&specs, FS, 10).expect("bank");
+    let mut want = vec![[0.0; 2]; total];
+    for (n, w) in want.iter_mut().enumerate() {
+        let (f, p) = input(n);
+        single.step(&f, p, w);
+    }
+    for wide in [true, false] {
+        let mut bank = SensorBank::new(&specs, FS, 10).expect("bank");
+        bank.set_wide(wide);
+        // Lengths cycling through 1, 25, 26, 63, 64, 65, 200 (> BLOCK, taken in pieces).
+        let lengths = [1, 25, 26, 63, 64, 65, 200];
+        let (mut n, mut i) = (0, 0);
+        while n < total {
+            let len = lengths[i % lengths.len()].min(total - n);
+            i += 1;
+            let (forces, phases): (Vec<[f64; 6]>, Vec<f64>) = (n..n + len).map(input).unzip();
+            let mut out = vec![0.0; 2 * len];
+            bank.step_block(&forces, &phases, &mut out);
+            for k in 0..len {
+                for s in 0..2 {
+                    assert_eq!(
+                        out[s * len + k].to_bits(),
+                        want[n + k][s].to_bits(),
+                        "wide {wide}, sample {}, sensor {s}",
+                        n + k
+                    );
+                }
+            }
+            n += len;
+        }
+        for s in 0..2 {
+            assert_eq!(bank.levels(s), single.levels(s), "wide {wide}");
+            assert!(bank.levels(s).windows > 0);
+        }
     }
 }

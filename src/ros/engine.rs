@@ -12,7 +12,7 @@ use super::msgs::{builtin_interfaces, geometry_msgs, hypoid_msgs, std_msgs};
 use super::node_params::Limits;
 use super::stats::RateLimit;
 use crate::physics::simulator::{Sample, Simulator};
-use crate::sensors::{SensorBank, SensorKind, SensorSpec};
+use crate::sensors::{SensorBank, SensorKind, SensorSpec, BLOCK};
 
 /// An incoming command or clock tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -130,8 +130,12 @@ struct Sensors {
     bank: SensorBank,
     /// Window length per sensor, pinion revolutions (for the order frequencies).
     revolutions: Vec<f64>,
-    /// This sample's readings, one per sensor.
-    reading: Vec<f64>,
+    /// Samples not yet stepped (at most [`BLOCK`]): the bank steps them together, on
+    /// the tick's end or when full (see [`SensorBank::step_block`] for why).
+    pending_forces: Vec<[f64; 6]>,
+    pending_phases: Vec<f64>,
+    /// The readings of the pending samples, sensor by sensor.
+    readings: Vec<f64>,
     blocks: Vec<hypoid_msgs::SensorWaveform>,
     /// Finished blocks of the current tick, in order.
     done: std::collections::VecDeque<(usize, hypoid_msgs::SensorWaveform)>,
@@ -150,7 +154,9 @@ impl Sensors {
         let blocks = (0..n).map(|i| Sensors::empty_block(&bank, i, block, rate)).collect();
         Sensors {
             revolutions: specs.iter().map(|s| s.orders.window_revolutions as f64).collect(),
-            reading: vec![0.0; n],
+            pending_forces: Vec::with_capacity(BLOCK),
+            pending_phases: Vec::with_capacity(BLOCK),
+            readings: vec![0.0; n * BLOCK],
             blocks,
             done: std::collections::VecDeque::with_capacity(64 * n.max(1)),
             stepped: 0,
@@ -173,39 +179,55 @@ impl Sensors {
         }
     }
 
-    /// Feed grid sample `index` (stamped `stamp0 + index / rate`); the readings that
-    /// come out are the inputs' of `delay_samples()` samples before, so the first ones
-    /// after a (re)start, which belong to no input, are not emitted.
+    /// Feed grid sample `index` (stamped `stamp0 + index / rate`); stepped with the
+    /// samples after it when [`BLOCK`] are pending or at [`Sensors::flush`].
     fn push(&mut self, s: &Sample, index: u64, stamp0: f64, rate: f64, capacity: usize) {
-        if self.stepped == 0 {
+        if self.stepped == 0 && self.pending_forces.is_empty() {
             self.start_index = index;
         }
-        self.bank.step(&s.bearing_forces(), s.mesh_phase, &mut self.reading);
-        self.stepped += 1;
-        let delay = self.bank.delay_samples() as u64;
-        if self.stepped <= delay {
-            return;
+        self.pending_forces.push(s.bearing_forces());
+        self.pending_phases.push(s.mesh_phase);
+        if self.pending_forces.len() >= BLOCK {
+            self.flush(stamp0, rate, capacity);
         }
-        let at = self.start_index + self.stepped - 1 - delay;
-        for i in 0..self.blocks.len() {
-            let b = &mut self.blocks[i];
-            if b.samples.is_empty() {
-                b.first_index = at;
-                b.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + at as f64 / rate);
+    }
+
+    /// Step the pending samples. The readings that come out are the inputs' of
+    /// `delay_samples()` samples before, so the first ones after a (re)start, which
+    /// belong to no input, are not emitted.
+    fn flush(&mut self, stamp0: f64, rate: f64, capacity: usize) {
+        let len = self.pending_forces.len();
+        let n = self.blocks.len();
+        self.bank.step_block(&self.pending_forces, &self.pending_phases, &mut self.readings[..n * len]);
+        self.pending_forces.clear();
+        self.pending_phases.clear();
+        let delay = self.bank.delay_samples() as u64;
+        for k in 0..len {
+            self.stepped += 1;
+            if self.stepped <= delay {
+                continue;
             }
-            b.samples.push(self.reading[i]);
-            if b.samples.len() >= capacity {
-                let fresh = match self.spare_waves.pop() {
-                    Some(mut m) => {
-                        m.samples.clear();
-                        set_string(&mut m.name, &b.name);
-                        set_string(&mut m.unit, &b.unit);
-                        m.sample_rate = rate;
-                        m
-                    }
-                    None => Sensors::empty_block(&self.bank, i, capacity, rate),
-                };
-                self.done.push_back((i, std::mem::replace(b, fresh)));
+            let at = self.start_index + self.stepped - 1 - delay;
+            for i in 0..n {
+                let b = &mut self.blocks[i];
+                if b.samples.is_empty() {
+                    b.first_index = at;
+                    b.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + at as f64 / rate);
+                }
+                b.samples.push(self.readings[i * len + k]);
+                if b.samples.len() >= capacity {
+                    let fresh = match self.spare_waves.pop() {
+                        Some(mut m) => {
+                            m.samples.clear();
+                            set_string(&mut m.name, &b.name);
+                            set_string(&mut m.unit, &b.unit);
+                            m.sample_rate = rate;
+                            m
+                        }
+                        None => Sensors::empty_block(&self.bank, i, capacity, rate),
+                    };
+                    self.done.push_back((i, std::mem::replace(b, fresh)));
+                }
             }
         }
     }
@@ -252,6 +274,8 @@ impl Sensors {
     /// again from the next sample.
     fn restart(&mut self) {
         self.bank.reset();
+        self.pending_forces.clear();
+        self.pending_phases.clear();
         self.stepped = 0;
         self.emitted.iter_mut().for_each(|w| *w = 0);
         self.done.clear();
@@ -564,6 +588,7 @@ impl Engine {
                     emit(Out::Wave(m));
                 }
                 if let Some(z) = &mut self.sensors {
+                    z.flush(stamp0, rate, capacity);
                     while let Some((i, m)) = z.done.pop_front() {
                         emit(Out::SensorWave(i, m));
                     }

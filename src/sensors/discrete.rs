@@ -101,7 +101,7 @@ pub struct Discrete<const S: usize, const H: usize> {
 }
 
 /// Sections per block of the stepping loop.
-const LANES: usize = 4;
+pub const LANES: usize = 4;
 
 /// The filter as the stepping loop runs it: the same transfer function as `sections`
 /// and `direct`, rearranged to take fewer multiplications per sample.
@@ -119,6 +119,9 @@ const LANES: usize = 4;
 ///   lanes (per section the dot products would be reductions the compiler may not
 ///   reorder). The x(n−1) and x(n−2) taps accumulate separately, halving the chain
 ///   of dependent additions.
+/// - The recursion is evaluated as v = (u − a₂ v(n−2)) − a₁ v(n−1): only the last
+///   multiply and subtract wait for the previous sample's v, which is the chain that
+///   bounds a block of sections stepped over many samples.
 #[derive(Debug, Clone, PartialEq, Default)]
 struct Runtime {
     /// The direct FIR with every section's b₀ added to its z⁰ taps (`H` values).
@@ -180,13 +183,119 @@ impl Runtime {
             }
             for i in 0..LANES {
                 let u = u[i] + u2[i];
-                let v = if prime { u / (1.0 + a1[i] + a2[i]) } else { u - a1[i] * w1[i] - a2[i] * w2[i] };
+                let v = if prime { u / (1.0 + a1[i] + a2[i]) } else { (u - a2[i] * w2[i]) - a1[i] * w1[i] };
                 w2[i] = if prime { v } else { w1[i] };
                 w1[i] = v;
                 y[i] += v;
             }
         }
         (y[0] + y[1]) + (y[2] + y[3])
+    }
+    /// [`Runtime::run`] over `len` samples at once: `rev` holds them newest first
+    /// followed by the [`DIRECT_TAPS`] samples before (`inputs` values per sample), so
+    /// sample k's window starts at `(len − 1 − k) · inputs`; each sample's lanes of the
+    /// sections' sum go to `yv[k]`. The arithmetic of every sample is that of `run`
+    /// (the same products, summed in the same order): only the loops are turned round,
+    /// blocks of sections outside and samples inside, so that a block's numerators,
+    /// poles and states stay in registers over the samples instead of being loaded
+    /// and stored again for each.
+    #[inline(always)]
+    fn run_block<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
+        let yv = &mut yv[..len];
+        yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
+        let blocks = self.bt.chunks_exact(2 * N * LANES);
+        let st = self.a1.chunks_exact(LANES).zip(self.a2.chunks_exact(LANES));
+        let ws = self.w1.chunks_exact_mut(LANES).zip(self.w2.chunks_exact_mut(LANES));
+        for ((b, (a1, a2)), (w1, w2)) in blocks.zip(st).zip(ws) {
+            let (b1, b2) = b.split_at(N * LANES);
+            // Lets the compiler drop the bounds checks of the loops below.
+            assert!(b1.len() == N * LANES && b2.len() == N * LANES);
+            let (a1, a2): (&[f64; LANES], &[f64; LANES]) = match (a1.try_into(), a2.try_into()) {
+                (Ok(a1), Ok(a2)) => (a1, a2),
+                _ => unreachable!("chunks of LANES"),
+            };
+            let mut w1v: [f64; LANES] = [w1[0], w1[1], w1[2], w1[3]];
+            let mut w2v: [f64; LANES] = [w2[0], w2[1], w2[2], w2[3]];
+            for (k, y) in yv.iter_mut().enumerate() {
+                let at = (len - 1 - k) * N;
+                let (Some(h1), Some(h2)) = (rev[at + N..].first_chunk::<N>(), rev[at + 2 * N..].first_chunk::<N>())
+                else {
+                    unreachable!("window {at} out of its block")
+                };
+                let mut u = [0.0; LANES];
+                let mut u2 = [0.0; LANES];
+                for j in 0..N {
+                    for i in 0..LANES {
+                        u[i] += b1[j * LANES + i] * h1[j];
+                    }
+                }
+                for j in 0..N {
+                    for i in 0..LANES {
+                        u2[i] += b2[j * LANES + i] * h2[j];
+                    }
+                }
+                for i in 0..LANES {
+                    let v = ((u[i] + u2[i]) - a2[i] * w2v[i]) - a1[i] * w1v[i];
+                    w2v[i] = w1v[i];
+                    w1v[i] = v;
+                    y[i] += v;
+                }
+            }
+            w1.copy_from_slice(&w1v);
+            w2.copy_from_slice(&w2v);
+        }
+    }
+    /// [`Runtime::run_block`] written with AVX2 intrinsics (four sections a vector),
+    /// because the compiler leaves the portable loops scalar once it has unrolled the
+    /// inputs. The same products and sums in the same order, as separate multiplies
+    /// and adds (no fused multiply-add), so its results are bit for bit those of the
+    /// portable form (`tests/sensors.rs` compares the two builds).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_block_avx2<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
+        use std::arch::x86_64::*;
+        let load = |x: &[f64]| -> __m256d {
+            let Some(c) = x.first_chunk::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
+            // SAFETY: `c` is 4 f64s; loadu has no alignment requirement.
+            unsafe { _mm256_loadu_pd(c.as_ptr()) }
+        };
+        let store = |x: &mut [f64], v: __m256d| {
+            let Some(c) = x.first_chunk_mut::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
+            // SAFETY: `c` is 4 f64s; storeu has no alignment requirement.
+            unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
+        };
+        let yv = &mut yv[..len];
+        assert!(rev.len() >= (len + DIRECT_TAPS) * N);
+        yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
+        let blocks = self.bt.chunks_exact(2 * N * LANES);
+        let st = self.a1.chunks_exact(LANES).zip(self.a2.chunks_exact(LANES));
+        let ws = self.w1.chunks_exact_mut(LANES).zip(self.w2.chunks_exact_mut(LANES));
+        for ((b, (a1, a2)), (w1, w2)) in blocks.zip(st).zip(ws) {
+            let b1: [__m256d; N] = std::array::from_fn(|j| load(&b[j * LANES..]));
+            let b2: [__m256d; N] = std::array::from_fn(|j| load(&b[(N + j) * LANES..]));
+            let (a1, a2) = (load(a1), load(a2));
+            let (mut w1v, mut w2v) = (load(w1), load(w2));
+            for (k, y) in yv.iter_mut().enumerate() {
+                let at = (len - 1 - k) * N;
+                let h = &rev[at + N..at + 3 * N];
+                let mut u = _mm256_setzero_pd();
+                let mut u2 = _mm256_setzero_pd();
+                for j in 0..N {
+                    u = _mm256_add_pd(u, _mm256_mul_pd(b1[j], _mm256_set1_pd(h[j])));
+                }
+                for j in 0..N {
+                    u2 = _mm256_add_pd(u2, _mm256_mul_pd(b2[j], _mm256_set1_pd(h[N + j])));
+                }
+                let v =
+                    _mm256_sub_pd(_mm256_sub_pd(_mm256_add_pd(u, u2), _mm256_mul_pd(a2, w2v)), _mm256_mul_pd(a1, w1v));
+                w2v = w1v;
+                w1v = v;
+                let sum = _mm256_add_pd(load(y), v);
+                store(y, sum);
+            }
+            store(w1, w1v);
+            store(w2, w2v);
+        }
     }
 }
 
@@ -208,12 +317,90 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
 }
 
+/// [`dot`] with AVX2 intrinsics: its eight partial sums as two vectors, summed in the
+/// same order, so bit for bit the same result.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
+    use std::arch::x86_64::*;
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut lo = _mm256_setzero_pd();
+    let mut hi = _mm256_setzero_pd();
+    for (x, y) in ca.zip(cb) {
+        // SAFETY: chunks of exactly 8 f64s; loadu has no alignment requirement.
+        let (x0, x1, y0, y1) = unsafe {
+            (
+                _mm256_loadu_pd(x.as_ptr()),
+                _mm256_loadu_pd(x[4..].as_ptr()),
+                _mm256_loadu_pd(y.as_ptr()),
+                _mm256_loadu_pd(y[4..].as_ptr()),
+            )
+        };
+        lo = _mm256_add_pd(lo, _mm256_mul_pd(x0, y0));
+        hi = _mm256_add_pd(hi, _mm256_mul_pd(x1, y1));
+    }
+    let mut acc = [0.0; 8];
+    // SAFETY: `acc` holds 8 f64s.
+    unsafe {
+        _mm256_storeu_pd(acc.as_mut_ptr(), lo);
+        _mm256_storeu_pd(acc[4..].as_mut_ptr(), hi);
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
+}
+
 impl<const S: usize, const H: usize> Discrete<S, H> {
     /// One output sample from the input history (newest first). Inlined, so that it is
     /// compiled for the caller's target features (see [`crate::sensors::SensorBank::step`]).
     #[inline(always)]
     pub fn step(&mut self, hist: &[f64; H]) -> f64 {
         dot(&self.run.fir, hist) + self.run.run(hist, false)
+    }
+    /// [`Discrete::step`] for `len` samples: `rev` holds them newest first, followed by
+    /// the [`DIRECT_TAPS`] samples before them (`H / DIRECT_TAPS` values a sample);
+    /// output k goes to `out[k]`. `yv` is scratch of at least `len`. Bit for bit the
+    /// same as `len` calls of `step` on the windows of `rev`.
+    ///
+    /// `wide`: run the AVX2 form (the caller has checked that the CPU has AVX2).
+    #[inline(always)]
+    pub fn step_block(&mut self, rev: &[f64], len: usize, out: &mut [f64], yv: &mut [[f64; LANES]], wide: bool) {
+        const { assert!(matches!(S / TAPS, 1 | 2 | 6) && S.is_multiple_of(TAPS) && H == DIRECT_TAPS * (S / TAPS)) };
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            // SAFETY: the caller has checked AVX2 (`wide`).
+            unsafe { self.step_block_avx2(rev, len, out, yv) };
+            return;
+        }
+        let _ = wide;
+        // S is a constant: the match folds to one call, with the inputs' loops unrolled.
+        match S / TAPS {
+            1 => self.run.run_block::<1>(rev, len, yv),
+            2 => self.run.run_block::<2>(rev, len, yv),
+            6 => self.run.run_block::<6>(rev, len, yv),
+            n => unreachable!("no block stepping for {n} inputs"),
+        }
+        for (k, (o, y)) in out[..len].iter_mut().zip(yv.iter()).enumerate() {
+            let at = (len - 1 - k) * (S / TAPS);
+            let Some(window) = rev[at..].first_chunk::<H>() else { unreachable!("window {at} out of its block") };
+            *o = dot(&self.run.fir, window) + ((y[0] + y[1]) + (y[2] + y[3]));
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_block_avx2(&mut self, rev: &[f64], len: usize, out: &mut [f64], yv: &mut [[f64; LANES]]) {
+        match S / TAPS {
+            1 => self.run.run_block_avx2::<1>(rev, len, yv),
+            2 => self.run.run_block_avx2::<2>(rev, len, yv),
+            6 => self.run.run_block_avx2::<6>(rev, len, yv),
+            n => unreachable!("no block stepping for {n} inputs"),
+        }
+        for (k, (o, y)) in out[..len].iter_mut().zip(yv.iter()).enumerate() {
+            let at = (len - 1 - k) * (S / TAPS);
+            *o = dot_avx2(&self.run.fir, &rev[at..at + H]) + ((y[0] + y[1]) + (y[2] + y[3]));
+        }
     }
     /// Set every state to its steady value for a constant input equal to `hist` (whose
     /// samples must all be equal): a run that starts under static load starts at rest.

@@ -18,7 +18,8 @@
 //! - [`chain`]: sensitivity, noise floor, ADC; [`weighting`]: A-weighting;
 //!   [`orders`]: order tracking on the mesh phase.
 //!
-//! [`SensorBank::step`] allocates nothing and takes no lock.
+//! [`SensorBank::step`] and [`SensorBank::step_block`] allocate nothing and take no
+//! lock.
 
 pub mod chain;
 pub mod discrete;
@@ -29,7 +30,7 @@ pub mod orders;
 pub mod weighting;
 
 use chain::{Chain, ChainSpec};
-use discrete::{Accuracy, Continuous, Discrete, DIRECT_TAPS, TAPS};
+use discrete::{Accuracy, Continuous, Discrete, DIRECT_TAPS, LANES, TAPS};
 use modal::ModalPath;
 use orders::{OrderLevel, OrderSpec, Tracker, MAX_ORDERS};
 use weighting::Weighting;
@@ -43,46 +44,53 @@ pub const INPUT_NAMES: [&str; INPUTS] = ["pinion_x", "pinion_y", "pinion_z", "ge
 /// Newest-first history of the six inputs, as the paths read it.
 const HIST: usize = INPUTS * DIRECT_TAPS;
 
-/// A newest-first history of `N` values kept in a buffer of twice that length: each
-/// value is written twice, `N` apart, and the write position moves down by one sample
-/// a step, so the window is always one contiguous slice and a step writes one sample
-/// instead of moving the whole history.
+/// Samples the bank steps in one pass of [`SensorBank::step_block`] (longer blocks are
+/// taken in pieces of this length). Each sensor runs over the whole piece before the
+/// next one starts, so its coefficients and states stay in the core's first-level
+/// cache and registers for the piece instead of being fetched again for every sample:
+/// with 8 sensors of 20 modes they are 26 KiB together, the size of that cache, and
+/// in the node the model runs between samples and evicts them.
+pub const BLOCK: usize = 64;
+
+/// A newest-first history of samples of `W` values, with room in front for the
+/// blocks to come: a block of `len` samples is written just before the history, so
+/// the block and the [`DIRECT_TAPS`] samples before it are one contiguous slice (the
+/// layout [`Discrete::step_block`] reads) and nothing is moved per sample. Only when
+/// the room is used up are the newest [`DIRECT_TAPS`] samples copied to the end, once
+/// every few blocks.
 #[derive(Debug, Clone)]
-struct History<const N: usize, const B: usize> {
-    buf: [f64; B],
+struct Rev<const W: usize> {
+    buf: Vec<f64>,
+    /// Index (in samples) of the newest sample.
     pos: usize,
 }
 
-impl<const N: usize, const B: usize> History<N, B> {
-    const OK: () = assert!(B == 2 * N);
+impl<const W: usize> Rev<W> {
+    const SAMPLES: usize = 4 * BLOCK + DIRECT_TAPS;
     fn new() -> Self {
-        let () = Self::OK;
-        History { buf: [0.0; B], pos: 0 }
+        Rev { buf: vec![0.0; Self::SAMPLES * W], pos: Self::SAMPLES - DIRECT_TAPS }
     }
-    /// Every sample equal to `x` (a slice of `w` values, `w` dividing `N`).
-    fn fill(&mut self, x: &[f64]) {
-        for c in self.buf.chunks_exact_mut(x.len()) {
+    /// Every sample of the history equal to `x`.
+    fn fill(&mut self, x: &[f64; W]) {
+        self.pos = Self::SAMPLES - DIRECT_TAPS;
+        for c in self.buf[self.pos * W..].chunks_exact_mut(W) {
             c.copy_from_slice(x);
         }
-        self.pos = 0;
     }
-    /// The newest sample `x` in front of the others; the oldest drops out.
-    #[inline]
-    fn push(&mut self, x: &[f64]) {
-        let w = x.len();
-        self.pos = if self.pos == 0 { N - w } else { self.pos - w };
-        let p = self.pos;
-        self.buf[p..p + w].copy_from_slice(x);
-        self.buf[p + N..p + N + w].copy_from_slice(x);
-    }
-    /// The window, newest first.
-    #[inline]
-    fn window(&self) -> &[f64; N] {
-        match self.buf[self.pos..].first_chunk::<N>() {
-            Some(w) => w,
-            // pos < N ≤ B − N always.
-            None => unreachable!("history position {} out of its buffer", self.pos),
+    /// Room for `len` ≤ [`BLOCK`] new samples in front of the history: sample k of the
+    /// block (oldest first) goes to `[(len − 1 − k) · W ..][..W]` of the slice returned.
+    fn push(&mut self, len: usize) -> &mut [f64] {
+        if self.pos < len {
+            let end = Self::SAMPLES - DIRECT_TAPS;
+            self.buf.copy_within(self.pos * W..(self.pos + DIRECT_TAPS) * W, end * W);
+            self.pos = end;
         }
+        self.pos -= len;
+        &mut self.buf[self.pos * W..(self.pos + len) * W]
+    }
+    /// The newest `len` samples and the [`DIRECT_TAPS`] before them, newest first.
+    fn view(&self, len: usize) -> &[f64] {
+        &self.buf[self.pos * W..(self.pos + len + DIRECT_TAPS) * W]
     }
 }
 
@@ -207,8 +215,8 @@ struct Sensor {
     path: Path,
     chain: Chain,
     weighting: Weighting,
-    /// Newest-first history of the reading, for the weighting filter.
-    wh: History<DIRECT_TAPS, { 2 * DIRECT_TAPS }>,
+    /// The readings, for the weighting filter.
+    readings: Rev<1>,
     tracker: Tracker,
     report: PathReport,
     levels: SensorLevels,
@@ -217,11 +225,28 @@ struct Sensor {
     prev: (f64, f64, bool),
 }
 
+struct Scratch {
+    y: [f64; BLOCK],
+    v: [f64; BLOCK],
+    va: [f64; BLOCK],
+    clipped: [bool; BLOCK],
+    lanes: [[f64; LANES]; BLOCK],
+}
+
 /// A set of sensors stepped together at the waveform rate.
 pub struct SensorBank {
     sensors: Vec<Sensor>,
     sample_rate: f64,
-    hist: History<HIST, { 2 * HIST }>,
+    /// The input samples.
+    inputs: Rev<INPUTS>,
+    /// Per sample of the block: whether its previous sample is tracked, and that
+    /// sample's phase from the reference and the phase it spans (rad).
+    track: Vec<(bool, f64, f64)>,
+    /// Per sample of the block, the phasors of every distinct order (`phasors.len()`).
+    block_phasors: Vec<(f64, f64)>,
+    /// One sensor's block: path outputs, readings, A-weighted readings, clip flags,
+    /// and the sections' lanes.
+    scratch: Box<Scratch>,
     primed: bool,
     /// Mesh phases of the last D + 2 samples (D the path delay), ring.
     phases: [f64; discrete::DELAY_SAMPLES + 2],
@@ -279,7 +304,7 @@ impl SensorBank {
                 path,
                 chain: Chain::new(s.chain),
                 weighting,
-                wh: History::new(),
+                readings: Rev::new(),
                 tracker: Tracker::new(so, index, pinion_teeth, s.orders.window_revolutions),
                 report,
                 levels: SensorLevels::default(),
@@ -302,7 +327,16 @@ impl SensorBank {
         Ok(SensorBank {
             sensors,
             sample_rate: sample_rate_hz,
-            hist: History::new(),
+            inputs: Rev::new(),
+            track: Vec::with_capacity(BLOCK),
+            block_phasors: Vec::with_capacity(BLOCK * orders.len()),
+            scratch: Box::new(Scratch {
+                y: [0.0; BLOCK],
+                v: [0.0; BLOCK],
+                va: [0.0; BLOCK],
+                clipped: [false; BLOCK],
+                lanes: [[0.0; LANES]; BLOCK],
+            }),
             primed: false,
             phases: [0.0; discrete::DELAY_SAMPLES + 2],
             samples: 0,
@@ -351,20 +385,31 @@ impl SensorBank {
     /// One waveform sample in: the six bearing force components (pinion x,y,z in S1
     /// then gear x,y,z in S2, N — Sample.pinion_bearing / gear_bearing) and the mesh
     /// phase (rad); each sensor's value out (out.len() == len()). No allocation, no locks.
+    /// The same as [`SensorBank::step_block`] with a block of one sample.
+    pub fn step(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+        self.step_block(std::slice::from_ref(forces), std::slice::from_ref(&mesh_phase), out);
+    }
+    /// A block of waveform samples in (`forces[k]` and `mesh_phase[k]` as in
+    /// [`SensorBank::step`]); each sensor's values out, sensor by sensor:
+    /// `out[i * forces.len() + k]` is sensor i's value for sample k. The results are bit
+    /// for bit those of stepping the samples one by one, whatever the block lengths
+    /// (each sample's arithmetic is the same; only the order in which sensors and
+    /// samples are visited differs), so a caller may block as suits it. No allocation,
+    /// no locks.
     ///
     /// On x86-64 CPUs with AVX2 the same code runs compiled for 256-bit vectors (four
     /// sections or taps per instruction instead of two), chosen once in `new`. The
     /// results are bit for bit those of the baseline build: the loops' lanes are
     /// independent sums in a fixed order, and Rust fuses no multiply-add on its own, so
     /// only the vector width differs (`tests/sensors.rs` checks it).
-    pub fn step(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+    pub fn step_block(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: `wide` is true only where the CPU reports AVX2 (`avx2()`).
-            unsafe { self.step_avx2(forces, mesh_phase, out) };
+            unsafe { self.step_block_avx2(forces, mesh_phase, out) };
             return;
         }
-        self.step_any(forces, mesh_phase, out);
+        self.step_block_any(forces, mesh_phase, out);
     }
     /// Use the AVX2 build of [`SensorBank::step`] where the CPU has it (the default) or
     /// not (`false`: the baseline x86-64 build, for comparing the two).
@@ -374,78 +419,114 @@ impl SensorBank {
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn step_avx2(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
-        self.step_any(forces, mesh_phase, out);
+    fn step_block_avx2(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
+        self.step_block_any(forces, mesh_phase, out);
     }
     #[inline(always)]
-    fn step_any(&mut self, forces: &[f64; 6], mesh_phase: f64, out: &mut [f64]) {
+    fn step_block_any(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
+        let total = forces.len().min(mesh_phase.len());
+        debug_assert_eq!(forces.len(), mesh_phase.len(), "one mesh phase per sample");
+        debug_assert_eq!(out.len(), self.sensors.len() * total, "out.len() must be len() × samples");
+        let mut start = 0;
+        while start < total {
+            let len = (total - start).min(BLOCK);
+            self.piece(&forces[start..start + len], &mesh_phase[start..start + len], out, total, start);
+            start += len;
+        }
+    }
+    /// Step `forces.len()` ≤ [`BLOCK`] samples; sensor i's value for sample k goes to
+    /// `out[i * stride + offset + k]`.
+    #[inline(always)]
+    fn piece(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64], stride: usize, offset: usize) {
         const D: usize = discrete::DELAY_SAMPLES;
-        let ring = self.phases.len();
-        if !self.primed {
-            self.hist.fill(forces);
+        let len = forces.len();
+        let first = !self.primed;
+        if first {
+            self.inputs.fill(&forces[0]);
+            let Some(h) = self.inputs.view(0).first_chunk::<HIST>() else { unreachable!("history of {HIST}") };
             for s in &mut self.sensors {
-                s.path.prime(self.hist.window());
+                s.path.prime(h);
             }
-            self.reference_phase = mesh_phase;
-        } else {
-            self.hist.push(forces);
+            self.reference_phase = mesh_phase[0];
         }
-        let n = self.samples;
-        self.phases[(n % ring as u64) as usize] = mesh_phase;
-        // The value out now belongs to input sample n − D; the one before it (tracked
-        // now) to n − D − 1, spanning the phase to n − D.
-        let tracked = n > D as u64;
-        let mut rel = 0.0;
-        let mut span = 0.0;
-        if tracked {
-            let a = self.phases[((n - D as u64 - 1) % ring as u64) as usize];
-            let b = self.phases[((n - D as u64) % ring as u64) as usize];
-            rel = a - self.reference_phase;
-            span = (b - a).abs();
-            let shaft = rel / self.pinion_teeth as f64;
-            // e^{−jφ/base}, then each order's power of it by squaring.
-            let (sn, cs) = (shaft / f64::from(self.base)).sin_cos();
-            let root = (cs, -sn);
-            for (p, &m) in self.phasors.iter_mut().zip(&self.powers) {
-                *p = cpow(root, m);
-            }
+        let room = self.inputs.push(len);
+        for (k, f) in forces.iter().enumerate() {
+            room[(len - 1 - k) * INPUTS..][..INPUTS].copy_from_slice(f);
         }
-        debug_assert_eq!(out.len(), self.sensors.len(), "out.len() must be len()");
-        // Every sensor is stepped even if `out` is short, so none falls out of step.
-        let hist = self.hist.window();
-        for (i, s) in self.sensors.iter_mut().enumerate() {
-            let y = s.path.step(hist);
-            let (v, clipped) = s.chain.apply(y);
-            if !self.primed {
-                s.wh.fill(&[v]);
-                s.weighting.prime(s.wh.window());
-            } else {
-                s.wh.push(&[v]);
-            }
-            let va = s.weighting.step(s.wh.window());
-            if let Some(o) = out.get_mut(i) {
-                *o = v;
-            }
+        let inputs = self.inputs.view(len);
+        // The phase of every sample, and the tracked sample's phasors.
+        let ring = self.phases.len() as u64;
+        let orders = self.phasors.len();
+        self.track.clear();
+        self.block_phasors.clear();
+        for (k, &phase) in mesh_phase.iter().enumerate() {
+            let n = self.samples + k as u64;
+            self.phases[(n % ring) as usize] = phase;
+            // The value out now belongs to input sample n − D; the one before it
+            // (tracked now) to n − D − 1, spanning the phase to n − D.
+            let tracked = n > D as u64;
+            let (mut rel, mut span) = (0.0, 0.0);
             if tracked {
-                if let Some(w) = s.tracker.push(n - 1, s.prev, rel, span, &self.phasors) {
-                    let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
-                    s.levels = SensorLevels {
-                        rms: w.rms,
-                        a_weighted_rms: w.a_rms,
-                        level_db: 20.0 * (base / s.kind.reference()).max(1e-15).log10(),
-                        orders: w.orders,
-                        order_count: s.tracker.orders.len(),
-                        window_first_sample: w.first_sample,
-                        window_samples: w.samples,
-                        windows: s.levels.windows + 1,
-                        clipped_samples: w.clipped,
-                    };
+                let a = self.phases[((n - D as u64 - 1) % ring) as usize];
+                let b = self.phases[((n - D as u64) % ring) as usize];
+                rel = a - self.reference_phase;
+                span = (b - a).abs();
+                let shaft = rel / self.pinion_teeth as f64;
+                // e^{−jφ/base}, then each order's power of it by squaring.
+                let (sn, cs) = (shaft / f64::from(self.base)).sin_cos();
+                let root = (cs, -sn);
+                for (p, &m) in self.phasors.iter_mut().zip(&self.powers) {
+                    *p = cpow(root, m);
                 }
             }
-            s.prev = (v, va, clipped);
+            self.track.push((tracked, rel, span));
+            self.block_phasors.extend_from_slice(&self.phasors);
+        }
+        // Every sensor is stepped even if `out` is short, so none falls out of step.
+        let z = &mut *self.scratch;
+        for (i, s) in self.sensors.iter_mut().enumerate() {
+            s.path.step_block(inputs, len, &mut z.y, &mut z.lanes, self.wide);
+            for k in 0..len {
+                (z.v[k], z.clipped[k]) = s.chain.apply(z.y[k]);
+            }
+            if first {
+                s.readings.fill(&[z.v[0]]);
+                let Some(h) = s.readings.view(0).first_chunk::<DIRECT_TAPS>() else { unreachable!("history") };
+                s.weighting.prime(h);
+            }
+            let room = s.readings.push(len);
+            for k in 0..len {
+                room[len - 1 - k] = z.v[k];
+            }
+            s.weighting.step_block(s.readings.view(len), len, &mut z.va, &mut z.lanes, self.wide);
+            for (k, &(tracked, rel, span)) in self.track.iter().enumerate() {
+                let v = z.v[k];
+                if let Some(o) = out.get_mut(i * stride + offset + k) {
+                    *o = v;
+                }
+                if tracked {
+                    let n = self.samples + k as u64;
+                    let phasors = &self.block_phasors[k * orders..(k + 1) * orders];
+                    if let Some(w) = s.tracker.push(n - 1, s.prev, rel, span, phasors) {
+                        let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
+                        s.levels = SensorLevels {
+                            rms: w.rms,
+                            a_weighted_rms: w.a_rms,
+                            level_db: 20.0 * (base / s.kind.reference()).max(1e-15).log10(),
+                            orders: w.orders,
+                            order_count: s.tracker.orders.len(),
+                            window_first_sample: w.first_sample,
+                            window_samples: w.samples,
+                            windows: s.levels.windows + 1,
+                            clipped_samples: w.clipped,
+                        };
+                    }
+                }
+                s.prev = (v, z.va[k], z.clipped[k]);
+            }
         }
         self.primed = true;
-        self.samples += 1;
+        self.samples += len as u64;
     }
     /// The latest levels of sensor i (over its last whole order-tracking window).
     pub fn levels(&self, i: usize) -> SensorLevels {
@@ -455,7 +536,7 @@ impl SensorBank {
     pub fn reset(&mut self) {
         self.primed = false;
         self.samples = 0;
-        self.hist = History::new();
+        self.inputs.fill(&[0.0; INPUTS]);
         for s in &mut self.sensors {
             s.path.reset();
             s.weighting.reset();
@@ -463,6 +544,7 @@ impl SensorBank {
             s.tracker.reset();
             s.levels = SensorLevels::default();
             s.prev = (0.0, 0.0, false);
+            s.readings.fill(&[0.0]);
         }
     }
 }
