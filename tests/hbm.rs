@@ -655,7 +655,7 @@ fn chain_state(q: &nalgebra::DMatrix<f64>, wb: f64) -> SVector<f64, 4> {
 /// integration from its state (stays period-2; amplitudes to the truncation level);
 /// the period-one solution at that Ω unstable with a multiplier < −1.
 #[test]
-#[ignore = "unfinished (issue 14): the switch fails, see the README's \"Not done\"; run with --ignored"]
+#[ignore = "unfinished (issue 14): the period-2 branch turns back at a kink, see the README's \"Not done\"; run with --ignored"]
 fn nlvib_period_doubling_branch() {
     use hypoid_dynamics::physics::hbm::subharmonic::{self, embed, follow_period_doubling};
     let osc = UnilateralChain::nlvib();

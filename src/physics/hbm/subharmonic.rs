@@ -21,11 +21,17 @@
 //! already in the unknowns of the balance, where the eigenvector would have to be
 //! integrated over 2T and transformed.
 //!
-//! **Switching** ([`follow_period_doubling`]): the period-2 branch leaves the embedded
-//! period-one point Z₁ along v (odd harmonics only, so orthogonal to the period-one
-//! branch, which has none); the predictor is Z₁ + ε·v, the corrector keeps the
-//! projection on v fixed, and the pseudo-arclength continuation goes on from there
-//! ([`continue_from`]). It ends where the odd part returns to zero — the branch meets the
+//! **Switching** ([`follow_period_doubling`]): the period-2 branch leaves the period
+//! doubling along v (odd harmonics only, so orthogonal to the period-one branch, which
+//! has none). The given period-one point Z₁ lies next to the doubling, not on it, so
+//! the doubling is located first: one corrector step from Z₁ + δ·v with the projection
+//! on v held at a small δ lands on the period-2 branch where it leaves the period-one
+//! curve (Ω_pd + O(δ²)); from there the predictor is along v, the corrector keeps the
+//! projection on the tangent fixed, and the pseudo-arclength continuation goes on
+//! ([`continue_from`]). Without that step the secant from Z₁ to the first period-2
+//! point runs mostly along the period-one branch (to Ω_pd), and the continuation
+//! followed the period-one branch instead (NLvib's oscillator: from Ω = 0.73799 the
+//! doubling is at 0.73838). It ends where the odd part returns to zero — the branch meets the
 //! period-one curve again at another period doubling, and beyond it would continue as
 //! the same solutions shifted by T (odd part of opposite sign).
 
@@ -116,7 +122,7 @@ pub struct SubharmonicBranch {
     /// The continuation's branch (Z in the period-2 layout, Ω the excitation frequency);
     /// its first point is the period-one solution it left from.
     pub branch: Branch,
-    /// Ω of the period-one solution it left from.
+    /// Ω of the period doubling it left from (located from the given period-one point).
     pub from_omega: f64,
     /// Ω where the sub-harmonic part returned to zero (the branch back on the
     /// period-one curve), interpolated; None if the continuation ended otherwise.
@@ -129,6 +135,10 @@ pub struct SubharmonicBranch {
 /// smaller below this fraction of the largest seen, mark the return to the period-one
 /// curve (the part passed through zero between them).
 const REJOIN_FRACTION: f64 = 0.25;
+
+/// The sub-harmonic part of the step onto the doubling, as a fraction of the first
+/// step along the period-2 branch ([`follow_period_doubling`]).
+const LOCATE_FRACTION: f64 = 0.01;
 
 /// Switches at the period-one solution `z1` (H harmonics, at Ω = `omega`, a point next
 /// to a period doubling) onto the period-2 branch and follows it with the settings `s`
@@ -153,21 +163,49 @@ pub fn follow_period_doubling(
     let z2 = embed(z1, m, h2 / 2, 2);
     let mode = doubling_mode(solver, &z2, omega)?;
     let d = z2.len();
-    let mut dir = DVector::zeros(d + 1);
-    dir.rows_mut(0, d).copy_from(&mode.direction);
-    let settings = ContinuationSettings { ds: eps / solver.hb.sys.z_scale, ..*s };
+    let zs = solver.hb.sys.z_scale;
+    let along = |v: &DVector<f64>| {
+        let mut dir = DVector::zeros(d + 1);
+        dir.rows_mut(0, d).copy_from(v);
+        dir
+    };
+    // Onto the doubling itself. `z1` is a point of the period-one branch next to it, not
+    // on it; from there a secant to the first period-2 point would run mostly along the
+    // period-one branch (to the doubling's Ω), and the continuation would follow that
+    // instead. One corrector step with the sub-harmonic part held at a small δ along the
+    // mode lands on the period-2 branch at Ω_pd + O(δ²), where it leaves the period-one
+    // curve: δ small against `eps`, but large enough that z1 + δ·v is no solution of the
+    // balance (its residual is J_oo δ v, and J_oo is only near-singular at z1). The
+    // turn check is off for this step (ds_min = ds): its secant is along the period-one
+    // branch by design.
+    let delta = LOCATE_FRACTION * eps / zs;
+    let locate = ContinuationSettings { ds: delta, ds_min: delta, max_steps: 8, ..*s };
+    let at = continue_from(solver, &z2, omega, &along(&mode.direction), &locate, &mut |p| p.len() >= 2)?;
+    let Some(start) = at.points.get(1) else {
+        return Err(HbError::StepTooSmall { omega, reason: "no period-2 solution next to the period doubling".into() });
+    };
+    let (zb, wb) = (start.z.clone(), start.omega);
+    // The mode again at the doubling (J_oo singular there), oriented as the step taken.
+    let odd = subharmonic_part(&zb, m, 2);
+    let mut mode = doubling_mode(solver, &(&zb - &odd), wb)?;
+    if mode.direction.dot(&odd) < 0.0 {
+        mode.direction = -mode.direction;
+    }
+    let dir = along(&mode.direction);
+    let settings = ContinuationSettings { ds: eps / zs, ..*s };
     let mut largest = 0.0f64;
     let mut stop = |pts: &[BranchPoint]| {
         let n = pts.len();
         let a = subharmonic_part(&pts[n - 1].z, m, 2);
         largest = largest.max(a.norm());
+
         if n < 3 {
             return false;
         }
         let b = subharmonic_part(&pts[n - 2].z, m, 2);
         a.dot(&b) < 0.0 && a.norm().min(b.norm()) < REJOIN_FRACTION * largest
     };
-    let branch = continue_from(solver, &z2, omega, &dir, &settings, &mut stop)?;
+    let branch = continue_from(solver, &zb, wb, &dir, &settings, &mut stop)?;
     let sub: Vec<DVector<f64>> = branch.points.iter().map(|p| subharmonic_part(&p.z, m, 2)).collect();
     let sub_amplitude: Vec<f64> = sub.iter().map(|v| v.norm()).collect();
     let n = sub.len();
@@ -191,7 +229,7 @@ pub fn follow_period_doubling(
         }
         out
     });
-    Ok(SubharmonicBranch { period_multiple: 2, branch, from_omega: omega, rejoin_omega, sub_amplitude })
+    Ok(SubharmonicBranch { period_multiple: 2, branch, from_omega: wb, rejoin_omega, sub_amplitude })
 }
 
 #[cfg(test)]
