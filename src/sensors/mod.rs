@@ -46,10 +46,9 @@ const HIST: usize = INPUTS * DIRECT_TAPS;
 
 /// Samples the bank steps in one pass of [`SensorBank::step_block`] (longer blocks are
 /// taken in pieces of this length). Each sensor runs over the whole piece before the
-/// next one starts, so its coefficients and states stay in the core's first-level
-/// cache and registers for the piece instead of being fetched again for every sample:
-/// with 8 sensors of 20 modes they are 26 KiB together, the size of that cache, and
-/// in the node the model runs between samples and evicts them.
+/// next one starts, so that each block of its sections keeps its numerators, poles and
+/// states in registers across the piece ([`Discrete::step_block`]) instead of loading
+/// and storing them again for every sample.
 pub const BLOCK: usize = 64;
 
 /// A newest-first history of samples of `W` values, with room in front for the
@@ -397,11 +396,12 @@ impl SensorBank {
     /// samples are visited differs), so a caller may block as suits it. No allocation,
     /// no locks.
     ///
-    /// On x86-64 CPUs with AVX2 the same code runs compiled for 256-bit vectors (four
-    /// sections or taps per instruction instead of two), chosen once in `new`. The
-    /// results are bit for bit those of the baseline build: the loops' lanes are
-    /// independent sums in a fixed order, and Rust fuses no multiply-add on its own, so
-    /// only the vector width differs (`tests/sensors.rs` checks it).
+    /// On x86-64 CPUs with AVX2 (chosen once in `new`) the sections and the direct FIR
+    /// run as AVX2 intrinsics, four sections or taps per instruction, and the rest of
+    /// the loop is compiled for AVX2. The results are bit for bit those of the baseline
+    /// build: the same products and sums in the same order, multiplies and adds kept
+    /// apart (no fused multiply-add), so only the vector width differs
+    /// (`tests/sensors.rs` checks it).
     pub fn step_block(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
