@@ -532,6 +532,21 @@ fn the_example_sensors_realise_within_half_a_percent() {
     assert_eq!(bank.kind(2).unit(), "Pa");
 }
 
+/// Sample n of six bearing forces with a static part and tones across the band (N), and
+/// its mesh phase (rad, 333.3 Hz).
+fn mixed_input(n: usize) -> ([f64; 6], f64) {
+    let t = n as f64 / FS;
+    let f = [
+        1000.0 + 300.0 * (TAU * 333.3 * t).sin(),
+        -200.0 * (TAU * 1210.0 * t).cos(),
+        50.0 * (TAU * 7300.0 * t).sin(),
+        800.0,
+        -100.0 * (TAU * 95.0 * t).sin(),
+        20.0 * (TAU * 4400.0 * t).cos(),
+    ];
+    (f, TAU * 333.3 * t)
+}
+
 /// The AVX2 build of the stepping loop gives the baseline build's values bit for bit
 /// (the same on a CPU without AVX2, where both are the baseline).
 #[test]
@@ -543,17 +558,9 @@ fn the_wide_and_the_baseline_step_agree_exactly() {
     base.set_wide(false);
     let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
     for n in 0..30_000 {
-        let t = n as f64 / FS;
-        let f = [
-            1000.0 + 300.0 * (TAU * 333.3 * t).sin(),
-            -200.0 * (TAU * 1210.0 * t).cos(),
-            50.0 * (TAU * 7300.0 * t).sin(),
-            800.0,
-            -100.0 * (TAU * 95.0 * t).sin(),
-            20.0 * (TAU * 4400.0 * t).cos(),
-        ];
-        wide.step(&f, TAU * 333.3 * t, &mut a);
-        base.step(&f, TAU * 333.3 * t, &mut b);
+        let (f, phase) = mixed_input(n);
+        wide.step(&f, phase, &mut a);
+        base.step(&f, phase, &mut b);
         assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "sample {n}");
     }
     for i in 0..2 {
@@ -568,18 +575,7 @@ fn the_wide_and_the_baseline_step_agree_exactly() {
 #[test]
 fn blocks_of_any_length_equal_single_steps() {
     let specs = accelerometer_and_noisy_microphone();
-    let input = |n: usize| {
-        let t = n as f64 / FS;
-        let f = [
-            1000.0 + 300.0 * (TAU * 333.3 * t).sin(),
-            -200.0 * (TAU * 1210.0 * t).cos(),
-            50.0 * (TAU * 7300.0 * t).sin(),
-            800.0,
-            -100.0 * (TAU * 95.0 * t).sin(),
-            20.0 * (TAU * 4400.0 * t).cos(),
-        ];
-        (f, TAU * 333.3 * t)
-    };
+    let input = mixed_input;
     let total = 30_000;
     let mut single = SensorBank::new(&specs, FS, 10).expect("bank");
     let mut want = vec![[0.0; 2]; total];
