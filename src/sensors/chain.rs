@@ -108,6 +108,9 @@ pub struct Chain {
     /// ADC step, V (0: no ADC), and its inverse.
     step_v: f64,
     inv_step_v: f64,
+    /// One code in the sensor's units (step_v / sensitivity): a reading is code × this,
+    /// a multiplication where a division per sample cost a quarter of `apply` (perf).
+    step_units: f64,
     code_max: f64,
 }
 
@@ -120,7 +123,8 @@ impl Chain {
             (0.0, 0.0)
         };
         let inv_step_v = if step_v > 0.0 { 1.0 / step_v } else { 0.0 };
-        Chain { spec, rng: spec.noise_seed, zig: Ziggurat::shared(), step_v, inv_step_v, code_max }
+        let step_units = step_v / spec.sensitivity;
+        Chain { spec, rng: spec.noise_seed, zig: Ziggurat::shared(), step_v, inv_step_v, step_units, code_max }
     }
     pub fn reset(&mut self) {
         self.rng = self.spec.noise_seed;
@@ -174,7 +178,9 @@ impl Chain {
         }
     }
     /// The reading of a true value `y` (units); `clipped` tells whether the ADC clipped.
-    #[inline]
+    /// Always inlined: called per sample from the bank's AVX2-compiled loop, where a
+    /// call of its own cost its register saves on every sample.
+    #[inline(always)]
     pub fn apply(&mut self, y: f64) -> (f64, bool) {
         let mut v = y;
         if self.spec.noise_rms > 0.0 {
@@ -189,7 +195,7 @@ impl Chain {
             let code = (x + MAGIC) - MAGIC;
             let clipped = code.abs() > self.code_max;
             let code = code.clamp(-self.code_max - 1.0, self.code_max);
-            return (code * self.step_v / self.spec.sensitivity, clipped);
+            return (code * self.step_units, clipped);
         }
         (v, false)
     }

@@ -507,7 +507,8 @@ impl SensorBank {
                 if tracked {
                     let n = self.samples + k as u64;
                     let phasors = &self.block_phasors[k * orders..(k + 1) * orders];
-                    if let Some(w) = s.tracker.push(n - 1, s.prev, rel, span, phasors) {
+                    if s.tracker.push(n - 1, s.prev, rel, span, phasors) {
+                        let w = s.tracker.last();
                         let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
                         s.levels = SensorLevels {
                             rms: w.rms,

@@ -86,8 +86,8 @@ pub struct Tracker {
     pub order_index: Vec<usize>,
     pub orders: Vec<f64>,
     pub pinion_teeth: u32,
-    /// Window length in mesh phase, rad.
-    window: f64,
+    /// 1 / the window length in mesh phase, 1/rad.
+    inv_window: f64,
     current: i64,
     entered_low: bool,
     entered_high: bool,
@@ -99,6 +99,7 @@ pub struct Tracker {
     clipped: u64,
     re: [f64; MAX_ORDERS],
     im: [f64; MAX_ORDERS],
+    last: Window,
 }
 
 /// What a finished window gives.
@@ -118,7 +119,7 @@ impl Tracker {
             order_index,
             orders,
             pinion_teeth,
-            window: std::f64::consts::TAU * pinion_teeth as f64 * revolutions as f64,
+            inv_window: 1.0 / (std::f64::consts::TAU * pinion_teeth as f64 * revolutions as f64),
             current: 0,
             entered_low: true,
             entered_high: false,
@@ -130,6 +131,7 @@ impl Tracker {
             clipped: 0,
             re: [0.0; MAX_ORDERS],
             im: [0.0; MAX_ORDERS],
+            last: Window::default(),
         }
     }
     pub fn reset(&mut self) {
@@ -150,34 +152,24 @@ impl Tracker {
     }
     /// Add sample `index` (`reading`: value, A-weighted value, clipped) at phase `rel` from the reference
     /// (rad of mesh phase), spanning `span` rad to the next sample; `phasors` are
-    /// (cos o φ, −sin o φ) of the bank's orders at this sample. Returns a finished window.
-    #[inline]
-    pub fn push(
-        &mut self,
-        index: u64,
-        reading: (f64, f64, bool),
-        rel: f64,
-        span: f64,
-        phasors: &[(f64, f64)],
-    ) -> Option<Window> {
+    /// (cos o φ, −sin o φ) of the bank's orders at this sample. Returns whether a window
+    /// finished ([`Tracker::last`] holds it).
+    ///
+    /// Always inlined, with the window change out of line ([`Tracker::enter`]): it runs
+    /// per sample and sensor inside the bank's AVX2-compiled loop, where a call of its
+    /// own, returning the whole window by value, cost more than the accumulation (perf of
+    /// `cargo bench --bench solver -- sensor`).
+    #[inline(always)]
+    pub fn push(&mut self, index: u64, reading: (f64, f64, bool), rel: f64, span: f64, phasors: &[(f64, f64)]) -> bool {
         let (v, va, clipped) = reading;
         // A little slack so a sample computed a rounding error short of a boundary
-        // still starts the next window.
+        // still starts the next window (it also covers the rounding of the product by
+        // the inverse, where a division per sample and sensor was a tenth of `push`).
         // floor() by truncation (baseline x86-64 calls libm for `floor`).
-        let x = rel / self.window + 1e-9;
+        let x = rel * self.inv_window + 1e-9;
         let t = x as i64;
         let w = if (t as f64) > x { t - 1 } else { t };
-        let mut done = None;
-        if w != self.current {
-            let whole = (w == self.current + 1 && self.entered_low) || (w == self.current - 1 && self.entered_high);
-            if whole && self.n > 0 && self.weight > 0.0 {
-                done = Some(self.finish());
-            }
-            self.entered_low = w == self.current + 1;
-            self.entered_high = w == self.current - 1;
-            self.current = w;
-            self.clear(index);
-        }
+        let done = w != self.current && self.enter(w, index);
         if self.n == 0 {
             self.first = index;
         }
@@ -192,6 +184,26 @@ impl Tracker {
             self.im[k] += v * s * span;
         }
         done
+    }
+    /// The phase entered window `w`: finish the current one into `last` if the phase
+    /// crossed it whole (then true), and start again.
+    #[cold]
+    #[inline(never)]
+    fn enter(&mut self, w: i64, index: u64) -> bool {
+        let whole = (w == self.current + 1 && self.entered_low) || (w == self.current - 1 && self.entered_high);
+        let done = whole && self.n > 0 && self.weight > 0.0;
+        if done {
+            self.last = self.finish();
+        }
+        self.entered_low = w == self.current + 1;
+        self.entered_high = w == self.current - 1;
+        self.current = w;
+        self.clear(index);
+        done
+    }
+    /// The window [`Tracker::push`] finished last.
+    pub fn last(&self) -> &Window {
+        &self.last
     }
     fn finish(&self) -> Window {
         let mut orders = [OrderLevel::default(); MAX_ORDERS];
