@@ -303,6 +303,12 @@ fn a_late_reader_costs_the_history_not_everything_ever_written() {
         .history(History::KeepLast { depth: 10 })
         .build();
     let w = writer(&a, "late", "test::Sample_", &q);
+    // A reader matched all along (on a third participant): without one the writer
+    // would take no sequence number for these writes at all (PATCH(skip-unread)), and
+    // the late reader would have nothing to be told it missed.
+    let c = participant(domain);
+    let mut early = reader(&c, "late", "test::Sample_", &q);
+    assert!(wait_matched(&w, &mut early, Duration::from_secs(20)), "the early reader matches");
     let written = 400_000;
     for i in 0..written {
         let _ = w.write(Sample { data: i as f64 }, None);
@@ -409,4 +415,97 @@ fn a_writer_waiting_for_acknowledgements_is_woken() {
     }
     eprintln!("measured: longest wait for an acknowledgement {:.1} ms", longest.as_secs_f64() * 1e3);
     assert!(longest < Duration::from_millis(2500), "a waiter slept to its timeout ({longest:?}): not woken");
+}
+
+/// The sequence number of the last sample `w` stored, as `write_with_options` reports it.
+fn write_sn(w: &Writer, x: f64) -> i64 {
+    match w.write_with_options(Sample { data: x }, rustdds::WriteOptions::default()) {
+        Ok(id) => i64::from(id.sequence_number),
+        Err(e) => panic!("write failed: {e:?}"),
+    }
+}
+
+/// PATCH(skip-unread): a VOLATILE writer with no matched reader drops what it is
+/// given before serializing it, taking no sequence number (nobody can ever read it:
+/// a reader that matches later is owed nothing written before, DDS 1.4 2.2.3.4); once
+/// a reader matches, every sample reaches it, in order; when the reader leaves, the
+/// writer drops again. A TRANSIENT_LOCAL writer keeps storing with no reader (its
+/// late joiners are owed its history) and a late reader gets that history.
+#[test]
+fn a_volatile_writer_with_no_reader_stores_nothing() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let domain = common::free_domain();
+    let (a, b) = (participant(domain), participant(domain));
+    let q = QosPolicyBuilder::new()
+        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
+        .durability(rustdds::policy::Durability::Volatile)
+        .history(History::KeepLast { depth: 100 })
+        .build();
+    let w = writer(&a, "unread", "test::Sample_", &q);
+    let before: Vec<i64> = (0..1000).map(|i| write_sn(&w, i as f64)).collect();
+    assert!(before.iter().all(|&sn| sn == 0), "no reader: nothing stored, last sequence numbers {:?}", &before[..5]);
+    // A reader joins: from the first sample it receives on, it receives all, in order.
+    let mut r = reader(&b, "unread", "test::Sample_", &q);
+    assert!(wait_matched(&w, &mut r, Duration::from_secs(20)), "the reader matches");
+    let first = write_sn(&w, 0.0);
+    assert!(first > 0, "a matched reader: the sample is stored (sequence number {first})");
+    let n = 200;
+    // Taken as they come: the reader's own history keeps 100.
+    let mut got = vec![];
+    for i in 1..n {
+        assert_eq!(write_sn(&w, i as f64), first + i as i64, "contiguous sequence numbers");
+        std::thread::sleep(Duration::from_millis(2));
+        while let Ok(Some(s)) = r.take_next_sample() {
+            got.push(s.value().data);
+        }
+    }
+    let t0 = Instant::now();
+    while got.len() < n && t0.elapsed() < Duration::from_secs(10) {
+        while let Ok(Some(s)) = r.take_next_sample() {
+            got.push(s.value().data);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // (less the probes of `wait_matched` still on their way)
+    got.retain(|x| *x >= 0.0);
+    let want: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    assert_eq!(got, want, "every sample written while matched arrives, in order");
+    // The reader leaves (its participant goes): the writer drops again.
+    drop(r);
+    drop(b);
+    let t0 = Instant::now();
+    let mut last = write_sn(&w, 0.0);
+    while t0.elapsed() < Duration::from_secs(20) {
+        let sn = write_sn(&w, 0.0);
+        if sn == last {
+            break;
+        }
+        last = sn;
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(write_sn(&w, 0.0), last, "after the reader left, writes store nothing again");
+    // TRANSIENT_LOCAL: stored with no reader, and a late reader gets the history.
+    let qt = QosPolicyBuilder::new()
+        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
+        .durability(rustdds::policy::Durability::TransientLocal)
+        .history(History::KeepLast { depth: 100 })
+        .build();
+    let wt = writer(&a, "durable", "test::Sample_", &qt);
+    let sns: Vec<i64> = (0..10).map(|i| write_sn(&wt, i as f64)).collect();
+    assert_eq!(sns, (1..=10).collect::<Vec<i64>>(), "a durable writer stores with no reader");
+    let c = participant(domain);
+    let mut rt = reader(&c, "durable", "test::Sample_", &qt);
+    let mut hist = vec![];
+    let t0 = Instant::now();
+    while hist.len() < 10 && t0.elapsed() < Duration::from_secs(20) {
+        while let Ok(Some(s)) = rt.take_next_sample() {
+            hist.push(s.value().data);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(
+        hist,
+        (0..10).map(|i| i as f64).collect::<Vec<f64>>(),
+        "the late reader of a durable writer gets its history"
+    );
 }
