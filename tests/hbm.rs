@@ -630,6 +630,96 @@ fn torque_continuation_folds() {
     }
 }
 
+/// The fold of the frequency curve at `torque` (1200–1450 Hz, NLTV) that ends the branch
+/// of `kind`: the lower branch's (the fold of least separation) or the upper one's (most).
+fn frequency_fold(pair: &GearPair, s: &CurveSettings, torque: f64, upper: bool) -> f64 {
+    let g = GearHbm::new(pair, ModelKind::Nltv, torque).expect("hbm");
+    let c = g.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1450.0, ..*s }).expect("curve");
+    let sep = |f: &&hypoid_dynamics::physics::hbm::gear::FoldPoint| f.response.separated_fraction;
+    let f = if upper {
+        c.folds.iter().max_by(|a, b| sep(a).total_cmp(&sep(b)))
+    } else {
+        c.folds.iter().min_by(|a, b| sep(a).total_cmp(&sep(b)))
+    };
+    f.expect("a fold near 1300 Hz").response.mesh_hz
+}
+
+/// NLTV in torque at 1300 Hz from 509 down to 60 N·m (issue 14): before the contact
+/// layer of `TorqueProblem` the continuation stopped at 63.47 N·m, at the lower branch's
+/// fold. Now: it reaches 60 N·m; every point solves its balance; the branch passes
+/// 113 N·m at the solutions the frequency curve has at 1300 Hz (the layer changes the
+/// balance near contact switches, so to 1 %, not to round-off as for NLTI), the
+/// lowest torque it turns at (the lower branch's fold) lies within 0.5 N·m of where the
+/// frequency curves' lower-branch fold passes 1300 Hz, and the highest torque it reaches
+/// (the upper branch's fold) within 2 N·m of where their upper-branch fold does.
+#[test]
+fn nltv_torque_continuation() {
+    let (pair, _) = pair();
+    let hz = 1300.0;
+    let w = GearHbm::omega(hz);
+    let s = CurveSettings { stability: false, ..Default::default() };
+    let g = GearHbm::new(&pair, ModelKind::Nltv, 509.0).expect("hbm");
+    let t = std::time::Instant::now();
+    let tc = g.torque_curve(&s, hz, 60.0).expect("torque curve");
+    let folds: Vec<f64> = tc.folds.iter().map(|f| f.torque_nm).collect();
+    let tmax = tc.points.iter().map(|p| p.torque_nm).fold(f64::NEG_INFINITY, f64::max);
+    let tmin_turn = folds.iter().copied().fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "NLTV {hz} Hz, 509 → 60 N·m: {} points in {:.1} s, turns in torque at {folds:.2?} N·m; highest torque after the start {tmax:.2} N·m",
+        tc.points.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let last = tc.points.last().expect("points");
+    assert!((last.torque_nm - 60.0).abs() < 1e-9, "reaches 60 N·m: {}", last.torque_nm);
+    let mut prob = TorqueProblem::new(&pair, ModelKind::Nltv, hz, 509.0, &s).expect("problem");
+    let worst = tc
+        .branch
+        .points
+        .iter()
+        .map(|p| prob.eval(&p.z, p.omega, false).expect("residual").residual.amax() / prob.z_scale())
+        .fold(0.0f64, f64::max);
+    assert!(worst <= prob.tol(), "largest residual {worst:e} (relative)");
+    // The lower branch's fold: between the frequency curves' at ±0.5 N·m.
+    let (lo, hi) =
+        (frequency_fold(&pair, &s, tmin_turn - 0.5, false), frequency_fold(&pair, &s, tmin_turn + 0.5, false));
+    eprintln!("  lower fold {tmin_turn:.2} N·m: frequency curves' lower-branch fold {lo:.2} Hz at −0.5 N·m, {hi:.2} Hz at +0.5 N·m");
+    assert!(lo < hz && hz < hi, "lower fold at {tmin_turn} N·m: {lo} / {hi} Hz");
+    // The upper branch's fold: the highest torque after the start's descent.
+    let top =
+        tc.points.iter().skip_while(|p| p.torque_nm > 120.0).map(|p| p.torque_nm).fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = (frequency_fold(&pair, &s, top - 2.0, true), frequency_fold(&pair, &s, top + 2.0, true));
+    eprintln!(
+        "  upper fold {top:.2} N·m: frequency curves' upper-branch fold {lo:.2} Hz at −2 N·m, {hi:.2} Hz at +2 N·m"
+    );
+    assert!(lo < hz && hz < hi, "upper fold at {top} N·m: {lo} / {hi} Hz");
+    // At 113 N·m against the frequency curve.
+    let g113 = GearHbm::new(&pair, ModelKind::Nltv, 113.0).expect("hbm");
+    let fc = g113.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1450.0, ..s }).expect("curve");
+    let mut from_freq: Vec<f64> =
+        g113.solutions_at(&s, &fc, hz).expect("solutions").iter().map(|x| x.point.response.force_rms).collect();
+    from_freq.sort_by(f64::total_cmp);
+    // Each crossing solved at 113 N·m (Newton in Z, the balance of the continuation)
+    // from the interpolation between the two branch points around it.
+    let mut crossings = vec![];
+    for p in tc.branch.points.windows(2) {
+        let (a, b) = (&p[0], &p[1]);
+        if (a.omega - 113.0) * (b.omega - 113.0) > 0.0 {
+            continue;
+        }
+        let f = (113.0 - a.omega) / (b.omega - a.omega);
+        let (z, _) = prob.solve(&(&a.z + (&b.z - &a.z) * f), 113.0).expect("solve at 113 N·m");
+        let g = prob.at(113.0).expect("system");
+        let mut hb = Hb::new(&g.sys, s.harmonics, s.samples).expect("hb");
+        crossings.push(g.evaluate(&mut hb, &z, w).expect("outputs").0.force_rms);
+    }
+    eprintln!("  at 113 N·m: torque branch crosses at force RMS {crossings:.1?} N; frequency curve {from_freq:.1?} N");
+    assert!(crossings.len() >= from_freq.len(), "{crossings:?} against {from_freq:?}");
+    for f in &from_freq {
+        let near = crossings.iter().map(|c| (f - c).abs() / f).fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-2, "frequency-curve solution {f} N against crossings {crossings:?}");
+    }
+}
+
 /// The state at t = 0 of a 2-DOF solution of the oscillator from its coordinates' Fourier
 /// coefficients (H harmonics of the base frequency `wb`): q = Σ c_k, q̇ = wb·Σ k·s_k.
 fn chain_state(q: &nalgebra::DMatrix<f64>, wb: f64) -> SVector<f64, 4> {

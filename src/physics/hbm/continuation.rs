@@ -360,8 +360,27 @@ impl<P: Problem> Scaled<'_, P> {
             if it == max_iter || !norm.is_finite() {
                 break;
             }
-            let dy = -self.apply(&augmented(&r, t, &y, pred), t, &[], y[d])?;
-            y += dy;
+            let g = augmented(&r, t, &y, pred);
+            let dy = -self.apply(&g, t, &[], y[d])?;
+            // Halved (up to NEWTON_HALVINGS times, the smallest taken if none helps) when
+            // the full step does not decrease the augmented residual: with the contact
+            // layer of continuation in torque the residual is C¹ but steep inside the
+            // layer, and full steps cycled there (1300 Hz NLTV, 63.40 N·m: 2- to
+            // 5-cycles at 1e2–1e5 times the tolerance, at every step size).
+            let before = max_abs(&g);
+            let mut lam = 1.0;
+            let mut yt = &y + &dy;
+            for _ in 0..NEWTON_HALVINGS {
+                if yt[d] > 0.0 {
+                    let rt = self.residual(&yt)?;
+                    if max_abs(&augmented(&rt, t, &yt, pred)) < before {
+                        break;
+                    }
+                }
+                lam *= 0.5;
+                yt = &y + &dy * lam;
+            }
+            y = yt;
             if y[d] <= 0.0 {
                 return Err(HbError::NonFinite { omega: y[d] * self.ws });
             }
@@ -539,6 +558,14 @@ const MAX_JUMPS: i32 = 4;
 /// Halvings of a Newton step that does not decrease the residual.
 const BACKTRACKS: usize = 3;
 
+/// Halvings of a step of the plain Newton corrector that does not decrease the residual
+/// (as the fixed-frequency Newton, [`super::newton`]).
+const NEWTON_HALVINGS: usize = 10;
+
+/// With the plain corrector, a corrected point farther than this fraction of the step
+/// from its predictor is rejected and the step halved (see `follow`).
+const LANDING_DISTANCE: f64 = 0.5;
+
 /// Newton steps (each with its halvings) in one corrector that do not decrease the
 /// residual before it gives up: near a fold on the separating branch the undamped
 /// Newton iteration on the piecewise-linear balance can cycle between two contact
@@ -645,7 +672,26 @@ fn follow<P: Problem>(
         // Cap the Ω advance per step.
         let step = ds.min(s.max_step_omega / t[d].abs().max(1e-12));
         let pred = &y + &t * step;
-        match sc.correct(&y, &pred, &t, tol, max_corr, failures >= FALLBACK_AFTER) {
+        let corrected = match sc.correct(&y, &pred, &t, tol, max_corr, failures >= FALLBACK_AFTER) {
+            // The plain corrector returns the tangent at the new point, not the secant,
+            // so the turn test below does not see a landing on a parallel branch (1330 Hz
+            // NLTV in torque: from 85.19 N·m on the lower branch, force RMS 2176 N, to
+            // 87.54 N·m on the upper one, 3132 N). A point that far from its predictor
+            // is such a landing: halve the step. Below 4·ds_min it counts as a failed
+            // corrector, so that the halving ends (before the contact layer of
+            // continuation in torque there was no point near the predictor at the gaps
+            // of the sampled balance, and this check then shrank and grew the step
+            // without end).
+            Ok(c) if plain && c.distance > LANDING_DISTANCE * step => {
+                if step > 4.0 * s.ds_min {
+                    ds = step * 0.5;
+                    continue;
+                }
+                Err(HbError::NoConvergence { omega: c.y[d] * sc.ws, residual: f64::NAN, iterations: c.iterations })
+            }
+            other => other,
+        };
+        match corrected {
             // A turn sharper than ~25° in one step may have jumped between parts of
             // the curve (or reversed along it): retry with half the step.
             Ok(c) if c.t.dot(&t) < 0.9 && step > 4.0 * s.ds_min => {

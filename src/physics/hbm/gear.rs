@@ -34,9 +34,47 @@ use crate::physics::dynamics::{GearPair, GearPairOde, ModelKind, PhaseSegment, S
 use crate::physics::integrator::{HybridOde, StepControl};
 use crate::physics::simulator::sample_of;
 
-/// The three-branch law of [`MeshLaw`] on the channels (s, s_b).
+/// The three-branch law of [`MeshLaw`] on the channels (s, s_b), with the re-contact
+/// layer of [`contact_layer`] (`layer` in metres; 0: the law itself).
 struct GearLaw {
     law: MeshLaw,
+    layer: f64,
+}
+
+/// The fraction h of an engaged flank's force taken at contact guard g ≥ 0 (the law's
+/// guard, [`MeshLaw::guard`]: s where the flank re-engages, F/km where it lifts off) and
+/// dh/dg: h = 3x² − 2x³, x = g/ε, inside the layer g < ε, 1 above it (and for ε = 0).
+///
+/// Why: the law's force jumps by cm·ṡ when a flank re-engages (s crosses 0 with ṡ > 0,
+/// eq. (9)), so the sampled balance jumps where a sample does, and its branch has gaps.
+/// Next to a fold the jump's effect on Z grows like 1/σ_min of ∂R/∂Z, and the branch
+/// beyond it turns back, so that no arc-length step reaches it: at 1300 Hz NLTV in
+/// torque the continuation stopped at 63.47 N·m with sample 162 of 256 at
+/// s = 6e-7·z_scale, just re-engaged, at every step from 1e-7 to 0.5 (with 512 samples
+/// the same, at 63.45 N·m). The force ramped over a thin layer of the guard (C¹, also at
+/// lift-off, where the law has a kink at which the corrector cycled between the two
+/// sides: 1300 Hz, 145.17 N·m) joins the two sides by solutions on which the sample sits
+/// in the layer with a force between 0 and its full value: the convex hull of the jump
+/// (Filippov's), which is what the exact, continuous-time balance does, where the
+/// re-contact instant moves continuously. Points with no sample inside the layer solve
+/// the unmodified sampled balance.
+pub(super) fn contact_layer(g: f64, eps: f64) -> (f64, f64) {
+    if !(eps > 0.0) || g >= eps {
+        return (1.0, 0.0);
+    }
+    let x = (g / eps).max(0.0);
+    (x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x) / eps)
+}
+
+/// The guard of an engaged flank (deflection s, rate ṡ, stiffness k: min(s, s + cm·ṡ/k),
+/// [`MeshLaw::guard`]) and its derivatives in s and ṡ.
+pub(super) fn guard(s: f64, sd: f64, k: f64, cm: f64) -> (f64, f64, f64) {
+    let lift = s + cm * sd / k;
+    if s <= lift {
+        (s, 1.0, 0.0)
+    } else {
+        (lift, 1.0, cm / k)
+    }
 }
 
 impl NonlinearLaw for GearLaw {
@@ -46,14 +84,20 @@ impl NonlinearLaw for GearLaw {
         f.iter_mut().chain(dfdu.iter_mut()).chain(dfdud.iter_mut()).for_each(|v| *v = 0.0);
         match c {
             Contact::DriveSide => {
-                f[0] = self.law.force(c, &d);
-                dfdu[0] = self.law.km;
-                dfdud[0] = self.law.cm;
+                let force = self.law.force(c, &d);
+                let (g, gs, gsd) = guard(d.s, d.sd, self.law.km, self.law.cm);
+                let (h, dh) = contact_layer(g, self.layer);
+                f[0] = force * h;
+                dfdu[0] = self.law.km * h + force * dh * gs;
+                dfdud[0] = self.law.cm * h + force * dh * gsd;
             }
             Contact::BackSide => {
-                f[1] = self.law.force(c, &d);
-                dfdu[3] = self.law.kc;
-                dfdud[3] = self.law.cm;
+                let force = self.law.force(c, &d);
+                let (g, gs, gsd) = guard(d.sb, d.sbd, self.law.kc, self.law.cm);
+                let (h, dh) = contact_layer(g, self.layer);
+                f[1] = force * h;
+                dfdu[3] = self.law.kc * h + force * dh * gs;
+                dfdud[3] = self.law.cm * h + force * dh * gsd;
             }
             Contact::Separated => {}
         }
@@ -101,13 +145,22 @@ fn check(what: &str, a: f64, b: f64, scale: f64) -> Result<(), HbError> {
 
 impl GearHbm {
     pub fn new(pair: &GearPair, kind: ModelKind, torque: f64) -> Result<GearHbm, HbError> {
+        Self::with_contact_layer(pair, kind, torque, 0.0)
+    }
+
+    /// [`GearHbm::new`] with the engaged flank's force ramped over a layer of
+    /// `layer`·z_scale in its contact guard ([`contact_layer`]; 0: the law itself).
+    pub fn with_contact_layer(pair: &GearPair, kind: ModelKind, torque: f64, layer: f64) -> Result<GearHbm, HbError> {
+        if !(layer.is_finite() && layer >= 0.0) {
+            return Err(HbError::Setup(format!("re-contact layer must be finite and ≥ 0, got {layer}")));
+        }
         if !(torque.is_finite() && torque > 0.0) {
             return Err(HbError::Setup(format!("torque must be finite and > 0 (drive), got {torque}")));
         }
         let (sys, scale) =
             match kind {
-                ModelKind::Nlti => (nlti_system(pair, torque)?, [1.0; 9]),
-                ModelKind::Nltv => super::nltv::system(pair, torque)?,
+                ModelKind::Nlti => (nlti_system(pair, torque, layer)?, [1.0; 9]),
+                ModelKind::Nltv => super::nltv::system(pair, torque, layer)?,
                 ModelKind::Lti => return Err(HbError::Setup(
                     "harmonic balance is for the nonlinear models (nlti, nltv); lti is linear: use `sweep --model lti`"
                         .into(),
@@ -118,8 +171,9 @@ impl GearHbm {
     }
 }
 
-/// The NLTI pair at `torque` condensed onto the two flank deflections (module doc).
-fn nlti_system(pair: &GearPair, torque: f64) -> Result<LocalSystem, HbError> {
+/// The NLTI pair at `torque` condensed onto the two flank deflections (module doc), with
+/// the contact layer `layer`·z_scale.
+fn nlti_system(pair: &GearPair, torque: f64, layer: f64) -> Result<LocalSystem, HbError> {
     let kind = ModelKind::Nlti;
     let z1 = pair.params.blank.pinion_teeth as f64;
     let wm0 = REFERENCE_SPEED * z1;
@@ -217,7 +271,7 @@ fn nlti_system(pair: &GearPair, torque: f64) -> Result<LocalSystem, HbError> {
         kref: vec![law.km, 0.0],
         cref: vec![law.cm, 0.0],
         offset,
-        law: Box::new(GearLaw { law }),
+        law: Box::new(GearLaw { law, layer: layer * z_scale }),
         z_scale,
     };
     Ok(sys)
@@ -724,10 +778,27 @@ pub struct TorqueProblem<'p> {
     samples: usize,
     newton: NewtonSettings,
     z_scale: f64,
+    /// The contact layer of every system built, in units of its z_scale.
+    layer: f64,
     cache: Vec<GearHbm>,
 }
 
+/// The contact layer of NLTV continuation in torque ([`contact_layer`]), in units of the
+/// system's z_scale. Measured at 1300 and 1330 Hz, 509 → 60 N·m: with 1e-4 the
+/// continuation passed 63.47 N·m but stalled at the next re-engaging sample (the
+/// layer's corner is sharper than the steps can follow); with 1e-3 it passed the fold
+/// but near it each sample's bridge is a small S of its own, and at 1330 Hz the branch
+/// turned back along the lower branch after three such turns at 84.55–84.61 N·m; from
+/// 1e-2, about the change of a re-engaging sample's s over one sample interval
+/// (1.2e-2·z_scale at 63.47 N·m), the branch is smooth through the lower fold. The
+/// lower folds then are at 63.39 and 84.54 N·m, against 63.41 and 84.6 N·m
+/// interpolated between the frequency curves' folds at 63/64 and 80/85/86 N·m; with
+/// 3e-2 they moved to 63.31 and 84.39 N·m (the layer then changes the solutions).
+/// NLTI keeps the law itself (its S-curve in torque passes without it).
+pub const TORQUE_CONTACT_LAYER: f64 = 1e-2;
+
 impl<'p> TorqueProblem<'p> {
+    /// With the layer [`TORQUE_CONTACT_LAYER`] for NLTV, none for NLTI.
     pub fn new(
         pair: &'p GearPair,
         kind: ModelKind,
@@ -735,10 +806,24 @@ impl<'p> TorqueProblem<'p> {
         torque: f64,
         s: &CurveSettings,
     ) -> Result<TorqueProblem<'p>, HbError> {
-        let g = GearHbm::new(pair, kind, torque)?;
+        let layer = if kind == ModelKind::Nltv { TORQUE_CONTACT_LAYER } else { 0.0 };
+        Self::with_layer(pair, kind, hz, torque, s, layer)
+    }
+
+    /// With the contact layer `layer` (units of z_scale; 0: the law itself).
+    pub fn with_layer(
+        pair: &'p GearPair,
+        kind: ModelKind,
+        hz: f64,
+        torque: f64,
+        s: &CurveSettings,
+        layer: f64,
+    ) -> Result<TorqueProblem<'p>, HbError> {
+        let g = GearHbm::with_contact_layer(pair, kind, torque, layer)?;
         Ok(TorqueProblem {
             pair,
             kind,
+            layer,
             omega: GearHbm::omega(hz),
             harmonics: s.harmonics,
             samples: s.samples,
@@ -754,7 +839,7 @@ impl<'p> TorqueProblem<'p> {
         if let Some(i) = self.cache.iter().position(|g| g.torque == torque) {
             return Ok(&self.cache[i]);
         }
-        let g = GearHbm::new(self.pair, self.kind, torque)?;
+        let g = GearHbm::with_contact_layer(self.pair, self.kind, torque, self.layer)?;
         if self.cache.len() >= 2 {
             self.cache.remove(0);
         }

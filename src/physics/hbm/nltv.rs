@@ -225,6 +225,8 @@ struct TvLaw {
     b0: M9,
     g0: V9,
     cm: f64,
+    /// Width of the contact layer, m ([`super::gear::contact_layer`]; 0: none).
+    layer: f64,
     /// The tables of the grids asked for (the first, at construction, is checked; the
     /// structure does not change with N).
     table: Mutex<Vec<Arc<Table>>>,
@@ -268,6 +270,20 @@ impl TvLaw {
     }
 }
 
+impl TvLaw {
+    /// The contact layer's fraction h of the engaged flank's force, dh/dg, and the
+    /// guard's derivatives ∂g/∂s, ∂g/∂ṡ of that flank ([`super::gear::guard`]).
+    fn ramp(&self, k: &PhaseCoefficients, mode: Contact, d: &Deflection) -> (f64, f64, f64, f64) {
+        let (g, gs, gsd) = match mode {
+            Contact::DriveSide => super::gear::guard(d.s, d.sd, k.km, self.cm),
+            Contact::BackSide => super::gear::guard(d.sb, d.sbd, k.kc, self.cm),
+            Contact::Separated => return (1.0, 0.0, 0.0, 0.0),
+        };
+        let (h, dh) = super::gear::contact_layer(g, self.layer);
+        (h, dh, gs, gsd)
+    }
+}
+
 impl NonlinearLaw for TvLaw {
     fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
         let (table, q, v, d, mode) = self.state(at, u, ud);
@@ -275,16 +291,26 @@ impl NonlinearLaw for TvLaw {
         let w = at.omega;
         let mut ja = k.a - self.a0;
         let mut jb = k.b - self.b0;
-        let phi = ja * q + jb * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm);
-        // ∂F/∂q = k·w + cm·Ω·w′, ∂F/∂q̇ = cm·w on the engaged flank.
+        // With the contact layer's fraction h(g) of the guard g
+        // ([`super::gear::contact_layer`]): ∂(hF)/∂q = h·∂F/∂q + F·h′·∂g/∂q, and the same in q̇.
+        let (h, dh, gs, gsd) = self.ramp(k, mode, &d);
+        let phi = ja * q + jb * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm) * h;
+        // ∂F/∂q = k·w + cm·Ω·w′, ∂F/∂q̇ = cm·w on the engaged flank (∂s/∂q = w,
+        // ∂ṡ/∂q = Ω·w′, ∂ṡ/∂q̇ = w).
+        let force = k.law(self.cm).force(mode, &d) * dh;
+        let cm = self.cm;
         match mode {
             Contact::DriveSide => {
-                ja += k.bd * (k.wd * k.km + k.wdr * (self.cm * w)).transpose();
-                jb += k.bd * (k.wd * self.cm).transpose();
+                let (dq, dv) = (k.wd * k.km + k.wdr * (cm * w), k.wd * cm);
+                let (gq, gv) = (k.wd * gs + k.wdr * (w * gsd), k.wd * gsd);
+                ja += k.bd * (dq * h + gq * force).transpose();
+                jb += k.bd * (dv * h + gv * force).transpose();
             }
             Contact::BackSide => {
-                ja += k.bc * (k.wc * k.kc + k.wcr * (self.cm * w)).transpose();
-                jb += k.bc * (k.wc * self.cm).transpose();
+                let (dq, dv) = (k.wc * k.kc + k.wcr * (cm * w), k.wc * cm);
+                let (gq, gv) = (k.wc * gs + k.wcr * (w * gsd), k.wc * gsd);
+                ja += k.bc * (dq * h + gq * force).transpose();
+                jb += k.bc * (dv * h + gv * force).transpose();
             }
             Contact::Separated => {}
         }
@@ -303,7 +329,8 @@ impl NonlinearLaw for TvLaw {
     fn force(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], _: &mut [f64], _: &mut [f64]) {
         let (table, q, v, d, mode) = self.state(at, u, ud);
         let k = &table.at[at.n % table.at.len().max(1)];
-        let phi = (k.a - self.a0) * q + (k.b - self.b0) * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm);
+        let h = self.ramp(k, mode, &d).0;
+        let phi = (k.a - self.a0) * q + (k.b - self.b0) * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm) * h;
         f.copy_from_slice(phi.component_mul(&self.d).as_slice());
     }
 }
@@ -313,8 +340,9 @@ impl NonlinearLaw for TvLaw {
 /// mean lever arms |λ1|, |λ2| (m), so that all are lengths of like size and one scale
 /// serves the tolerances and the arc length (in rad, a3's vibration is some hundred
 /// static deflections of the mesh and the continuation crawled along it). Returns
-/// the system and D.
-pub fn system(pair: &GearPair, torque: f64) -> Result<(LocalSystem, [f64; 9]), HbError> {
+/// the system and D. `layer`: the contact layer in units of z_scale
+/// ([`super::gear::contact_layer`]; 0: the law itself).
+pub fn system(pair: &GearPair, torque: f64, layer: f64) -> Result<(LocalSystem, [f64; 9]), HbError> {
     let z1 = pair.params.blank.pinion_teeth as f64;
     let ode = pair.ode(ModelKind::Nltv, pair.mesh.at_torque(torque), PhaseSegment::constant(0.0, 0.0, REFERENCE_SPEED));
     let z_scale = (ode.w0 / ode.law.km).abs().max(1e-9);
@@ -367,8 +395,16 @@ pub fn system(pair: &GearPair, torque: f64) -> Result<(LocalSystem, [f64; 9]), H
     let dd = M9::from_diagonal(&d);
     let dinv = M9::from_diagonal(&d.map(|v| 1.0 / v));
     let (a0s, b0s, g0s) = (dd * a0 * dinv, dd * b0 * dinv, g0.component_mul(&d));
-    let law =
-        TvLaw { reader, d, a0, b0, g0, cm, table: Mutex::new(vec![Arc::new(Table { samples: CHECKED_SAMPLES, at })]) };
+    let law = TvLaw {
+        reader,
+        d,
+        a0,
+        b0,
+        g0,
+        cm,
+        layer: layer * z_scale,
+        table: Mutex::new(vec![Arc::new(Table { samples: CHECKED_SAMPLES, at })]),
+    };
     let sys = LocalSystem {
         a: DMatrix::from_fn(9, 9, |r, c| a0s[(r, c)]),
         b: DMatrix::from_fn(9, 9, |r, c| b0s[(r, c)]),
@@ -397,7 +433,7 @@ mod tests {
     fn the_nine_coordinate_system_is_the_time_integrations() {
         let map = crate::config::default_map();
         let pair = GearPair::new(&crate::config::model_params(&map).expect("params")).expect("geometry");
-        let (sys, d) = system(&pair, 113.0).expect("nltv system");
+        let (sys, d) = system(&pair, 113.0, 0.0).expect("nltv system");
         let z1 = pair.params.blank.pinion_teeth as f64;
         let omega = std::f64::consts::TAU * 1333.0;
         let ode = pair.ode(ModelKind::Nltv, pair.mesh.at_torque(113.0), PhaseSegment::constant(0.0, 0.0, omega / z1));
