@@ -59,7 +59,7 @@ struct GearLaw {
 /// re-contact instant moves continuously. Points with no sample inside the layer solve
 /// the unmodified sampled balance.
 pub(super) fn contact_layer(g: f64, eps: f64) -> (f64, f64) {
-    if !(eps > 0.0) || g >= eps {
+    if eps.is_nan() || eps <= 0.0 || g >= eps {
         return (1.0, 0.0);
     }
     let x = (g / eps).max(0.0);
