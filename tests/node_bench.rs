@@ -8,7 +8,9 @@
 //! BENCH_CHURN=1 (a second peer that joins and leaves every 5 s throughout),
 //! BENCH_PARAMS="name:=value ..." (more node parameters, e.g. publish_batch_period:=0.005),
 //! BENCH_NODE_BIN (another build of the node to run, for A/B comparisons),
-//! BENCH_PARAMS_FILE (a params file, e.g. benches/sensors_8x20.yaml: issue 15's sensor load).
+//! BENCH_PARAMS_FILE (a params file, e.g. benches/sensors_8x20.yaml: issue 15's sensor load),
+//! BENCH_PEER_ARGS (more arguments of the peer, e.g. `--sensor acc1 --sensor acc2` to
+//! subscribe to those sensors' topics too).
 
 mod common;
 
@@ -94,7 +96,8 @@ fn node_at_default_rates() {
             "0.1".into(),
         ]
         .into_iter()
-        .chain(best_effort.then(|| "--best-effort-scalars".to_string())),
+        .chain(best_effort.then(|| "--best-effort-scalars".to_string()))
+        .chain(std::env::var("BENCH_PEER_ARGS").unwrap_or_default().split_whitespace().map(str::to_string)),
     );
     // The churning peer: joins for 2.5 s, leaves (exits), every 5 s.
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
