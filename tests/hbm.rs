@@ -651,7 +651,8 @@ fn frequency_fold(pair: &GearPair, s: &CurveSettings, torque: f64, upper: bool) 
 /// balance near contact switches, so to 1 %, not to round-off as for NLTI), the
 /// lowest torque it turns at (the lower branch's fold) lies within 0.5 N·m of where the
 /// frequency curves' lower-branch fold passes 1300 Hz, and the highest torque it reaches
-/// (the upper branch's fold) within 2 N·m of where their upper-branch fold does.
+/// (the upper branch's fold) above a torque whose frequency curve's upper-branch fold is
+/// below 1300 Hz; and it turns exactly twice.
 #[test]
 fn nltv_torque_continuation() {
     let (pair, _) = pair();
@@ -671,6 +672,9 @@ fn nltv_torque_continuation() {
     );
     let last = tc.points.last().expect("points");
     assert!((last.torque_nm - 60.0).abs() < 1e-9, "reaches 60 N·m: {}", last.torque_nm);
+    // Exactly the two folds of the S (before the contact layer was two sample intervals
+    // wide in time the branch zigzagged near the upper one: twelve turns, 145.2–149.1 N·m).
+    assert_eq!(folds.len(), 2, "folds in torque {folds:?}");
     let mut prob = TorqueProblem::new(&pair, ModelKind::Nltv, hz, 509.0, &s).expect("problem");
     let worst = tc
         .branch
@@ -687,11 +691,14 @@ fn nltv_torque_continuation() {
     // The upper branch's fold: the highest torque after the start's descent.
     let top =
         tc.points.iter().skip_while(|p| p.torque_nm > 120.0).map(|p| p.torque_nm).fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = (frequency_fold(&pair, &s, top - 2.0, true), frequency_fold(&pair, &s, top + 2.0, true));
-    eprintln!(
-        "  upper fold {top:.2} N·m: frequency curves' upper-branch fold {lo:.2} Hz at −2 N·m, {hi:.2} Hz at +2 N·m"
-    );
-    assert!(lo < hz && hz < hi, "upper fold at {top} N·m: {lo} / {hi} Hz");
+    // Above the frequency curve at 147.5 N·m, whose upper-branch fold is below 1300 Hz
+    // (1296.82 Hz measured). One-sided: the frequency continuation (no contact layer)
+    // stops near 1318–1326 Hz at 147.13 and 147.42 N·m and finds no upper-branch fold
+    // at 151.0–152 N·m, so no torque above the fold is usable as the other bracket.
+    let t_lo = 147.5;
+    let lo = frequency_fold(&pair, &s, t_lo, true);
+    eprintln!("  upper fold {top:.2} N·m: frequency curve's upper-branch fold {lo:.2} Hz at {t_lo} N·m");
+    assert!(lo < hz && t_lo < top, "upper fold at {top} N·m; upper-branch fold {lo} Hz at {t_lo} N·m");
     // At 113 N·m against the frequency curve.
     let g113 = GearHbm::new(&pair, ModelKind::Nltv, 113.0).expect("hbm");
     let fc = g113.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1450.0, ..s }).expect("curve");

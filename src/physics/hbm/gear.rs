@@ -62,13 +62,20 @@ pub(super) fn contact_layer(g: f64, eps: f64) -> (f64, f64) {
     if eps.is_nan() || eps <= 0.0 || g >= eps {
         return (1.0, 0.0);
     }
+    // The quadratic B-spline's integral: h′ is a hat on [0, ε], so the h′ of samples
+    // x = 1/2 apart (the re-engaging side's time layer of two sample intervals,
+    // [`layer_fraction`]) add up to a constant as the re-contact instant moves.
     let x = (g / eps).max(0.0);
-    (x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x) / eps)
+    if x <= 0.5 {
+        (2.0 * x * x, 4.0 * x / eps)
+    } else {
+        (1.0 - 2.0 * (1.0 - x) * (1.0 - x), 4.0 * (1.0 - x) / eps)
+    }
 }
 
 /// The guard of an engaged flank (deflection s, rate ṡ, stiffness k: min(s, s + cm·ṡ/k),
 /// [`MeshLaw::guard`]) and its derivatives in s and ṡ.
-pub(super) fn guard(s: f64, sd: f64, k: f64, cm: f64) -> (f64, f64, f64) {
+fn guard(s: f64, sd: f64, k: f64, cm: f64) -> (f64, f64, f64) {
     let lift = s + cm * sd / k;
     if s <= lift {
         (s, 1.0, 0.0)
@@ -77,27 +84,63 @@ pub(super) fn guard(s: f64, sd: f64, k: f64, cm: f64) -> (f64, f64, f64) {
     }
 }
 
+/// The layer of [`layer_fraction`] in sample intervals.
+const TIME_LAYER_SAMPLES: f64 = 2.0;
+
+/// The contact layer's fraction h of an engaged flank's force ([`contact_layer`]) and
+/// ∂h/∂s, ∂h/∂ṡ, for deflection s, rate ṡ, stiffness k, the layer `eps` (m) and the
+/// sample interval `dt` (s). The layer is at least the distance the guard moves in two
+/// sample intervals, E = 2·|ṡ|·dt (on the lift-off side the guard s + cm·ṡ/k moves at
+/// ṡ + cm·s̈/k, within a few per cent of ṡ here, cm/k ≈ 5 µs): x = g/E is then half the
+/// number of sample intervals since the flank engaged, and with the ramp's h′ a hat on
+/// [0, 1] the neighbouring samples' h′ (x ½ apart) add up to a constant, so the balance
+/// moves on as the re-contact and lift-off instants move between samples.
+///
+/// Why: with the fixed layer alone (1e-2·z_scale) the NLTV branch in torque at 1300 Hz
+/// zigzagged near the upper fold (ten extra turns at 145.2–149.1 N·m). There ṡ·dt of the
+/// re-engaging sample is 0.046·z_scale, 4.6 layers, so on most of the branch no sample
+/// was inside the layer and the balance had a fixed contact pattern, whose solutions run
+/// back in torque (det ∂R/∂Z > 0), while each sample crossing the layer (215, 216, 217,
+/// 218 of 256 in turn) carried it forward again: an S, two turns, per sample. With one
+/// interval and the cubic ramp (h′ = 0 at both ends) two turns were left in every
+/// transit (x ≈ 0.13, 0.87); with two intervals and this ramp only the lift-off sample
+/// crossing the fixed layer turned it (149.74–149.90 N·m), hence the time layer there
+/// too. `eps` ≤ 0 (or NaN): the law itself (h = 1).
+pub(super) fn layer_fraction(s: f64, sd: f64, k: f64, cm: f64, eps: f64, dt: f64) -> (f64, f64, f64) {
+    if eps.is_nan() || eps <= 0.0 {
+        return (1.0, 0.0, 0.0);
+    }
+    let (g, gs, gsd) = guard(s, sd, k, cm);
+    let e = TIME_LAYER_SAMPLES * sd.abs() * dt.max(0.0);
+    if e > eps {
+        // x = g/E, E = c·|ṡ|: ∂x/∂s = gs/E, ∂x/∂ṡ = gsd/E − x·c·sgn(ṡ)/E = (gsd − g/ṡ)/E.
+        let (h, dh) = contact_layer(g, e);
+        (h, dh * gs, dh * (gsd - g / sd))
+    } else {
+        let (h, dh) = contact_layer(g, eps);
+        (h, dh * gs, dh * gsd)
+    }
+}
+
 impl NonlinearLaw for GearLaw {
-    fn eval(&self, _at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
+    fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]) {
         let d = Deflection { s: u[0], sd: ud[0], sb: u[1], sbd: ud[1] };
         let c = self.law.classify(&d);
         f.iter_mut().chain(dfdu.iter_mut()).chain(dfdud.iter_mut()).for_each(|v| *v = 0.0);
         match c {
             Contact::DriveSide => {
                 let force = self.law.force(c, &d);
-                let (g, gs, gsd) = guard(d.s, d.sd, self.law.km, self.law.cm);
-                let (h, dh) = contact_layer(g, self.layer);
+                let (h, hs, hsd) = layer_fraction(d.s, d.sd, self.law.km, self.law.cm, self.layer, at.interval());
                 f[0] = force * h;
-                dfdu[0] = self.law.km * h + force * dh * gs;
-                dfdud[0] = self.law.cm * h + force * dh * gsd;
+                dfdu[0] = self.law.km * h + force * hs;
+                dfdud[0] = self.law.cm * h + force * hsd;
             }
             Contact::BackSide => {
                 let force = self.law.force(c, &d);
-                let (g, gs, gsd) = guard(d.sb, d.sbd, self.law.kc, self.law.cm);
-                let (h, dh) = contact_layer(g, self.layer);
+                let (h, hs, hsd) = layer_fraction(d.sb, d.sbd, self.law.kc, self.law.cm, self.layer, at.interval());
                 f[1] = force * h;
-                dfdu[3] = self.law.kc * h + force * dh * gs;
-                dfdud[3] = self.law.cm * h + force * dh * gsd;
+                dfdu[3] = self.law.kc * h + force * hs;
+                dfdud[3] = self.law.cm * h + force * hsd;
             }
             Contact::Separated => {}
         }

@@ -271,16 +271,14 @@ impl TvLaw {
 }
 
 impl TvLaw {
-    /// The contact layer's fraction h of the engaged flank's force, dh/dg, and the
-    /// guard's derivatives ∂g/∂s, ∂g/∂ṡ of that flank ([`super::gear::guard`]).
-    fn ramp(&self, k: &PhaseCoefficients, mode: Contact, d: &Deflection) -> (f64, f64, f64, f64) {
-        let (g, gs, gsd) = match mode {
-            Contact::DriveSide => super::gear::guard(d.s, d.sd, k.km, self.cm),
-            Contact::BackSide => super::gear::guard(d.sb, d.sbd, k.kc, self.cm),
-            Contact::Separated => return (1.0, 0.0, 0.0, 0.0),
-        };
-        let (h, dh) = super::gear::contact_layer(g, self.layer);
-        (h, dh, gs, gsd)
+    /// The contact layer's fraction h of the engaged flank's force and ∂h/∂s, ∂h/∂ṡ of
+    /// that flank ([`super::gear::layer_fraction`]; `dt`: the sample interval, s).
+    fn ramp(&self, k: &PhaseCoefficients, mode: Contact, d: &Deflection, dt: f64) -> (f64, f64, f64) {
+        match mode {
+            Contact::DriveSide => super::gear::layer_fraction(d.s, d.sd, k.km, self.cm, self.layer, dt),
+            Contact::BackSide => super::gear::layer_fraction(d.sb, d.sbd, k.kc, self.cm, self.layer, dt),
+            Contact::Separated => (1.0, 0.0, 0.0),
+        }
     }
 }
 
@@ -292,12 +290,13 @@ impl NonlinearLaw for TvLaw {
         let mut ja = k.a - self.a0;
         let mut jb = k.b - self.b0;
         // With the contact layer's fraction h(g) of the guard g
-        // ([`super::gear::contact_layer`]): ∂(hF)/∂q = h·∂F/∂q + F·h′·∂g/∂q, and the same in q̇.
-        let (h, dh, gs, gsd) = self.ramp(k, mode, &d);
+        // ([`super::gear::layer_fraction`]): ∂(hF)/∂q = h·∂F/∂q + F·(∂h/∂s·∂s/∂q + ∂h/∂ṡ·∂ṡ/∂q),
+        // and the same in q̇.
+        let (h, gs, gsd) = self.ramp(k, mode, &d, at.interval());
         let phi = ja * q + jb * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm) * h;
         // ∂F/∂q = k·w + cm·Ω·w′, ∂F/∂q̇ = cm·w on the engaged flank (∂s/∂q = w,
         // ∂ṡ/∂q = Ω·w′, ∂ṡ/∂q̇ = w).
-        let force = k.law(self.cm).force(mode, &d) * dh;
+        let force = k.law(self.cm).force(mode, &d);
         let cm = self.cm;
         match mode {
             Contact::DriveSide => {
@@ -329,7 +328,7 @@ impl NonlinearLaw for TvLaw {
     fn force(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], _: &mut [f64], _: &mut [f64]) {
         let (table, q, v, d, mode) = self.state(at, u, ud);
         let k = &table.at[at.n % table.at.len().max(1)];
-        let h = self.ramp(k, mode, &d).0;
+        let h = self.ramp(k, mode, &d, at.interval()).0;
         let phi = (k.a - self.a0) * q + (k.b - self.b0) * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm) * h;
         f.copy_from_slice(phi.component_mul(&self.d).as_slice());
     }

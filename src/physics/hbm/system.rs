@@ -50,6 +50,15 @@ pub struct At {
     pub omega: f64,
 }
 
+impl At {
+    /// The time between samples of a period-one balance, 2π/(samples·Ω), s (a period-k
+    /// balance's samples are k times as far apart; only the contact layer of continuation
+    /// in torque uses this, [`super::gear::layer_fraction`], and only with k = 1).
+    pub fn interval(&self) -> f64 {
+        std::f64::consts::TAU / (self.samples as f64 * self.omega)
+    }
+}
+
 /// The nonlinear element: forces f (m) and their derivatives ∂f/∂u, ∂f/∂u̇ (m×m,
 /// row-major) at one instant, from the channel coordinates u and rates u̇ (SI).
 pub trait NonlinearLaw: Send + Sync {
