@@ -66,6 +66,27 @@ fn qos(blocking_ms: i64) -> QosPolicies {
         .build()
 }
 
+/// Reliable (100 ms blocking), KEEP_LAST `depth`, with the given durability.
+fn reliable(durability: rustdds::policy::Durability, depth: i32) -> QosPolicies {
+    QosPolicyBuilder::new()
+        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
+        .durability(durability)
+        .history(History::KeepLast { depth })
+        .build()
+}
+
+/// The values `r` receives until it has `n` or `limit` has passed.
+fn take_values(r: &mut Reader, mut got: Vec<f64>, n: usize, limit: Duration) -> Vec<f64> {
+    let t0 = Instant::now();
+    while got.len() < n && t0.elapsed() < limit {
+        while let Ok(Some(s)) = r.take_next_sample() {
+            got.push(s.value().data);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    got
+}
+
 type Writer = DataWriter<Sample>;
 type Reader = DataReader<Sample>;
 
@@ -297,11 +318,7 @@ fn a_late_reader_costs_the_history_not_everything_ever_written() {
     let domain = common::free_domain();
     let (a, b) = (participant(domain), participant(domain));
     // Volatile, as every ROS 2 publisher (ros2-client's profiles say it explicitly).
-    let q = QosPolicyBuilder::new()
-        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
-        .durability(rustdds::policy::Durability::Volatile)
-        .history(History::KeepLast { depth: 10 })
-        .build();
+    let q = reliable(rustdds::policy::Durability::Volatile, 10);
     let w = writer(&a, "late", "test::Sample_", &q);
     // A reader matched all along (on a third participant): without one the writer
     // would take no sequence number for these writes at all (PATCH(skip-unread)), and
@@ -436,11 +453,7 @@ fn a_volatile_writer_with_no_reader_stores_nothing() {
     let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let domain = common::free_domain();
     let (a, b) = (participant(domain), participant(domain));
-    let q = QosPolicyBuilder::new()
-        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
-        .durability(rustdds::policy::Durability::Volatile)
-        .history(History::KeepLast { depth: 100 })
-        .build();
+    let q = reliable(rustdds::policy::Durability::Volatile, 100);
     let w = writer(&a, "unread", "test::Sample_", &q);
     let before: Vec<i64> = (0..1000).map(|i| write_sn(&w, i as f64)).collect();
     assert!(before.iter().all(|&sn| sn == 0), "no reader: nothing stored, last sequence numbers {:?}", &before[..5]);
@@ -459,13 +472,7 @@ fn a_volatile_writer_with_no_reader_stores_nothing() {
             got.push(s.value().data);
         }
     }
-    let t0 = Instant::now();
-    while got.len() < n && t0.elapsed() < Duration::from_secs(10) {
-        while let Ok(Some(s)) = r.take_next_sample() {
-            got.push(s.value().data);
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let mut got = take_values(&mut r, got, n, Duration::from_secs(10));
     // (less the probes of `wait_matched` still on their way)
     got.retain(|x| *x >= 0.0);
     let want: Vec<f64> = (0..n).map(|i| i as f64).collect();
@@ -485,24 +492,13 @@ fn a_volatile_writer_with_no_reader_stores_nothing() {
     }
     assert_eq!(write_sn(&w, 0.0), last, "after the reader left, writes store nothing again");
     // TRANSIENT_LOCAL: stored with no reader, and a late reader gets the history.
-    let qt = QosPolicyBuilder::new()
-        .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) })
-        .durability(rustdds::policy::Durability::TransientLocal)
-        .history(History::KeepLast { depth: 100 })
-        .build();
+    let qt = reliable(rustdds::policy::Durability::TransientLocal, 100);
     let wt = writer(&a, "durable", "test::Sample_", &qt);
     let sns: Vec<i64> = (0..10).map(|i| write_sn(&wt, i as f64)).collect();
     assert_eq!(sns, (1..=10).collect::<Vec<i64>>(), "a durable writer stores with no reader");
     let c = participant(domain);
     let mut rt = reader(&c, "durable", "test::Sample_", &qt);
-    let mut hist = vec![];
-    let t0 = Instant::now();
-    while hist.len() < 10 && t0.elapsed() < Duration::from_secs(20) {
-        while let Ok(Some(s)) = rt.take_next_sample() {
-            hist.push(s.value().data);
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let hist = take_values(&mut rt, vec![], 10, Duration::from_secs(20));
     assert_eq!(
         hist,
         (0..10).map(|i| i as f64).collect::<Vec<f64>>(),
