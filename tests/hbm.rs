@@ -634,7 +634,10 @@ fn torque_continuation_folds() {
 /// of `kind`: the lower branch's (the fold of least separation) or the upper one's (most).
 fn frequency_fold(pair: &GearPair, s: &CurveSettings, torque: f64, upper: bool) -> f64 {
     let g = GearHbm::new(pair, ModelKind::Nltv, torque).expect("hbm");
-    let c = g.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1450.0, ..*s }).expect("curve");
+    // To 1500 Hz: above 150 N·m the upper branch's own fold is at 1450–1451 Hz, and a
+    // curve ending at 1450 Hz starts its continuation there, next to that fold, where
+    // the first solve fails (150.92 N·m).
+    let c = g.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..*s }).expect("curve");
     let sep = |f: &&hypoid_dynamics::physics::hbm::gear::FoldPoint| f.response.separated_fraction;
     let f = if upper {
         c.folds.iter().max_by(|a, b| sep(a).total_cmp(&sep(b)))
@@ -651,8 +654,8 @@ fn frequency_fold(pair: &GearPair, s: &CurveSettings, torque: f64, upper: bool) 
 /// balance near contact switches, so to 1 %, not to round-off as for NLTI), the
 /// lowest torque it turns at (the lower branch's fold) lies within 0.5 N·m of where the
 /// frequency curves' lower-branch fold passes 1300 Hz, and the highest torque it reaches
-/// (the upper branch's fold) above a torque whose frequency curve's upper-branch fold is
-/// below 1300 Hz; and it turns exactly twice.
+/// (the upper branch's fold) within 1.5 N·m of where theirs does; and it turns exactly
+/// twice.
 #[test]
 fn nltv_torque_continuation() {
     let (pair, _) = pair();
@@ -691,14 +694,19 @@ fn nltv_torque_continuation() {
     // The upper branch's fold: the highest torque after the start's descent.
     let top =
         tc.points.iter().skip_while(|p| p.torque_nm > 120.0).map(|p| p.torque_nm).fold(f64::NEG_INFINITY, f64::max);
-    // Above the frequency curve at 147.5 N·m, whose upper-branch fold is below 1300 Hz
-    // (1296.82 Hz measured). One-sided: the frequency continuation (no contact layer)
-    // stops near 1318–1326 Hz at 147.13 and 147.42 N·m and finds no upper-branch fold
-    // at 151.0–152 N·m, so no torque above the fold is usable as the other bracket.
-    let t_lo = 147.5;
-    let lo = frequency_fold(&pair, &s, t_lo, true);
-    eprintln!("  upper fold {top:.2} N·m: frequency curve's upper-branch fold {lo:.2} Hz at {t_lo} N·m");
-    assert!(lo < hz && t_lo < top, "upper fold at {top} N·m; upper-branch fold {lo} Hz at {t_lo} N·m");
+    // Between the frequency curves at ∓1.5 N·m: the upper branch's fold (where it ends,
+    // going down in frequency) below 1300 Hz at the lower torque, above it at the
+    // higher. Wider than the lower fold's ∓0.5 N·m because the layer that carries
+    // the torque branch through this fold moves it (the frequency curves have none):
+    // the frequency curves' folds at 147.42 and 151.13 N·m, 1297.04 and 1304.46 Hz,
+    // put the layer-free fold at about 148.9 N·m by linear interpolation, the torque
+    // branch at 149.42 N·m. (Before `GearHbm::curve` retried on finer grids, the
+    // 151.13 N·m curve stopped at 1325.7 Hz and this check was one-sided.)
+    let (lo, hi) = (frequency_fold(&pair, &s, top - 1.5, true), frequency_fold(&pair, &s, top + 1.5, true));
+    eprintln!(
+        "  upper fold {top:.2} N·m: frequency curves' upper-branch fold {lo:.2} Hz at −1.5 N·m, {hi:.2} Hz at +1.5 N·m"
+    );
+    assert!(lo < hz && hz < hi, "upper fold at {top} N·m: {lo} / {hi} Hz");
     // At 113 N·m against the frequency curve.
     let g113 = GearHbm::new(&pair, ModelKind::Nltv, 113.0).expect("hbm");
     let fc = g113.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1450.0, ..s }).expect("curve");
@@ -724,6 +732,81 @@ fn nltv_torque_continuation() {
     for f in &from_freq {
         let near = crossings.iter().map(|c| (f - c).abs() / f).fold(f64::INFINITY, f64::min);
         assert!(near < 1e-2, "frequency-curve solution {f} N against crossings {crossings:?}");
+    }
+}
+
+/// A frequency curve whose continuation stops on the default grid is recomputed on a
+/// finer one (`GearHbm::curve`): NLTV at 151.13 N·m, where the 256-sample branch has a gap
+/// near its lower fold (it stopped at 1325.7 Hz). The curve must name the grid that
+/// failed and the one it was solved on, every point must solve the full 9-coordinate
+/// balance on that grid, it must have both folds of the jump band and the two stability
+/// changes at them, and both stable solutions at 1400 Hz must be what a time
+/// integration from them keeps (force RMS within 1 % after 400 mesh cycles).
+#[test]
+fn nltv_curve_retried_on_a_finer_grid() {
+    let (pair, control) = pair();
+    let torque = 151.13;
+    let g = GearHbm::new(&pair, ModelKind::Nltv, torque).expect("hbm");
+    // The CLI's whole band (over 1250–1500 Hz alone the 256-sample branch passes, with a
+    // zigzag of three turns at 1305–1307 Hz).
+    let s = CurveSettings { from_hz: 100.0, to_hz: 2000.0, ..CurveSettings::default() };
+    let t = std::time::Instant::now();
+    let c = g.curve(&s).expect("curve");
+    let folds: Vec<f64> = c.folds.iter().map(|f| f.response.mesh_hz).collect();
+    eprintln!(
+        "NLTV {torque} N·m, 100–2000 Hz: {} points on {} samples in {:.1} s (failed: {:?}), folds {folds:.2?} Hz, stability changes {:?}",
+        c.points.len(),
+        c.samples,
+        t.elapsed().as_secs_f64(),
+        c.failed_grids.iter().map(|f| f.0).collect::<Vec<_>>(),
+        c.stability_changes.iter().map(|x| (x.kind.name(), x.from_hz, x.to_hz)).collect::<Vec<_>>()
+    );
+    assert_eq!(c.failed_grids.first().map(|f| f.0), Some(256), "the default grid failed first");
+    assert!(c.samples > 256, "solved on a finer grid: {}", c.samples);
+    let fine = CurveSettings { samples: c.samples, ..s };
+    let worst = c
+        .branch
+        .points
+        .iter()
+        .map(|p| g.full_residual(&fine, &p.z, p.omega / std::f64::consts::TAU).expect("full"))
+        .fold(0.0f64, f64::max);
+    assert!(worst < 1e-9, "full 9-coordinate balance {worst:e}");
+    assert_eq!(folds.len(), 2, "folds {folds:?}");
+    assert!(folds.iter().any(|f| (1440.0..1460.0).contains(f)) && folds.iter().any(|f| (1295.0..1315.0).contains(f)));
+    assert_eq!(c.stability_changes.len(), 2, "{:?}", c.stability_changes);
+    let hz = 1400.0;
+    let sols = g.solutions_at(&s, &c, hz).expect("solutions");
+    let stable: Vec<_> = sols.iter().filter(|x| x.point.stable).collect();
+    assert_eq!((sols.len(), stable.len()), (3, 2), "three solutions at {hz} Hz, two stable");
+    for x in stable {
+        let mut sim = Simulator::new(
+            pair.clone(),
+            SimConfig {
+                kind: ModelKind::Nltv,
+                torque,
+                speed: GearHbm::omega(hz) / 10.0,
+                sample_rate: 64.0 * hz,
+                control,
+            },
+        )
+        .expect("sim");
+        sim.set_state(x.state);
+        sim.advance(400.0 / hz, |_| {}).expect("settle");
+        let (mut n, mut sum, mut sq) = (0.0, 0.0, 0.0);
+        let t0 = sim.time();
+        sim.advance(t0 + 20.0 / hz - 0.5 / (64.0 * hz), |p| {
+            n += 1.0;
+            sum += p.mesh_force;
+            sq += p.mesh_force * p.mesh_force;
+        })
+        .expect("record");
+        let rms = (sq / n - (sum / n).powi(2)).max(0.0).sqrt();
+        let hb = x.point.response.force_rms;
+        eprintln!(
+            "  {hz} Hz: HB force RMS {hb:.1} N ({} samples), time integration after 400 cycles {rms:.1} N",
+            x.samples
+        );
+        assert!((rms - hb).abs() < 0.01 * hb, "HB {hb} N against time integration {rms} N");
     }
 }
 

@@ -172,7 +172,7 @@ fn torque_run(
     write(&a.out.join("hbm_torque.csv"), &csv)?;
     let doc = serde_json::json!({
         "model": kind.name(), "mesh_hz": hz, "torque_from_nm": from, "torque_to_nm": to, "harmonics": a.harmonics,
-        "stability_computed": !a.no_stability, "points": c.points, "folds": c.folds,
+        "samples": settings(a).samples, "stability_computed": !a.no_stability, "points": c.points, "folds": c.folds,
         "stability_changes": c.stability_changes,
     });
     write(&a.out.join("hbm_torque.json"), &doc.to_string())?;
@@ -243,6 +243,12 @@ pub fn run(a: Args) -> CliResult {
     for &t in &torques {
         let g = GearHbm::new(&pair, kind, t).map_err(CliError::usage)?;
         let c = g.curve(&settings).map_err(|e| CliError::runtime(format!("harmonic balance at {t} N·m: {e}")))?;
+        for (n, why) in &c.failed_grids {
+            eprintln!("hypoid_dynamics: note: at {t} N·m the {n}-sample balance stopped ({why})");
+        }
+        if !c.failed_grids.is_empty() {
+            eprintln!("hypoid_dynamics: note: the {t} N·m curve was solved on {} samples per period", c.samples);
+        }
         curves.push((t, c));
     }
     std::fs::create_dir_all(&a.out).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
@@ -275,8 +281,8 @@ pub fn run(a: Args) -> CliResult {
         .iter()
         .map(|(t, c)| {
             serde_json::json!({
-                "model": kind.name(), "torque_nm": t, "harmonics": a.harmonics, "stability_computed": !a.no_stability,
-                "period_multiple": 1, "points": c.points, "folds": c.folds, "stability_changes": c.stability_changes,
+                "model": kind.name(), "torque_nm": t, "harmonics": a.harmonics, "samples": c.samples,
+                "stability_computed": !a.no_stability, "period_multiple": 1, "points": c.points, "folds": c.folds, "stability_changes": c.stability_changes,
                 "branch_points_hz": c.branch_points_hz,
             })
         })

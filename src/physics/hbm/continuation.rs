@@ -351,9 +351,11 @@ impl<P: Problem> Scaled<'_, P> {
     ) -> Result<Corrected, HbError> {
         let d = pred.len() - 1;
         let mut y = pred.clone();
+        let mut last = f64::NAN;
         for it in 0..=max_iter {
             let r = self.refactor(&y, t)?;
             let norm = max_abs(&r);
+            last = norm;
             if norm <= tol {
                 return self.converged(from, pred, y, it, it + 1);
             }
@@ -386,7 +388,7 @@ impl<P: Problem> Scaled<'_, P> {
             }
         }
         let (_, w) = self.split(&y);
-        Err(HbError::NoConvergence { omega: w, residual: f64::NAN, iterations: max_iter })
+        Err(HbError::NoConvergence { omega: w, residual: last, iterations: max_iter })
     }
 
     /// The chord–Broyden corrector of [`Scaled::correct`].
@@ -494,7 +496,7 @@ impl<P: Problem> Scaled<'_, P> {
             }
         }
         let (_, w) = self.split(&y);
-        Err(HbError::NoConvergence { omega: w, residual: f64::NAN, iterations: solves })
+        Err(HbError::NoConvergence { omega: w, residual: norm, iterations: solves })
     }
 }
 
@@ -775,8 +777,23 @@ fn follow<P: Problem>(
             let w = (s.omega_end - a.omega) / (b.omega - a.omega);
             let guess = &a.z + (&b.z - &a.z) * w;
             let it_before = b.iterations;
-            let (z, it) = sc.solver.solve(&guess, s.omega_end)?;
-            if let Some(last) = points.last_mut() {
+            // Next to a fold at fixed Ω, ∂R/∂Z is nearly singular and Newton from the
+            // interpolation can fail (NLTV, 150.92 N·m, an end at 1450 Hz 0.1 Hz below
+            // the upper branch's fold); then from either neighbour, and if none
+            // converges the branch keeps its last point, a solution less than one step
+            // past the end.
+            let mut landed = None;
+            for g in [guess, a.z.clone(), b.z.clone()] {
+                match sc.solver.solve(&g, s.omega_end) {
+                    Ok(v) => {
+                        landed = Some(v);
+                        break;
+                    }
+                    Err(HbError::NoConvergence { .. }) => {}
+                    Err(e) => return Err(e),
+                }
+            }
+            if let (Some((z, it)), Some(last)) = (landed, points.last_mut()) {
                 last.z = z;
                 last.omega = s.omega_end;
                 last.iterations = it.max(it_before);

@@ -544,11 +544,51 @@ pub struct Curve {
     pub floquet: Vec<Option<Floquet>>,
     /// Initial states of each point for time integration.
     pub states: Vec<State>,
+    /// AFT samples per period the curve was solved on: `CurveSettings::samples`, or
+    /// the first of [`GearHbm::curve`]'s finer grids on which the continuation passed.
+    pub samples: usize,
+    /// Why each grid tried before `samples` failed (empty: the first one served).
+    pub failed_grids: Vec<(usize, String)>,
 }
 
 impl GearHbm {
     /// The frequency response from `s.from_hz` to `s.to_hz` by continuation.
+    ///
+    /// Where the continuation stops (a step below the minimum) the whole curve is
+    /// computed again on grids of 3N/2, 5N/4 and 7N/4 samples per period, as
+    /// [`GearHbm::solutions_at`] does at one frequency, and the first that passes is
+    /// returned ([`Curve::samples`], [`Curve::failed_grids`]). Why: the mesh force
+    /// jumps by cm·ṡ where a flank re-engages (eq. (9)), so the N-sample balance is
+    /// discontinuous where a sample changes contact state, and near a fold the branch
+    /// can have a gap there that no step crosses (NLTV, 151.13 N·m, 256 samples: stops
+    /// at 1325.7 Hz). The jumps of another grid lie elsewhere (384 samples passes).
+    /// The whole curve is recomputed rather than the gap alone, so that every point
+    /// of a curve solves the same balance. Not the contact layer of continuation in
+    /// torque ([`TORQUE_CONTACT_LAYER`]), which also passes: it changes the law, and
+    /// moved the lower fold at 151.13 N·m by 0.5–1.0 Hz below every grid's
+    /// layer-free fold.
     pub fn curve(&self, s: &CurveSettings) -> Result<Curve, HbError> {
+        let n = s.samples;
+        let mut failed = vec![];
+        let mut first = None;
+        for samples in [n, n * 3 / 2, n * 5 / 4, n * 7 / 4] {
+            match self.curve_on(&CurveSettings { samples, ..*s }) {
+                Ok(mut c) => {
+                    c.failed_grids = failed;
+                    return Ok(c);
+                }
+                Err(e @ HbError::StepTooSmall { .. }) => {
+                    failed.push((samples, e.to_string()));
+                    first.get_or_insert(e);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Err(first.unwrap_or(HbError::Setup("no grid to try".into())))
+    }
+
+    /// [`GearHbm::curve`] on `s.samples` samples only.
+    fn curve_on(&self, s: &CurveSettings) -> Result<Curve, HbError> {
         let hb = Hb::new(&self.sys, s.harmonics, s.samples)?;
         let w0 = Self::omega(s.from_hz);
         let z0 = Self::linear_guess(&hb, w0)?;
@@ -608,7 +648,17 @@ impl GearHbm {
             }
         }
         let bp = branch.branch_points.iter().map(|&i| branch.points[i].omega / std::f64::consts::TAU).collect();
-        Ok(Curve { points, folds, stability_changes: changes, branch_points_hz: bp, branch, floquet: floq, states })
+        Ok(Curve {
+            points,
+            folds,
+            stability_changes: changes,
+            branch_points_hz: bp,
+            branch,
+            floquet: floq,
+            states,
+            samples: s.samples,
+            failed_grids: vec![],
+        })
     }
 }
 
@@ -717,12 +767,13 @@ impl GearHbm {
     /// lies on such a jump and there is none to converge to (seen at 1340 Hz NLTI and
     /// 1240 Hz NLTV, 113 N·m: the damped Newton stalls at 2e-5 and 3e-4 relative);
     /// with 3N/2 (then 5N/4, 7N/4) samples, grids that do not contain the first one's
-    /// points, the jumps are elsewhere and Newton converges. The samples used are in
-    /// [`Solution::samples`].
+    /// points, the jumps are elsewhere and Newton converges (N: the curve's
+    /// [`Curve::samples`]). The samples used are in [`Solution::samples`].
     pub fn solutions_at(&self, s: &CurveSettings, curve: &Curve, hz: f64) -> Result<Vec<Solution>, HbError> {
         let w = Self::omega(hz);
         let mut solvers = vec![];
-        let grids = [s.samples, s.samples * 3 / 2, s.samples * 5 / 4, s.samples * 7 / 4];
+        let n = curve.samples;
+        let grids = [n, n * 3 / 2, n * 5 / 4, n * 7 / 4];
         for n in grids {
             solvers.push(Solver::new(Hb::new(&self.sys, s.harmonics, n)?, s.newton));
         }
