@@ -173,17 +173,17 @@ impl Runtime {
             let mut u2 = [0.0; LANES];
             for (bt, h) in b1.chunks_exact(LANES).zip(h1) {
                 for i in 0..LANES {
-                    u[i] += bt[i] * h;
+                    u[i] = bt[i].mul_add(*h, u[i]);
                 }
             }
             for (bt, h) in b2.chunks_exact(LANES).zip(h2) {
                 for i in 0..LANES {
-                    u2[i] += bt[i] * h;
+                    u2[i] = bt[i].mul_add(*h, u2[i]);
                 }
             }
             for i in 0..LANES {
                 let u = u[i] + u2[i];
-                let v = if prime { u / (1.0 + a1[i] + a2[i]) } else { (u - a2[i] * w2[i]) - a1[i] * w1[i] };
+                let v = if prime { u / (1.0 + a1[i] + a2[i]) } else { recursion(u, a1[i], a2[i], w1[i], w2[i]) };
                 w2[i] = if prime { v } else { w1[i] };
                 w1[i] = v;
                 y[i] += v;
@@ -226,16 +226,16 @@ impl Runtime {
                 let mut u2 = [0.0; LANES];
                 for j in 0..N {
                     for i in 0..LANES {
-                        u[i] += b1[j * LANES + i] * h1[j];
+                        u[i] = b1[j * LANES + i].mul_add(h1[j], u[i]);
                     }
                 }
                 for j in 0..N {
                     for i in 0..LANES {
-                        u2[i] += b2[j * LANES + i] * h2[j];
+                        u2[i] = b2[j * LANES + i].mul_add(h2[j], u2[i]);
                     }
                 }
                 for i in 0..LANES {
-                    let v = ((u[i] + u2[i]) - a2[i] * w2v[i]) - a1[i] * w1v[i];
+                    let v = recursion(u[i] + u2[i], a1[i], a2[i], w1v[i], w2v[i]);
                     w2v[i] = w1v[i];
                     w1v[i] = v;
                     y[i] += v;
@@ -245,13 +245,13 @@ impl Runtime {
             w2.copy_from_slice(&w2v);
         }
     }
-    /// [`Runtime::run_block`] written with AVX2 intrinsics (four sections a vector),
-    /// because the compiler leaves the portable loops scalar once it has unrolled the
-    /// inputs. The same products and sums in the same order, as separate multiplies
-    /// and adds (no fused multiply-add), so its results are bit for bit those of the
-    /// portable form (`tests/sensors.rs` compares the two builds).
+    /// [`Runtime::run_block`] written with AVX2 and FMA intrinsics (four sections a
+    /// vector), because the compiler leaves the portable loops scalar once it has
+    /// unrolled the inputs. The same fused multiply-adds in the same order as the
+    /// portable form's `mul_add`, so its results are bit for bit those of the portable
+    /// form (`tests/sensors.rs` compares the two builds).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn run_block_avx2<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
         use std::arch::x86_64::*;
         let load = |x: &[f64]| -> __m256d {
@@ -281,13 +281,13 @@ impl Runtime {
                 let mut u = _mm256_setzero_pd();
                 let mut u2 = _mm256_setzero_pd();
                 for j in 0..N {
-                    u = _mm256_add_pd(u, _mm256_mul_pd(b1[j], _mm256_set1_pd(h[j])));
+                    u = _mm256_fmadd_pd(b1[j], _mm256_set1_pd(h[j]), u);
                 }
                 for j in 0..N {
-                    u2 = _mm256_add_pd(u2, _mm256_mul_pd(b2[j], _mm256_set1_pd(h[N + j])));
+                    u2 = _mm256_fmadd_pd(b2[j], _mm256_set1_pd(h[N + j]), u2);
                 }
-                let v =
-                    _mm256_sub_pd(_mm256_sub_pd(_mm256_add_pd(u, u2), _mm256_mul_pd(a2, w2v)), _mm256_mul_pd(a1, w1v));
+                // `recursion`: −a₁·v(n−1) + (−a₂·v(n−2) + u), each fused.
+                let v = _mm256_fnmadd_pd(a1, w1v, _mm256_fnmadd_pd(a2, w2v, _mm256_add_pd(u, u2)));
                 w2v = w1v;
                 w1v = v;
                 let sum = _mm256_add_pd(load(y), v);
@@ -299,8 +299,17 @@ impl Runtime {
     }
 }
 
+/// A section's recursion v = u − a₂·v(n−2) − a₁·v(n−1), as two fused multiply-adds in
+/// this order: only the last waits on the previous sample's v (the chain that bounds a
+/// block of sections stepped over many samples), and the AVX2 form
+/// (`_mm256_fnmadd_pd`) rounds exactly alike.
+#[inline(always)]
+fn recursion(u: f64, a1: f64, a2: f64, w1: f64, w2: f64) -> f64 {
+    (-a1).mul_add(w1, (-a2).mul_add(w2, u))
+}
+
 /// Σ a_i b_i over the shorter of the two, with eight partial sums (vectorisable, and
-/// chains of dependent additions an eighth as long).
+/// chains of dependent additions an eighth as long), fused multiply-adds.
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
@@ -310,17 +319,17 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
         for i in 0..8 {
-            acc[i] += x[i] * y[i];
+            acc[i] = x[i].mul_add(y[i], acc[i]);
         }
     }
     let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
 }
 
-/// [`dot`] with AVX2 intrinsics: its eight partial sums as two vectors, summed in the
-/// same order, so bit for bit the same result.
+/// [`dot`] with AVX2 and FMA intrinsics: its eight partial sums as two vectors, summed
+/// in the same order, so bit for bit the same result.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
     use std::arch::x86_64::*;
     let n = a.len().min(b.len());
@@ -339,8 +348,8 @@ fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
                 _mm256_loadu_pd(y[4..].as_ptr()),
             )
         };
-        lo = _mm256_add_pd(lo, _mm256_mul_pd(x0, y0));
-        hi = _mm256_add_pd(hi, _mm256_mul_pd(x1, y1));
+        lo = _mm256_fmadd_pd(x0, y0, lo);
+        hi = _mm256_fmadd_pd(x1, y1, hi);
     }
     let mut acc = [0.0; 8];
     // SAFETY: `acc` holds 8 f64s.
@@ -364,13 +373,13 @@ impl<const S: usize, const H: usize> Discrete<S, H> {
     /// output k goes to `out[k]`. `yv` is scratch of at least `len`. Bit for bit the
     /// same as `len` calls of `step` on the windows of `rev`.
     ///
-    /// `wide`: run the AVX2 form (the caller has checked that the CPU has AVX2).
+    /// `wide`: run the AVX2 form (the caller has checked that the CPU has AVX2 and FMA).
     #[inline(always)]
     pub fn step_block(&mut self, rev: &[f64], len: usize, out: &mut [f64], yv: &mut [[f64; LANES]], wide: bool) {
         const { assert!(matches!(S / TAPS, 1 | 2 | 6) && S.is_multiple_of(TAPS) && H == DIRECT_TAPS * (S / TAPS)) };
         #[cfg(target_arch = "x86_64")]
         if wide {
-            // SAFETY: the caller has checked AVX2 (`wide`).
+            // SAFETY: the caller has checked AVX2 and FMA (`wide`).
             unsafe { self.step_block_avx2(rev, len, out, yv) };
             return;
         }
@@ -389,7 +398,7 @@ impl<const S: usize, const H: usize> Discrete<S, H> {
         }
     }
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn step_block_avx2(&mut self, rev: &[f64], len: usize, out: &mut [f64], yv: &mut [[f64; LANES]]) {
         match S / TAPS {
             1 => self.run.run_block_avx2::<1>(rev, len, yv),

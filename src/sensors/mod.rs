@@ -259,7 +259,7 @@ pub struct SensorBank {
     base: u32,
     powers: Vec<u64>,
     pinion_teeth: u32,
-    /// Step with 256-bit vectors (the CPU has AVX2; see [`SensorBank::step`]).
+    /// Step with 256-bit vectors (the CPU has AVX2 and FMA; see [`SensorBank::step`]).
     wide: bool,
 }
 
@@ -396,16 +396,19 @@ impl SensorBank {
     /// samples are visited differs), so a caller may block as suits it. No allocation,
     /// no locks.
     ///
-    /// On x86-64 CPUs with AVX2 (chosen once in `new`) the sections and the direct FIR
-    /// run as AVX2 intrinsics, four sections or taps per instruction, and the rest of
-    /// the loop is compiled for AVX2. The results are bit for bit those of the baseline
-    /// build: the same products and sums in the same order, multiplies and adds kept
-    /// apart (no fused multiply-add), so only the vector width differs
-    /// (`tests/sensors.rs` checks it).
+    /// On x86-64 CPUs with AVX2 and FMA (chosen once in `new`) the sections and the
+    /// direct FIR run as AVX2 intrinsics, four sections or taps per instruction, and the
+    /// rest of the loop is compiled for AVX2 and FMA. The results are bit for bit those
+    /// of the baseline build: both take the same fused multiply-adds in the same order
+    /// (`f64::mul_add` in the baseline, which there is libm's `fma`: exact, but a call
+    /// per product, so the baseline build is the slow one; it serves CPUs without FMA
+    /// and the comparison), so only the vector width differs (`tests/sensors.rs`
+    /// checks it). Why fused: one instruction and one rounding instead of two per
+    /// product; the sections and FIR are about 3/4 multiply-adds.
     pub fn step_block(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
-            // SAFETY: `wide` is true only where the CPU reports AVX2 (`avx2()`).
+            // SAFETY: `wide` is true only where the CPU reports AVX2 and FMA (`avx2()`).
             unsafe { self.step_block_avx2(forces, mesh_phase, out) };
             return;
         }
@@ -418,7 +421,7 @@ impl SensorBank {
         self.wide = wide && avx2();
     }
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn step_block_avx2(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
         self.step_block_any(forces, mesh_phase, out);
     }
@@ -550,11 +553,12 @@ impl SensorBank {
     }
 }
 
-/// Whether the CPU has AVX2 (std caches the answer).
+/// Whether the CPU has AVX2 and FMA (std caches the answer; every x86-64 CPU with AVX2
+/// made since 2013 also has FMA3, but they are separate CPUID bits).
 fn avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::is_x86_feature_detected!("avx2")
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
