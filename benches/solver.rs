@@ -86,6 +86,42 @@ fn sensor_chain(c: &mut Criterion) {
             outs[0]
         })
     });
+    // The node's ticks run the bank after the model and beside other threads, so its
+    // data arrive from further out in the cache hierarchy than in the loop above: the
+    // same ticks with 8 MiB of other memory written between them, only the bank timed.
+    // Hot and cold seconds interleaved in one process (a probe, 3 runs of 19 pairs):
+    // fastest 13.6-14.2 against 16.1-16.8 ms per second of signal, +18-20 %; the node's
+    // bank took 24-29 ms (README, Virtual sensors).
+    let cold: usize = 8 << 20;
+    let mut junk = vec![0u8; cold];
+    g.bench_function("step_block_tick_cold_cache", |b| {
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            for _ in 0..iters {
+                let (mut n, mut tick) = (0, 0);
+                while n < 25600 {
+                    tick += 1;
+                    let len = tick * 128 / 5 - n;
+                    for k in 0..len {
+                        let t = (n + k) as f64 / 25600.0;
+                        let phase = std::f64::consts::TAU * 333.3 * t;
+                        let f = 1000.0 + 200.0 * phase.sin();
+                        forces[k] = [f, -f, 0.5 * f, f, 0.3 * f, -0.2 * f];
+                        phases[k] = phase;
+                    }
+                    for x in junk.iter_mut().step_by(64) {
+                        *x = x.wrapping_add(1);
+                    }
+                    let t0 = std::time::Instant::now();
+                    bank.step_block(&forces[..len], &phases[..len], &mut outs[..8 * len]);
+                    total += t0.elapsed();
+                    n += len;
+                }
+            }
+            std::hint::black_box(&junk);
+            total
+        })
+    });
     g.finish();
 }
 
