@@ -73,13 +73,7 @@ fn sensor_chain(c: &mut Criterion) {
             while n < 25600 {
                 tick += 1;
                 let len = tick * 128 / 5 - n;
-                for k in 0..len {
-                    let t = (n + k) as f64 / 25600.0;
-                    let phase = std::f64::consts::TAU * 333.3 * t;
-                    let f = 1000.0 + 200.0 * phase.sin();
-                    forces[k] = [f, -f, 0.5 * f, f, 0.3 * f, -0.2 * f];
-                    phases[k] = phase;
-                }
+                tick_input(n, &mut forces[..len], &mut phases[..len]);
                 bank.step_block(&forces[..len], &phases[..len], &mut outs[..8 * len]);
                 n += len;
             }
@@ -102,13 +96,7 @@ fn sensor_chain(c: &mut Criterion) {
                 while n < 25600 {
                     tick += 1;
                     let len = tick * 128 / 5 - n;
-                    for k in 0..len {
-                        let t = (n + k) as f64 / 25600.0;
-                        let phase = std::f64::consts::TAU * 333.3 * t;
-                        let f = 1000.0 + 200.0 * phase.sin();
-                        forces[k] = [f, -f, 0.5 * f, f, 0.3 * f, -0.2 * f];
-                        phases[k] = phase;
-                    }
+                    tick_input(n, &mut forces[..len], &mut phases[..len]);
                     for x in junk.iter_mut().step_by(64) {
                         *x = x.wrapping_add(1);
                     }
@@ -123,6 +111,18 @@ fn sensor_chain(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+/// Samples n, n + 1, … of the bearing forces (N) and mesh phase (rad) the sensor cases
+/// step: a 333.3 Hz mesh tone on a static load.
+fn tick_input(n: usize, forces: &mut [[f64; 6]], phases: &mut [f64]) {
+    for (k, (f6, ph)) in forces.iter_mut().zip(phases.iter_mut()).enumerate() {
+        let t = (n + k) as f64 / 25600.0;
+        let phase = std::f64::consts::TAU * 333.3 * t;
+        let f = 1000.0 + 200.0 * phase.sin();
+        *f6 = [f, -f, 0.5 * f, f, 0.3 * f, -0.2 * f];
+        *ph = phase;
+    }
 }
 
 criterion_group!(benches, solver, sensor_chain);

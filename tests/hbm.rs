@@ -4,7 +4,7 @@
 
 use hypoid_dynamics::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, JUMP_TOLERANCE};
 use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
+use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind, State};
 use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings, Problem};
 use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation, Orbit};
 use hypoid_dynamics::physics::hbm::gear::{Curve, CurveSettings, GearHbm, TorqueProblem, DEFAULT_HARMONICS};
@@ -278,6 +278,25 @@ fn folds_against_jumps(kind: ModelKind) -> (GearHbm, CurveSettings, Curve, f64, 
 
 /// The folds at 113 N·m against the jumps, and an unstable solution between them leaves
 /// when perturbed.
+/// The RMS mesh force (N) of a time integration at constant speed (mesh frequency `hz`)
+/// from state `y`, over 20 mesh cycles after 400 of settling, 64 samples a cycle.
+fn settled_force_rms(pair: &GearPair, control: StepControl, kind: ModelKind, torque: f64, hz: f64, y: State) -> f64 {
+    let speed = GearHbm::omega(hz) / 10.0;
+    let mut sim =
+        Simulator::new(pair.clone(), SimConfig { kind, torque, speed, sample_rate: 64.0 * hz, control }).expect("sim");
+    sim.set_state(y);
+    sim.advance(400.0 / hz, |_| {}).expect("settle");
+    let (mut n, mut sum, mut sq) = (0.0, 0.0, 0.0);
+    let t0 = sim.time();
+    sim.advance(t0 + 20.0 / hz - 0.5 / (64.0 * hz), |p| {
+        n += 1.0;
+        sum += p.mesh_force;
+        sq += p.mesh_force * p.mesh_force;
+    })
+    .expect("record");
+    (sq / n - (sum / n).powi(2)).max(0.0).sqrt()
+}
+
 fn folds_and_unstable_branch(kind: ModelKind) {
     let (pair, control) = pair();
     let (g, s, curve, lo, hi) = folds_against_jumps(kind);
@@ -297,26 +316,10 @@ fn folds_and_unstable_branch(kind: ModelKind) {
     assert_eq!(unstable.len(), 1);
     let u = unstable[0];
     // Perturb (0.1 % of each displacement's static scale), integrate 400 mesh cycles.
-    let omega = GearHbm::omega(mid);
     for sign in [1.0, -1.0] {
-        let mut sim = Simulator::new(
-            pair.clone(),
-            SimConfig { kind, torque: 113.0, speed: omega / 10.0, sample_rate: 64.0 * mid, control },
-        )
-        .expect("sim");
         let mut y = u.state;
         y[7] += sign * 1e-3 * g.sys.z_scale;
-        sim.set_state(y);
-        sim.advance(400.0 / mid, |_| {}).expect("settle");
-        let (mut n, mut sum, mut sq) = (0.0, 0.0, 0.0);
-        let t0 = sim.time();
-        sim.advance(t0 + 20.0 / mid - 0.5 / (64.0 * mid), |p| {
-            n += 1.0;
-            sum += p.mesh_force;
-            sq += p.mesh_force * p.mesh_force;
-        })
-        .expect("record");
-        let rms = (sq / n - (sum / n).powi(2)).max(0.0).sqrt();
+        let rms = settled_force_rms(&pair, control, kind, 113.0, mid, y);
         let ur = u.point.response.force_rms;
         let nearest_stable = sols
             .iter()
@@ -779,28 +782,7 @@ fn nltv_curve_retried_on_a_finer_grid() {
     let stable: Vec<_> = sols.iter().filter(|x| x.point.stable).collect();
     assert_eq!((sols.len(), stable.len()), (3, 2), "three solutions at {hz} Hz, two stable");
     for x in stable {
-        let mut sim = Simulator::new(
-            pair.clone(),
-            SimConfig {
-                kind: ModelKind::Nltv,
-                torque,
-                speed: GearHbm::omega(hz) / 10.0,
-                sample_rate: 64.0 * hz,
-                control,
-            },
-        )
-        .expect("sim");
-        sim.set_state(x.state);
-        sim.advance(400.0 / hz, |_| {}).expect("settle");
-        let (mut n, mut sum, mut sq) = (0.0, 0.0, 0.0);
-        let t0 = sim.time();
-        sim.advance(t0 + 20.0 / hz - 0.5 / (64.0 * hz), |p| {
-            n += 1.0;
-            sum += p.mesh_force;
-            sq += p.mesh_force * p.mesh_force;
-        })
-        .expect("record");
-        let rms = (sq / n - (sum / n).powi(2)).max(0.0).sqrt();
+        let rms = settled_force_rms(&pair, control, ModelKind::Nltv, torque, hz, x.state);
         let hb = x.point.response.force_rms;
         eprintln!(
             "  {hz} Hz: HB force RMS {hb:.1} N ({} samples), time integration after 400 cycles {rms:.1} N",
