@@ -638,8 +638,9 @@ fn torque_continuation_folds() {
 fn frequency_fold(pair: &GearPair, s: &CurveSettings, torque: f64, upper: bool) -> f64 {
     let g = GearHbm::new(pair, ModelKind::Nltv, torque).expect("hbm");
     // To 1500 Hz: above 150 N·m the upper branch's own fold is at 1450–1451 Hz, and a
-    // curve ending at 1450 Hz starts its continuation there, next to that fold, where
-    // the first solve fails (150.92 N·m).
+    // curve ending at 1450 Hz solves its last point there, next to that fold, where
+    // fixed-frequency Newton failed (150.92 N·m, before the end was retried from the
+    // neighbours), and the curve would not reach the fold this test needs.
     let c = g.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..*s }).expect("curve");
     let sep = |f: &&hypoid_dynamics::physics::hbm::gear::FoldPoint| f.response.separated_fraction;
     let f = if upper {

@@ -565,8 +565,8 @@ impl GearHbm {
     /// The whole curve is recomputed rather than the gap alone, so that every point
     /// of a curve solves the same balance. Not the contact layer of continuation in
     /// torque ([`TORQUE_CONTACT_LAYER`]), which also passes: it changes the law, and
-    /// moved the lower fold at 151.13 N·m by 0.5–1.0 Hz below every grid's
-    /// layer-free fold.
+    /// moved the lower fold at 151.13 N·m 0.5–2.0 Hz lower than the layer-free fold
+    /// on the same grid (384, 320, 448 samples).
     pub fn curve(&self, s: &CurveSettings) -> Result<Curve, HbError> {
         let n = s.samples;
         let mut failed = vec![];
