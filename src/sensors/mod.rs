@@ -502,31 +502,34 @@ impl SensorBank {
                 room[len - 1 - k] = z.v[k];
             }
             s.weighting.step_block(s.readings.view(len), len, &mut z.va, &mut z.lanes, self.wide);
-            for (k, &(tracked, rel, span)) in self.track.iter().enumerate() {
-                let v = z.v[k];
-                if let Some(o) = out.get_mut(i * stride + offset + k) {
-                    *o = v;
+            if let Some(o) = out.get_mut(i * stride + offset..) {
+                for (o, v) in o.iter_mut().zip(&z.v[..len]) {
+                    *o = *v;
                 }
-                if tracked {
-                    let n = self.samples + k as u64;
-                    let phasors = &self.block_phasors[k * orders..(k + 1) * orders];
-                    if s.tracker.push(n - 1, s.prev, rel, span, phasors) {
-                        let w = s.tracker.last();
-                        let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
-                        s.levels = SensorLevels {
-                            rms: w.rms,
-                            a_weighted_rms: w.a_rms,
-                            level_db: 20.0 * (base / s.kind.reference()).max(1e-15).log10(),
-                            orders: w.orders,
-                            order_count: s.tracker.orders.len(),
-                            window_first_sample: w.first_sample,
-                            window_samples: w.samples,
-                            windows: s.levels.windows + 1,
-                            clipped_samples: w.clipped,
-                        };
-                    }
-                }
-                s.prev = (v, z.va[k], z.clipped[k]);
+            }
+            // Sample k tracks the reading before it (k − 1, or the last of the block before).
+            let prev = s.prev;
+            let (v, va, cl) = (&z.v, &z.va, &z.clipped);
+            let reading = |k: usize| if k == 0 { prev } else { (v[k - 1], va[k - 1], cl[k - 1]) };
+            let index0 = self.samples.wrapping_sub(1);
+            let done = s.tracker.push_run(index0, reading, &self.track, &self.block_phasors, orders);
+            if done > 0 {
+                let w = s.tracker.last();
+                let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
+                s.levels = SensorLevels {
+                    rms: w.rms,
+                    a_weighted_rms: w.a_rms,
+                    level_db: 20.0 * (base / s.kind.reference()).max(1e-15).log10(),
+                    orders: w.orders,
+                    order_count: s.tracker.orders.len(),
+                    window_first_sample: w.first_sample,
+                    window_samples: w.samples,
+                    windows: s.levels.windows + u64::from(done),
+                    clipped_samples: w.clipped,
+                };
+            }
+            if len > 0 {
+                s.prev = (z.v[len - 1], z.va[len - 1], z.clipped[len - 1]);
             }
         }
         self.primed = true;

@@ -150,40 +150,115 @@ impl Tracker {
         self.re = [0.0; MAX_ORDERS];
         self.im = [0.0; MAX_ORDERS];
     }
-    /// Add sample `index` (`reading`: value, A-weighted value, clipped) at phase `rel` from the reference
-    /// (rad of mesh phase), spanning `span` rad to the next sample; `phasors` are
-    /// (cos o φ, −sin o φ) of the bank's orders at this sample. Returns whether a window
-    /// finished ([`Tracker::last`] holds it).
+    /// Add a run of samples: sample k has index `index0 + k`, its reading `reading(k)`
+    /// (value, A-weighted value, clipped), `track[k]` = (tracked, rel, span): whether
+    /// it is tracked, its phase from the reference (rad of mesh phase) and the phase it
+    /// spans to the next sample; its phasors, (cos o φ, −sin o φ) of the bank's
+    /// orders, are at `phasors[k * stride..]`. Untracked samples are skipped. Returns
+    /// how many windows finished ([`Tracker::last`] holds the latest).
     ///
     /// Always inlined, with the window change out of line ([`Tracker::enter`]): it runs
-    /// per sample and sensor inside the bank's AVX2-compiled loop, where a call of its
-    /// own, returning the whole window by value, cost more than the accumulation (perf of
-    /// `cargo bench --bench solver -- sensor`).
+    /// inside the bank's AVX2-compiled loop, where a call of its own per sample,
+    /// returning the whole window by value, cost more than the accumulation (perf of
+    /// `cargo bench --bench solver -- sensor`). Between window changes the sums are
+    /// locals, monomorphised over the sensor's number of orders so that they stay in
+    /// registers: with the per-sample form (one call per sample, and `enter` inside
+    /// the loop) the compiler kept them in the struct, a store and a load per sample
+    /// and sum (`step_block_tick` probe, fastest of 19 seconds of signal, 3 runs each:
+    /// 12.7-13.7 against 13.5-14.5 ms). The sums are taken sample by sample in order,
+    /// so runs of any length give the same values bit for bit.
     #[inline(always)]
-    pub fn push(&mut self, index: u64, reading: (f64, f64, bool), rel: f64, span: f64, phasors: &[(f64, f64)]) -> bool {
-        let (v, va, clipped) = reading;
-        // A little slack so a sample computed a rounding error short of a boundary
-        // still starts the next window (it also covers the rounding of the product by
-        // the inverse, where a division per sample and sensor was a tenth of `push`).
-        // floor() by truncation (baseline x86-64 calls libm for `floor`).
+    pub fn push_run<R: Fn(usize) -> (f64, f64, bool)>(
+        &mut self,
+        index0: u64,
+        reading: R,
+        track: &[(bool, f64, f64)],
+        phasors: &[(f64, f64)],
+        stride: usize,
+    ) -> u32 {
+        match self.order_index.len() {
+            0 => self.run::<0, R>(index0, reading, track, phasors, stride),
+            1 => self.run::<1, R>(index0, reading, track, phasors, stride),
+            2 => self.run::<2, R>(index0, reading, track, phasors, stride),
+            3 => self.run::<3, R>(index0, reading, track, phasors, stride),
+            4 => self.run::<4, R>(index0, reading, track, phasors, stride),
+            5 => self.run::<5, R>(index0, reading, track, phasors, stride),
+            6 => self.run::<6, R>(index0, reading, track, phasors, stride),
+            7 => self.run::<7, R>(index0, reading, track, phasors, stride),
+            _ => self.run::<MAX_ORDERS, R>(index0, reading, track, phasors, stride),
+        }
+    }
+    #[inline(always)]
+    fn run<const K: usize, R: Fn(usize) -> (f64, f64, bool)>(
+        &mut self,
+        index0: u64,
+        reading: R,
+        track: &[(bool, f64, f64)],
+        phasors: &[(f64, f64)],
+        stride: usize,
+    ) -> u32 {
+        let idx: [usize; K] = std::array::from_fn(|j| self.order_index[j]);
+        let (len, mut k, mut finished) = (track.len(), 0, 0);
+        while k < len {
+            let (mut n, mut first, mut ss, mut ssa) = (self.n, self.first, self.sum_sq, self.sum_sq_a);
+            let (mut clipped, mut weight) = (self.clipped, self.weight);
+            let mut re: [f64; K] = std::array::from_fn(|j| self.re[j]);
+            let mut im: [f64; K] = std::array::from_fn(|j| self.im[j]);
+            let mut change = None;
+            while k < len {
+                let (tracked, rel, span) = track[k];
+                if tracked {
+                    let w = self.window_of(rel);
+                    if w != self.current {
+                        change = Some(w);
+                        break;
+                    }
+                    let (v, va, c) = reading(k);
+                    if n == 0 {
+                        first = index0.wrapping_add(k as u64);
+                    }
+                    n += 1;
+                    ss += v * v;
+                    ssa += va * va;
+                    clipped += u64::from(c);
+                    weight += span;
+                    let ph = &phasors[k * stride..];
+                    for j in 0..K {
+                        let (c, s) = ph[idx[j]];
+                        re[j] += v * c * span;
+                        im[j] += v * s * span;
+                    }
+                }
+                k += 1;
+            }
+            (self.n, self.first, self.sum_sq, self.sum_sq_a) = (n, first, ss, ssa);
+            (self.clipped, self.weight) = (clipped, weight);
+            self.re[..K].copy_from_slice(&re);
+            self.im[..K].copy_from_slice(&im);
+            // The sample that changed window is summed into the new one on the next
+            // pass (`current` is then its window).
+            if let Some(w) = change {
+                if self.enter(w, index0.wrapping_add(k as u64)) {
+                    finished += 1;
+                }
+            }
+        }
+        finished
+    }
+    /// The window of phase `rel`. A little slack so that a sample computed a rounding
+    /// error short of a boundary still starts the next window (it also covers the
+    /// rounding of the product by the inverse, where a division per sample and sensor
+    /// was a tenth of the tracking); floor() by truncation (baseline x86-64 calls libm for
+    /// `floor`).
+    #[inline(always)]
+    fn window_of(&self, rel: f64) -> i64 {
         let x = rel * self.inv_window + 1e-9;
         let t = x as i64;
-        let w = if (t as f64) > x { t - 1 } else { t };
-        let done = w != self.current && self.enter(w, index);
-        if self.n == 0 {
-            self.first = index;
+        if (t as f64) > x {
+            t - 1
+        } else {
+            t
         }
-        self.n += 1;
-        self.sum_sq += v * v;
-        self.sum_sq_a += va * va;
-        self.clipped += u64::from(clipped);
-        self.weight += span;
-        for (k, &i) in self.order_index.iter().enumerate() {
-            let (c, s) = phasors[i];
-            self.re[k] += v * c * span;
-            self.im[k] += v * s * span;
-        }
-        done
     }
     /// The phase entered window `w`: finish the current one into `last` if the phase
     /// crossed it whole (then true), and start again.
@@ -201,7 +276,7 @@ impl Tracker {
         self.clear(index);
         done
     }
-    /// The window [`Tracker::push`] finished last.
+    /// The window [`Tracker::push_run`] finished last.
     pub fn last(&self) -> &Window {
         &self.last
     }
