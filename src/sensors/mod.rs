@@ -32,7 +32,7 @@ pub mod weighting;
 use chain::{Chain, ChainSpec};
 use discrete::{Accuracy, Continuous, Discrete, DIRECT_TAPS, LANES, TAPS};
 use modal::ModalPath;
-use orders::{OrderLevel, OrderSpec, Tracker, MAX_ORDERS};
+use orders::{OrderLevel, OrderSpec, Run, Tracker, MAX_ORDERS};
 use weighting::Weighting;
 
 /// Force inputs of every path: pinion bearing x, y, z (S1), gear bearing x, y, z (S2).
@@ -512,7 +512,8 @@ impl SensorBank {
             let (v, va, cl) = (&z.v, &z.va, &z.clipped);
             let reading = |k: usize| if k == 0 { prev } else { (v[k - 1], va[k - 1], cl[k - 1]) };
             let index0 = self.samples.wrapping_sub(1);
-            let done = s.tracker.push_run(index0, reading, &self.track, &self.block_phasors, orders);
+            let run = Run { index0, reading, track: &self.track, phasors: &self.block_phasors, stride: orders };
+            let done = s.tracker.push_run(run);
             if done > 0 {
                 let w = s.tracker.last();
                 let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };

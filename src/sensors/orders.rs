@@ -102,6 +102,15 @@ pub struct Tracker {
     last: Window,
 }
 
+/// A run of samples for [`Tracker::push_run`] (its doc says what each field is).
+pub struct Run<'a, R: Fn(usize) -> (f64, f64, bool)> {
+    pub index0: u64,
+    pub reading: R,
+    pub track: &'a [(bool, f64, f64)],
+    pub phasors: &'a [(f64, f64)],
+    pub stride: usize,
+}
+
 /// What a finished window gives.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Window {
@@ -168,35 +177,22 @@ impl Tracker {
     /// 12.7-13.7 against 13.5-14.5 ms). The sums are taken sample by sample in order,
     /// so runs of any length give the same values bit for bit.
     #[inline(always)]
-    pub fn push_run<R: Fn(usize) -> (f64, f64, bool)>(
-        &mut self,
-        index0: u64,
-        reading: R,
-        track: &[(bool, f64, f64)],
-        phasors: &[(f64, f64)],
-        stride: usize,
-    ) -> u32 {
+    pub fn push_run<R: Fn(usize) -> (f64, f64, bool)>(&mut self, run: Run<'_, R>) -> u32 {
         match self.order_index.len() {
-            0 => self.run::<0, R>(index0, reading, track, phasors, stride),
-            1 => self.run::<1, R>(index0, reading, track, phasors, stride),
-            2 => self.run::<2, R>(index0, reading, track, phasors, stride),
-            3 => self.run::<3, R>(index0, reading, track, phasors, stride),
-            4 => self.run::<4, R>(index0, reading, track, phasors, stride),
-            5 => self.run::<5, R>(index0, reading, track, phasors, stride),
-            6 => self.run::<6, R>(index0, reading, track, phasors, stride),
-            7 => self.run::<7, R>(index0, reading, track, phasors, stride),
-            _ => self.run::<MAX_ORDERS, R>(index0, reading, track, phasors, stride),
+            0 => self.run::<0, R>(run),
+            1 => self.run::<1, R>(run),
+            2 => self.run::<2, R>(run),
+            3 => self.run::<3, R>(run),
+            4 => self.run::<4, R>(run),
+            5 => self.run::<5, R>(run),
+            6 => self.run::<6, R>(run),
+            7 => self.run::<7, R>(run),
+            _ => self.run::<MAX_ORDERS, R>(run),
         }
     }
     #[inline(always)]
-    fn run<const K: usize, R: Fn(usize) -> (f64, f64, bool)>(
-        &mut self,
-        index0: u64,
-        reading: R,
-        track: &[(bool, f64, f64)],
-        phasors: &[(f64, f64)],
-        stride: usize,
-    ) -> u32 {
+    fn run<const K: usize, R: Fn(usize) -> (f64, f64, bool)>(&mut self, run: Run<'_, R>) -> u32 {
+        let Run { index0, reading, track, phasors, stride } = run;
         let idx: [usize; K] = std::array::from_fn(|j| self.order_index[j]);
         let (len, mut k, mut finished) = (track.len(), 0, 0);
         while k < len {
