@@ -19,6 +19,13 @@
 //!   band, in relative terms (rows weighted by 1/|H|), with the static response an
 //!   exact constraint (neither a piezo accelerometer nor a microphone responds to the
 //!   static bearing load; a static error would be multiplied by kilonewtons).
+//! - a **modal model** ([`Continuous::modal_weights`]) keeps its structure: each mode's
+//!   section gets one numerator shared by all inputs, scaled by the mode's weight at
+//!   each input, fitted jointly over the inputs with the per-input FIRs (3 unknowns a
+//!   mode instead of 3 per mode and input). The stepping loop then filters the mode's
+//!   modal force, 8 products a section for six inputs instead of 12. Measured on the
+//!   bench's 8 sensors of 20 modes: worst errors 4.3–8.2e-5 / 0.005–0.008°, against
+//!   4.4–7.8e-5 / 0.005–0.008° fitted input by input.
 //!
 //! **The fixed delay D = [`DELAY_SAMPLES`] (8 samples, 0.31 ms at 25.6 kHz) is needed**:
 //! an accelerance has relative degree 0 and its damping term falls only as 1/(jω),
@@ -64,6 +71,14 @@ pub trait Continuous {
     fn inputs(&self) -> usize;
     /// H(jω) of input `j`, ω in rad/s (ω = 0: the static response).
     fn response(&self, j: usize, omega: f64) -> Complex64;
+    /// A modal model's structure, if it has one: H_j(s) = Σ_k c_kj G_k(s), where G_k has
+    /// only pole k of [`Continuous::poles`] (and its conjugate) and G_k(0) = 0, as an
+    /// accelerance mode s²/(s² + 2ζωs + ω²) has. Row k holds c_kj for every input j.
+    /// The realisation then gives each section one numerator shared by the inputs
+    /// ([`realise`]), which the stepping loop runs on the mode's modal force.
+    fn modal_weights(&self) -> Option<Vec<Vec<f64>>> {
+        None
+    }
 }
 
 /// The worst error of a realisation against its continuous target over a band.
@@ -97,7 +112,19 @@ pub struct Discrete<const S: usize, const H: usize> {
     pub realised_poles: usize,
     pub folded_poles: usize,
     pub accuracy: Accuracy,
+    /// A modal model's realisation: the numerators shared by the inputs (`sections`
+    /// then hold their products with the weights).
+    pub modal: Option<Modal>,
     run: Runtime,
+}
+
+/// The numerators of a modal realisation: section k's numerator for input j is
+/// `weights[k][j] · numerators[k]` (taps z⁰, z⁻¹, z⁻²), one numerator per mode instead
+/// of one per mode and input ([`Continuous::modal_weights`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Modal {
+    pub weights: Vec<Vec<f64>>,
+    pub numerators: Vec<[f64; TAPS]>,
 }
 
 /// Sections per block of the stepping loop.
@@ -122,6 +149,11 @@ pub const LANES: usize = 4;
 /// - The recursion is evaluated as v = (u − a₂ v(n−2)) − a₁ v(n−1): only the last
 ///   multiply and subtract wait for the previous sample's v, which is the chain that
 ///   bounds a block of sections stepped over many samples.
+/// - A modal realisation ([`Modal`]) is run as a modal model is: each section first
+///   sums its mode's modal force f = Σ_j c_j x_j(n) (one product per input), then takes
+///   its numerator's two taps on f(n−1), f(n−2) (kept as states, like v): 6 + 2
+///   products a section for six inputs instead of 12, and half the input loads. The
+///   same transfer function as the fitted sections (b_kj = c_kj β_k) up to round-off.
 #[derive(Debug, Clone, PartialEq, Default)]
 struct Runtime {
     /// The direct FIR with every section's b₀ added to its z⁰ taps (`H` values).
@@ -134,12 +166,20 @@ struct Runtime {
     w1: Vec<f64>,
     w2: Vec<f64>,
     inputs: usize,
+    /// Modal form (empty otherwise): the weights c of every input, `[block][input][lane]`;
+    /// `bt` then holds β′₁ then β′₂, `[block][tap][lane]`; the modal forces f(n−1), f(n−2).
+    cw: Vec<f64>,
+    f1: Vec<f64>,
+    f2: Vec<f64>,
 }
 
 impl Runtime {
-    fn of<const S: usize>(sections: &[Section<S>], direct: &[f64]) -> Runtime {
+    fn of<const S: usize>(sections: &[Section<S>], direct: &[f64], modal: Option<&Modal>) -> Runtime {
         let n = S / TAPS;
         let k = sections.len().div_ceil(LANES) * LANES;
+        if let Some(m) = modal {
+            return Runtime::of_modal(sections, direct, m, n, k);
+        }
         let mut bt = vec![0.0; 2 * n * k];
         let (mut a1, mut a2) = (vec![0.0; k], vec![0.0; k]);
         let mut fir = direct.to_vec();
@@ -154,13 +194,157 @@ impl Runtime {
             a1[i] = s.a1;
             a2[i] = s.a2;
         }
-        Runtime { fir, bt, a1, a2, w1: vec![0.0; k], w2: vec![0.0; k], inputs: n }
+        Runtime { fir, bt, a1, a2, w1: vec![0.0; k], w2: vec![0.0; k], inputs: n, ..Runtime::default() }
+    }
+    fn of_modal<const S: usize>(sections: &[Section<S>], direct: &[f64], m: &Modal, n: usize, k: usize) -> Runtime {
+        let mut cw = vec![0.0; n * k];
+        let mut bt = vec![0.0; 2 * k];
+        let (mut a1, mut a2) = (vec![0.0; k], vec![0.0; k]);
+        let mut fir = direct.to_vec();
+        for (i, (s, (c, b))) in sections.iter().zip(m.weights.iter().zip(&m.numerators)).enumerate() {
+            let (blk, lane) = (i / LANES, i % LANES);
+            for (j, &c) in c.iter().enumerate().take(n) {
+                fir[j] += c * b[0];
+                cw[(blk * n + j) * LANES + lane] = c;
+            }
+            bt[blk * 2 * LANES + lane] = b[1] - b[0] * s.a1;
+            bt[(blk * 2 + 1) * LANES + lane] = b[2] - b[0] * s.a2;
+            a1[i] = s.a1;
+            a2[i] = s.a2;
+        }
+        let z = vec![0.0; k];
+        Runtime { fir, bt, a1, a2, w1: z.clone(), w2: z.clone(), inputs: n, cw, f1: z.clone(), f2: z }
+    }
+    /// A modal section's modal force from the newest inputs `x`: Σ_j c_j x_j, fused, in
+    /// input order from zero (so the AVX2 form rounds alike).
+    #[inline(always)]
+    fn modal_force(c: &[f64], lane: usize, x: &[f64]) -> f64 {
+        let mut f = 0.0;
+        for (j, x) in x.iter().enumerate() {
+            f = c[j * LANES + lane].mul_add(*x, f);
+        }
+        f
+    }
+    /// [`Runtime::run`] of the modal form.
+    #[inline(always)]
+    fn run_modal(&mut self, hist: &[f64], prime: bool) -> f64 {
+        let n = self.inputs;
+        let x = &hist[..n];
+        let mut y = [0.0; LANES];
+        for blk in 0..self.a1.len() / LANES {
+            let c = &self.cw[blk * n * LANES..(blk + 1) * n * LANES];
+            let b = &self.bt[blk * 2 * LANES..(blk + 1) * 2 * LANES];
+            for (i, y) in y.iter_mut().enumerate() {
+                let l = blk * LANES + i;
+                let f = Self::modal_force(c, i, x);
+                let (f1, f2) = if prime { (f, f) } else { (self.f1[l], self.f2[l]) };
+                let u = b[LANES + i].mul_add(f2, b[i] * f1);
+                let (a1, a2) = (self.a1[l], self.a2[l]);
+                let v = if prime { u / (1.0 + a1 + a2) } else { recursion(u, a1, a2, self.w1[l], self.w2[l]) };
+                self.w2[l] = if prime { v } else { self.w1[l] };
+                self.w1[l] = v;
+                self.f2[l] = f1;
+                self.f1[l] = f;
+                *y += v;
+            }
+        }
+        (y[0] + y[1]) + (y[2] + y[3])
+    }
+    /// [`Runtime::run_block`] of the modal form.
+    #[inline(always)]
+    fn run_block_modal<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
+        let yv = &mut yv[..len];
+        yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
+        let blocks = self.cw.chunks_exact(N * LANES).zip(self.bt.chunks_exact(2 * LANES));
+        let st = self.a1.chunks_exact(LANES).zip(self.a2.chunks_exact(LANES));
+        let ws = self.w1.chunks_exact_mut(LANES).zip(self.w2.chunks_exact_mut(LANES));
+        let fs = self.f1.chunks_exact_mut(LANES).zip(self.f2.chunks_exact_mut(LANES));
+        for (((c, b), (a1, a2)), ((w1, w2), (f1, f2))) in blocks.zip(st).zip(ws.zip(fs)) {
+            assert!(c.len() == N * LANES && b.len() == 2 * LANES && a1.len() == LANES && a2.len() == LANES);
+            let mut w1v: [f64; LANES] = [w1[0], w1[1], w1[2], w1[3]];
+            let mut w2v: [f64; LANES] = [w2[0], w2[1], w2[2], w2[3]];
+            let mut f1v: [f64; LANES] = [f1[0], f1[1], f1[2], f1[3]];
+            let mut f2v: [f64; LANES] = [f2[0], f2[1], f2[2], f2[3]];
+            for (k, y) in yv.iter_mut().enumerate() {
+                let at = (len - 1 - k) * N;
+                let Some(x) = rev[at..].first_chunk::<N>() else { unreachable!("window {at} out of its block") };
+                for i in 0..LANES {
+                    let f = Self::modal_force(c, i, x);
+                    let u = b[LANES + i].mul_add(f2v[i], b[i] * f1v[i]);
+                    let v = recursion(u, a1[i], a2[i], w1v[i], w2v[i]);
+                    w2v[i] = w1v[i];
+                    w1v[i] = v;
+                    f2v[i] = f1v[i];
+                    f1v[i] = f;
+                    y[i] += v;
+                }
+            }
+            w1.copy_from_slice(&w1v);
+            w2.copy_from_slice(&w2v);
+            f1.copy_from_slice(&f1v);
+            f2.copy_from_slice(&f2v);
+        }
+    }
+    /// [`Runtime::run_block_modal`] with AVX2 and FMA intrinsics, the same operations in
+    /// the same order (bit for bit the portable form's results).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn run_block_modal_avx2<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
+        use std::arch::x86_64::*;
+        let load = |x: &[f64]| -> __m256d {
+            let Some(c) = x.first_chunk::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
+            // SAFETY: `c` is 4 f64s; loadu has no alignment requirement.
+            unsafe { _mm256_loadu_pd(c.as_ptr()) }
+        };
+        let store = |x: &mut [f64], v: __m256d| {
+            let Some(c) = x.first_chunk_mut::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
+            // SAFETY: `c` is 4 f64s; storeu has no alignment requirement.
+            unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
+        };
+        let yv = &mut yv[..len];
+        assert!(rev.len() >= (len + DIRECT_TAPS) * N);
+        yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
+        let blocks = self.cw.chunks_exact(N * LANES).zip(self.bt.chunks_exact(2 * LANES));
+        let st = self.a1.chunks_exact(LANES).zip(self.a2.chunks_exact(LANES));
+        let ws = self.w1.chunks_exact_mut(LANES).zip(self.w2.chunks_exact_mut(LANES));
+        let fs = self.f1.chunks_exact_mut(LANES).zip(self.f2.chunks_exact_mut(LANES));
+        for (((c, b), (a1, a2)), ((w1, w2), (f1, f2))) in blocks.zip(st).zip(ws.zip(fs)) {
+            let c: [__m256d; N] = std::array::from_fn(|j| load(&c[j * LANES..]));
+            let (b1, b2) = (load(b), load(&b[LANES..]));
+            let (a1, a2) = (load(a1), load(a2));
+            let (mut w1v, mut w2v) = (load(w1), load(w2));
+            let (mut f1v, mut f2v) = (load(f1), load(f2));
+            for (k, y) in yv.iter_mut().enumerate() {
+                let at = (len - 1 - k) * N;
+                let x = &rev[at..at + N];
+                let mut f = _mm256_setzero_pd();
+                for j in 0..N {
+                    f = _mm256_fmadd_pd(c[j], _mm256_set1_pd(x[j]), f);
+                }
+                let u = _mm256_fmadd_pd(b2, f2v, _mm256_mul_pd(b1, f1v));
+                // `recursion`: −a₁·v(n−1) + (−a₂·v(n−2) + u), each fused.
+                let v = _mm256_fnmadd_pd(a1, w1v, _mm256_fnmadd_pd(a2, w2v, u));
+                w2v = w1v;
+                w1v = v;
+                f2v = f1v;
+                f1v = f;
+                let sum = _mm256_add_pd(load(y), v);
+                store(y, sum);
+            }
+            store(w1, w1v);
+            store(w2, w2v);
+            store(f1, f1v);
+            store(f2, f2v);
+        }
     }
     /// Step every section on `hist` (the whole newest-first history; `prime`: set the
     /// states to the steady values for a constant input instead); the sum of their
     /// outputs (without the z⁰ taps, which are in `fir`).
     #[inline(always)]
     fn run(&mut self, hist: &[f64], prime: bool) -> f64 {
+        if !self.cw.is_empty() {
+            return self.run_modal(hist, prime);
+        }
         let n = self.inputs;
         let (h1, h2) = (&hist[n..2 * n], &hist[2 * n..3 * n]);
         let mut y = [0.0; LANES];
@@ -201,6 +385,9 @@ impl Runtime {
     /// and stored again for each.
     #[inline(always)]
     fn run_block<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
+        if !self.cw.is_empty() {
+            return self.run_block_modal::<N>(rev, len, yv);
+        }
         let yv = &mut yv[..len];
         yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
         let blocks = self.bt.chunks_exact(2 * N * LANES);
@@ -253,6 +440,9 @@ impl Runtime {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn run_block_avx2<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
+        if !self.cw.is_empty() {
+            return self.run_block_modal_avx2::<N>(rev, len, yv);
+        }
         use std::arch::x86_64::*;
         let load = |x: &[f64]| -> __m256d {
             let Some(c) = x.first_chunk::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
@@ -417,8 +607,10 @@ impl<const S: usize, const H: usize> Discrete<S, H> {
         self.run.run(hist, true);
     }
     pub fn reset(&mut self) {
-        self.run.w1.iter_mut().for_each(|x| *x = 0.0);
-        self.run.w2.iter_mut().for_each(|x| *x = 0.0);
+        let r = &mut self.run;
+        for x in r.w1.iter_mut().chain(&mut r.w2).chain(&mut r.f1).chain(&mut r.f2) {
+            *x = 0.0;
+        }
     }
     /// H_d(e^{jωT}) of input `j`.
     pub fn response(&self, j: usize, omega: f64, dt: f64) -> Complex64 {
@@ -484,12 +676,15 @@ fn grid(lo: f64, hi: f64, poles: &[Complex64], points: usize) -> Vec<f64> {
     f
 }
 
-/// Sections of the poles: complex pairs and pairs of real poles (an odd one alone).
-fn denominators(poles: &[Complex64], dt: f64, fs: f64) -> (Vec<(f64, f64)>, usize) {
+/// Sections of the poles: complex pairs and pairs of real poles (an odd one alone); the
+/// poles not folded, and the index in `poles` of each complex pair's section (the
+/// first sections, in order).
+fn denominators(poles: &[Complex64], dt: f64, fs: f64) -> (Vec<(f64, f64)>, usize, Vec<usize>) {
     let mut dens = vec![];
+    let mut kept = vec![];
     let mut reals = vec![];
     let mut folded = 0;
-    for p in poles {
+    for (i, p) in poles.iter().enumerate() {
         if p.norm() / std::f64::consts::TAU > MAX_POLE_FRACTION * fs && p.im.abs() > 0.0 {
             folded += 1;
             continue;
@@ -497,6 +692,7 @@ fn denominators(poles: &[Complex64], dt: f64, fs: f64) -> (Vec<(f64, f64)>, usiz
         let z = (p * dt).exp();
         if p.im.abs() > 0.0 {
             dens.push((-2.0 * z.re, z.norm_sqr()));
+            kept.push(i);
         } else {
             reals.push(z.re);
         }
@@ -508,7 +704,7 @@ fn denominators(poles: &[Complex64], dt: f64, fs: f64) -> (Vec<(f64, f64)>, usiz
             _ => {}
         }
     }
-    (dens, folded)
+    (dens, folded, kept)
 }
 
 /// Realise `h` at `sample_rate` Hz. `band_low` is the low end of the fit and of the
@@ -528,7 +724,7 @@ pub fn realise<const S: usize, const H: usize>(
     if let Some(p) = poles.iter().find(|p| !p.re.is_finite() || !p.im.is_finite() || p.re >= 0.0) {
         return Err(format!("pole {p} is not stable (Re must be < 0)"));
     }
-    let (dens, folded) = denominators(&poles, dt, sample_rate);
+    let (dens, folded, kept) = denominators(&poles, dt, sample_rate);
     let hi = BAND_FRACTION * sample_rate;
     // Fit a little beyond the stated band on both sides so its edges are not the
     // fit's edges.
@@ -550,6 +746,29 @@ pub fn realise<const S: usize, const H: usize>(
         v.extend(zi.iter().copied());
         v
     };
+    // A modal model whose every realised section is one of its modes: one numerator
+    // per mode, fitted jointly over the inputs.
+    let weights = h.modal_weights().filter(|w| {
+        w.len() == poles.len() && w.iter().flatten().all(|c| c.is_finite()) && w.iter().all(|r| r.len() == n_in)
+    });
+    if let (Some(w), true) = (&weights, kept.len() == dens.len()) {
+        let weights: Vec<Vec<f64>> = kept.iter().map(|&k| w[k].clone()).collect();
+        let (numerators, fir) = fit_modal(h, &weights, &dens, &f, dt)?;
+        for (s, (c, b)) in sections.iter_mut().zip(weights.iter().zip(&numerators)) {
+            for (j, c) in c.iter().enumerate() {
+                for (m, b) in b.iter().enumerate() {
+                    s.b[m * n_in + j] = c * b;
+                }
+            }
+        }
+        for (j, taps) in fir.iter().enumerate() {
+            for (m, t) in taps.iter().enumerate() {
+                direct[m * n_in + j] = *t;
+            }
+        }
+        let modal = Modal { weights, numerators };
+        return Ok(finish(h, sections, direct, Some(modal), poles.len(), folded, dt, band_low, hi));
+    }
     let rows_basis: Vec<Vec<Complex64>> = f.iter().map(|fr| basis(std::f64::consts::TAU * fr)).collect();
     let dc_basis = basis(0.0);
     for j in 0..n_in {
@@ -584,17 +803,161 @@ pub fn realise<const S: usize, const H: usize>(
             direct[m * n_in + j] = x[c];
         }
     }
-    let run = Runtime::of(&sections, &direct);
+    Ok(finish(h, sections, direct, None, poles.len(), folded, dt, band_low, hi))
+}
+
+/// The realisation with its stepping form and its measured accuracy.
+#[allow(clippy::too_many_arguments)]
+fn finish<const S: usize, const H: usize>(
+    h: &dyn Continuous,
+    sections: Vec<Section<S>>,
+    direct: [f64; H],
+    modal: Option<Modal>,
+    poles: usize,
+    folded: usize,
+    dt: f64,
+    band_low: f64,
+    hi: f64,
+) -> Discrete<S, H> {
+    let run = Runtime::of(&sections, &direct, modal.as_ref());
     let mut d = Discrete {
         sections,
         direct,
         run,
-        realised_poles: poles.len() - folded,
+        realised_poles: poles - folded,
         folded_poles: folded,
         accuracy: Accuracy::default(),
+        modal,
     };
     d.accuracy = accuracy(&d, h, dt, band_low, hi);
-    Ok(d)
+    d
+}
+
+/// A modal fit: each section's numerator, each input's FIR taps.
+type ModalFit = (Vec<[f64; TAPS]>, Vec<Vec<f64>>);
+
+/// The joint least squares of a modal model: for every section k one numerator β_k
+/// (3 taps) shared by the inputs, weighted by c_kj, and for every input j its direct
+/// FIR φ_j, so that Σ_k c_kj β_k(z)/a_k(z) + φ_j(z) ≈ H_j(jω) e^{−jωDT} over the grid
+/// `f` (Hz), every input's rows weighted by 1/|H_j| as in [`realise`]. The static
+/// response is exact as there, in the form the modal structure gives it: each section's
+/// numerator has β_k(1) = 0 (its mode's G_k(0) = 0) and each FIR sums to H_j(0) (what
+/// the folded modes, if any, leave: 0 for accelerances), so the taps z⁰ are eliminated.
+///
+/// The direct FIRs enter only their own input's rows, so they are projected out input
+/// by input (thin QR of each FIR's columns) and the numerators solved from the stacked
+/// projected rows (nalgebra's SVD on unit-norm columns): a 2K-column problem instead of
+/// one of 2K + 15·inputs columns. Returns the numerators (z⁰, z⁻¹, z⁻²) and each
+/// input's [`DIRECT_TAPS`] FIR taps.
+fn fit_modal(
+    h: &dyn Continuous,
+    weights: &[Vec<f64>],
+    dens: &[(f64, f64)],
+    f: &[f64],
+    dt: f64,
+) -> Result<ModalFit, String> {
+    let n_in = h.inputs();
+    let nk = 2 * dens.len();
+    let nf = DIRECT_TAPS - 1;
+    let one = Complex64::new(1.0, 0.0);
+    // Per frequency: the sections' bases (z⁻ᵐ − 1)/a_k(z), m = 1, 2, and the FIR's z⁻ᵐ − 1.
+    let bases: Vec<(Vec<Complex64>, Vec<Complex64>)> = f
+        .iter()
+        .map(|fr| {
+            let omega = std::f64::consts::TAU * fr;
+            let zi: Vec<Complex64> =
+                (0..DIRECT_TAPS).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
+            let sec = dens
+                .iter()
+                .flat_map(|&(a1, a2)| {
+                    let d = one + zi[1] * a1 + zi[2] * a2;
+                    [(zi[1] - one) / d, (zi[2] - one) / d]
+                })
+                .collect();
+            (sec, zi[1..].iter().map(|z| z - one).collect())
+        })
+        .collect();
+    let rows = 2 * f.len();
+    struct Input {
+        b: DMatrix<f64>,
+        fir: DMatrix<f64>,
+        rhs: DVector<f64>,
+        static_: f64,
+    }
+    let mut inputs: Vec<Option<Input>> = vec![];
+    // Every section's weight at each input, input by input.
+    let columns: Vec<Vec<f64>> = (0..n_in).map(|j| weights.iter().map(|w| w[j]).collect()).collect();
+    for (j, column) in columns.iter().enumerate() {
+        let target: Vec<Complex64> = f.iter().map(|fr| delayed(h, j, std::f64::consts::TAU * fr, dt)).collect();
+        let scale = target.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        let static_ = h.response(j, 0.0).re;
+        if scale == 0.0 {
+            inputs.push(None); // an input with no path
+            continue;
+        }
+        let mut b = DMatrix::<f64>::zeros(rows, nk);
+        let mut fir = DMatrix::<f64>::zeros(rows, nf);
+        let mut rhs = DVector::<f64>::zeros(rows);
+        for (i, (t, (sec, taps))) in target.iter().zip(&bases).enumerate() {
+            let w = 1.0 / t.norm().max(1e-6 * scale);
+            for (c, v) in sec.iter().enumerate() {
+                let v = v * column[c / 2] * w;
+                b[(2 * i, c)] = v.re;
+                b[(2 * i + 1, c)] = v.im;
+            }
+            for (c, v) in taps.iter().enumerate() {
+                fir[(2 * i, c)] = v.re * w;
+                fir[(2 * i + 1, c)] = v.im * w;
+            }
+            let t = (t - static_) * w;
+            rhs[2 * i] = t.re;
+            rhs[2 * i + 1] = t.im;
+        }
+        inputs.push(Some(Input { b, fir, rhs, static_ }));
+    }
+    // The numerators, from every input's rows with its FIR projected out.
+    let mut beta = DVector::<f64>::zeros(nk);
+    let used: Vec<&Input> = inputs.iter().flatten().collect();
+    if nk > 0 && !used.is_empty() {
+        let mut a = DMatrix::<f64>::zeros(rows * used.len(), nk);
+        let mut r = DVector::<f64>::zeros(rows * used.len());
+        for (u, inp) in used.iter().enumerate() {
+            let q = inp.fir.clone().qr().q();
+            let qt = q.transpose();
+            let pb = &inp.b - &q * (&qt * &inp.b);
+            let pr = &inp.rhs - &q * (&qt * &inp.rhs);
+            a.view_mut((u * rows, 0), (rows, nk)).copy_from(&pb);
+            r.rows_mut(u * rows, rows).copy_from(&pr);
+        }
+        beta = scaled_lsq(a, &r)?;
+    }
+    let numerators = (0..dens.len())
+        .map(|k| {
+            let (b1, b2) = (beta[2 * k], beta[2 * k + 1]);
+            [-b1 - b2, b1, b2]
+        })
+        .collect();
+    let mut firs = vec![vec![0.0; DIRECT_TAPS]; n_in];
+    for (taps, inp) in firs.iter_mut().zip(&inputs) {
+        let Some(inp) = inp else { continue };
+        let phi = scaled_lsq(inp.fir.clone(), &(&inp.rhs - &inp.b * &beta))?;
+        taps[1..].copy_from_slice(phi.as_slice());
+        taps[0] = inp.static_ - phi.iter().sum::<f64>();
+    }
+    Ok((numerators, firs))
+}
+
+/// Least squares `a x ≈ b` by nalgebra's SVD on unit-norm columns (for the conditioning).
+fn scaled_lsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> Result<DVector<f64>, String> {
+    let norms: Vec<f64> = (0..a.ncols()).map(|n| a.column(n).norm().max(1e-300)).collect();
+    for (n, v) in norms.iter().enumerate() {
+        a.column_mut(n).scale_mut(1.0 / v);
+    }
+    let mut y = a.svd(true, true).solve(b, 1e-14).map_err(|e| format!("least squares failed: {e}"))?;
+    for (n, v) in norms.iter().enumerate() {
+        y[n] /= v;
+    }
+    Ok(y)
 }
 
 /// Least squares `a x ≈ b` subject to one exact linear constraint `c · x = d`,
@@ -717,9 +1080,63 @@ mod tests {
         }
     }
 
+    /// [`TwoInputs`] declared as the modal model it is.
+    struct TwoInputsModal;
+    impl Continuous for TwoInputsModal {
+        fn poles(&self) -> Vec<Complex64> {
+            TwoInputs.poles()
+        }
+        fn inputs(&self) -> usize {
+            2
+        }
+        fn response(&self, j: usize, omega: f64) -> Complex64 {
+            TwoInputs.response(j, omega)
+        }
+        fn modal_weights(&self) -> Option<Vec<Vec<f64>>> {
+            Some(vec![vec![0.3, -0.2], vec![0.5, 0.4], vec![-0.1, 0.7]])
+        }
+    }
+
     #[test]
     fn the_stepping_form_equals_the_fitted_sections() {
-        let mut d: Discrete<6, 32> = realise(&TwoInputs, 25600.0, 50.0).expect("realise");
+        let d: Discrete<6, 32> = realise(&TwoInputs, 25600.0, 50.0).expect("realise");
+        assert!(d.modal.is_none());
+        stepping_form_equals_fitted_sections(d);
+    }
+
+    /// A modal model gets one numerator per mode, shared by the inputs: it matches its
+    /// model as closely as the per-input fit does, and its stepping form (modal forces)
+    /// is the fitted sections' transfer function.
+    #[test]
+    fn a_modal_model_shares_its_numerators_and_steps_as_fitted() {
+        let full: Discrete<6, 32> = realise(&TwoInputs, 25600.0, 50.0).expect("realise");
+        let d: Discrete<6, 32> = realise(&TwoInputsModal, 25600.0, 50.0).expect("realise");
+        let m = d.modal.as_ref().expect("modal form");
+        assert_eq!((m.numerators.len(), d.sections.len()), (3, 3));
+        for (s, (c, b)) in d.sections.iter().zip(m.weights.iter().zip(&m.numerators)) {
+            for (j, c) in c.iter().enumerate() {
+                for (t, b) in b.iter().enumerate() {
+                    assert_eq!(s.b[t * 2 + j], c * b);
+                }
+            }
+            assert!(b.iter().sum::<f64>().abs() < 1e-12 * b.iter().map(|x| x.abs()).sum::<f64>(), "{b:?}");
+        }
+        assert!(d.accuracy.amplitude < 1e-3 && d.accuracy.phase_deg < 0.1, "{:?}", d.accuracy);
+        assert!(d.accuracy.amplitude < 3.0 * full.accuracy.amplitude, "{:?} {:?}", d.accuracy, full.accuracy);
+        for j in 0..2 {
+            assert!(d.response(j, 0.0, 1.0 / 25600.0).norm() < 1e-12, "input {j} static");
+        }
+        // Primed on a static load, it starts at rest (the modal forces' states too).
+        let mut p = d.clone();
+        let h: [f64; 32] = [1000.0, -400.0].repeat(16).try_into().expect("32");
+        p.prime(&h);
+        for _ in 0..100 {
+            assert!(p.step(&h).abs() < 1e-6);
+        }
+        stepping_form_equals_fitted_sections(d);
+    }
+
+    fn stepping_form_equals_fitted_sections(mut d: Discrete<6, 32>) {
         // The fitted form, stepped directly: w_k = Σ b x − a1 w_k(n−1) − a2 w_k(n−2).
         let mut w = vec![(0.0, 0.0); d.sections.len()];
         let mut hist = [0.0; 32];

@@ -13,7 +13,9 @@
 //! direction (1/√kg, so H is in (m/s²)/N); for a microphone the sound pressure per
 //! unit modal acceleration (Pa·s²/(m·√kg), so H is in Pa/N: a compact radiator's
 //! pressure is proportional to its surface acceleration). Each mode is one second-order
-//! section of the band-limited discretisation in [`super::discrete`].
+//! section of the band-limited discretisation in [`super::discrete`], with one
+//! numerator shared by the inputs ([`Continuous::modal_weights`]): the stepping loop
+//! forms the mode's modal force Σ_j i_kj F_j once and filters that.
 
 use rustfft::num_complex::Complex64;
 
@@ -79,6 +81,11 @@ impl Continuous for ModalPath {
     }
     fn inputs(&self) -> usize {
         INPUTS
+    }
+    /// Mode k's weight at input j: o_k · i_kj (its G_k is the accelerance mode, 0 at s = 0).
+    fn modal_weights(&self) -> Option<Vec<Vec<f64>>> {
+        let rows = self.input_participation.iter().zip(&self.output_participation);
+        Some(rows.map(|(i, o)| i.iter().map(|x| o * x).collect()).collect())
     }
     fn response(&self, j: usize, omega: f64) -> Complex64 {
         let s = Complex64::new(0.0, omega);
