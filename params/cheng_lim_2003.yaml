@@ -29,6 +29,7 @@
       enabled: false                 # off: a node writes no files unless asked (about 5 GB an hour, zstd, when on)
       path: ""                       # bag directory; "" = hypoid_dynamics_<UTC time> in the working directory
       compression: zstd              # zstd | lz4 | none
+      compression_level: -3          # zstd: -7..19 (negative: its fast levels; -3 as the MCAP C++ writer's "Fast"); lz4: 0..12 (0-2: fast mode)
       max_bytes: 1073741824          # split files at this size, bytes (1 GiB; 0: never)
       max_duration: 0.0              # split files after this long, s (0: never)
     # Virtual NVH sensors (README "Virtual sensors"): none by default. Each name in

@@ -224,9 +224,9 @@ struct Recovered {
 /// file `out`, streaming, and counts them into `stats` as its file `stats.files.last()`.
 fn recover_file(input: &Path, out: &Path, create_new: bool, stats: &mut BagStats) -> Result<Recovered, BagError> {
     let mut w = if create_new {
-        BagWriter::create_new(out, Compression::Zstd, &[])?
+        BagWriter::create_new(out, Compression::DEFAULT, &[])?
     } else {
-        BagWriter::create(out, Compression::Zstd, &[])?
+        BagWriter::create(out, Compression::DEFAULT, &[])?
     };
     // topic → (writer's index, stats' index, sequence)
     let mut index: BTreeMap<String, (usize, usize, u32)> = BTreeMap::new();

@@ -226,20 +226,19 @@ impl BagWriter {
 
     fn on_file(file: File, path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
         let werr = |d: String| BagError::Write { path: path.into(), detail: d };
-        let compression = match compression {
-            Compression::Zstd => Some(mcap::Compression::Zstd),
-            Compression::Lz4 => Some(mcap::Compression::Lz4),
-            Compression::None => None,
-        };
-        let writer = mcap::WriteOptions::new()
+        let options = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("hypoid_dynamics ", env!("CARGO_PKG_VERSION")))
-            .compression(compression)
             .chunk_size(Some(4 * 1024 * 1024))
-            .compression_threads(0)
-            .compression_level(1)
-            .create(BufWriter::new(file))
-            .map_err(|e| werr(error_chain(&e)))?;
+            .compression_threads(0);
+        // zstd's negative (fast) levels go through `zstd_level`, which vendor/mcap adds
+        // (PATCHES.md, zstd-level): the published crate takes only u32 levels.
+        let options = match compression {
+            Compression::Zstd(level) => options.compression(Some(mcap::Compression::Zstd)).zstd_level(level),
+            Compression::Lz4(level) => options.compression(Some(mcap::Compression::Lz4)).compression_level(level),
+            Compression::None => options.compression(None),
+        };
+        let writer = options.create(BufWriter::new(file)).map_err(|e| werr(error_chain(&e)))?;
         let mut w = BagWriter { path: path.into(), writer, channels: vec![] };
         for t in topics {
             w.add_topic(t)?;
@@ -310,4 +309,63 @@ pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, String> 
         k => return Err(format!("unsupported CDR encapsulation kind {k}")),
     };
     r.map(|(m, _)| m).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same messages (float64 waveforms, as the node records them) written at each
+    /// compression: every file reads back to the same messages, and the level reaches
+    /// the compressor: zstd 1 gives a smaller file than −5 (they would be the same if
+    /// `zstd_level` were dropped on the way: vendor/mcap PATCHES.md, zstd-level) and than
+    /// no compression. (On this tone-plus-noise data −5 and lz4 save almost nothing: the
+    /// low mantissa bits of float64 samples are as good as random.)
+    #[test]
+    fn compression_levels_reach_the_compressor_and_read_back() {
+        let dir = std::env::temp_dir().join(format!("hypoid_bag_levels_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let topic = TopicSpec {
+            topic: "/w".into(),
+            schema_name: "std_msgs/msg/Float64MultiArray".into(),
+            schema: "float64[] data".into(),
+            type_hash: String::new(),
+        };
+        let payload = |k: usize| -> Vec<u8> {
+            let mut b = vec![0, 1, 0, 0];
+            b.extend_from_slice(&256u32.to_le_bytes());
+            for i in 0..256 {
+                let t = (k * 256 + i) as f64 / 25600.0;
+                let x = 1000.0 + 200.0 * (std::f64::consts::TAU * 333.3 * t).sin() + 3.0 * (7100.0 * t).cos();
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+            b
+        };
+        let mut sizes = vec![];
+        for (name, c) in [
+            ("zstd1", Compression::Zstd(1)),
+            ("zstdm5", Compression::Zstd(-5)),
+            ("lz4", Compression::Lz4(0)),
+            ("none", Compression::None),
+        ] {
+            let path = dir.join(format!("{name}.mcap"));
+            let mut w = BagWriter::create_new(&path, c, std::slice::from_ref(&topic)).expect("writer");
+            for k in 0..400 {
+                w.write(0, k as u32, k as u64 * 10_000_000, k as u64 * 10_000_000, &payload(k)).expect("write");
+            }
+            w.finish().expect("finish");
+            let (msgs, _, damage) = read(&path, true).expect("read");
+            assert_eq!(damage, None);
+            assert_eq!(msgs.len(), 400, "{name}");
+            assert!(msgs.iter().enumerate().all(|(k, m)| m.data == payload(k)), "{name}: payloads differ");
+            sizes.push(std::fs::metadata(&path).expect("size").len());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        let [z1, zm5, lz4, none] = sizes[..] else { unreachable!("four files") };
+        assert!(
+            z1 < zm5 && z1 < none && lz4 <= none + 1024,
+            "sizes zstd 1 {z1}, zstd -5 {zm5}, lz4 {lz4}, none {none}"
+        );
+    }
 }

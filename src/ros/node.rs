@@ -506,7 +506,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
                     .unwrap_or_default(),
                 rate / 1e6,
                 rate * 3600.0 / 1e9,
-                format!("{:?}", params.record_compression).to_ascii_lowercase(),
+                params.record_compression.describe(),
                 match (params.record_max_bytes, params.record_max_duration) {
                     (0, d) if d <= 0.0 => ", in one file (record.max_bytes 0: never split)".to_string(),
                     (0, d) => format!(", a new file every {d} s"),

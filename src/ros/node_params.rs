@@ -18,12 +18,32 @@ pub struct Limits {
     pub max_acceleration: f64,
 }
 
-/// Chunk compression of recordings.
+/// Chunk compression of recordings, with its level (`record.compression_level`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Compression {
-    Zstd,
-    Lz4,
+    /// zstd at this level: 1–19 its classic levels, negative its fast levels
+    /// (`zstd --fast=N` is −N).
+    Zstd(i32),
+    /// LZ4 frames at this level: 0–2 its fast mode, 3–12 its high-compression levels.
+    Lz4(u32),
     None,
+}
+
+impl Compression {
+    /// zstd at −3, the "Fast" level of the MCAP C++ writer (`mcap::CompressionLevel::Fast`,
+    /// which rosbag2's MCAP storage plugin uses): on the node's float64 waveforms it
+    /// writes files within 3 % of level 1's size for about a third less of the
+    /// recorder's CPU (README, Recording).
+    pub const DEFAULT: Compression = Compression::Zstd(Self::ZSTD_DEFAULT_LEVEL);
+    pub const ZSTD_DEFAULT_LEVEL: i32 = -3;
+    /// For logs: "zstd level -3", "lz4 level 0", "no".
+    pub fn describe(&self) -> String {
+        match self {
+            Compression::Zstd(l) => format!("zstd level {l}"),
+            Compression::Lz4(l) => format!("lz4 level {l}"),
+            Compression::None => "no".into(),
+        }
+    }
 }
 
 /// Everything the node needs, validated.
@@ -96,8 +116,8 @@ impl NodeParams {
             ));
         }
         let record_compression = match r.string("record.compression")? {
-            "zstd" => Compression::Zstd,
-            "lz4" => Compression::Lz4,
+            "zstd" => Compression::Zstd(r.int_in("record.compression_level", -7..=19)? as i32),
+            "lz4" => Compression::Lz4(r.int_in("record.compression_level", -7..=12)?.max(0) as u32),
             "none" => Compression::None,
             other => return Err(invalid("record.compression", format!("must be zstd, lz4 or none, got `{other}`"))),
         };

@@ -593,7 +593,7 @@ mod tests {
         RecorderConfig {
             dir,
             unique: false,
-            compression: Compression::Zstd,
+            compression: Compression::DEFAULT,
             max_bytes: 0,
             max_duration: 0.0,
             flush_interval,
