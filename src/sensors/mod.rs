@@ -477,7 +477,10 @@ impl SensorBank {
                 let shaft = rel / self.pinion_teeth as f64;
                 // e^{−jφ/base}, then each order's power of it by squaring.
                 let (sn, cs) = (shaft / f64::from(self.base)).sin_cos();
-                powers_of((cs, -sn), &self.powers, &mut self.phasors);
+                let root = (cs, -sn);
+                for (p, &m) in self.phasors.iter_mut().zip(&self.powers) {
+                    *p = cpow(root, m);
+                }
             }
             self.track.push((tracked, rel, span));
             self.block_phasors.extend_from_slice(&self.phasors);
@@ -567,29 +570,19 @@ fn avx2() -> bool {
     }
 }
 
-/// `out[i] = z^powers[i]` (z = (re, im)) by binary powering with the squarings shared:
-/// z, z², z⁴, … are formed once, up to the largest power's top bit, and each power is the
-/// product of its bits' squares, lowest first (the default orders 1, 10, 20 and 30 take
-/// 4 squarings and 5 products instead of 15 and 9 power by power).
-#[inline(always)]
-fn powers_of(z: (f64, f64), powers: &[u64], out: &mut [(f64, f64)]) {
+/// z^m by squaring, z = (re, im).
+#[inline]
+fn cpow(mut z: (f64, f64), mut m: u64) -> (f64, f64) {
+    let mut r = (1.0, 0.0);
     let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
-    let top = powers.iter().fold(0, |a, &m| a | m);
-    let mut squares = [(0.0, 0.0); 64];
-    squares[0] = z;
-    let bits = (64 - top.leading_zeros() as usize).max(1);
-    for i in 1..bits {
-        squares[i] = mul(squares[i - 1], squares[i - 1]);
-    }
-    for (o, &m) in out.iter_mut().zip(powers) {
-        let mut r: Option<(f64, f64)> = None;
-        for (i, sq) in squares.iter().enumerate().take(bits) {
-            if m >> i & 1 == 1 {
-                r = Some(r.map_or(*sq, |r| mul(r, *sq)));
-            }
+    while m > 0 {
+        if m & 1 == 1 {
+            r = mul(r, z);
         }
-        *o = r.unwrap_or((1.0, 0.0));
+        z = mul(z, z);
+        m >>= 1;
     }
+    r
 }
 
 /// The continuous model of a path (modal, or the FRF's fit) realised at the rate.
@@ -607,24 +600,5 @@ fn realise_path(s: &SensorSpec, sample_rate: f64) -> Result<(Path, PathReport), 
             Ok((d, report))
         }
         TransferPath::Frf(f) => fit::realise_frf(&s.name, f, sample_rate),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shared_squarings_give_every_power() {
-        let powers = [10, 20, 30, 1, 0, 7, 1000];
-        for theta in [0.0, 0.3, -2.9, 1234.5] {
-            let z = (f64::cos(theta), -f64::sin(theta));
-            let mut out = [(9.0, 9.0); 7];
-            powers_of(z, &powers, &mut out);
-            for (&m, o) in powers.iter().zip(&out) {
-                let (s, c) = (m as f64 * theta).sin_cos();
-                assert!((o.0 - c).abs() < 1e-12 && (o.1 + s).abs() < 1e-12, "θ {theta}, m {m}: {o:?}");
-            }
-        }
     }
 }
