@@ -202,19 +202,25 @@ impl Sensors {
         self.pending_forces.clear();
         self.pending_phases.clear();
         let delay = self.bank.delay_samples() as u64;
-        for k in 0..len {
-            self.stepped += 1;
-            if self.stepped <= delay {
-                continue;
-            }
-            let at = self.start_index + self.stepped - 1 - delay;
-            for i in 0..n {
+        // Sample k of this flush belongs to the input of grid index start + stepped + k −
+        // delay; the first `skip` belong to none.
+        let skip = delay.saturating_sub(self.stepped).min(len as u64) as usize;
+        let first_at = (self.start_index + self.stepped + skip as u64).saturating_sub(delay);
+        self.stepped += len as u64;
+        // Sensor by sensor, a run of readings at a time (they are contiguous per sensor),
+        // not one push per reading and sensor.
+        for i in 0..n {
+            let (mut k, mut at) = (skip, first_at);
+            while k < len {
                 let b = &mut self.blocks[i];
                 if b.samples.is_empty() {
                     b.first_index = at;
                     b.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + at as f64 / rate);
                 }
-                b.samples.push(self.readings[i * len + k]);
+                let take = capacity.saturating_sub(b.samples.len()).clamp(1, len - k);
+                b.samples.extend_from_slice(&self.readings[i * len + k..i * len + k + take]);
+                k += take;
+                at += take as u64;
                 if b.samples.len() >= capacity {
                     let fresh = match self.spare_waves.pop() {
                         Some(mut m) => {
@@ -667,5 +673,41 @@ mod tests {
         // A limit raised again does not speed the ramp up by itself (commands do).
         e.enforce_limits(&l);
         assert_eq!(e.sim.ramp_acceleration(), slow.max_acceleration);
+    }
+
+    /// The sensor waveforms come out contiguous and with the same samples whatever the
+    /// block size, also when a block is shorter than a tick's samples (several blocks of
+    /// one sensor finish in one flush).
+    #[test]
+    fn sensor_blocks_are_contiguous_and_equal_at_any_block_size() {
+        let file = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/axle_housing_sensors.yaml");
+        let map = crate::config::load_map(Some(&file), "hypoid_dynamics").expect("params");
+        let specs = crate::config::sensor_specs(&map, file.parent()).expect("specs");
+        let mut runs = vec![];
+        for block in [7, 256, 1000] {
+            let (e, _) = engine();
+            let mut e = Engine::new(e.sim, e.sample_rate, block, 0.0).with_sensors(&specs).expect("sensors");
+            let mut signals = vec![vec![]; specs.len()];
+            let mut next = vec![0u64; specs.len()];
+            for k in 1..=40 {
+                e.tick(k as f64 * 1e-3, |o| {
+                    if let Out::SensorWave(i, w) = o {
+                        assert_eq!(w.first_index, next[i], "block {block}: sensor {i} not contiguous");
+                        assert!(w.samples.len() == block, "block {block}: {} samples", w.samples.len());
+                        next[i] += w.samples.len() as u64;
+                        signals[i].extend_from_slice(&w.samples);
+                    }
+                });
+            }
+            let n = signals[0].len().min(signals[2].len());
+            assert!(n >= 700, "block {block}: {n} samples");
+            runs.push(signals);
+        }
+        for signals in &runs[1..] {
+            for (a, b) in signals.iter().zip(&runs[0]) {
+                let n = a.len().min(b.len());
+                assert_eq!(a[..n], b[..n]);
+            }
+        }
     }
 }
