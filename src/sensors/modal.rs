@@ -98,3 +98,51 @@ impl Continuous for ModalPath {
         h
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::discrete::{realise, Discrete};
+
+    /// The same path without its modal structure: realised with a numerator per input.
+    struct PerInput<'a>(&'a ModalPath);
+    impl Continuous for PerInput<'_> {
+        fn poles(&self) -> Vec<Complex64> {
+            self.0.poles()
+        }
+        fn inputs(&self) -> usize {
+            INPUTS
+        }
+        fn response(&self, j: usize, omega: f64) -> Complex64 {
+            self.0.response(j, omega)
+        }
+    }
+
+    /// The shared numerators match the model as closely as a numerator per input, also
+    /// with a mode above 0.45 of the rate (no section: the FIRs carry it) and an input
+    /// no mode reaches.
+    #[test]
+    fn the_modal_realisation_matches_as_the_per_input_one() {
+        let m = ModalPath {
+            frequency_hz: vec![95.0, 740.0, 3300.0, 9100.0, 14_000.0],
+            damping_ratio: vec![0.02, 0.03, 0.015, 0.02, 0.04],
+            input_participation: vec![
+                [0.2, -0.1, 0.05, 0.3, 0.0, 0.12],
+                [0.1, 0.25, -0.2, 0.05, 0.0, 0.3],
+                [-0.3, 0.1, 0.15, 0.2, 0.0, -0.05],
+                [0.05, 0.2, 0.3, -0.1, 0.0, 0.1],
+                [0.1, 0.1, 0.1, 0.1, 0.0, 0.1],
+            ],
+            output_participation: vec![0.3, -0.2, 0.25, 0.1, 0.2],
+        };
+        let shared: Discrete<18, 96> = realise(&m, 25600.0, 50.0).expect("modal");
+        let each: Discrete<18, 96> = realise(&PerInput(&m), 25600.0, 50.0).expect("per input");
+        assert!(shared.modal.is_some() && each.modal.is_none());
+        assert_eq!((shared.folded_poles, shared.sections.len()), (1, 4));
+        let (a, b) = (shared.accuracy, each.accuracy);
+        assert!(a.amplitude < 2e-3 && a.phase_deg < 0.2, "{a:?}");
+        assert!(a.amplitude < 2.0 * b.amplitude.max(1e-4) && a.phase_deg < 2.0 * b.phase_deg.max(0.01), "{a:?} {b:?}");
+        // No path from input 4: nothing is fitted to it.
+        assert!((0..16).all(|t| shared.direct[t * INPUTS + 4] == 0.0));
+    }
+}
