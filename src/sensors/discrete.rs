@@ -291,16 +291,7 @@ impl Runtime {
     #[target_feature(enable = "avx2,fma")]
     fn run_block_modal_avx2<const N: usize>(&mut self, rev: &[f64], len: usize, yv: &mut [[f64; LANES]]) {
         use std::arch::x86_64::*;
-        let load = |x: &[f64]| -> __m256d {
-            let Some(c) = x.first_chunk::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
-            // SAFETY: `c` is 4 f64s; loadu has no alignment requirement.
-            unsafe { _mm256_loadu_pd(c.as_ptr()) }
-        };
-        let store = |x: &mut [f64], v: __m256d| {
-            let Some(c) = x.first_chunk_mut::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
-            // SAFETY: `c` is 4 f64s; storeu has no alignment requirement.
-            unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
-        };
+        let (load, store) = (load_lanes, store_lanes);
         let yv = &mut yv[..len];
         assert!(rev.len() >= (len + DIRECT_TAPS) * N);
         yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
@@ -444,16 +435,7 @@ impl Runtime {
             return self.run_block_modal_avx2::<N>(rev, len, yv);
         }
         use std::arch::x86_64::*;
-        let load = |x: &[f64]| -> __m256d {
-            let Some(c) = x.first_chunk::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
-            // SAFETY: `c` is 4 f64s; loadu has no alignment requirement.
-            unsafe { _mm256_loadu_pd(c.as_ptr()) }
-        };
-        let store = |x: &mut [f64], v: __m256d| {
-            let Some(c) = x.first_chunk_mut::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
-            // SAFETY: `c` is 4 f64s; storeu has no alignment requirement.
-            unsafe { _mm256_storeu_pd(c.as_mut_ptr(), v) }
-        };
+        let (load, store) = (load_lanes, store_lanes);
         let yv = &mut yv[..len];
         assert!(rev.len() >= (len + DIRECT_TAPS) * N);
         yv.iter_mut().for_each(|y| *y = [0.0; LANES]);
@@ -487,6 +469,26 @@ impl Runtime {
             store(w2, w2v);
         }
     }
+}
+
+/// The first [`LANES`] values of `x` as a vector (the AVX2 kernels' loads).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn load_lanes(x: &[f64]) -> std::arch::x86_64::__m256d {
+    let Some(c) = x.first_chunk::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
+    // SAFETY: `c` is 4 f64s; loadu has no alignment requirement.
+    unsafe { std::arch::x86_64::_mm256_loadu_pd(c.as_ptr()) }
+}
+
+/// `v` into the first [`LANES`] values of `x`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn store_lanes(x: &mut [f64], v: std::arch::x86_64::__m256d) {
+    let Some(c) = x.first_chunk_mut::<LANES>() else { unreachable!("a lane chunk of {}", x.len()) };
+    // SAFETY: `c` is 4 f64s; storeu has no alignment requirement.
+    unsafe { std::arch::x86_64::_mm256_storeu_pd(c.as_mut_ptr(), v) }
 }
 
 /// A section's recursion v = u − a₂·v(n−2) − a₁·v(n−1), as two fused multiply-adds in
