@@ -46,6 +46,7 @@ fn sensor_chain(c: &mut Criterion) {
             }),
             chain: ChainSpec { noise_rms: 0.003, adc_bits: 24, sensitivity: 0.0102, ..ChainSpec::default() },
             orders: OrderSpec::default(),
+            a_weighting: None,
         })
         .collect();
     let Ok(mut bank) = SensorBank::new(&specs, 25600.0, 10) else { return };

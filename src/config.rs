@@ -773,7 +773,8 @@ pub fn sensor_specs(
                 .map_err(|e| invalid(key(f), e))?;
         }
         orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", key("mesh_orders")), e))?;
-        specs.push(SensorSpec { name: name.clone(), kind, path, chain, orders });
+        let a_weighting = if r.has(&key("a_weighting")) { Some(r.bool(&key("a_weighting"))?) } else { None };
+        specs.push(SensorSpec { name: name.clone(), kind, path, chain, orders, a_weighting });
     }
     Ok(specs)
 }
@@ -934,6 +935,11 @@ mod tests {
         let s = sensor_specs(&map, None).expect("specs");
         assert_eq!(s.len(), 1);
         assert_eq!(s[0].orders.mesh_orders, vec![1.0, 2.0, 3.0]);
+        assert_eq!(s[0].a_weighting, None);
+        assert!(!s[0].a_weighted(), "an accelerometer is not A-weighted by default");
+        let mut asked = map.clone();
+        asked.insert("sensors.acc.a_weighting".into(), ParamValue::Bool(true));
+        assert!(sensor_specs(&asked, None).expect("specs")[0].a_weighted());
         let cases: Vec<(&str, ParamValue, &str)> = vec![
             ("sensors.acc.kind", ParamValue::String("geophone".into()), "expected accelerometer"),
             ("sensors.acc.modal.damping_ratio", ParamValue::DoubleArray(vec![0.02]), "has 1 values, expected 2"),
@@ -942,6 +948,7 @@ mod tests {
             ("sensors.acc.adc_bits", ParamValue::Integer(40), "must be in 0..=32"),
             ("sensors.acc.noise_rms", ParamValue::Double(-1.0), "must be ≥ 0"),
             ("sensors.acc.shaft_orders", ParamValue::DoubleArray(vec![0.5]), "whole number of cycles"),
+            ("sensors.acc.a_weighting", ParamValue::String("yes".into()), "a bool"),
             ("sensors.mic.kind", ParamValue::String("microphone".into()), "not listed in sensors.names"),
         ];
         for (key, v, needle) in cases {

@@ -112,6 +112,7 @@ fn spec(name: &str, path: TransferPath) -> SensorSpec {
         path,
         chain: ChainSpec::default(),
         orders: OrderSpec::default(),
+        a_weighting: None,
     }
 }
 
@@ -467,6 +468,56 @@ fn microphone_levels_are_a_weighted() {
     }
 }
 
+/// A-weighting follows the sensor's `a_weighting`: by default microphones only. Without
+/// it `a_weighted_rms` is NaN and `level_db` is of the reading itself (a 100 Hz tone of
+/// 1 Pa RMS reads 94.0 dB, not 74.9 dB(A)); an accelerometer that asks for it gets
+/// the weighted RMS a microphone with the same path gets.
+#[test]
+fn a_weighting_is_for_microphones_unless_asked() {
+    let m = ModalPath {
+        frequency_hz: vec![20.0],
+        damping_ratio: vec![0.5],
+        input_participation: vec![[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]],
+        output_participation: vec![1.0],
+    };
+    let sensor = |name: &str, kind: SensorKind, a_weighting: Option<bool>| SensorSpec {
+        kind,
+        a_weighting,
+        orders: OrderSpec { mesh_orders: vec![1.0], shaft_orders: vec![], window_revolutions: 1 },
+        ..spec(name, TransferPath::Modal(m.clone()))
+    };
+    let specs = [
+        sensor("acc", SensorKind::Accelerometer, None),
+        sensor("acc_a", SensorKind::Accelerometer, Some(true)),
+        sensor("mic", SensorKind::Microphone, None),
+        sensor("mic_z", SensorKind::Microphone, Some(false)),
+    ];
+    assert_eq!(specs.iter().map(SensorSpec::a_weighted).collect::<Vec<_>>(), [false, true, true, false]);
+    let mut bank = SensorBank::new(&specs, FS, 10).expect("bank");
+    let f = 100.0;
+    let amp = std::f64::consts::SQRT_2 / closed_form(&m, 0, f).norm(); // 1 unit RMS
+    let mut out = [0.0; 4];
+    for n in 0..(2.0 * FS) as usize {
+        let t = n as f64 / FS;
+        bank.step(&[amp * (TAU * f * t).sin(), 0.0, 0.0, 0.0, 0.0, 0.0], TAU * f * t, &mut out);
+    }
+    let lv: Vec<_> = (0..4).map(|i| bank.levels(i)).collect();
+    for l in &lv {
+        assert!((l.rms - 1.0).abs() < 0.01 && l.windows > 0, "{l:?}");
+    }
+    let a = 10f64.powf(hypoid_dynamics::sensors::weighting::a_db(f) / 20.0);
+    assert!(lv[0].a_weighted_rms.is_nan() && lv[3].a_weighted_rms.is_nan(), "{lv:?}");
+    for l in [&lv[1], &lv[2]] {
+        assert!((l.a_weighted_rms / a - 1.0).abs() < 0.02, "{} against {a}", l.a_weighted_rms);
+    }
+    assert_eq!(lv[1].a_weighted_rms, lv[2].a_weighted_rms, "the same path and weighting");
+    // 1 m/s² re 1 µm/s²: 120 dB; weighted: 120 + A(100 Hz).
+    assert!((lv[0].level_db - 120.0).abs() < 0.1, "{}", lv[0].level_db);
+    assert!((lv[1].level_db - (120.0 + 20.0 * a.log10())).abs() < 0.1, "{}", lv[1].level_db);
+    assert!((lv[3].level_db - 94.0).abs() < 0.1, "{}", lv[3].level_db);
+    assert!((lv[2].level_db - (94.0 + 20.0 * a.log10())).abs() < 0.1, "{}", lv[2].level_db);
+}
+
 /// An accelerometer waterfall from the example params is one command.
 #[test]
 fn waterfall_of_an_accelerometer_from_the_example_params() {
@@ -547,6 +598,13 @@ fn mixed_input(n: usize) -> ([f64; 6], f64) {
     (f, TAU * 333.3 * t)
 }
 
+/// Levels as text, to compare them exactly (Debug prints the shortest repr that reads
+/// back, so equal text is equal values) with NaN equal to NaN (an accelerometer's
+/// `a_weighted_rms`).
+fn levels_bits(l: hypoid_dynamics::sensors::SensorLevels) -> String {
+    format!("{l:?}")
+}
+
 /// The AVX2 build of the stepping loop gives the baseline build's values bit for bit
 /// (the same on a CPU without AVX2, where both are the baseline).
 #[test]
@@ -564,7 +622,7 @@ fn the_wide_and_the_baseline_step_agree_exactly() {
         assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "sample {n}");
     }
     for i in 0..2 {
-        assert_eq!(wide.levels(i), base.levels(i));
+        assert_eq!(levels_bits(wide.levels(i)), levels_bits(base.levels(i)));
         assert!(wide.levels(i).windows > 0);
     }
 }
@@ -608,7 +666,7 @@ fn blocks_of_any_length_equal_single_steps() {
             n += len;
         }
         for s in 0..2 {
-            assert_eq!(bank.levels(s), single.levels(s), "wide {wide}");
+            assert_eq!(levels_bits(bank.levels(s)), levels_bits(single.levels(s)), "wide {wide}");
             assert!(bank.levels(s).windows > 0);
         }
     }

@@ -191,6 +191,17 @@ fn sensor_signals_reach_a_cyclone_peer_and_the_recording_as_the_library_computes
         assert!((f1 - 2000.0 / 60.0 * 10.0).abs() < 0.5, "{name}: mesh order 1 at {f1} Hz");
         let lrms = common::f64s(&l["rms"]);
         assert!(lrms.iter().all(|x| *x > 0.0), "{name}: levels rms {lrms:?}");
+        // A-weighted: the microphone, not the accelerometers (NaN on the wire, which the
+        // peer turns into null and counts).
+        let aw = l["a_weighted_rms"].as_array().cloned().unwrap_or_default();
+        assert_eq!(aw.len() as u64, n, "{name}: a_weighted_rms of every message");
+        if *name == "mic" {
+            assert!(aw.iter().all(|x| x.as_f64().is_some_and(|x| x > 0.0)), "{name}: {aw:?}");
+        } else {
+            assert!(aw.iter().all(|x| x.is_null()) && l["nonfinite"].as_u64() == Some(n), "{name}: {aw:?}");
+        }
+        let db = common::f64s(&l["level_db"]);
+        assert!(db.iter().filter(|x| x.is_finite()).count() as u64 == n, "{name}: level_db {db:?}");
     }
     assert!(compared > 3 * 25600);
 

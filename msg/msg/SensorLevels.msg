@@ -9,10 +9,12 @@ string name
 string unit
 # RMS of the reading over the window, unit.
 float64 rms
-# RMS of the A-weighted reading (IEC 61672-1), unit.
+# RMS of the A-weighted reading (IEC 61672-1), unit; NaN for a sensor without
+# A-weighting (params sensors.<name>.a_weighting: by default microphones only).
 float64 a_weighted_rms
-# Microphones: A-weighted level, dB(A) re 20 uPa. Accelerometers: unweighted level,
-# dB re 1 um/s^2 (ISO 1683).
+# Level of the A-weighted reading if the sensor is A-weighted (by default microphones:
+# dB(A)), else of the reading; dB re 20 uPa (microphones) or 1 um/s^2 (accelerometers,
+# ISO 1683).
 float64 level_db
 # Window length, s, and samples in it.
 float64 window_duration

@@ -160,6 +160,21 @@ pub struct SensorSpec {
     pub path: TransferPath,
     pub chain: ChainSpec,
     pub orders: OrderSpec,
+    /// Whether to A-weight the reading for `a_weighted_rms` and `level_db` (IEC
+    /// 61672-1); `None`: the kind's default, [`SensorSpec::a_weighted`].
+    pub a_weighting: Option<bool>,
+}
+
+impl SensorSpec {
+    /// Whether the sensor is A-weighted: as asked, else for microphones only. The
+    /// A-weighting is a weighting of sound pressure; on an acceleration it would be
+    /// the ear's response to a vibration, which no standard uses (whole-body and hand-arm
+    /// vibration have weightings of their own, ISO 2631-1 and ISO 5349-1), and its
+    /// filter costs about a tenth of a sensor's stepping. Without it `a_weighted_rms` is
+    /// NaN and `level_db` is unweighted.
+    pub fn a_weighted(&self) -> bool {
+        self.a_weighting.unwrap_or(self.kind == SensorKind::Microphone)
+    }
 }
 
 /// A sensor the bank cannot build.
@@ -177,10 +192,12 @@ pub enum SensorError {
 pub struct SensorLevels {
     /// RMS of the reading, m/s² or Pa.
     pub rms: f64,
-    /// RMS of the A-weighted reading (IEC 61672-1), m/s² or Pa.
+    /// RMS of the A-weighted reading (IEC 61672-1), m/s² or Pa; NaN for a sensor
+    /// without A-weighting ([`SensorSpec::a_weighted`]: by default accelerometers).
     pub a_weighted_rms: f64,
-    /// Microphones: A-weighted level, dB(A) re 20 µPa. Accelerometers: unweighted
-    /// level, dB re 1 µm/s² (ISO 1683). (−300 dB for silence.)
+    /// The level of the A-weighted reading if the sensor has A-weighting (by default
+    /// microphones: dB(A)), else of the reading; dB re 20 µPa (microphones) or 1 µm/s²
+    /// (accelerometers, ISO 1683). (−300 dB for silence.)
     pub level_db: f64,
     /// The configured orders, `order_count` of them: mesh orders, then shaft orders.
     pub orders: [OrderLevel; MAX_ORDERS],
@@ -213,7 +230,8 @@ struct Sensor {
     kind: SensorKind,
     path: Path,
     chain: Chain,
-    weighting: Weighting,
+    /// The A-weighting filter, if the sensor has one ([`SensorSpec::a_weighting`]).
+    weighting: Option<Weighting>,
     /// The readings, for the weighting filter.
     readings: Rev<1>,
     tracker: Tracker,
@@ -241,7 +259,8 @@ pub struct SensorBank {
     /// Per sample of the block: whether its previous sample is tracked, and that
     /// sample's phase from the reference and the phase it spans (rad).
     track: Vec<(bool, f64, f64)>,
-    /// Per sample of the block, the phasors of every distinct order (`phasors.len()`).
+    /// Per sample of the block, the phasors of every distinct order (`phasors.len()`),
+    /// times the phase the sample spans (the tracker's weight).
     block_phasors: Vec<(f64, f64)>,
     /// One sensor's block: path outputs, readings, A-weighted readings, clip flags,
     /// and the sections' lanes.
@@ -285,7 +304,10 @@ impl SensorBank {
             s.chain.validate().map_err(|e| invalid(&s.name, e))?;
             s.orders.validate(pinion_teeth).map_err(|e| invalid(&s.name, e))?;
             let (path, report) = realise_path(s, sample_rate_hz)?;
-            let weighting = weighting::a_weighting(sample_rate_hz).map_err(|e| invalid(&s.name, e))?;
+            let weighting = match s.a_weighted() {
+                true => Some(weighting::a_weighting(sample_rate_hz).map_err(|e| invalid(&s.name, e))?),
+                false => None,
+            };
             let so = s.orders.shaft_orders(pinion_teeth);
             let mut index = vec![];
             for o in &so {
@@ -379,7 +401,8 @@ impl SensorBank {
     /// Time for every path to settle from a start, s (the slowest pole's decay to e⁻⁷).
     pub fn settling_time(&self) -> f64 {
         let dt = 1.0 / self.sample_rate;
-        self.sensors.iter().map(|s| s.path.settling_time(dt).max(s.weighting.settling_time(dt))).fold(0.0, f64::max)
+        let weighting = |s: &Sensor| s.weighting.as_ref().map_or(0.0, |w| w.settling_time(dt));
+        self.sensors.iter().map(|s| s.path.settling_time(dt).max(weighting(s))).fold(0.0, f64::max)
     }
     /// One waveform sample in: the six bearing force components (pinion x,y,z in S1
     /// then gear x,y,z in S2, N — Sample.pinion_bearing / gear_bearing) and the mesh
@@ -483,7 +506,8 @@ impl SensorBank {
                 }
             }
             self.track.push((tracked, rel, span));
-            self.block_phasors.extend_from_slice(&self.phasors);
+            // Weighted by the phase the sample spans here, once for every sensor.
+            self.block_phasors.extend(self.phasors.iter().map(|&(c, s)| (c * span, s * span)));
         }
         // Every sensor is stepped even if `out` is short, so none falls out of step.
         let z = &mut *self.scratch;
@@ -492,16 +516,21 @@ impl SensorBank {
             for k in 0..len {
                 (z.v[k], z.clipped[k]) = s.chain.apply(z.y[k]);
             }
-            if first {
-                s.readings.fill(&[z.v[0]]);
-                let Some(h) = s.readings.view(0).first_chunk::<DIRECT_TAPS>() else { unreachable!("history") };
-                s.weighting.prime(h);
+            if let Some(weighting) = &mut s.weighting {
+                if first {
+                    s.readings.fill(&[z.v[0]]);
+                    let Some(h) = s.readings.view(0).first_chunk::<DIRECT_TAPS>() else { unreachable!("history") };
+                    weighting.prime(h);
+                }
+                let room = s.readings.push(len);
+                for k in 0..len {
+                    room[len - 1 - k] = z.v[k];
+                }
+                weighting.step_block(s.readings.view(len), len, &mut z.va, &mut z.lanes, self.wide);
+            } else {
+                // Summed by the tracker but not reported (NaN below).
+                z.va[..len].fill(0.0);
             }
-            let room = s.readings.push(len);
-            for k in 0..len {
-                room[len - 1 - k] = z.v[k];
-            }
-            s.weighting.step_block(s.readings.view(len), len, &mut z.va, &mut z.lanes, self.wide);
             if let Some(o) = out.get_mut(i * stride + offset..) {
                 for (o, v) in o.iter_mut().zip(&z.v[..len]) {
                     *o = *v;
@@ -516,10 +545,11 @@ impl SensorBank {
             let done = s.tracker.push_run(run);
             if done > 0 {
                 let w = s.tracker.last();
-                let base = if s.kind == SensorKind::Microphone { w.a_rms } else { w.rms };
+                let a_rms = if s.weighting.is_some() { w.a_rms } else { f64::NAN };
+                let base = if s.weighting.is_some() { w.a_rms } else { w.rms };
                 s.levels = SensorLevels {
                     rms: w.rms,
-                    a_weighted_rms: w.a_rms,
+                    a_weighted_rms: a_rms,
                     level_db: 20.0 * (base / s.kind.reference()).max(1e-15).log10(),
                     orders: w.orders,
                     order_count: s.tracker.orders.len(),
@@ -547,7 +577,9 @@ impl SensorBank {
         self.inputs.fill(&[0.0; INPUTS]);
         for s in &mut self.sensors {
             s.path.reset();
-            s.weighting.reset();
+            if let Some(w) = &mut s.weighting {
+                w.reset();
+            }
             s.chain.reset();
             s.tracker.reset();
             s.levels = SensorLevels::default();

@@ -162,8 +162,9 @@ impl Tracker {
     /// Add a run of samples: sample k has index `index0 + k`, its reading `reading(k)`
     /// (value, A-weighted value, clipped), `track[k]` = (tracked, rel, span): whether
     /// it is tracked, its phase from the reference (rad of mesh phase) and the phase it
-    /// spans to the next sample; its phasors, (cos o φ, −sin o φ) of the bank's
-    /// orders, are at `phasors[k * stride..]`. Untracked samples are skipped. Returns
+    /// spans to the next sample; its phasors times that span, (cos o φ, −sin o φ)·span
+    /// of the bank's orders (the bank weights them once for every sensor), are at
+    /// `phasors[k * stride..]`. Untracked samples are skipped. Returns
     /// how many windows finished ([`Tracker::last`] holds the latest).
     ///
     /// Always inlined, with the window change out of line ([`Tracker::enter`]): it runs
@@ -221,8 +222,8 @@ impl Tracker {
                     let ph = &phasors[k * stride..];
                     for j in 0..K {
                         let (c, s) = ph[idx[j]];
-                        re[j] += v * c * span;
-                        im[j] += v * s * span;
+                        re[j] += v * c;
+                        im[j] += v * s;
                     }
                 }
                 k += 1;
