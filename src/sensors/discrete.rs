@@ -12,7 +12,8 @@
 //!   invariance of the denominator), so every resonance keeps its frequency and
 //!   bandwidth at any rate;
 //! - each second-order section's **numerator** (3 taps per input) and a direct FIR
-//!   per input ([`DIRECT_TAPS`] taps, shared by all sections: it carries the
+//!   per input ([`DIRECT_TAPS`] taps, or [`SHORT_DIRECT_TAPS`] where they keep the
+//!   error within the caller's budget, [`realise_within`]; shared by all sections: it carries the
 //!   feedthrough of an accelerance, the in-band effect of poles above the band and the
 //!   smooth remainder) are chosen **jointly by linear least squares** so that the
 //!   discrete response H_d(e^{jωT}) matches H(jω) e^{−jωDT} on a dense grid of the
@@ -24,8 +25,9 @@
 //!   each input, fitted jointly over the inputs with the per-input FIRs (3 unknowns a
 //!   mode instead of 3 per mode and input). The stepping loop then filters the mode's
 //!   modal force, 8 products a section for six inputs instead of 12. Measured on the
-//!   bench's 8 sensors of 20 modes: worst errors 4.3–8.2e-5 / 0.005–0.008°, against
-//!   4.4–7.8e-5 / 0.005–0.008° fitted input by input.
+//!   bench's 8 sensors of 20 modes with 16 FIR taps: worst errors 4.3–8.2e-5 /
+//!   0.005–0.008°, against 4.4–7.8e-5 / 0.005–0.008° fitted input by input; with 12
+//!   taps 2.4–7.6e-4 / 0.015–0.040°.
 //!
 //! **The fixed delay D = [`DELAY_SAMPLES`] (8 samples, 0.31 ms at 25.6 kHz) is needed**:
 //! an accelerance has relative degree 0 and its damping term falls only as 1/(jω),
@@ -49,8 +51,16 @@ use rustfft::num_complex::Complex64;
 /// Numerator taps per section and per input (z⁰, z⁻¹, z⁻²).
 pub const TAPS: usize = 3;
 
-/// Taps of the direct FIR per input (z⁰ … z⁻⁽ᴸ⁻¹⁾); also the depth of the input history.
+/// Taps of the direct FIR per input (z⁰ … z⁻⁽ᴸ⁻¹⁾) at most; also the depth of the input
+/// history.
 pub const DIRECT_TAPS: usize = 16;
+
+/// The shorter direct FIR [`realise_within`] tries first: the FIRs are about 30 % of a
+/// sensor bank's stepping (a probe of the bench's 8 sensors without them took 7.9
+/// against 11.2 ms per second of signal), and 12 taps keep a modal path's worst error
+/// near 0.08 % / 0.06° where 16 give 0.008 % (10 taps: 0.46 %). With D = 8 the shorter
+/// FIR still spans the delay with 3 taps after it.
+pub const SHORT_DIRECT_TAPS: usize = 12;
 
 /// Poles above this fraction of the sample rate get no section (their exp(p T) would
 /// alias): their in-band effect is fitted by the direct FIR taps.
@@ -108,6 +118,8 @@ pub struct Section<const S: usize> {
 pub struct Discrete<const S: usize, const H: usize> {
     pub sections: Vec<Section<S>>,
     pub direct: [f64; H],
+    /// Taps of the direct FIR per input (≤ [`DIRECT_TAPS`]; `direct` is 0 beyond).
+    pub taps: usize,
     /// Continuous poles realised as sections, and those left to the FIR taps.
     pub realised_poles: usize,
     pub folded_poles: usize,
@@ -156,7 +168,7 @@ pub const LANES: usize = 4;
 ///   same transfer function as the fitted sections (b_kj = c_kj β_k) up to round-off.
 #[derive(Debug, Clone, PartialEq, Default)]
 struct Runtime {
-    /// The direct FIR with every section's b₀ added to its z⁰ taps (`H` values).
+    /// The direct FIR with every section's b₀ added to its z⁰ taps (`taps · inputs` values).
     fir: Vec<f64>,
     /// b′₁ then b′₂ of every input, `[block][tap][lane]`.
     bt: Vec<f64>,
@@ -709,16 +721,43 @@ fn denominators(poles: &[Complex64], dt: f64, fs: f64) -> (Vec<(f64, f64)>, usiz
     (dens, folded, kept)
 }
 
-/// Realise `h` at `sample_rate` Hz. `band_low` is the low end of the fit and of the
-/// stated accuracy (Hz); the high end is [`BAND_FRACTION`] of the rate.
+/// Realise `h` at `sample_rate` Hz with a direct FIR of [`DIRECT_TAPS`] taps. `band_low`
+/// is the low end of the fit and of the stated accuracy (Hz); the high end is
+/// [`BAND_FRACTION`] of the rate.
 pub fn realise<const S: usize, const H: usize>(
     h: &dyn Continuous,
     sample_rate: f64,
     band_low: f64,
 ) -> Result<Discrete<S, H>, String> {
+    realise_taps(h, sample_rate, band_low, DIRECT_TAPS)
+}
+
+/// [`realise`] with the shortest direct FIR that keeps the worst error within `budget`
+/// (amplitude as a fraction, phase in degrees): [`SHORT_DIRECT_TAPS`] taps if their
+/// measured [`Accuracy`] is within it, else [`DIRECT_TAPS`].
+pub fn realise_within<const S: usize, const H: usize>(
+    h: &dyn Continuous,
+    sample_rate: f64,
+    band_low: f64,
+    budget: (f64, f64),
+) -> Result<Discrete<S, H>, String> {
+    let short = realise_taps(h, sample_rate, band_low, SHORT_DIRECT_TAPS)?;
+    if short.accuracy.amplitude <= budget.0 && short.accuracy.phase_deg <= budget.1 {
+        return Ok(short);
+    }
+    realise_taps(h, sample_rate, band_low, DIRECT_TAPS)
+}
+
+/// [`realise`] with `taps` direct FIR taps per input (3 ≤ taps ≤ [`DIRECT_TAPS`]).
+fn realise_taps<const S: usize, const H: usize>(
+    h: &dyn Continuous,
+    sample_rate: f64,
+    band_low: f64,
+    taps: usize,
+) -> Result<Discrete<S, H>, String> {
     let n_in = h.inputs();
-    if n_in * TAPS != S || n_in * DIRECT_TAPS != H {
-        return Err(format!("internal: {n_in} inputs for sections of {S} and a history of {H}"));
+    if n_in * TAPS != S || n_in * DIRECT_TAPS != H || !(TAPS..=DIRECT_TAPS).contains(&taps) {
+        return Err(format!("internal: {n_in} inputs for sections of {S}, a history of {H} and {taps} taps"));
     }
     let dt = 1.0 / sample_rate;
     let poles = h.poles();
@@ -733,13 +772,13 @@ pub fn realise<const S: usize, const H: usize>(
     let fit_hi = (hi * 1.08).min(0.47 * sample_rate);
     let fit_lo = (band_low * 0.7).max(1e-3);
     let f = grid(fit_lo, fit_hi, &poles, 600);
-    let cols = dens.len() * TAPS + DIRECT_TAPS;
+    let cols = dens.len() * TAPS + taps;
     let rows = 2 * f.len();
     let mut sections: Vec<Section<S>> = dens.iter().map(|&(a1, a2)| Section { a1, a2, b: [0.0; S] }).collect();
     let mut direct = [0.0; H];
     // Basis values per frequency: z^-m / D_k and z^-m.
     let basis = |omega: f64| -> Vec<Complex64> {
-        let zi: Vec<Complex64> = (0..DIRECT_TAPS).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
+        let zi: Vec<Complex64> = (0..taps).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
         let mut v = Vec::with_capacity(cols);
         for &(a1, a2) in &dens {
             let d = Complex64::new(1.0, 0.0) + zi[1] * a1 + zi[2] * a2;
@@ -755,7 +794,7 @@ pub fn realise<const S: usize, const H: usize>(
     });
     if let (Some(w), true) = (&weights, kept.len() == dens.len()) {
         let weights: Vec<Vec<f64>> = kept.iter().map(|&k| w[k].clone()).collect();
-        let (numerators, fir) = fit_modal(h, &weights, &dens, &f, dt)?;
+        let (numerators, fir) = fit_modal(h, &weights, &dens, &f, dt, taps)?;
         for (s, (c, b)) in sections.iter_mut().zip(weights.iter().zip(&numerators)) {
             for (j, c) in c.iter().enumerate() {
                 for (m, b) in b.iter().enumerate() {
@@ -769,7 +808,7 @@ pub fn realise<const S: usize, const H: usize>(
             }
         }
         let modal = Modal { weights, numerators };
-        return Ok(finish(h, sections, direct, Some(modal), poles.len(), folded, dt, band_low, hi));
+        return Ok(finish(h, sections, direct, Some(modal), (poles.len(), folded, taps), dt, band_low, hi));
     }
     let rows_basis: Vec<Vec<Complex64>> = f.iter().map(|fr| basis(std::f64::consts::TAU * fr)).collect();
     let dc_basis = basis(0.0);
@@ -800,12 +839,12 @@ pub fn realise<const S: usize, const H: usize>(
                 s.b[m * n_in + j] = x[k * TAPS + m];
             }
         }
-        for m in 0..DIRECT_TAPS {
+        for m in 0..taps {
             let c = dens.len() * TAPS + m;
             direct[m * n_in + j] = x[c];
         }
     }
-    Ok(finish(h, sections, direct, None, poles.len(), folded, dt, band_low, hi))
+    Ok(finish(h, sections, direct, None, (poles.len(), folded, taps), dt, band_low, hi))
 }
 
 /// The realisation with its stepping form and its measured accuracy.
@@ -815,17 +854,18 @@ fn finish<const S: usize, const H: usize>(
     sections: Vec<Section<S>>,
     direct: [f64; H],
     modal: Option<Modal>,
-    poles: usize,
-    folded: usize,
+    (poles, folded, taps): (usize, usize, usize),
     dt: f64,
     band_low: f64,
     hi: f64,
 ) -> Discrete<S, H> {
-    let run = Runtime::of(&sections, &direct, modal.as_ref());
+    // Only the realised taps: the dot products read no more of the history than they need.
+    let run = Runtime::of(&sections, &direct[..taps * (S / TAPS)], modal.as_ref());
     let mut d = Discrete {
         sections,
         direct,
         run,
+        taps,
         realised_poles: poles - folded,
         folded_poles: folded,
         accuracy: Accuracy::default(),
@@ -850,17 +890,18 @@ type ModalFit = (Vec<[f64; TAPS]>, Vec<Vec<f64>>);
 /// by input (thin QR of each FIR's columns) and the numerators solved from the stacked
 /// projected rows (nalgebra's SVD on unit-norm columns): a 2K-column problem instead of
 /// one of 2K + 15·inputs columns. Returns the numerators (z⁰, z⁻¹, z⁻²) and each
-/// input's [`DIRECT_TAPS`] FIR taps.
+/// input's `taps` FIR taps.
 fn fit_modal(
     h: &dyn Continuous,
     weights: &[Vec<f64>],
     dens: &[(f64, f64)],
     f: &[f64],
     dt: f64,
+    taps: usize,
 ) -> Result<ModalFit, String> {
     let n_in = h.inputs();
     let nk = 2 * dens.len();
-    let nf = DIRECT_TAPS - 1;
+    let nf = taps - 1;
     let one = Complex64::new(1.0, 0.0);
     // Per frequency: the sections' bases (z⁻ᵐ − 1)/a_k(z), m = 1, 2, and the FIR's z⁻ᵐ − 1.
     let bases: Vec<(Vec<Complex64>, Vec<Complex64>)> = f
@@ -868,7 +909,7 @@ fn fit_modal(
         .map(|fr| {
             let omega = std::f64::consts::TAU * fr;
             let zi: Vec<Complex64> =
-                (0..DIRECT_TAPS).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
+                (0..taps.max(TAPS)).map(|m| Complex64::from_polar(1.0, -omega * dt * m as f64)).collect();
             let sec = dens
                 .iter()
                 .flat_map(|&(a1, a2)| {
@@ -876,7 +917,7 @@ fn fit_modal(
                     [(zi[1] - one) / d, (zi[2] - one) / d]
                 })
                 .collect();
-            (sec, zi[1..].iter().map(|z| z - one).collect())
+            (sec, zi[1..taps].iter().map(|z| z - one).collect())
         })
         .collect();
     let rows = 2 * f.len();
@@ -939,7 +980,7 @@ fn fit_modal(
             [-b1 - b2, b1, b2]
         })
         .collect();
-    let mut firs = vec![vec![0.0; DIRECT_TAPS]; n_in];
+    let mut firs = vec![vec![0.0; taps]; n_in];
     for (taps, inp) in firs.iter_mut().zip(&inputs) {
         let Some(inp) = inp else { continue };
         let phi = scaled_lsq(inp.fir.clone(), &(&inp.rhs - &inp.b * &beta))?;
@@ -1173,6 +1214,36 @@ mod tests {
             worst = worst.max((got - want).abs());
         }
         assert!(peak > 1.0 && worst < 1e-11 * peak, "worst {worst:e} on a peak of {peak}");
+    }
+
+    /// The shorter FIR is taken where it keeps the realisation within the budget, and
+    /// then only its taps are fitted and stepped; a budget it misses gets the full FIR.
+    #[test]
+    fn the_short_fir_is_taken_only_within_its_budget() {
+        let m = Mode { f: 3000.0, zeta: 0.02 };
+        let short: Discrete<3, 16> = realise_within(&m, 25600.0, 50.0, (1e-3, 0.1)).expect("short");
+        assert_eq!(short.taps, SHORT_DIRECT_TAPS);
+        assert!(short.accuracy.amplitude <= 1e-3 && short.accuracy.phase_deg <= 0.1, "{:?}", short.accuracy);
+        assert!(short.direct[SHORT_DIRECT_TAPS..].iter().all(|&x| x == 0.0));
+        assert!(short.direct[SHORT_DIRECT_TAPS - 1] != 0.0, "the last tap is fitted");
+        let full: Discrete<3, 16> = realise(&m, 25600.0, 50.0).expect("full");
+        let strict: Discrete<3, 16> =
+            realise_within(&m, 25600.0, 50.0, (0.5 * short.accuracy.amplitude, 1.0)).expect("strict");
+        assert_eq!((strict.taps, full.taps), (DIRECT_TAPS, DIRECT_TAPS));
+        assert_eq!(strict, full);
+        assert!(full.accuracy.amplitude < short.accuracy.amplitude, "{:?} {:?}", full.accuracy, short.accuracy);
+        // Stepped with its 12 taps, per input and as a modal model (a budget that
+        // all meet; TwoInputs with 12 taps misses the 0.1 % one).
+        let any = (1.0, 90.0);
+        for modal in [false, true] {
+            let d: Discrete<6, 32> = match modal {
+                false => realise_within(&TwoInputs, 25600.0, 50.0, any),
+                true => realise_within(&TwoInputsModal, 25600.0, 50.0, any),
+            }
+            .expect("two inputs");
+            assert_eq!((d.taps, d.modal.is_some()), (SHORT_DIRECT_TAPS, modal), "{:?}", d.accuracy);
+            stepping_form_equals_fitted_sections(d);
+        }
     }
 
     #[test]

@@ -241,7 +241,8 @@ pub fn realise_frf(sensor: &str, f: &FrfPath, sample_rate: f64) -> Result<(super
         problem: format!("vector fitting: {e}"),
     })?;
     let band_low = d.frequency_hz.first().copied().unwrap_or(discrete::BAND_LOW_HZ).max(1.0);
-    let path: super::Path = discrete::realise(&model, sample_rate, band_low).map_err(invalid)?;
+    let path: super::Path =
+        discrete::realise_within(&model, sample_rate, band_low, super::SHORT_FIR_BUDGET).map_err(invalid)?;
     let top = discrete::BAND_FRACTION * sample_rate;
     let dt = 1.0 / sample_rate;
     let mut worst = (0.0, 0usize, 0usize);
@@ -267,6 +268,7 @@ pub fn realise_frf(sensor: &str, f: &FrfPath, sample_rate: f64) -> Result<(super
         fit_residual: worst.0,
         poles: model.poles.iter().map(|p| if p.im != 0.0 { 2 } else { 1 }).sum(),
         folded_poles: path.folded_poles,
+        direct_taps: path.taps,
     };
     if worst.0 > f.max_residual {
         let (e, i, j) = worst;
