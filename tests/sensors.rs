@@ -434,17 +434,22 @@ fn order_levels_equal_an_fft_over_whole_cycles() {
     assert!((lv.rms / rms - 1.0).abs() < 1e-9, "{} against {rms}", lv.rms);
 }
 
-/// The microphone level is A-weighted dB re 20 µPa: a 1 kHz tone (0 dB weighting)
-/// of 1 Pa RMS reads 94.0 dB(A), a 100 Hz tone 19.1 dB less (IEC 61672-1 Table 3).
-#[test]
-fn microphone_levels_are_a_weighted() {
-    // A microphone path that is a pure gain above its one mode (10 Pa/N at 50 Hz…).
-    let m = ModalPath {
+/// A path from pinion x that is a pure gain above its one mode (1 unit/N well above
+/// 20 Hz), for the level tests.
+fn pure_gain_path() -> ModalPath {
+    ModalPath {
         frequency_hz: vec![20.0],
         damping_ratio: vec![0.5],
         input_participation: vec![[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]],
         output_participation: vec![1.0],
-    };
+    }
+}
+
+/// The microphone level is A-weighted dB re 20 µPa: a 1 kHz tone (0 dB weighting)
+/// of 1 Pa RMS reads 94.0 dB(A), a 100 Hz tone 19.1 dB less (IEC 61672-1 Table 3).
+#[test]
+fn microphone_levels_are_a_weighted() {
+    let m = pure_gain_path();
     let mut s = spec("mic", TransferPath::Modal(m.clone()));
     s.kind = SensorKind::Microphone;
     s.orders = OrderSpec { mesh_orders: vec![1.0], shaft_orders: vec![], window_revolutions: 1 };
@@ -474,12 +479,7 @@ fn microphone_levels_are_a_weighted() {
 /// the weighted RMS a microphone with the same path gets.
 #[test]
 fn a_weighting_is_for_microphones_unless_asked() {
-    let m = ModalPath {
-        frequency_hz: vec![20.0],
-        damping_ratio: vec![0.5],
-        input_participation: vec![[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]],
-        output_participation: vec![1.0],
-    };
+    let m = pure_gain_path();
     let sensor = |name: &str, kind: SensorKind, a_weighting: Option<bool>| SensorSpec {
         kind,
         a_weighting,
