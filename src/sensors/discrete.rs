@@ -889,7 +889,7 @@ type ModalFit = (Vec<[f64; TAPS]>, Vec<Vec<f64>>);
 /// The direct FIRs enter only their own input's rows, so they are projected out input
 /// by input (thin QR of each FIR's columns) and the numerators solved from the stacked
 /// projected rows (nalgebra's SVD on unit-norm columns): a 2K-column problem instead of
-/// one of 2K + 15·inputs columns. Returns the numerators (z⁰, z⁻¹, z⁻²) and each
+/// one of 2K + (taps − 1)·inputs columns. Returns the numerators (z⁰, z⁻¹, z⁻²) and each
 /// input's `taps` FIR taps.
 fn fit_modal(
     h: &dyn Continuous,
