@@ -4,9 +4,9 @@
 //! reported time. `hypoid_dynamics bench` prints the ratio of the timed span alone.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hypoid_dynamics::analysis::bench::{run_case, CASES};
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::GearPair;
+use hypoid_analysis::bench::{run_case, CASES};
+use hypoid_config as config;
+use hypoid_model::dynamics::GearPair;
 
 fn solver(c: &mut Criterion) {
     let map = config::default_map();
@@ -28,10 +28,10 @@ fn solver(c: &mut Criterion) {
 /// 25 600 samples, one second of signal: the reported time is the fraction of a core
 /// the chain takes (20 ms = 2 %), and time / 25 600 the cost per sample.
 fn sensor_chain(c: &mut Criterion) {
-    use hypoid_dynamics::sensors::chain::ChainSpec;
-    use hypoid_dynamics::sensors::modal::ModalPath;
-    use hypoid_dynamics::sensors::orders::OrderSpec;
-    use hypoid_dynamics::sensors::{SensorBank, SensorKind, SensorSpec, TransferPath};
+    use hypoid_sensors::chain::ChainSpec;
+    use hypoid_sensors::modal::ModalPath;
+    use hypoid_sensors::orders::OrderSpec;
+    use hypoid_sensors::{SensorBank, SensorKind, SensorSpec, TransferPath};
     let specs: Vec<SensorSpec> = (0..8)
         .map(|i| SensorSpec {
             name: format!("s{i}"),

@@ -5,8 +5,8 @@
 //! synthesizes the drive side first).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::tca;
+use hypoid_config as config;
+use hypoid_tca as tca;
 
 fn tca_cycle(c: &mut Criterion) {
     let map = config::default_map();

@@ -1,6 +1,8 @@
 //! The `hypoid_dynamics` command line.
 use std::process::ExitCode;
 
+mod cli;
+
 fn main() -> ExitCode {
-    hypoid_dynamics::cli::run()
+    cli::run()
 }

@@ -15,11 +15,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use hypoid_dynamics::ros::bag::BagWriter;
-use hypoid_dynamics::ros::metadata_yaml::{self, BagStats, FileStats};
-use hypoid_dynamics::ros::msgs::{hypoid_msgs, std_msgs};
-use hypoid_dynamics::ros::node_params::Compression;
-use hypoid_dynamics::ros::recorder::cdr_payload;
+use hypoid_bag::bag::BagWriter;
+use hypoid_bag::metadata_yaml::{self, BagStats, FileStats};
+use hypoid_messages::{hypoid_msgs, std_msgs};
+use hypoid_node::node_params::Compression;
+use hypoid_node::recorder::cdr_payload;
 
 /// Peak resident memory allowed to any tool on the bag, bytes.
 const RSS_BOUND: u64 = 100 << 20;
@@ -43,18 +43,18 @@ const BLOCK: usize = 4096;
 /// the model with), then waveform blocks. Log times are 0.25 ms apart, so the whole
 /// bag spans about 0.2 s of model time and `resim` stays quick.
 fn make_bag(dir: &Path) -> u64 {
-    hypoid_dynamics::ros::bag_dir::create(dir).expect("bag dir");
-    let topics = hypoid_dynamics::ros::resim::topics("/hypoid_dynamics", &[]);
-    let params = hypoid_dynamics::ros::resim::params_metadata(&hypoid_dynamics::config::default_map());
+    hypoid_bag::bag_dir::create(dir).expect("bag dir");
+    let topics = hypoid_node::resim::topics("/hypoid_dynamics", &[], hypoid_messages::topics::Qos::RELIABLE);
+    let params = hypoid_node::resim::params_metadata(&hypoid_config::default_map());
     let mut stats = BagStats { topics: topics.clone(), files: vec![] };
     let t0: u64 = 1_000_000_000;
     let per_file = BAG_BYTES / 2 + (1 << 20);
     let mut k: u64 = 0;
     let mut total = 0u64;
     for n in 0..2u64 {
-        let path = hypoid_dynamics::ros::bag_dir::split_file(dir, n);
+        let path = hypoid_bag::bag_dir::split_file(dir, n);
         let mut w = BagWriter::create_new(&path, Compression::None, &topics).expect("writer");
-        w.write_metadata(hypoid_dynamics::ros::bag::PARAMS_METADATA, params.clone()).expect("metadata");
+        w.write_metadata(hypoid_bag::bag::PARAMS_METADATA, params.clone()).expect("metadata");
         let mut f =
             FileStats { path: path.file_name().expect("name").to_string_lossy().into_owned(), ..Default::default() };
         if n == 0 {
@@ -204,7 +204,7 @@ fn tools_stream_a_large_bag_in_bounded_memory() {
     let messages = i["messages"].as_u64().unwrap_or(0);
     assert!(messages > 800, "{messages} messages");
     // Each single file too.
-    for f in hypoid_dynamics::ros::bag_dir::files(&bag).expect("files").files {
+    for f in hypoid_bag::bag_dir::files(&bag).expect("files").files {
         let r = run_measured(&[&os("info"), &os("--json"), f.as_os_str()], &[], &base, "info_file");
         check("info of one file", &r, &mut report);
         let j: serde_json::Value = serde_json::from_str(&r.stdout).expect("info json");
@@ -231,7 +231,7 @@ fn tools_stream_a_large_bag_in_bounded_memory() {
     let fixed = base.join("fixed");
     let rc = run_measured(&[&os("recover"), bag.as_os_str(), &os("--out"), fixed.as_os_str()], &[], &base, "recover");
     check("recover", &rc, &mut report);
-    let j = hypoid_dynamics::ros::metadata_yaml::read(&fixed).expect("read").expect("metadata.yaml");
+    let j = hypoid_bag::metadata_yaml::read(&fixed).expect("read").expect("metadata.yaml");
     assert_eq!(j.message_count, messages);
     eprintln!("{}", report.join("\n"));
 }

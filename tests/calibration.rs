@@ -1,7 +1,7 @@
 //! The fitted values in params/cheng_lim_2003.yaml are what `calibrate` gives.
 
-use hypoid_dynamics::analysis::calibration::calibrate;
-use hypoid_dynamics::config;
+use hypoid_analysis::calibration::calibrate;
+use hypoid_config as config;
 
 #[test]
 fn default_params_carry_the_calibration() {

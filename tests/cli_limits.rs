@@ -597,7 +597,7 @@ fn random_arguments_never_panic_abort_or_run_past_the_limit() {
                 loop {
                     let Some(args) = queue.lock().expect("queue").pop() else { break };
                     let env = [
-                        (hypoid_dynamics::cli::limits::WORK_LIMIT_ENV, work_limit),
+                        ("HYPOID_DYNAMICS_MAX_MODEL_SECONDS", work_limit),
                         ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
                     ];
                     let Ran { code, signal, stderr: e, cpu: dt } = run_measured(&args, &env, &err_file);

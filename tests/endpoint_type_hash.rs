@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
-use hypoid_dynamics::ros::msgs::{diagnostic_msgs, geometry_msgs, hypoid_msgs, std_msgs, RosMessage};
+use hypoid_messages::{diagnostic_msgs, geometry_msgs, hypoid_msgs, std_msgs, RosMessage};
 use serde_json::Value;
 
 fn have_cyclone_c() -> bool {

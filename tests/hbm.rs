@@ -2,17 +2,17 @@
 //! the crate's time integration of the same equations. Measured figures are printed
 //! (`cargo test --release --test hbm -- --nocapture`) and quoted in the README.
 
-use hypoid_dynamics::analysis::sweep::{frequencies, jumps, sweep, SweepConfig, JUMP_TOLERANCE};
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind, State};
-use hypoid_dynamics::physics::hbm::continuation::{continue_branch, ContinuationSettings, Problem};
-use hypoid_dynamics::physics::hbm::floquet::{self, Bifurcation, Orbit};
-use hypoid_dynamics::physics::hbm::gear::{Curve, CurveSettings, GearHbm, TorqueProblem, DEFAULT_HARMONICS};
-use hypoid_dynamics::physics::hbm::newton::{NewtonSettings, Solver};
-use hypoid_dynamics::physics::hbm::oscillator::UnilateralChain;
-use hypoid_dynamics::physics::hbm::system::Hb;
-use hypoid_dynamics::physics::integrator::{HybridOde, Integrator, StepControl};
-use hypoid_dynamics::physics::simulator::{SimConfig, Simulator};
+use hypoid_analysis::sweep::{frequencies, jumps, sweep, SweepConfig, JUMP_TOLERANCE};
+use hypoid_config as config;
+use hypoid_hbm::continuation::{continue_branch, ContinuationSettings, Problem};
+use hypoid_hbm::floquet::{self, Bifurcation, Orbit};
+use hypoid_hbm::gear::{Curve, CurveSettings, GearHbm, TorqueProblem, DEFAULT_HARMONICS};
+use hypoid_hbm::newton::{NewtonSettings, Solver};
+use hypoid_hbm::oscillator::UnilateralChain;
+use hypoid_hbm::system::Hb;
+use hypoid_model::dynamics::{GearPair, ModelKind, State};
+use hypoid_model::integrator::{HybridOde, Integrator, StepControl};
+use hypoid_model::simulator::{SimConfig, Simulator};
 use nalgebra::{DVector, SVector};
 
 fn pair() -> (GearPair, StepControl) {
@@ -642,7 +642,7 @@ fn frequency_fold(pair: &GearPair, s: &CurveSettings, torque: f64, upper: bool) 
     // fixed-frequency Newton failed (150.92 N·m, before the end was retried from the
     // neighbours), and the curve would not reach the fold this test needs.
     let c = g.curve(&CurveSettings { from_hz: 1200.0, to_hz: 1500.0, ..*s }).expect("curve");
-    let sep = |f: &&hypoid_dynamics::physics::hbm::gear::FoldPoint| f.response.separated_fraction;
+    let sep = |f: &&hypoid_hbm::gear::FoldPoint| f.response.separated_fraction;
     let f = if upper {
         c.folds.iter().max_by(|a, b| sep(a).total_cmp(&sep(b)))
     } else {
@@ -820,7 +820,7 @@ fn chain_state(q: &nalgebra::DMatrix<f64>, wb: f64) -> SVector<f64, 4> {
 #[test]
 #[ignore = "unfinished (issue 14): the period-2 branch turns back at a kink, see the README's \"Not done\"; run with --ignored"]
 fn nlvib_period_doubling_branch() {
-    use hypoid_dynamics::physics::hbm::subharmonic::{self, embed, follow_period_doubling};
+    use hypoid_hbm::subharmonic::{self, embed, follow_period_doubling};
     let osc = UnilateralChain::nlvib();
     let sys = osc.local_system();
     let (h, nn) = (21, 1024);

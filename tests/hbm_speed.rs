@@ -2,9 +2,9 @@
 //! monodromy at a subset of the points, and the reuse of factorisations by the
 //! continuation. Each is checked against doing the full work.
 
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
-use hypoid_dynamics::physics::hbm::gear::{CurveSettings, GearHbm, DEFAULT_STABILITY_STRIDE};
+use hypoid_config as config;
+use hypoid_hbm::gear::{CurveSettings, GearHbm, DEFAULT_STABILITY_STRIDE};
+use hypoid_model::dynamics::{GearPair, ModelKind};
 
 fn pair() -> GearPair {
     let map = config::default_map();
@@ -36,7 +36,7 @@ fn sparse_stability_equals_full() {
             );
             assert_eq!(mismatches, 0);
             assert!(computed < full.points.len(), "fewer monodromies than points");
-            let ch = |c: &hypoid_dynamics::physics::hbm::gear::Curve| {
+            let ch = |c: &hypoid_hbm::gear::Curve| {
                 c.stability_changes.iter().map(|x| (x.kind, x.from_hz, x.to_hz)).collect::<Vec<_>>()
             };
             assert_eq!(ch(&full), ch(&sparse), "the same stability changes");

@@ -3,12 +3,12 @@
 
 use std::sync::Arc;
 
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::backlash::Contact;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
-use hypoid_dynamics::physics::mesh_table::{ch, Flank, MeshRow, MeshTables, TvMesh};
-use hypoid_dynamics::physics::params::ModelParams;
-use hypoid_dynamics::physics::simulator::{Sample, SimConfig, Simulator};
+use hypoid_config as config;
+use hypoid_model::backlash::Contact;
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::mesh_table::{ch, Flank, MeshRow, MeshTables, TvMesh};
+use hypoid_model::params::ModelParams;
+use hypoid_model::simulator::{Sample, SimConfig, Simulator};
 
 fn params() -> ModelParams {
     config::default_params().expect("params")
@@ -16,7 +16,7 @@ fn params() -> ModelParams {
 
 /// Tables that are constant in roll angle: the mean-point vectors and each level's km.
 fn constant_tables(p: &ModelParams) -> MeshTables {
-    let g = hypoid_dynamics::physics::geometry::mean_point_mesh(&p.blank).expect("geometry");
+    let g = hypoid_model::geometry::mean_point_mesh(&p.blank).expect("geometry");
     let arr = |v: &nalgebra::Vector6<f64>| [v[0], v[1], v[2], v[3], v[4], v[5]];
     let period = std::f64::consts::TAU / p.blank.pinion_teeth as f64;
     let mut rows = vec![];
@@ -251,7 +251,7 @@ fn nltv_statics_and_friction() {
 fn nltv_spectrum_carries_the_mesh_harmonics_at_509_nm_without_separation() {
     // Fig. 9: the time-varying mesh adds mesh harmonics the LTE series does not have
     // (it has three), and at 509 N·m the teeth stay in contact (Fig. 10).
-    use hypoid_dynamics::analysis::spectrum::{steady_spectrum, Output};
+    use hypoid_analysis::spectrum::{steady_spectrum, Output};
     let p = params();
     let pair = GearPair::new(&p).expect("pair");
     let control = config::step_control(&config::default_map()).expect("solver");
@@ -260,8 +260,7 @@ fn nltv_spectrum_carries_the_mesh_harmonics_at_509_nm_without_separation() {
         steady_spectrum(&pair, sim, 340.0, Output::MeshForce, 300.0, 32, 64).expect("spectrum")
     };
     let (tv, ti) = (spectrum(ModelKind::Nltv), spectrum(ModelKind::Nlti));
-    let high =
-        |s: &hypoid_dynamics::analysis::spectrum::Spectrum| (4..=6).map(|k| s.at_order(k as f64)).fold(0.0, f64::max);
+    let high = |s: &hypoid_analysis::spectrum::Spectrum| (4..=6).map(|k| s.at_order(k as f64)).fold(0.0, f64::max);
     println!(
         "orders 1–6 NLTV {:?}\norders 1–6 NLTI {:?}",
         (1..=6).map(|k| tv.at_order(k as f64).round()).collect::<Vec<_>>(),
@@ -272,7 +271,7 @@ fn nltv_spectrum_carries_the_mesh_harmonics_at_509_nm_without_separation() {
     assert!(tv.at_order(1.0) > ti.at_order(1.0), "the time-varying mesh responds more (Fig. 8)");
     // No separation: the mesh force never reaches zero.
     let sim = SimConfig { kind: ModelKind::Nltv, torque: 509.0, speed: 100.0, sample_rate: 1000.0, control };
-    let s = hypoid_dynamics::analysis::spectrum::steady_samples(&pair, sim, 340.0, 300.0, 32, 64).expect("samples");
+    let s = hypoid_analysis::spectrum::steady_samples(&pair, sim, 340.0, 300.0, 32, 64).expect("samples");
     assert!(s.iter().all(|x| x.contact == Contact::DriveSide && x.mesh_force > 0.0));
 }
 
@@ -370,8 +369,8 @@ fn written_tables_load_back_to_the_same_simulation() {
     // `mesh-tables --out` then `mesh.tables: FILE` must be the built-in default exactly.
     let p = params();
     let pair = GearPair::new(&p).expect("pair");
-    let text = hypoid_dynamics::mesh_file::write_rows(&pair.tables.rows, "round trip");
-    let loaded = hypoid_dynamics::mesh_file::parse_tables(&text, "rt.csv", p.blank.pinion_teeth).expect("parse");
+    let text = hypoid_config::mesh_file::write_rows(&pair.tables.rows, "round trip");
+    let loaded = hypoid_config::mesh_file::parse_tables(&text, "rt.csv", p.blank.pinion_teeth).expect("parse");
     assert_eq!(&loaded.drive, &pair.tables.drive);
     assert_eq!(&loaded.coast, &pair.tables.coast);
     let mut q = p.clone();

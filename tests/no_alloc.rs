@@ -32,12 +32,12 @@ static A: Counting = Counting;
 
 use std::sync::Arc;
 
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
-use hypoid_dynamics::physics::simulator::{SimConfig, Simulator};
-use hypoid_dynamics::ros::batch::{BatchPool, SLOTS};
-use hypoid_dynamics::ros::engine::{Engine, Input, Out};
-use hypoid_dynamics::ros::node_params::NodeParams;
+use hypoid_config as config;
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::simulator::{SimConfig, Simulator};
+use hypoid_node::batch::{BatchPool, SLOTS};
+use hypoid_node::engine::{Engine, Input, Out};
+use hypoid_node::node_params::NodeParams;
 
 #[test]
 fn advance_does_not_allocate() {

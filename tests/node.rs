@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::GearPair;
+use hypoid_config as config;
+use hypoid_model::dynamics::GearPair;
 use serde_json::Value;
 
 /// The node as a child process, killed (SIGINT first) when dropped.

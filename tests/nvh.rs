@@ -4,11 +4,11 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use hypoid_dynamics::analysis::sweep::{frequencies, sweep, SweepConfig};
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
-use hypoid_dynamics::physics::modal::{harmonic_response, linear_model};
-use hypoid_dynamics::physics::simulator::SimConfig;
+use hypoid_analysis::sweep::{frequencies, sweep, SweepConfig};
+use hypoid_config as config;
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::modal::{harmonic_response, linear_model};
+use hypoid_model::simulator::SimConfig;
 
 fn tmp(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("nvh").join(name);

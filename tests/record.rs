@@ -103,14 +103,14 @@ fn node_recording_decodes_with_an_independent_reader() {
         assert!(t["qos"].as_str().unwrap_or("").contains("reliability: 1"), "{topic} QoS metadata");
     }
     // rosbag2 (Jazzy) records each channel's REP-2016 type hash.
-    use hypoid_dynamics::ros::msgs::RosMessage;
+    use hypoid_messages::RosMessage;
     assert_eq!(
         d["topics"]["/hypoid_dynamics/mesh_force"]["type_hash"].as_str(),
-        Some(hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce::TYPE_HASH)
+        Some(hypoid_messages::hypoid_msgs::MeshForce::TYPE_HASH)
     );
     assert_eq!(
         d["topics"]["/hypoid_dynamics/cmd/input_speed"]["type_hash"].as_str(),
-        Some(hypoid_dynamics::ros::msgs::std_msgs::Float64::TYPE_HASH)
+        Some(hypoid_messages::std_msgs::Float64::TYPE_HASH)
     );
     // Counts equal the node's own counters, topic by topic.
     for (topic, n) in node_counts(&log) {
@@ -165,7 +165,7 @@ fn sigkill_loses_at_most_the_flush_interval() {
     let killed_at =
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).expect("clock").as_nanos() as u64;
     let _ = node.wait();
-    let files: Vec<PathBuf> = hypoid_dynamics::ros::bag_dir::files(&bag).expect("bag directory").files;
+    let files: Vec<PathBuf> = hypoid_bag::bag_dir::files(&bag).expect("bag directory").files;
     assert!(files.len() >= 2, "split files: {files:?}");
     // Not finished: strict tools refuse it with a clear message naming the cut file.
     let info = bin().args(["info"]).arg(&bag).output().expect("info");
@@ -178,7 +178,7 @@ fn sigkill_loses_at_most_the_flush_interval() {
         assert!(o.status.success(), "{}: {}", f.display(), String::from_utf8_lossy(&o.stderr));
     }
     // metadata.yaml was last written at the last split: it lacks the cut file's messages.
-    let listed = hypoid_dynamics::ros::metadata_yaml::read(&bag).expect("read").expect("metadata.yaml").message_count;
+    let listed = hypoid_bag::metadata_yaml::read(&bag).expect("read").expect("metadata.yaml").message_count;
     // recover of the directory: a new bag with every file complete and metadata.yaml rebuilt.
     let fixed = tmp("recovered");
     let rec = bin().args(["recover"]).arg(&bag).arg("--out").arg(&fixed).output().expect("recover");
@@ -277,10 +277,10 @@ fn a_split_recording_is_a_rosbag2_bag_that_rosbags_reads() {
     // Every message deserializes (Jazzy type store + hypoid_msgs' .msg files).
     assert_eq!(r["decoded"].as_u64(), Some(total), "{:?}", r["decode_errors"]);
     // Topics, types, type hashes and QoS from metadata.yaml; counts equal the node's.
-    use hypoid_dynamics::ros::msgs::RosMessage;
+    use hypoid_messages::RosMessage;
     let t = &r["topics"]["/hypoid_dynamics/mesh_force"];
     assert_eq!(t["type"], "hypoid_msgs/msg/MeshForce");
-    assert_eq!(t["type_hash"].as_str(), Some(hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce::TYPE_HASH));
+    assert_eq!(t["type_hash"].as_str(), Some(hypoid_messages::hypoid_msgs::MeshForce::TYPE_HASH));
     assert_eq!(t["reliability"][0], "reliable");
     assert_eq!(t["history"][0], "keep_last");
     let counts = node_counts(&log);
@@ -461,14 +461,14 @@ fn resim_is_deterministic() {
         let o = bin().args(["resim"]).arg(&input).arg("--out").arg(out).output().expect("resim");
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let read = |p: &Path| hypoid_dynamics::ros::bag::read(p, true).expect("read").0;
+    let read = |p: &Path| hypoid_bag::bag::read(p, true).expect("read").0;
     let (ma, mb) = (read(&a), read(&b));
     assert!(ma.len() > 10_000);
     assert_eq!(ma.len(), mb.len());
     let same = ma.iter().zip(&mb).all(|(x, y)| x.topic == y.topic && x.data == y.data && x.log_time == y.log_time);
     assert!(same, "two resims differ");
     // The commands are carried into the output.
-    let cmds = |v: &[hypoid_dynamics::ros::bag::BagMessage]| v.iter().filter(|m| m.topic.contains("/cmd/")).count();
+    let cmds = |v: &[hypoid_bag::bag::BagMessage]| v.iter().filter(|m| m.topic.contains("/cmd/")).count();
     assert_eq!(cmds(&read(&input)), cmds(&ma));
     let d = decode(&a);
     assert_eq!(d["topics"]["/hypoid_dynamics/mesh_force"]["type"], "hypoid_msgs/msg/MeshForce");
@@ -500,8 +500,8 @@ fn replay_publishes_the_recording_to_a_dds_peer() {
     let r = peer.wait_json(Duration::from_secs(60));
     let stamps = common::f64s(&r["topics"]["mesh_force"]["stamp"]);
     let forces = common::f64s(&r["topics"]["mesh_force"]["force"]);
-    let (msgs, _, _) = hypoid_dynamics::ros::bag::read(&bag, true).expect("bag");
-    let recorded: Vec<&hypoid_dynamics::ros::bag::BagMessage> =
+    let (msgs, _, _) = hypoid_bag::bag::read(&bag, true).expect("bag");
+    let recorded: Vec<&hypoid_bag::bag::BagMessage> =
         msgs.iter().filter(|m| m.topic == "/hypoid_dynamics/mesh_force").collect();
     assert!(
         stamps.len() as f64 > 0.8 * recorded.len() as f64,
@@ -518,8 +518,7 @@ fn replay_publishes_the_recording_to_a_dds_peer() {
     for (s, f) in stamps.iter().zip(&forces).step_by(101) {
         let ns = (s * 1e9).round() as u64;
         let m = recorded.iter().find(|m| m.publish_time == ns).unwrap_or_else(|| panic!("stamp {ns} not in the bag"));
-        let v: hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce =
-            hypoid_dynamics::ros::bag::decode(&m.data).expect("decode");
+        let v: hypoid_messages::hypoid_msgs::MeshForce = hypoid_bag::bag::decode(&m.data).expect("decode");
         assert!((v.force - f).abs() <= 1e-12 * f.abs(), "{} vs {f}", v.force);
     }
     let w = r["topics"]["waveform"]["count"].as_u64().unwrap_or(0);
@@ -573,7 +572,7 @@ fn resim_reproduces_every_sample_bag() {
         .collect();
     bags.sort();
     assert!(bags.len() >= 2, "{bags:?}");
-    let outputs = |msgs: &[hypoid_dynamics::ros::bag::BagMessage]| -> Vec<(String, u64, Vec<u8>)> {
+    let outputs = |msgs: &[hypoid_bag::bag::BagMessage]| -> Vec<(String, u64, Vec<u8>)> {
         let mut v: Vec<_> = msgs
             .iter()
             .filter(|m| !m.topic.contains("/cmd/"))
@@ -589,8 +588,8 @@ fn resim_reproduces_every_sample_bag() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{name}: {err}");
         assert!(!err.contains("carries no parameters"), "{name} must carry its parameters: {err}");
-        let (a, _, _) = hypoid_dynamics::ros::bag::read(bag, true).expect("recorded");
-        let (b, _, _) = hypoid_dynamics::ros::bag::read(&out, true).expect("resimulated");
+        let (a, _, _) = hypoid_bag::bag::read(bag, true).expect("recorded");
+        let (b, _, _) = hypoid_bag::bag::read(&out, true).expect("resimulated");
         let (ra, rb) = (outputs(&a), outputs(&b));
         assert!(ra.len() > 10_000, "{name}: {} outputs", ra.len());
         assert_eq!(ra.len(), rb.len(), "{name}: output counts");
@@ -600,7 +599,7 @@ fn resim_reproduces_every_sample_bag() {
     }
     // The run-up is linear in speed, as its command says (1000 → 6000 rpm over 2.5 s).
     let runup = dir.join("runup_1000_6000rpm_509Nm.mcap");
-    let (msgs, _, _) = hypoid_dynamics::ros::bag::read(&runup, true).expect("runup");
+    let (msgs, _, _) = hypoid_bag::bag::read(&runup, true).expect("runup");
     let tau = std::f64::consts::TAU;
     let (w0, w1) = (1000.0 * tau / 60.0, 6000.0 * tau / 60.0);
     for t in [0.5, 1.0, 1.5, 2.0] {
@@ -609,8 +608,7 @@ fn resim_reproduces_every_sample_bag() {
             .iter()
             .find(|m| m.topic == "/hypoid_dynamics/mesh_force" && m.publish_time == ns)
             .unwrap_or_else(|| panic!("no mesh_force at {t} s"));
-        let v: hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce =
-            hypoid_dynamics::ros::bag::decode(&m.data).expect("decode");
+        let v: hypoid_messages::hypoid_msgs::MeshForce = hypoid_bag::bag::decode(&m.data).expect("decode");
         let want = w0 + (w1 - w0) * t / 2.5;
         assert!((v.pinion_speed - want).abs() < 1e-9 * want, "speed at {t} s: {} vs {want}", v.pinion_speed);
     }

@@ -107,7 +107,7 @@ fn recorded(log: &str) -> (u64, u64) {
 /// The independent reader's summary of a recording: a bag directory of one file (these
 /// runs stay far below the 1 GiB split).
 fn decode(bag: &Path) -> Value {
-    let files = hypoid_dynamics::ros::bag_dir::files(bag).expect("bag directory").files;
+    let files = hypoid_bag::bag_dir::files(bag).expect("bag directory").files;
     assert_eq!(files.len(), 1, "{files:?}");
     common::read_bag(&files[0])
 }

@@ -12,12 +12,12 @@ use std::f64::consts::TAU;
 use std::path::PathBuf;
 use std::process::Command;
 
-use hypoid_dynamics::config;
-use hypoid_dynamics::sensors::chain::ChainSpec;
-use hypoid_dynamics::sensors::frf::{self, UffNodes};
-use hypoid_dynamics::sensors::modal::ModalPath;
-use hypoid_dynamics::sensors::orders::OrderSpec;
-use hypoid_dynamics::sensors::{FrfPath, SensorBank, SensorKind, SensorSpec, TransferPath};
+use hypoid_config as config;
+use hypoid_sensors::chain::ChainSpec;
+use hypoid_sensors::frf::{self, UffNodes};
+use hypoid_sensors::modal::ModalPath;
+use hypoid_sensors::orders::OrderSpec;
+use hypoid_sensors::{FrfPath, SensorBank, SensorKind, SensorSpec, TransferPath};
 use rustfft::num_complex::Complex64;
 
 const FS: f64 = 25600.0;
@@ -377,8 +377,8 @@ fn malformed_uff_files_give_file_and_line_errors() {
 /// pinion revolution, from the model itself at a speed of 512 samples a revolution.
 #[test]
 fn order_levels_equal_an_fft_over_whole_cycles() {
-    use hypoid_dynamics::physics::dynamics::GearPair;
-    use hypoid_dynamics::physics::simulator::{SimConfig, Simulator};
+    use hypoid_model::dynamics::GearPair;
+    use hypoid_model::simulator::{SimConfig, Simulator};
     let map = config::default_map();
     let p = config::model_params(&map).expect("params");
     let pair = GearPair::new(&p).expect("pair");
@@ -455,7 +455,7 @@ fn microphone_levels_are_a_weighted() {
     s.orders = OrderSpec { mesh_orders: vec![1.0], shaft_orders: vec![], window_revolutions: 1 };
     let mut bank = SensorBank::new(&[s], FS, 10).expect("bank");
     for f in [1000.0, 100.0] {
-        let a_db = hypoid_dynamics::sensors::weighting::a_db(f);
+        let a_db = hypoid_sensors::weighting::a_db(f);
         bank.reset();
         let h = closed_form(&m, 0, f).norm();
         let amp = std::f64::consts::SQRT_2 / h; // 1 Pa RMS at the microphone
@@ -505,7 +505,7 @@ fn a_weighting_is_for_microphones_unless_asked() {
     for l in &lv {
         assert!((l.rms - 1.0).abs() < 0.01 && l.windows > 0, "{l:?}");
     }
-    let a = 10f64.powf(hypoid_dynamics::sensors::weighting::a_db(f) / 20.0);
+    let a = 10f64.powf(hypoid_sensors::weighting::a_db(f) / 20.0);
     assert!(lv[0].a_weighted_rms.is_nan() && lv[3].a_weighted_rms.is_nan(), "{lv:?}");
     for l in [&lv[1], &lv[2]] {
         assert!((l.a_weighted_rms / a - 1.0).abs() < 0.02, "{} against {a}", l.a_weighted_rms);
@@ -601,7 +601,7 @@ fn mixed_input(n: usize) -> ([f64; 6], f64) {
 /// Levels as text, to compare them exactly (Debug prints the shortest repr that reads
 /// back, so equal text is equal values) with NaN equal to NaN (an accelerometer's
 /// `a_weighted_rms`).
-fn levels_bits(l: hypoid_dynamics::sensors::SensorLevels) -> String {
+fn levels_bits(l: hypoid_sensors::SensorLevels) -> String {
     format!("{l:?}")
 }
 

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use hypoid_dynamics::config;
-use hypoid_dynamics::sensors::SensorBank;
+use hypoid_config as config;
+use hypoid_sensors::SensorBank;
 
 const PARAMS: &str = "params/axle_housing_sensors.yaml";
 const SENSORS: [&str; 3] = ["acc_pinion", "acc_gear", "mic"];

@@ -107,7 +107,7 @@ fn tca_bad_parameters_name_the_key() {
 /// pinion touches the gear.
 #[test]
 fn gear_set_angles_are_what_tca_gives_at_the_pitch_height() {
-    let p = hypoid_dynamics::config::default_params().expect("default params");
+    let p = hypoid_config::default_params().expect("default params");
     let v = json(&["-p", "tca.pinion_variant:=tilted_formate"]);
     let spiral = v["spiral_angle_deg"].as_f64().unwrap_or(f64::NAN).to_radians();
     let pressure = v["pressure_angle_deg"].as_f64().unwrap_or(f64::NAN).to_radians();

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-use hypoid_dynamics::ros::msgs::{
+use hypoid_messages::{
     builtin_interfaces, diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, RosMessage,
 };
 use serde_json::Value;

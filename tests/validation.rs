@@ -1,16 +1,16 @@
 //! The physics core's validation checks, held to their thresholds (issue: physics core).
 //! `hypoid_dynamics validate` reports the same numbers in docs/validation.md.
 
-use hypoid_dynamics::analysis::table2::compare;
-use hypoid_dynamics::analysis::validation::*;
-use hypoid_dynamics::config;
-use hypoid_dynamics::physics::dynamics::{GearPair, ModelKind};
+use hypoid_analysis::table2::compare;
+use hypoid_analysis::validation::*;
+use hypoid_config as config;
+use hypoid_model::dynamics::{GearPair, ModelKind};
 
 fn pair() -> GearPair {
     GearPair::new(&config::default_params().expect("default params")).expect("geometry")
 }
 
-fn control() -> hypoid_dynamics::physics::integrator::StepControl {
+fn control() -> hypoid_model::integrator::StepControl {
     config::step_control(&config::default_map()).expect("solver params")
 }
 

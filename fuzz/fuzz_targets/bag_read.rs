@@ -8,9 +8,9 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     let p = std::path::Path::new("fuzz-input.mcap");
     for strict in [true, false] {
-        if let Ok((msgs, _, _)) = hypoid_dynamics::ros::bag::read_bytes(data, p, strict) {
+        if let Ok((msgs, _, _)) = hypoid_bag::bag::read_bytes(data, p, strict) {
             for m in msgs.iter().take(64) {
-                let _ = hypoid_dynamics::ros::bag::decode::<hypoid_dynamics::ros::msgs::hypoid_msgs::MeshForce>(&m.data);
+                let _ = hypoid_bag::bag::decode::<hypoid_messages::hypoid_msgs::MeshForce>(&m.data);
             }
         }
     }

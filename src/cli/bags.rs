@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 
 use super::limits;
 use super::{CliError, CliResult, ParamsArg};
-use crate::ros::bag::{BagError, BagWriter};
-use crate::ros::bag_stream::{scan_file, Event, ScanOptions};
-use crate::ros::metadata_yaml::{self, BagStats, FileStats};
-use crate::ros::node_params::{Compression, NodeParams};
-use crate::ros::recorder::TopicSpec;
-use crate::ros::{bag_dir, bag_info, resim};
+use hypoid_bag::bag::{BagError, BagWriter};
+use hypoid_bag::bag_stream::{scan_file, Event, ScanOptions};
+use hypoid_bag::metadata_yaml::{self, BagStats, FileStats};
+use hypoid_bag::{bag_dir, bag_info};
+use hypoid_messages::topics::{Qos, TopicSpec};
+use hypoid_node::node_params::{Compression, NodeParams};
+use hypoid_node::resim;
 
 fn bag_err(e: BagError) -> CliError {
     CliError::runtime(e)
@@ -122,12 +123,12 @@ pub fn resim(a: ResimArgs) -> CliResult {
     limits::out_extension("--out", &a.out, &BAG_OUT)?;
     // The recording's own parameters, then --params and -p over them.
     let recorded = resim::recorded_params(&a.bag).map_err(CliError::runtime)?;
-    let mut map = crate::config::default_map();
+    let mut map = hypoid_config::default_map();
     if let Some(r) = &recorded {
-        crate::config::merge_into(&mut map, r.clone())?;
+        hypoid_config::merge_into(&mut map, r.clone())?;
     }
     if let Some(f) = &a.params.params {
-        crate::config::merge_into(&mut map, crate::config::load_given(f, "hypoid_dynamics")?)?;
+        hypoid_config::merge_into(&mut map, hypoid_config::load_given(f, "hypoid_dynamics")?)?;
     }
     for s in &a.params.set {
         let (k, v) = s
@@ -135,9 +136,9 @@ pub fn resim(a: ResimArgs) -> CliResult {
             .filter(|(k, _)| !k.is_empty())
             .ok_or_else(|| CliError::usage(format!("-p `{s}`: expected NAME:=VALUE, e.g. limits.max_speed:=1500")))?;
         if !map.contains_key(k) {
-            return Err(crate::config::ConfigError::Unknown { key: k.to_string() }.into());
+            return Err(hypoid_config::ConfigError::Unknown { key: k.to_string() }.into());
         }
-        let value = crate::config::parse_override_value(k, v)?;
+        let value = hypoid_config::parse_override_value(k, v)?;
         map.insert(k.to_string(), value);
     }
     if recorded.is_none() && a.params.params.is_none() && a.params.set.is_empty() {
@@ -244,6 +245,12 @@ fn recover_file(input: &Path, out: &Path, create_new: bool, stats: &mut BagStats
                             schema_name: channel.schema_name.clone(),
                             schema: channel.schema.clone(),
                             type_hash: channel.metadata.get("topic_type_hash").cloned().unwrap_or_default(),
+                            // The recorded offer, kept; reliable where it cannot be read.
+                            qos: channel
+                                .metadata
+                                .get("offered_qos_profiles")
+                                .and_then(|t| Qos::from_offered_qos_profiles(t))
+                                .unwrap_or(Qos::RELIABLE),
                         };
                         let k = w.add_topic(&spec)?;
                         let j = stats.topic_index(&spec);
@@ -365,13 +372,13 @@ pub struct ReplayArgs {
 pub fn replay(a: ReplayArgs) -> CliResult {
     limits::within("--rate", a.rate, limits::REPLAY_RATES.0, limits::REPLAY_RATES.1, "")?;
     limits::within("--delay", a.delay, 0.0, 3600.0, " s")?;
-    crate::ros::node::init_logging(None);
-    let domain = crate::ros::node::domain_id().map_err(CliError::usage)?;
+    hypoid_node::node::init_logging(None);
+    let domain = hypoid_node::node::domain_id().map_err(CliError::usage)?;
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone()).map_err(CliError::runtime)?;
     }
-    let cfg = crate::ros::replay::ReplayConfig {
+    let cfg = hypoid_node::replay::ReplayConfig {
         rate: a.rate,
         repeat: a.repeat,
         topics: a.topics,
@@ -379,9 +386,9 @@ pub fn replay(a: ReplayArgs) -> CliResult {
         node_name: a.node_name,
         delay: a.delay,
         domain,
-        localhost_only: crate::ros::node::localhost_only(),
+        localhost_only: hypoid_node::node::localhost_only(),
     };
-    let n = crate::ros::replay::run(&a.bag, &cfg, &stop).map_err(CliError::runtime)?;
+    let n = hypoid_node::replay::run(&a.bag, &cfg, &stop).map_err(CliError::runtime)?;
     eprintln!("replayed {n} messages from {}", a.bag.display());
     Ok(())
 }

@@ -2,10 +2,10 @@
 
 use super::limits;
 use super::{CliError, CliResult, ParamsArg};
-use crate::analysis::bench::{run_case, CASES};
-use crate::config;
-use crate::physics::dynamics::{GearPair, ModelKind};
-use crate::physics::simulator::SimConfig;
+use hypoid_analysis::bench::{run_case, CASES};
+use hypoid_config as config;
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::simulator::SimConfig;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -36,16 +36,16 @@ const SWEEP: (f64, f64, f64, f64, f64) = (100.0, 2000.0, 5.0, 150.0, 50.0);
 /// Model time of one branch of the timed sweep, s.
 fn sweep_model_seconds() -> f64 {
     let (from, to, step, settle, record) = SWEEP;
-    crate::analysis::sweep::frequencies(from, to, step).iter().map(|f| (settle + record) / f).sum()
+    hypoid_analysis::sweep::frequencies(from, to, step).iter().map(|f| (settle + record) / f).sum()
 }
 
 /// Wall seconds of an up-and-down stepped sweep at 113 N·m, branches in parallel.
 fn time_sweep(
     pair: &GearPair,
     kind: ModelKind,
-    control: crate::physics::integrator::StepControl,
+    control: hypoid_model::integrator::StepControl,
 ) -> Result<f64, CliError> {
-    use crate::analysis::sweep::{frequencies, sweep, SweepConfig};
+    use hypoid_analysis::sweep::{frequencies, sweep, SweepConfig};
     use rayon::prelude::*;
     let (from, to, step, settle, record) = SWEEP;
     let start = std::time::Instant::now();
@@ -142,7 +142,7 @@ pub fn run(a: Args) -> CliResult {
         // The same band and torque by harmonic balance, both nonlinear models: both
         // branches and the unstable one between them, with Floquet stability at every
         // point, on one thread.
-        use crate::physics::hbm::gear::{CurveSettings, GearHbm};
+        use hypoid_hbm::gear::{CurveSettings, GearHbm};
         for kind in [ModelKind::Nlti, ModelKind::Nltv] {
             let g = GearHbm::new(&pair, kind, 113.0).map_err(CliError::runtime)?;
             let s = CurveSettings { from_hz: SWEEP.0, to_hz: SWEEP.1, ..Default::default() };

@@ -1,7 +1,7 @@
 //! `hypoid_dynamics calibrate`: the fitted values the default params file carries.
 
 use super::{CliError, CliResult, ParamsArg};
-use crate::analysis::calibration::calibrate;
+use hypoid_analysis::calibration::calibrate;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

@@ -7,14 +7,14 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use super::CliError;
-use crate::analysis::spectrum::{steady_spectrum, Output};
-use crate::analysis::sweep::{
+use hypoid_analysis::spectrum::{steady_spectrum, Output};
+use hypoid_analysis::sweep::{
     describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
 };
-use crate::physics::dynamics::{GearPair, ModelKind};
-use crate::physics::integrator::StepControl;
-use crate::physics::simulator::SimConfig;
-use crate::plot::{color_map, line_chart, Series};
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::integrator::StepControl;
+use hypoid_model::simulator::SimConfig;
+use hypoid_plot::{color_map, line_chart, Series};
 
 pub(super) struct Case {
     label: String,
@@ -134,7 +134,7 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
     );
     let j = jumps(&res[0], &res[1], JUMP_TOLERANCE);
     let sep = |r: &[SweepPoint]| describe_bands(&separation_bands(r));
-    let jump = |x: Option<crate::analysis::sweep::Jump>| x.map(|x| x.to_string()).unwrap_or_else(|| "none".into());
+    let jump = |x: Option<hypoid_analysis::sweep::Jump>| x.map(|x| x.to_string()).unwrap_or_else(|| "none".into());
     let back = res.iter().flatten().map(|p| p.back_fraction).fold(0.0, f64::max);
     let _ = writeln!(
         w,

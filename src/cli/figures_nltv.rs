@@ -9,12 +9,12 @@ use std::path::Path;
 use super::figures::{case, peak, plot, run_cases, Case};
 use super::mesh_tables::{plots, summary};
 use super::CliError;
-use crate::analysis::spectrum::{amplitude_spectrum, steady_samples};
-use crate::analysis::sweep::SweepPoint;
-use crate::physics::dynamics::{GearPair, ModelKind};
-use crate::physics::integrator::StepControl;
-use crate::physics::simulator::{Sample, SimConfig};
-use crate::plot::{line_chart, Series};
+use hypoid_analysis::spectrum::{amplitude_spectrum, steady_samples};
+use hypoid_analysis::sweep::SweepPoint;
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::integrator::StepControl;
+use hypoid_model::simulator::{Sample, SimConfig};
+use hypoid_plot::{line_chart, Series};
 
 const PER_CYCLE: usize = 128;
 const CYCLES: usize = 64;

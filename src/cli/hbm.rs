@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 
 use super::limits::{self, OperatingLimits};
 use super::{BandArgs, CliError, CliResult, ParamsArg};
-use crate::analysis::sweep::SweepPoint;
-use crate::config;
-use crate::physics::dynamics::{GearPair, ModelKind};
-use crate::physics::hbm::gear::{Curve, CurvePoint, CurveSettings, GearHbm, DEFAULT_HARMONICS};
-use crate::plot::{line_chart, Dash, Series, DASHES, PALETTE};
+use hypoid_analysis::sweep::SweepPoint;
+use hypoid_config as config;
+use hypoid_hbm::gear::{Curve, CurvePoint, CurveSettings, GearHbm, DEFAULT_HARMONICS};
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_plot::{line_chart, Dash, Series, DASHES, PALETTE};
 
 /// Most harmonics accepted: the work grows as H³ (dense LU of 2(2H+1) unknowns per
 /// Newton step); at 100 the 100–2000 Hz curve at 113 N·m took 14 s of a core without
@@ -124,7 +124,7 @@ fn settings(a: &Args) -> CurveSettings {
 fn torque_run(
     a: &Args,
     lim: &OperatingLimits,
-    p: &crate::physics::params::ModelParams,
+    p: &hypoid_model::params::ModelParams,
     kind: ModelKind,
     torques: &[f64],
     inputs: &[(String, PathBuf)],

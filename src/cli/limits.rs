@@ -10,8 +10,8 @@
 use std::path::Path;
 
 use super::CliError;
-use crate::config::{ParamMap, Reader};
-use crate::ros::node_params::Limits;
+use hypoid_config::{ParamMap, Reader};
+use hypoid_node::node_params::Limits;
 
 /// Steps of one sweep branch.
 pub const MAX_SWEEP_POINTS: usize = 10_000;
@@ -202,7 +202,7 @@ fn raise(key: &str, v: f64) -> String {
 }
 
 impl OperatingLimits {
-    pub fn of(map: &ParamMap, p: &crate::physics::params::ModelParams) -> Result<OperatingLimits, CliError> {
+    pub fn of(map: &ParamMap, p: &hypoid_model::params::ModelParams) -> Result<OperatingLimits, CliError> {
         let r = Reader::new(map);
         let limits = Limits {
             max_speed: r.positive("limits.max_speed")?,
@@ -329,20 +329,20 @@ mod tests {
     use super::*;
 
     fn lim() -> OperatingLimits {
-        let map = crate::config::default_map();
-        OperatingLimits::of(&map, &crate::config::model_params(&map).expect("params")).expect("limits")
+        let map = hypoid_config::default_map();
+        OperatingLimits::of(&map, &hypoid_config::model_params(&map).expect("params")).expect("limits")
     }
 
     #[test]
     fn limits_come_from_the_parameters() {
-        let mut map = crate::config::default_map();
+        let mut map = hypoid_config::default_map();
         let l = lim();
         assert!(l.torque("--torque", 1000.0, true).is_ok() && l.torque("--torque", -1000.0, true).is_ok());
         let e = l.torque("--torque", 1000.5, true).unwrap_err();
         assert!(e.code == 2 && e.message.contains("limits.max_torque = 1000"), "{}", e.message);
         assert!(l.torque("--torque", 0.0, true).is_err() && l.torque("--torque", 0.0, false).is_ok());
-        map.insert("limits.max_torque".into(), crate::config::ParamValue::Double(2000.0));
-        let l2 = OperatingLimits::of(&map, &crate::config::model_params(&map).expect("params")).expect("limits");
+        map.insert("limits.max_torque".into(), hypoid_config::ParamValue::Double(2000.0));
+        let l2 = OperatingLimits::of(&map, &hypoid_config::model_params(&map).expect("params")).expect("limits");
         assert!(l2.torque("--torque", 1500.0, true).is_ok());
         // 1000 rad/s at 10 teeth: 1591.5 Hz.
         assert!(l.mesh_hz("--to", 1591.0).is_ok());

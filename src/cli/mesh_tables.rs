@@ -6,10 +6,10 @@
 use std::path::PathBuf;
 
 use super::{CliError, CliResult, ParamsArg};
-use crate::mesh_file;
-use crate::physics::dynamics::GearPair;
-use crate::physics::mesh_table::{Flank, MeshRow, MeshTables};
-use crate::plot::{line_chart, Series};
+use hypoid_config::mesh_file;
+use hypoid_model::dynamics::GearPair;
+use hypoid_model::mesh_table::{Flank, MeshRow, MeshTables};
+use hypoid_plot::{line_chart, Series};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

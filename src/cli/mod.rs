@@ -9,8 +9,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::config::{self, ConfigError, ParamMap};
-use crate::physics::params::ModelParams;
+use hypoid_config::{self as config, ConfigError, ParamMap};
+use hypoid_model::params::ModelParams;
 
 mod bags;
 mod bench;
@@ -124,7 +124,7 @@ impl ParamsArg {
                 _ => Err(CliError::usage(format!("-p `{s}`: expected NAME:=VALUE, e.g. limits.max_speed:=1500"))),
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(crate::ros::node_params::merged_map(&files, &overrides, "hypoid_dynamics")?)
+        Ok(hypoid_node::node_params::merged_map(&files, &overrides, "hypoid_dynamics")?)
     }
     /// Files the parameters are read from (name, path): the params file and `mesh.tables`.
     pub fn inputs(&self, map: &ParamMap) -> Vec<(String, PathBuf)> {
@@ -219,7 +219,7 @@ pub fn run() -> ExitCode {
     };
     let result = match cli.command {
         Command::Node { args } => {
-            crate::ros::node::run(&args).map_err(|e| CliError { code: e.exit_code(), message: e.to_string() })
+            hypoid_node::node::run(&args).map_err(|e| CliError { code: e.exit_code(), message: e.to_string() })
         }
         Command::Modes(a) => modes::run(a),
         Command::Simulate(a) => simulate::run(a),

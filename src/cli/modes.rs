@@ -3,8 +3,8 @@
 
 use super::limits::OperatingLimits;
 use super::{parse_torques, CliResult, ParamsArg};
-use crate::analysis::table2::{modes_at, PAPER, TORQUES};
-use crate::physics::dynamics::GearPair;
+use hypoid_analysis::table2::{modes_at, PAPER, TORQUES};
+use hypoid_model::dynamics::GearPair;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

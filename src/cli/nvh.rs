@@ -10,15 +10,15 @@ use rayon::prelude::*;
 
 use super::limits::{self, OperatingLimits};
 use super::{CliError, CliResult, ParamsArg};
-use crate::analysis::spectrum::{sensor_spectrum, steady_spectrum, Output};
-use crate::analysis::sweep::{
+use hypoid_analysis::spectrum::{sensor_spectrum, steady_spectrum, Output};
+use hypoid_analysis::sweep::{
     describe_bands, frequencies, jumps, separation_bands, sweep_with_sensors, SweepConfig, SweepPoint, JUMP_TOLERANCE,
 };
-use crate::config;
-use crate::physics::dynamics::{GearPair, ModelKind};
-use crate::physics::lte::MAX_HARMONICS;
-use crate::physics::simulator::SimConfig;
-use crate::plot::{color_map, line_chart, Series, DASHES, PALETTE};
+use hypoid_config as config;
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::lte::MAX_HARMONICS;
+use hypoid_model::simulator::SimConfig;
+use hypoid_plot::{color_map, line_chart, Series, DASHES, PALETTE};
 
 fn progress(quiet: bool) -> MultiProgress {
     let target = if quiet || !std::io::stderr().is_terminal() {
@@ -87,13 +87,13 @@ impl Chosen {
 pub(crate) fn sensors_of(
     params: &ParamsArg,
     map: &config::ParamMap,
-) -> Result<Vec<crate::sensors::SensorSpec>, CliError> {
+) -> Result<Vec<hypoid_sensors::SensorSpec>, CliError> {
     let base = params.params.as_ref().and_then(|p| p.parent().map(Path::to_path_buf));
     Ok(config::sensor_specs(map, base.as_deref())?)
 }
 
 /// Parse `--output`: mesh_force, dte, pinion_bearing, gear_bearing or sensor:<name>.
-pub(crate) fn choose(s: &str, specs: &[crate::sensors::SensorSpec], allowed: &str) -> Result<Chosen, CliError> {
+pub(crate) fn choose(s: &str, specs: &[hypoid_sensors::SensorSpec], allowed: &str) -> Result<Chosen, CliError> {
     if let Some(name) = s.strip_prefix("sensor:") {
         let index = specs.iter().position(|x| x.name == name).ok_or_else(|| {
             let known: Vec<&str> = specs.iter().map(|x| x.name.as_str()).collect();
@@ -253,7 +253,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 None
             } else {
                 Some(
-                    crate::sensors::SensorBank::new(&specs, rate, p.blank.pinion_teeth)
+                    hypoid_sensors::SensorBank::new(&specs, rate, p.blank.pinion_teeth)
                         .map_err(|e| CliError::usage(e.to_string()))?,
                 )
             };

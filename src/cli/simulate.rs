@@ -7,9 +7,9 @@ use std::path::PathBuf;
 
 use super::limits::{self, OperatingLimits};
 use super::{CliError, CliResult, ParamsArg};
-use crate::config;
-use crate::physics::dynamics::GearPair;
-use crate::physics::simulator::{SimConfig, Simulator};
+use hypoid_config as config;
+use hypoid_model::dynamics::GearPair;
+use hypoid_model::simulator::{SimConfig, Simulator};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -74,22 +74,22 @@ pub const COLUMNS: [(&str, &str); 14] = [
 /// model time 0 at stamp 0 (reproducible byte for byte).
 fn to_mcap(
     a: &Args,
-    map: &crate::config::ParamMap,
-    kind: crate::physics::dynamics::ModelKind,
+    map: &hypoid_config::ParamMap,
+    kind: hypoid_model::dynamics::ModelKind,
     speed: f64,
     ramp: Option<f64>,
     accel: Option<f64>,
     sample_rate: f64,
 ) -> CliResult {
-    use crate::config::ParamValue;
-    use crate::ros::engine::Input;
-    use crate::ros::resim::{run, Timed};
+    use hypoid_config::ParamValue;
+    use hypoid_node::engine::Input;
+    use hypoid_node::resim::{run, Timed};
     // The run's parameters as the recording will carry them (resim reads them back).
     let mut m = map.clone();
     let model = match kind {
-        crate::physics::dynamics::ModelKind::Nltv => "nltv",
-        crate::physics::dynamics::ModelKind::Nlti => "nlti",
-        crate::physics::dynamics::ModelKind::Lti => "lti",
+        hypoid_model::dynamics::ModelKind::Nltv => "nltv",
+        hypoid_model::dynamics::ModelKind::Nlti => "nlti",
+        hypoid_model::dynamics::ModelKind::Lti => "lti",
     };
     m.insert("model".into(), ParamValue::String(model.into()));
     m.insert("initial_speed".into(), ParamValue::Double(speed));
@@ -98,14 +98,14 @@ fn to_mcap(
     if let Some(acc) = accel {
         m.insert("limits.max_acceleration".into(), ParamValue::Double(acc));
     }
-    let p = crate::ros::node_params::NodeParams::from_map(&m)?;
+    let p = hypoid_node::node_params::NodeParams::from_map(&m)?;
     let mut cmds = vec![Timed { t: 0.0, input: Input::Torque(a.torque) }, Timed { t: 0.0, input: Input::Speed(speed) }];
     if let Some(r) = ramp {
         // A ramp is recorded as the commands that make it, as a node would receive
         // them: at each tick the speed the ramp reaches at the next tick (followed at
         // `limits.max_acceleration`, the ramp's own rate, so the speed is linear).
         let period = 1.0 / p.publish_rate_hz;
-        let ticks = crate::ros::resim::tick_count(a.duration, period);
+        let ticks = hypoid_node::resim::tick_count(a.duration, period);
         for k in 0..ticks {
             let t = k as f64 * period;
             let s = speed + (r - speed) * ((k + 1) as f64 * period / a.duration).min(1.0);
@@ -211,7 +211,7 @@ pub fn run(a: Args) -> CliResult {
         None
     } else {
         Some(
-            crate::sensors::SensorBank::new(&specs, sample_rate, p.blank.pinion_teeth)
+            hypoid_sensors::SensorBank::new(&specs, sample_rate, p.blank.pinion_teeth)
                 .map_err(|e| CliError::usage(e.to_string()))?,
         )
     };

@@ -7,10 +7,10 @@
 use std::path::PathBuf;
 
 use super::{CliError, CliResult, ParamsArg};
-use crate::config;
-use crate::physics::geometry::mean_point_mesh;
-use crate::physics::tca::{self, report::TcaResult, report::ARCSEC_PER_RAD, GearSet};
-use crate::plot::{line_chart, shape_chart, Series, Shapes, PALETTE};
+use hypoid_config as config;
+use hypoid_model::geometry::mean_point_mesh;
+use hypoid_plot::{line_chart, shape_chart, Series, Shapes, PALETTE};
+use hypoid_tca::{self as tca, report::TcaResult, report::ARCSEC_PER_RAD, GearSet};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

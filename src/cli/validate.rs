@@ -4,12 +4,12 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::{CliError, CliResult, ParamsArg};
-use crate::analysis::calibration::calibrate;
-use crate::analysis::sweep::describe_bands;
-use crate::analysis::table2::compare;
-use crate::analysis::validation::*;
-use crate::config;
-use crate::physics::dynamics::{GearPair, ModelKind};
+use hypoid_analysis::calibration::calibrate;
+use hypoid_analysis::sweep::describe_bands;
+use hypoid_analysis::table2::compare;
+use hypoid_analysis::validation::*;
+use hypoid_config as config;
+use hypoid_model::dynamics::{GearPair, ModelKind};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -21,7 +21,7 @@ pub struct Args {
     out: PathBuf,
 }
 
-fn solver_err(e: crate::physics::integrator::SolverError) -> CliError {
+fn solver_err(e: hypoid_model::integrator::SolverError) -> CliError {
     CliError::runtime(format!("solver: {e}"))
 }
 
@@ -172,7 +172,7 @@ pub fn run(a: Args) -> CliResult {
     ] {
         let r = separation_sweep(&pair, kind, torque, control).map_err(solver_err)?;
         let (sep_up, sep_down) = (describe_bands(&r.separated_up), describe_bands(&r.separated_down));
-        let peak = |v: &[crate::analysis::sweep::SweepPoint]| {
+        let peak = |v: &[hypoid_analysis::sweep::SweepPoint]| {
             v.iter()
                 .max_by(|a, b| a.force_rms.total_cmp(&b.force_rms))
                 .map(|p| (p.mesh_hz, p.force_rms))

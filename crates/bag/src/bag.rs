@@ -1,0 +1,372 @@
+//! Reading and writing ROS 2 MCAP files (the node's recordings, `resim` outputs).
+//!
+//! Reading is strict by default: the file must start and end with the MCAP magic and
+//! every chunk's CRC must match, so a truncated or corrupted file gives a clear error
+//! naming the file and how far it was readable, never a panic. `recover` reads leniently
+//! up to the first damage (the finished chunks of a recording cut by SIGKILL). All
+//! reading goes through [`super::bag_stream`], a chunk at a time; [`read`] collects the
+//! messages for the tests and small files, the tools never do.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use super::bag_stream::{scan_file, scan_reader, Event, ScanOptions};
+use crate::Compression;
+use hypoid_messages::topics::TopicSpec;
+
+/// A recorded message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagMessage {
+    pub topic: String,
+    /// `pkg/msg/Type` of the channel's schema ("" if none).
+    pub schema_name: String,
+    pub log_time: u64,
+    pub publish_time: u64,
+    /// CDR payload with its encapsulation header.
+    pub data: Vec<u8>,
+}
+
+/// A bag that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum BagError {
+    #[error("{path}: cannot read: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: not an MCAP file (no MCAP magic at the start)")]
+    NotMcap { path: PathBuf },
+    #[error("{path}: truncated or corrupt after {messages} readable messages: {detail}")]
+    Corrupt { path: PathBuf, messages: usize, detail: String },
+    #[error("{path}: {detail}")]
+    Write { path: PathBuf, detail: String },
+    #[error("{path}: cannot create: {source}")]
+    Create { path: PathBuf, source: std::io::Error },
+}
+
+/// Channels and schemas of a bag, by topic.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Channels {
+    /// topic → (schema name, schema text, message encoding, metadata)
+    pub by_topic: BTreeMap<String, (String, String, String, BTreeMap<String, String>)>,
+}
+
+/// Read all messages into memory: for tests and small files only (the tools stream,
+/// see [`super::bag_stream`]). `strict`: require the end magic and intact chunks;
+/// otherwise stop quietly at the first damage and return what was readable.
+pub fn read(path: &Path, strict: bool) -> ReadResult {
+    let f = File::open(path).map_err(|e| BagError::Io { path: path.into(), source: e })?;
+    collect(std::io::BufReader::new(f), path, strict)
+}
+
+/// What [`read`] returns: messages, channels, and the damage that stopped a lenient read.
+pub type ReadResult = Result<(Vec<BagMessage>, Channels, Option<String>), BagError>;
+
+/// [`read`] on bytes already in memory (`path` only names them in errors). The reading
+/// path the fuzz target exercises: the same streaming reader the tools use.
+pub fn read_bytes(buf: &[u8], path: &Path, strict: bool) -> ReadResult {
+    collect(buf, path, strict)
+}
+
+fn collect<R: std::io::Read>(src: R, path: &Path, strict: bool) -> ReadResult {
+    let mut out = vec![];
+    let opts = ScanOptions { strict, messages: true };
+    let end = scan_reader(src, path, opts, |e| {
+        if let Event::Message { msg, .. } = e {
+            out.push(msg);
+        }
+        std::ops::ControlFlow::Continue(())
+    })?;
+    Ok((out, end.channels, end.damage))
+}
+
+/// A field of a record body, for the length checks of [`fields_fit`].
+#[derive(Clone, Copy)]
+pub(crate) enum Field {
+    Fixed(usize),
+    /// u32 length + bytes (strings and u32-prefixed byte arrays).
+    Prefixed,
+    /// u32 byte length + (string, string) entries.
+    StrMap,
+    /// u32 byte length + fixed-size entries.
+    Opaque,
+}
+
+/// Leading fields of the top-level records that carry lengths (MCAP spec).
+pub(crate) fn layout(op: u8) -> &'static [Field] {
+    use Field::*;
+    match op {
+        0x01 => &[Prefixed, Prefixed],                     // Header
+        0x03 => &[Fixed(2), Prefixed, Prefixed, Prefixed], // Schema
+        0x04 => &[Fixed(4), Prefixed, Prefixed, StrMap],   // Channel
+        0x06 => &[Fixed(28), Prefixed],                    // Chunk
+        0x07 => &[Fixed(2), Opaque],                       // MessageIndex
+        0x08 => &[Fixed(32), Opaque, Fixed(8), Prefixed],  // ChunkIndex
+        0x0B => &[Fixed(42), Opaque],                      // Statistics
+        0x09 => &[Fixed(16), Prefixed, Prefixed],          // Attachment
+        0x0A => &[Fixed(40), Prefixed, Prefixed],          // AttachmentIndex
+        0x0C => &[Prefixed, StrMap],                       // Metadata
+        0x0D => &[Fixed(16), Prefixed],                    // MetadataIndex
+        _ => &[],
+    }
+}
+
+fn u32_at(b: &[u8], i: usize) -> Option<usize> {
+    b.get(i..i + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as usize)
+}
+
+/// True when every length in `fields` fits inside `body`.
+pub(crate) fn fields_fit(body: &[u8], fields: &[Field]) -> bool {
+    let mut at = 0usize;
+    for f in fields {
+        match f {
+            Field::Fixed(n) => at += n,
+            Field::Prefixed => match u32_at(body, at) {
+                Some(n) if at + 4 + n <= body.len() => at += 4 + n,
+                _ => return false,
+            },
+            Field::Opaque => match u32_at(body, at) {
+                Some(n) if at + 4 + n <= body.len() => at += 4 + n,
+                _ => return false,
+            },
+            Field::StrMap => {
+                let Some(n) = u32_at(body, at) else { return false };
+                let end = at + 4 + n;
+                if end > body.len() {
+                    return false;
+                }
+                let mut p = at + 4;
+                while p < end {
+                    for _ in 0..2 {
+                        match u32_at(body, p) {
+                            Some(k) if p + 4 + k <= end => p += 4 + k,
+                            _ => return false,
+                        }
+                    }
+                }
+                at = end;
+            }
+        }
+        if at > body.len() {
+            return false;
+        }
+    }
+    true
+}
+
+/// Name of the metadata record that carries the parameters a recording was made with:
+/// key `params` holds them as one JSON object ([`hypoid_config::map_to_json`]), key
+/// `version` the hypoid_dynamics version. `resim` runs with them by default, so a
+/// recording says what drove it.
+pub const PARAMS_METADATA: &str = "hypoid_dynamics";
+
+/// The metadata records of an MCAP file, by name (the first of each name), read up to
+/// the first damage. Chunks are skipped, not decompressed. A file that is not MCAP is
+/// an error.
+pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, BTreeMap<String, String>>, BagError> {
+    let mut out = BTreeMap::new();
+    let opts = ScanOptions { strict: false, messages: false };
+    scan_file(path, opts, |e| {
+        if let Event::Metadata { name, values } = e {
+            out.entry(name.to_string()).or_insert_with(|| values.clone());
+        }
+        std::ops::ControlFlow::Continue(())
+    })?;
+    Ok(out)
+}
+
+/// The first metadata record named `name` in the file, if any; the scan stops there.
+pub fn find_metadata(path: &Path, name: &str) -> Result<Option<BTreeMap<String, String>>, BagError> {
+    let mut found = None;
+    let opts = ScanOptions { strict: false, messages: false };
+    scan_file(path, opts, |e| match e {
+        Event::Metadata { name: n, values } if n == name => {
+            found = Some(values.clone());
+            std::ops::ControlFlow::Break(())
+        }
+        _ => std::ops::ControlFlow::Continue(()),
+    })?;
+    Ok(found)
+}
+
+/// A synchronous ROS 2 MCAP writer (profile `ros2`, `ros2msg` schemas, `cdr`).
+pub struct BagWriter {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
+}
+
+/// An error with its causes: the mcap crate's I/O error says only "I/O error from
+/// writing", the OS text ("No space left on device") is in its source.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
+impl BagWriter {
+    pub fn create(path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
+        let file = File::create(path).map_err(|e| BagError::Create { path: path.into(), source: e })?;
+        Self::on_file(file, path, compression, topics)
+    }
+
+    /// Create `path` only if nothing is there: a recording never overwrites a file.
+    pub fn create_new(path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|e| BagError::Create { path: path.into(), source: e })?;
+        Self::on_file(file, path, compression, topics)
+    }
+
+    fn on_file(file: File, path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
+        let werr = |d: String| BagError::Write { path: path.into(), detail: d };
+        let options = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("hypoid_dynamics ", env!("CARGO_PKG_VERSION")))
+            .chunk_size(Some(4 * 1024 * 1024))
+            .compression_threads(0);
+        // zstd's negative (fast) levels go through `zstd_level`, which vendor/mcap adds
+        // (PATCHES.md, zstd-level): the published crate takes only u32 levels.
+        let options = match compression {
+            Compression::Zstd(level) => options.compression(Some(mcap::Compression::Zstd)).zstd_level(level),
+            Compression::Lz4(level) => options.compression(Some(mcap::Compression::Lz4)).compression_level(level),
+            Compression::None => options.compression(None),
+        };
+        let writer = options.create(BufWriter::new(file)).map_err(|e| werr(error_chain(&e)))?;
+        let mut w = BagWriter { path: path.into(), writer, channels: vec![] };
+        for t in topics {
+            w.add_topic(t)?;
+        }
+        Ok(w)
+    }
+
+    /// Declares one more topic; its index for [`Self::write`] is the number declared before.
+    pub fn add_topic(&mut self, t: &TopicSpec) -> Result<usize, BagError> {
+        let werr = |e: mcap::McapError| BagError::Write { path: self.path.clone(), detail: error_chain(&e) };
+        let mut meta = BTreeMap::new();
+        meta.insert("offered_qos_profiles".to_string(), t.qos.offered_qos_profiles());
+        if !t.type_hash.is_empty() {
+            meta.insert("topic_type_hash".to_string(), t.type_hash.clone());
+        }
+        let sid = self.writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(werr)?;
+        let id = self.writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(werr)?;
+        self.channels.push(id);
+        Ok(self.channels.len() - 1)
+    }
+
+    /// Write a message on topic `topic` (index into the writer's topic list).
+    pub fn write(
+        &mut self,
+        topic: usize,
+        seq: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), BagError> {
+        let Some(&channel_id) = self.channels.get(topic) else {
+            return Err(BagError::Write { path: self.path.clone(), detail: format!("no topic #{topic}") });
+        };
+        let header = mcap::records::MessageHeader { channel_id, sequence: seq, log_time, publish_time };
+        self.writer
+            .write_to_known_channel(&header, data)
+            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+    }
+
+    /// A metadata record (name → key/value map), e.g. [`PARAMS_METADATA`].
+    pub fn write_metadata(&mut self, name: &str, values: BTreeMap<String, String>) -> Result<(), BagError> {
+        let m = mcap::records::Metadata { name: name.into(), metadata: values };
+        self.writer.write_metadata(&m).map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+    }
+
+    /// Finish the current chunk and flush it to the file.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        self.writer.flush().map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+    }
+
+    /// Write the summary and indexes and close.
+    pub fn finish(mut self) -> Result<(), BagError> {
+        self.writer
+            .finish()
+            .map(|_| ())
+            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+    }
+}
+
+/// Decode a CDR payload (with its 4-byte encapsulation header) as a message.
+pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, String> {
+    if data.len() < 4 {
+        return Err("payload shorter than the CDR encapsulation header".into());
+    }
+    let r = match data[1] {
+        1 => cdr_encoding::from_bytes::<M, byteorder::LittleEndian>(&data[4..]),
+        0 => cdr_encoding::from_bytes::<M, byteorder::BigEndian>(&data[4..]),
+        k => return Err(format!("unsupported CDR encapsulation kind {k}")),
+    };
+    r.map(|(m, _)| m).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same messages (float64 waveforms, as the node records them) written at each
+    /// compression: every file reads back to the same messages, and the level reaches
+    /// the compressor: zstd 1 gives a smaller file than −5 (they would be the same if
+    /// `zstd_level` were dropped on the way: vendor/mcap PATCHES.md, zstd-level) and than
+    /// no compression. (On this tone-plus-noise data −5 and lz4 save almost nothing: the
+    /// low mantissa bits of float64 samples are as good as random.)
+    #[test]
+    fn compression_levels_reach_the_compressor_and_read_back() {
+        let dir = std::env::temp_dir().join(format!("hypoid_bag_levels_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let topic = TopicSpec {
+            topic: "/w".into(),
+            schema_name: "std_msgs/msg/Float64MultiArray".into(),
+            schema: "float64[] data".into(),
+            type_hash: String::new(),
+            qos: hypoid_messages::topics::Qos::RELIABLE,
+        };
+        let payload = |k: usize| -> Vec<u8> {
+            let mut b = vec![0, 1, 0, 0];
+            b.extend_from_slice(&256u32.to_le_bytes());
+            for i in 0..256 {
+                let t = (k * 256 + i) as f64 / 25600.0;
+                let x = 1000.0 + 200.0 * (std::f64::consts::TAU * 333.3 * t).sin() + 3.0 * (7100.0 * t).cos();
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+            b
+        };
+        let mut sizes = vec![];
+        for (name, c) in [
+            ("zstd1", Compression::Zstd(1)),
+            ("zstdm5", Compression::Zstd(-5)),
+            ("lz4", Compression::Lz4(0)),
+            ("none", Compression::None),
+        ] {
+            let path = dir.join(format!("{name}.mcap"));
+            let mut w = BagWriter::create_new(&path, c, std::slice::from_ref(&topic)).expect("writer");
+            for k in 0..400 {
+                w.write(0, k as u32, k as u64 * 10_000_000, k as u64 * 10_000_000, &payload(k)).expect("write");
+            }
+            w.finish().expect("finish");
+            let (msgs, _, damage) = read(&path, true).expect("read");
+            assert_eq!(damage, None);
+            assert_eq!(msgs.len(), 400, "{name}");
+            assert!(msgs.iter().enumerate().all(|(k, m)| m.data == payload(k)), "{name}: payloads differ");
+            sizes.push(std::fs::metadata(&path).expect("size").len());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        let [z1, zm5, lz4, none] = sizes[..] else { unreachable!("four files") };
+        assert!(
+            z1 < zm5 && z1 < none && lz4 <= none + 1024,
+            "sizes zstd 1 {z1}, zstd -5 {zm5}, lz4 {lz4}, none {none}"
+        );
+    }
+}

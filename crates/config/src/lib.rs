@@ -1,0 +1,1016 @@
+//! Parameters: ROS 2 params YAML → a flat map of typed values (nested keys joined with
+//! dots, as ROS 2 does) → validated typed structs. Every error names the key.
+//!
+//! The built-in default is `params/cheng_lim_2003.yaml`, embedded in the binary.
+
+pub mod mesh_file;
+
+use std::collections::BTreeMap;
+
+use hypoid_model::dynamics::ModelKind;
+use hypoid_model::geometry::GearBlank;
+use hypoid_model::integrator::StepControl;
+use hypoid_model::lte::MAX_HARMONICS;
+use hypoid_model::mesh_table::MeshTables;
+use hypoid_model::params::{
+    ContactPathParams, DampingParams, LteSeries, MeshLevel, MeshParams, ModelParams, SystemParams,
+};
+
+/// The built-in default parameter file.
+pub const DEFAULT_PARAMS_YAML: &str = include_str!("../../../params/cheng_lim_2003.yaml");
+
+/// A ROS 2 parameter value.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    Bool(bool),
+    Integer(i64),
+    Double(f64),
+    String(String),
+    BoolArray(Vec<bool>),
+    IntegerArray(Vec<i64>),
+    DoubleArray(Vec<f64>),
+    StringArray(Vec<String>),
+}
+
+impl ParamValue {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ParamValue::Bool(_) => "bool",
+            ParamValue::Integer(_) => "integer",
+            ParamValue::Double(_) => "double",
+            ParamValue::String(_) => "string",
+            ParamValue::BoolArray(_) => "bool array",
+            ParamValue::IntegerArray(_) => "integer array",
+            ParamValue::DoubleArray(_) => "double array",
+            ParamValue::StringArray(_) => "string array",
+        }
+    }
+}
+
+/// Flat parameter map, keys like `mesh.levels.t113.stiffness`.
+pub type ParamMap = BTreeMap<String, ParamValue>;
+
+/// A parameter map as one JSON object (what recordings carry, see `ros::bag`).
+pub fn map_to_json(map: &ParamMap) -> String {
+    serde_json::to_string(map).unwrap_or_else(|_| "{}".into())
+}
+
+/// The JSON object of [`map_to_json`] back as a map. A value takes the type of the
+/// same key in the built-in defaults where there is one (so 1000 stays a double where
+/// a double is expected, and an empty array keeps its element type).
+pub fn map_from_json(text: &str, source_name: &str) -> Result<ParamMap, ConfigError> {
+    let bad = |m: String| ConfigError::Layout { source_name: source_name.into(), message: m };
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let obj = v.as_object().ok_or_else(|| bad("not a JSON object".into()))?;
+    let defaults = default_map();
+    let mut out = ParamMap::new();
+    for (k, v) in obj {
+        // An empty array in the defaults (`sensors.names: []`) says nothing of its
+        // element type: the value's own decides.
+        let template = defaults.get(k).filter(|t| !is_empty_array(t));
+        let err = || bad(format!("`{k}`: {v} is not a parameter value"));
+        let f = |x: &serde_json::Value| x.as_f64();
+        let pv = match (v, template) {
+            (serde_json::Value::Array(a), _) if a.is_empty() && defaults.get(k).is_some_and(is_empty_array) => {
+                defaults.get(k).cloned().unwrap_or(ParamValue::DoubleArray(vec![]))
+            }
+            (serde_json::Value::Bool(b), _) => ParamValue::Bool(*b),
+            (serde_json::Value::String(s), _) => ParamValue::String(s.clone()),
+            (serde_json::Value::Number(n), Some(ParamValue::Double(_))) => {
+                ParamValue::Double(n.as_f64().ok_or_else(err)?)
+            }
+            (serde_json::Value::Number(n), _) => match n.as_i64() {
+                Some(i) if !n.is_f64() => ParamValue::Integer(i),
+                _ => ParamValue::Double(n.as_f64().ok_or_else(err)?),
+            },
+            (serde_json::Value::Array(a), t) => {
+                let all = |p: fn(&serde_json::Value) -> bool| a.iter().all(p);
+                match t {
+                    Some(ParamValue::DoubleArray(_)) => {
+                        ParamValue::DoubleArray(a.iter().map(f).collect::<Option<_>>().ok_or_else(err)?)
+                    }
+                    Some(ParamValue::IntegerArray(_)) => {
+                        ParamValue::IntegerArray(a.iter().map(|x| x.as_i64()).collect::<Option<_>>().ok_or_else(err)?)
+                    }
+                    Some(ParamValue::BoolArray(_)) => {
+                        ParamValue::BoolArray(a.iter().map(|x| x.as_bool()).collect::<Option<_>>().ok_or_else(err)?)
+                    }
+                    Some(ParamValue::StringArray(_)) => ParamValue::StringArray(
+                        a.iter().map(|x| x.as_str().map(str::to_string)).collect::<Option<_>>().ok_or_else(err)?,
+                    ),
+                    _ if all(|x| x.is_boolean()) => {
+                        ParamValue::BoolArray(a.iter().filter_map(|x| x.as_bool()).collect())
+                    }
+                    _ if all(|x| x.is_i64() || x.is_u64()) => {
+                        ParamValue::IntegerArray(a.iter().filter_map(|x| x.as_i64()).collect())
+                    }
+                    _ if all(|x| x.is_number()) => ParamValue::DoubleArray(a.iter().filter_map(f).collect()),
+                    _ if all(|x| x.is_string()) => {
+                        ParamValue::StringArray(a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+                    }
+                    _ => return Err(err()),
+                }
+            }
+            _ => return Err(err()),
+        };
+        out.insert(k.clone(), pv);
+    }
+    Ok(out)
+}
+
+fn is_empty_array(v: &ParamValue) -> bool {
+    match v {
+        ParamValue::BoolArray(a) => a.is_empty(),
+        ParamValue::IntegerArray(a) => a.is_empty(),
+        ParamValue::DoubleArray(a) => a.is_empty(),
+        ParamValue::StringArray(a) => a.is_empty(),
+        _ => false,
+    }
+}
+
+/// A parameter problem. Displayed as `<source>: <key>: <problem>`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{source_name}: not valid YAML: {message}")]
+    Yaml { source_name: String, message: String },
+    #[error("{source_name}: {message}")]
+    Layout { source_name: String, message: String },
+    #[error("parameter `{key}`: missing")]
+    Missing { key: String },
+    #[error("parameter `{key}`: expected {expected}, found {found}")]
+    WrongType { key: String, expected: &'static str, found: String },
+    #[error("parameter `{key}`: {problem}")]
+    Invalid { key: String, problem: String },
+    #[error("parameter `{key}`: unknown parameter")]
+    Unknown { key: String },
+}
+
+fn yaml_scalar(key: &str, v: &serde_yaml::Value) -> Result<ParamValue, ConfigError> {
+    use serde_yaml::Value as Y;
+    let bad = |found: &str| ConfigError::WrongType {
+        key: key.to_string(),
+        expected: "a parameter value",
+        found: found.into(),
+    };
+    Ok(match v {
+        Y::Bool(b) => ParamValue::Bool(*b),
+        Y::Number(n) => match n.as_i64() {
+            Some(i) if !n.is_f64() => ParamValue::Integer(i),
+            _ => ParamValue::Double(n.as_f64().ok_or_else(|| bad("a number out of range"))?),
+        },
+        Y::String(s) => ParamValue::String(s.clone()),
+        Y::Sequence(items) => {
+            let vals: Vec<ParamValue> = items.iter().map(|x| yaml_scalar(key, x)).collect::<Result<_, _>>()?;
+            if vals.iter().all(|x| matches!(x, ParamValue::Bool(_))) && !vals.is_empty() {
+                ParamValue::BoolArray(vals.iter().map(|x| matches!(x, ParamValue::Bool(true))).collect())
+            } else if vals.iter().all(|x| matches!(x, ParamValue::Integer(_))) && !vals.is_empty() {
+                ParamValue::IntegerArray(
+                    vals.iter().map(|x| if let ParamValue::Integer(i) = x { *i } else { 0 }).collect(),
+                )
+            } else if vals.iter().all(|x| matches!(x, ParamValue::Integer(_) | ParamValue::Double(_))) {
+                ParamValue::DoubleArray(
+                    vals.iter()
+                        .map(|x| match x {
+                            ParamValue::Integer(i) => *i as f64,
+                            ParamValue::Double(d) => *d,
+                            _ => 0.0,
+                        })
+                        .collect(),
+                )
+            } else if vals.iter().all(|x| matches!(x, ParamValue::String(_))) {
+                ParamValue::StringArray(
+                    vals.iter()
+                        .map(|x| if let ParamValue::String(s) = x { s.clone() } else { String::new() })
+                        .collect(),
+                )
+            } else {
+                return Err(bad("an array of mixed types"));
+            }
+        }
+        Y::Null => return Err(bad("nothing (null)")),
+        Y::Mapping(_) => return Err(bad("a mapping")),
+        Y::Tagged(_) => return Err(bad("a tagged value")),
+    })
+}
+
+fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut ParamMap) -> Result<(), ConfigError> {
+    if let serde_yaml::Value::Mapping(m) = v {
+        for (k, val) in m {
+            let name = match k {
+                serde_yaml::Value::String(s) => s.clone(),
+                other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
+            };
+            let key = if prefix.is_empty() { name } else { format!("{prefix}.{name}") };
+            flatten(&key, val, out)?;
+        }
+        Ok(())
+    } else {
+        out.insert(prefix.to_string(), yaml_scalar(prefix, v)?);
+        Ok(())
+    }
+}
+
+/// Parse a ROS 2 params YAML text. Sections `/**` and the node's name (with or without
+/// leading slash or namespace) apply, `/**` first, the node's own overriding it.
+pub fn parse_params_yaml(text: &str, source_name: &str, node_name: &str) -> Result<ParamMap, ConfigError> {
+    let doc: serde_yaml::Value = serde_yaml::from_str(text)
+        .map_err(|e| ConfigError::Yaml { source_name: source_name.into(), message: e.to_string() })?;
+    let layout = |m: &str| ConfigError::Layout { source_name: source_name.into(), message: m.into() };
+    let top =
+        doc.as_mapping().ok_or_else(|| layout("expected `<node name or /**>: ros__parameters: ...` at the top"))?;
+    let mut out = ParamMap::new();
+    let mut sections: Vec<(u8, &serde_yaml::Value)> = vec![];
+    for (k, v) in top {
+        let name = k.as_str().unwrap_or("");
+        let last = name.trim_start_matches('/').rsplit('/').next().unwrap_or("");
+        let rank = if name == "/**" || name == "**" {
+            0
+        } else if last == node_name || name == node_name {
+            1
+        } else {
+            continue;
+        };
+        let params = v
+            .as_mapping()
+            .and_then(|m| m.get("ros__parameters"))
+            .ok_or_else(|| layout(&format!("section `{name}` has no `ros__parameters`")))?;
+        sections.push((rank, params));
+    }
+    if sections.is_empty() {
+        return Err(layout(&format!("no `/**` or `{node_name}` section with ros__parameters")));
+    }
+    sections.sort_by_key(|s| s.0);
+    for (_, p) in sections {
+        flatten("", p, &mut out)?;
+    }
+    Ok(out)
+}
+
+/// Parse a `-p name:=value` value as ROS 2 does (YAML scalar rules).
+pub fn parse_override_value(key: &str, text: &str) -> Result<ParamValue, ConfigError> {
+    let v: serde_yaml::Value = serde_yaml::from_str(text).unwrap_or(serde_yaml::Value::String(text.to_string()));
+    yaml_scalar(key, &v)
+}
+
+/// The default parameters as a flat map.
+pub fn default_map() -> ParamMap {
+    parse_params_yaml(DEFAULT_PARAMS_YAML, "built-in params", "hypoid_dynamics").unwrap_or_default()
+}
+
+/// Merge a params file's values over `map`: known keys only, and a file's
+/// `mesh.levels` replace the levels of `map` as a whole. Keys under `sensors.` are
+/// free (one group per sensor); a file that gives `sensors.names` replaces the
+/// sensors of `map` as a whole.
+pub fn merge_into(map: &mut ParamMap, given: ParamMap) -> Result<(), ConfigError> {
+    for k in given.keys() {
+        if !map.contains_key(k) && !k.starts_with("mesh.levels.") && !k.starts_with("sensors.") {
+            return Err(ConfigError::Unknown { key: k.clone() });
+        }
+    }
+    if given.keys().any(|k| k.starts_with("mesh.levels.")) {
+        map.retain(|k, _| !k.starts_with("mesh.levels."));
+    }
+    if given.contains_key("sensors.names") {
+        map.retain(|k, _| !k.starts_with("sensors."));
+    }
+    map.extend(given);
+    Ok(())
+}
+
+/// Typed reads with key-naming errors.
+pub struct Reader<'a> {
+    map: &'a ParamMap,
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(map: &'a ParamMap) -> Self {
+        Reader { map }
+    }
+    fn get(&self, key: &str) -> Result<&'a ParamValue, ConfigError> {
+        self.map.get(key).ok_or_else(|| ConfigError::Missing { key: key.into() })
+    }
+    fn wrong(key: &str, expected: &'static str, v: &ParamValue) -> ConfigError {
+        ConfigError::WrongType { key: key.into(), expected, found: v.type_name().into() }
+    }
+    /// A finite double (an integer is accepted).
+    pub fn f64(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = match self.get(key)? {
+            ParamValue::Double(d) => *d,
+            ParamValue::Integer(i) => *i as f64,
+            other => return Err(Self::wrong(key, "a number", other)),
+        };
+        if !v.is_finite() {
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be finite, got {v}") });
+        }
+        Ok(v)
+    }
+    pub fn positive(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = self.f64(key)?;
+        if v <= 0.0 {
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be > 0, got {v}") });
+        }
+        Ok(v)
+    }
+    pub fn non_negative(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = self.f64(key)?;
+        if v < 0.0 {
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be ≥ 0, got {v}") });
+        }
+        Ok(v)
+    }
+    pub fn ratio(&self, key: &str) -> Result<f64, ConfigError> {
+        let v = self.non_negative(key)?;
+        if v >= 1.0 {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("damping ratio must be < 1, got {v}"),
+            });
+        }
+        Ok(v)
+    }
+    pub fn count(&self, key: &str) -> Result<u32, ConfigError> {
+        match self.get(key)? {
+            ParamValue::Integer(i) if *i > 0 && *i < 1000 => Ok(*i as u32),
+            ParamValue::Integer(i) => {
+                Err(ConfigError::Invalid { key: key.into(), problem: format!("must be in 1..1000, got {i}") })
+            }
+            other => Err(Self::wrong(key, "an integer", other)),
+        }
+    }
+    /// An integer within `range` (inclusive).
+    pub fn int_in(&self, key: &str, range: std::ops::RangeInclusive<i64>) -> Result<i64, ConfigError> {
+        match self.get(key)? {
+            ParamValue::Integer(i) if range.contains(i) => Ok(*i),
+            ParamValue::Integer(i) => Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be in {}..={}, got {i}", range.start(), range.end()),
+            }),
+            other => Err(Self::wrong(key, "an integer", other)),
+        }
+    }
+    pub fn bool(&self, key: &str) -> Result<bool, ConfigError> {
+        match self.get(key)? {
+            ParamValue::Bool(b) => Ok(*b),
+            other => Err(Self::wrong(key, "a bool", other)),
+        }
+    }
+    pub fn string(&self, key: &str) -> Result<&'a str, ConfigError> {
+        match self.get(key)? {
+            ParamValue::String(s) => Ok(s),
+            other => Err(Self::wrong(key, "a string", other)),
+        }
+    }
+    /// An array of strings (an empty array of any type is an empty list).
+    pub fn string_array(&self, key: &str) -> Result<Vec<String>, ConfigError> {
+        match self.get(key)? {
+            ParamValue::StringArray(v) => Ok(v.clone()),
+            v if is_empty_array(v) => Ok(vec![]),
+            other => Err(Self::wrong(key, "an array of strings", other)),
+        }
+    }
+    pub fn has(&self, key: &str) -> bool {
+        self.map.contains_key(key)
+    }
+    pub fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
+        let v = match self.get(key)? {
+            ParamValue::DoubleArray(d) => d.clone(),
+            ParamValue::IntegerArray(i) => i.iter().map(|x| *x as f64).collect(),
+            other => return Err(Self::wrong(key, "an array of numbers", other)),
+        };
+        if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be finite, got {bad}") });
+        }
+        Ok(v)
+    }
+}
+
+fn blank(r: &Reader) -> Result<GearBlank, ConfigError> {
+    Ok(GearBlank {
+        pinion_teeth: r.count("gear_set.pinion_teeth")?,
+        gear_teeth: r.count("gear_set.gear_teeth")?,
+        gear_face_width: r.positive("gear_set.gear_face_width")?,
+        gear_face_angle: r.positive("gear_set.gear_face_angle")?,
+        gear_root_angle: r.positive("gear_set.gear_root_angle")?,
+        gear_addendum: r.positive("gear_set.gear_addendum")?,
+        gear_dedendum: r.positive("gear_set.gear_dedendum")?,
+        mean_cone_distance: r.positive("gear_set.mean_cone_distance")?,
+        pinion_offset: r.positive("gear_set.pinion_offset")?,
+        pinion_spiral_angle: r.positive("gear_set.pinion_spiral_angle")?,
+        pressure_angle: r.positive("gear_set.pressure_angle")?,
+    })
+}
+
+fn system(r: &Reader) -> Result<SystemParams, ConfigError> {
+    Ok(SystemParams {
+        pinion_inertia: r.positive("system.pinion_inertia")?,
+        pinion_mass: r.positive("system.pinion_mass")?,
+        driver_inertia: r.positive("system.driver_inertia")?,
+        load_inertia: r.positive("system.load_inertia")?,
+        gear_mass: r.positive("system.gear_mass")?,
+        gear_inertia: r.positive("system.gear_inertia")?,
+        pinion_bending_stiffness: r.non_negative("system.pinion_bending_stiffness")?,
+        pinion_torsional_stiffness: r.positive("system.pinion_torsional_stiffness")?,
+        gear_bending_stiffness: r.non_negative("system.gear_bending_stiffness")?,
+        gear_torsional_stiffness: r.positive("system.gear_torsional_stiffness")?,
+        axial_support_stiffness: r.positive("system.axial_support_stiffness")?,
+        lateral_support_stiffness: r.positive("system.lateral_support_stiffness")?,
+        pinion_bending_lever: r.positive("system.pinion_bending_lever")?,
+        gear_bending_lever: r.positive("system.gear_bending_lever")?,
+    })
+}
+
+fn mesh(r: &Reader, map: &ParamMap) -> Result<MeshParams, ConfigError> {
+    let backlash = r.non_negative("mesh.backlash")?;
+    let friction = r.non_negative("mesh.friction")?;
+    if friction >= 1.0 {
+        return Err(ConfigError::Invalid {
+            key: "mesh.friction".into(),
+            problem: format!("must be < 1, got {friction}"),
+        });
+    }
+    let mut names: Vec<&str> =
+        map.keys().filter_map(|k| k.strip_prefix("mesh.levels.")).filter_map(|k| k.split('.').next()).collect();
+    names.dedup();
+    if names.is_empty() {
+        return Err(ConfigError::Missing { key: "mesh.levels".into() });
+    }
+    let mut levels = vec![];
+    for n in names {
+        let key = |f: &str| format!("mesh.levels.{n}.{f}");
+        let cos = r.f64_array(&key("lte_cos"))?;
+        let sin = r.f64_array(&key("lte_sin"))?;
+        if cos.is_empty() && sin.is_empty() {
+            return Err(ConfigError::Invalid {
+                key: key("lte_cos"),
+                problem: "empty LTE series (give at least one harmonic)".into(),
+            });
+        }
+        if cos.len() != sin.len() {
+            return Err(ConfigError::Invalid {
+                key: key("lte_sin"),
+                problem: format!("has {} harmonics but lte_cos has {}", sin.len(), cos.len()),
+            });
+        }
+        if cos.len() > MAX_HARMONICS {
+            return Err(ConfigError::Invalid {
+                key: key("lte_cos"),
+                problem: format!("at most {MAX_HARMONICS} harmonics"),
+            });
+        }
+        levels.push(MeshLevel {
+            torque: r.positive(&key("torque"))?,
+            stiffness: r.positive(&key("stiffness"))?,
+            lte: LteSeries { mean: r.f64(&key("lte_mean"))?, cos, sin },
+        });
+    }
+    levels.sort_by(|a, b| a.torque.total_cmp(&b.torque));
+    if let Some(w) = levels.windows(2).find(|w| w[0].torque == w[1].torque) {
+        return Err(ConfigError::Invalid {
+            key: "mesh.levels".into(),
+            problem: format!("two levels at {} N·m", w[0].torque),
+        });
+    }
+    let contact = ContactPathParams {
+        nodes: r.int_in("mesh.contact.nodes", 8..=4096)? as usize,
+        cutter_radius: r.positive("mesh.contact.cutter_radius")?,
+        lengthwise_travel: r.non_negative("mesh.contact.lengthwise_travel")?,
+        contact_ratio_light: contact_ratio(r, "mesh.contact.contact_ratio_light")?,
+        contact_ratio_heavy: contact_ratio(r, "mesh.contact.contact_ratio_heavy")?,
+        contact_ratio_torque: r.positive("mesh.contact.contact_ratio_torque")?,
+        coast_pressure_angle: r.positive("mesh.contact.coast_pressure_angle")?,
+        coast_stiffness_ratio: r.positive("mesh.contact.coast_stiffness_ratio")?,
+    };
+    if contact.coast_pressure_angle >= 0.8 {
+        return Err(ConfigError::Invalid {
+            key: "mesh.contact.coast_pressure_angle".into(),
+            problem: format!("must be < 0.8 rad, got {}", contact.coast_pressure_angle),
+        });
+    }
+    Ok(MeshParams { backlash, friction, levels, tables: None, contact })
+}
+
+fn contact_ratio(r: &Reader, key: &str) -> Result<f64, ConfigError> {
+    let v = r.f64(key)?;
+    if !(v > 1.0 && v < 3.0) {
+        return Err(ConfigError::Invalid { key: key.into(), problem: format!("must be in (1, 3), got {v}") });
+    }
+    Ok(v)
+}
+
+/// `mesh.tables`: a mesh table file ("" = the default tables built from the blank data).
+fn mesh_tables(r: &Reader, z1: u32) -> Result<Option<std::sync::Arc<MeshTables>>, ConfigError> {
+    let path = r.string("mesh.tables")?;
+    if path.is_empty() {
+        return Ok(None);
+    }
+    crate::mesh_file::read_tables(std::path::Path::new(path), z1)
+        .map(|t| Some(std::sync::Arc::new(t)))
+        .map_err(|e| ConfigError::Invalid { key: "mesh.tables".into(), problem: e.to_string() })
+}
+
+/// The physical model's parameters from a flat map.
+pub fn model_params(map: &ParamMap) -> Result<ModelParams, ConfigError> {
+    let r = Reader::new(map);
+    let p = ModelParams {
+        blank: blank(&r)?,
+        system: system(&r)?,
+        damping: DampingParams {
+            mesh: r.ratio("damping.mesh")?,
+            support: r.ratio("damping.support")?,
+            shaft: r.ratio("damping.shaft")?,
+        },
+        mesh: mesh(&r, map)?,
+    };
+    let mut p = p;
+    p.mesh.tables = mesh_tables(&r, p.blank.pinion_teeth)?;
+    hypoid_model::geometry::mean_point_mesh(&p.blank)
+        .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
+    Ok(p)
+}
+
+/// Tooth-surface and TCA parameters (`tca.*`, with the blank of `gear_set.*`).
+pub fn tca_params(map: &ParamMap) -> Result<hypoid_tca::TcaParams, ConfigError> {
+    use hypoid_tca::{
+        blank::BlankSection, gear_surface::GearSettings, PinionSettings, PinionVariant, TcaFlank, TcaParams,
+    };
+    let r = Reader::new(map);
+    let angle = |key: &str, lo: f64, hi: f64| -> Result<f64, ConfigError> {
+        let v = r.f64(key)?;
+        if !(lo..=hi).contains(&v) {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be in [{lo}, {hi}] rad, got {v}"),
+            });
+        }
+        Ok(v)
+    };
+    let variant_key = "tca.pinion_variant";
+    let vs = r.string(variant_key)?;
+    let variant = PinionVariant::parse(vs).ok_or_else(|| ConfigError::Invalid {
+        key: variant_key.into(),
+        problem: format!("`{vs}`: expected conjugate, tilted_formate, machine or synthesized"),
+    })?;
+    let flank = match r.string("tca.flank")? {
+        "drive" => TcaFlank::Drive,
+        "coast" => TcaFlank::Coast,
+        other => {
+            return Err(ConfigError::Invalid {
+                key: "tca.flank".into(),
+                problem: format!("`{other}`: expected drive or coast"),
+            })
+        }
+    };
+    let gear = GearSettings {
+        machine_root_angle: angle("tca.gear.machine_root_angle", 0.0, 1.56)?,
+        machine_center_to_back: r.f64("tca.gear.machine_center_to_back")?,
+        horizontal: r.f64("tca.gear.horizontal")?,
+        vertical: r.f64("tca.gear.vertical")?,
+        blade_angle: angle("tca.gear.blade_angle", 0.0, 0.8)?,
+        nominal_radius: r.positive("tca.gear.nominal_radius")?,
+        point_width: r.positive("tca.gear.point_width")?,
+    };
+    let pinion = PinionSettings {
+        blade_angle: angle("tca.pinion.blade_angle", 0.0, 0.8)?,
+        point_radius: r.positive("tca.pinion.point_radius")?,
+        radial: r.positive("tca.pinion.radial")?,
+        cradle_angle: angle("tca.pinion.cradle_angle", -7.0, 7.0)?,
+        swivel: angle("tca.pinion.swivel", -7.0, 7.0)?,
+        sliding_base: r.f64("tca.pinion.sliding_base")?,
+        blank_offset: r.f64("tca.pinion.blank_offset")?,
+        machine_root_angle: angle("tca.pinion.machine_root_angle", -1.56, 1.56)?,
+        machine_center_to_back: r.f64("tca.pinion.machine_center_to_back")?,
+        ratio_of_roll: r.positive("tca.pinion.ratio_of_roll")?,
+        coast_point_radius: r.positive("tca.pinion.coast_point_radius")?,
+        tilt: angle("tca.pinion.tilt", -1.0, 1.0)?,
+        tilt_axis_offset: angle("tca.pinion.tilt_axis_offset", -7.0, 7.0)?,
+        fitted_convention: r.bool("tca.pinion.fitted_convention")?,
+    };
+    let add = r.positive("gear_set.gear_addendum")?;
+    let ded = r.positive("gear_set.gear_dedendum")?;
+    let clearance = r.non_negative("tca.clearance")?;
+    if clearance >= add + ded {
+        return Err(ConfigError::Invalid {
+            key: "tca.clearance".into(),
+            problem: "must be below the whole depth".into(),
+        });
+    }
+    let blank = BlankSection {
+        machine_root_angle: gear.machine_root_angle,
+        machine_center_to_back: gear.machine_center_to_back,
+        mean_cone_distance: r.positive("gear_set.mean_cone_distance")?,
+        face_width: r.positive("gear_set.gear_face_width")?,
+        whole_depth: add + ded,
+        dedendum: ded,
+        face_angle: angle("gear_set.gear_face_angle", 0.0, 1.56)?,
+        clearance,
+    };
+    let approach = r.positive("tca.elastic_approach")?;
+    let path_key = "tca.synthesis.path_angle";
+    let synthesis = hypoid_tca::synthesis::SynthesisTargets {
+        te_amplitude: r.positive("tca.synthesis.te_amplitude")?,
+        path_angle: angle(path_key, -1.5, 1.5)?,
+        ellipse_major: r.positive("tca.synthesis.ellipse_major")?,
+        mean_height: r.positive("tca.synthesis.mean_height")?,
+        coast_path_angle: angle("tca.synthesis.coast_path_angle", -1.5, 1.5)?,
+    };
+    if synthesis.mean_height >= add + ded {
+        return Err(ConfigError::Invalid {
+            key: "tca.synthesis.mean_height".into(),
+            problem: "must be below the whole depth".into(),
+        });
+    }
+    Ok(TcaParams {
+        pinion_teeth: r.count("gear_set.pinion_teeth")?,
+        gear_teeth: r.count("gear_set.gear_teeth")?,
+        offset: r.positive("gear_set.pinion_offset")?,
+        gear,
+        pinion,
+        blank,
+        variant,
+        flank,
+        ratio_perturbation: 0.0,
+        synthesis,
+        elastic_approach: approach,
+        roll_positions: r.int_in("tca.roll_positions", 4..=100_000)? as usize,
+        mesh_cycles: r.int_in("tca.mesh_cycles", 1..=20)? as usize,
+    })
+}
+
+/// Virtual sensors from `sensors.*` (README "Virtual sensors"): `sensors.names` lists
+/// them (absent or empty: none); each has its group `sensors.<name>.*`. FRF files
+/// (`sensors.<name>.frf.file`) are read here, relative to `base_dir` (the params
+/// file's directory) unless absolute.
+pub fn sensor_specs(
+    map: &ParamMap,
+    base_dir: Option<&std::path::Path>,
+) -> Result<Vec<hypoid_sensors::SensorSpec>, ConfigError> {
+    use hypoid_sensors::{
+        chain::ChainSpec, frf, modal::ModalPath, orders::OrderSpec, FrfPath, SensorKind, SensorSpec, TransferPath,
+        INPUTS,
+    };
+    let r = Reader::new(map);
+    let names = if r.has("sensors.names") { r.string_array("sensors.names")? } else { vec![] };
+    let invalid = |key: String, problem: String| ConfigError::Invalid { key, problem };
+    for (i, n) in names.iter().enumerate() {
+        let ok = n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok {
+            return Err(invalid(
+                "sensors.names".into(),
+                format!("`{n}`: a sensor name is a letter then letters, digits or _ (it names ROS topics)"),
+            ));
+        }
+        if names[..i].contains(n) {
+            return Err(invalid("sensors.names".into(), format!("`{n}` is listed twice")));
+        }
+    }
+    for k in map.keys().filter_map(|k| k.strip_prefix("sensors.")) {
+        let n = k.split('.').next().unwrap_or("");
+        if k != "names" && !names.iter().any(|x| x == n) {
+            return Err(invalid(format!("sensors.{k}"), format!("sensor `{n}` is not listed in sensors.names")));
+        }
+    }
+    let mut specs = vec![];
+    for (idx, name) in names.iter().enumerate() {
+        let key = |f: &str| format!("sensors.{name}.{f}");
+        let opt_f64 = |f: &str, d: f64| if r.has(&key(f)) { r.f64(&key(f)) } else { Ok(d) };
+        let opt_arr = |f: &str, d: &[f64]| if r.has(&key(f)) { r.f64_array(&key(f)) } else { Ok(d.to_vec()) };
+        let opt_int = |f: &str, d: i64, range: std::ops::RangeInclusive<i64>| {
+            if r.has(&key(f)) {
+                r.int_in(&key(f), range)
+            } else {
+                Ok(d)
+            }
+        };
+        let kind_s = r.string(&key("kind"))?;
+        let kind = SensorKind::parse(kind_s).ok_or_else(|| {
+            invalid(key("kind"), format!("`{kind_s}`: expected accelerometer (m/s²) or microphone (Pa)"))
+        })?;
+        let path = match r.string(&key("path"))? {
+            "modal" => {
+                let frequency_hz = r.f64_array(&key("modal.frequency_hz"))?;
+                let damping_ratio = r.f64_array(&key("modal.damping_ratio"))?;
+                let input = r.f64_array(&key("modal.input_participation"))?;
+                let output_participation = r.f64_array(&key("modal.output_participation"))?;
+                let n = frequency_hz.len();
+                if n == 0 {
+                    return Err(invalid(key("modal.frequency_hz"), "no modes".into()));
+                }
+                for (f, len, want) in [
+                    ("modal.damping_ratio", damping_ratio.len(), n),
+                    ("modal.input_participation", input.len(), INPUTS * n),
+                    ("modal.output_participation", output_participation.len(), n),
+                ] {
+                    if len != want {
+                        return Err(invalid(
+                            key(f),
+                            format!("has {len} values, expected {want} for {n} modes in modal.frequency_hz"),
+                        ));
+                    }
+                }
+                let m = ModalPath {
+                    frequency_hz,
+                    damping_ratio,
+                    input_participation: input.chunks(INPUTS).map(|c| std::array::from_fn(|j| c[j])).collect(),
+                    output_participation,
+                };
+                m.validate().map_err(|e| invalid(key("modal"), e))?;
+                TransferPath::Modal(m)
+            }
+            "frf" => {
+                let file = r.string(&key("frf.file"))?;
+                let p = std::path::Path::new(file);
+                let p = match base_dir {
+                    Some(b) if p.is_relative() => b.join(p),
+                    _ => p.to_path_buf(),
+                };
+                let text = std::fs::read_to_string(&p)
+                    .map_err(|e| invalid(key("frf.file"), format!("{}: cannot read: {e}", p.display())))?;
+                let source = p.display().to_string();
+                let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+                let nodes = frf::UffNodes {
+                    pinion_node: opt_int("frf.pinion_node", 1, 0..=i64::from(i32::MAX))?,
+                    gear_node: opt_int("frf.gear_node", 2, 0..=i64::from(i32::MAX))?,
+                };
+                let data = match ext.as_str() {
+                    "uff" | "unv" | "uf" => frf::parse_uff58(&text, &source, nodes),
+                    "csv" => frf::parse_csv(&text, &source),
+                    _ => {
+                        return Err(invalid(
+                            key("frf.file"),
+                            format!("{source}: expected a .uff/.unv (UFF 58) or .csv file"),
+                        ))
+                    }
+                }
+                .map_err(|e| invalid(key("frf.file"), e.to_string()))?;
+                let max_residual = opt_f64("frf.max_residual", 0.02)?;
+                if !(max_residual > 0.0 && max_residual < 1.0) {
+                    return Err(invalid(key("frf.max_residual"), format!("must be in (0, 1), got {max_residual}")));
+                }
+                TransferPath::Frf(FrfPath { data, poles: opt_int("frf.poles", 16, 2..=100)? as usize, max_residual })
+            }
+            other => return Err(invalid(key("path"), format!("`{other}`: expected modal or frf"))),
+        };
+        let chain = ChainSpec {
+            sensitivity: opt_f64("sensitivity", 1.0)?,
+            noise_rms: opt_f64("noise_rms", 0.0)?,
+            noise_seed: opt_int("noise_seed", idx as i64 + 1, 0..=i64::MAX)? as u64,
+            adc_bits: opt_int("adc_bits", 0, 0..=32)? as u32,
+            adc_range: opt_f64("adc_range", 10.0)?,
+        };
+        chain.validate().map_err(|e| invalid(key(e.split(' ').next().unwrap_or("chain")), e))?;
+        let orders = OrderSpec {
+            mesh_orders: opt_arr("mesh_orders", &[1.0, 2.0, 3.0])?,
+            shaft_orders: opt_arr("shaft_orders", &[1.0])?,
+            window_revolutions: opt_int("window_revolutions", 1, 1..=1000)? as u32,
+        };
+        let z1 = r.count("gear_set.pinion_teeth").unwrap_or(1);
+        // Each list alone, to name the key that holds a bad order.
+        for (f, m, s) in
+            [("mesh_orders", orders.mesh_orders.clone(), vec![]), ("shaft_orders", vec![], orders.shaft_orders.clone())]
+        {
+            OrderSpec { mesh_orders: m, shaft_orders: s, ..orders.clone() }
+                .validate(z1)
+                .map_err(|e| invalid(key(f), e))?;
+        }
+        orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", key("mesh_orders")), e))?;
+        let a_weighting = if r.has(&key("a_weighting")) { Some(r.bool(&key("a_weighting"))?) } else { None };
+        specs.push(SensorSpec { name: name.clone(), kind, path, chain, orders, a_weighting });
+    }
+    Ok(specs)
+}
+
+/// Model kind from the `model` parameter.
+pub fn model_kind(map: &ParamMap) -> Result<ModelKind, ConfigError> {
+    parse_model_kind("model", Reader::new(map).string("model")?)
+}
+
+pub fn parse_model_kind(key: &str, s: &str) -> Result<ModelKind, ConfigError> {
+    match s {
+        "nlti" => Ok(ModelKind::Nlti),
+        "lti" => Ok(ModelKind::Lti),
+        "nltv" => Ok(ModelKind::Nltv),
+        other => {
+            Err(ConfigError::Invalid { key: key.into(), problem: format!("must be nltv, nlti or lti, got `{other}`") })
+        }
+    }
+}
+
+/// Smallest `solver.max_step` / `solver.fixed_step`, s.
+pub const MIN_STEP: f64 = 1e-7;
+
+/// Solver settings from `solver.*`.
+pub fn step_control(map: &ParamMap) -> Result<StepControl, ConfigError> {
+    let r = Reader::new(map);
+    let rtol = r.positive("solver.rtol")?;
+    let atol = r.positive("solver.atol")?;
+    let h_max = r.positive("solver.max_step")?;
+    let fixed = r.non_negative("solver.fixed_step")?;
+    if rtol >= 0.1 {
+        return Err(ConfigError::Invalid { key: "solver.rtol".into(), problem: format!("must be < 0.1, got {rtol}") });
+    }
+    // A step far below the shortest period of the model (~0.1 ms) only multiplies the
+    // work: 1e-300 s would never reach the end.
+    for (key, h) in [("solver.max_step", h_max), ("solver.fixed_step", fixed)] {
+        if h != 0.0 && !(MIN_STEP..=1.0).contains(&h) {
+            return Err(ConfigError::Invalid {
+                key: key.into(),
+                problem: format!("must be in {MIN_STEP:e}–1 s, got {h:e}"),
+            });
+        }
+    }
+    Ok(StepControl { rtol, atol, h_max, fixed: (fixed > 0.0).then_some(fixed), ..StepControl::default() })
+}
+
+/// The default model parameters.
+pub fn default_params() -> Result<ModelParams, ConfigError> {
+    model_params(&default_map())
+}
+
+/// Load a params file (or the built-in default when `path` is None) into a flat map.
+pub fn load_map(path: Option<&std::path::Path>, node_name: &str) -> Result<ParamMap, ConfigError> {
+    // A params file may give only some parameters: the defaults fill the rest.
+    let mut map = default_map();
+    if let Some(p) = path {
+        merge_into(&mut map, load_given(p, node_name)?)?;
+    }
+    Ok(map)
+}
+
+/// Only the parameters a params file gives (no defaults filled in).
+pub fn load_given(p: &std::path::Path, node_name: &str) -> Result<ParamMap, ConfigError> {
+    let name = p.display().to_string();
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
+    parse_params_yaml(&text, &name, node_name)
+}
+
+#[cfg(test)]
+mod tests {
+
+    #[test]
+    fn a_map_survives_json_with_its_types() {
+        let mut m = default_map();
+        m.insert("limits.max_acceleration".into(), ParamValue::Double(210.0));
+        m.insert("model".into(), ParamValue::String("nltv".into()));
+        let back = map_from_json(&map_to_json(&m), "test").expect("round trip");
+        assert_eq!(back, m);
+        assert!(map_from_json("[1]", "test").is_err());
+        assert!(map_from_json("{\"x\": {}}", "test").is_err());
+    }
+    use super::*;
+
+    #[test]
+    fn tca_defaults_parse_and_bad_values_name_the_key() {
+        let m = default_map();
+        let t = tca_params(&m).expect("tca params");
+        assert_eq!(t.variant, hypoid_tca::PinionVariant::Synthesized);
+        assert!((t.gear.horizontal - 0.085598).abs() < 1e-12 && (t.pinion.ratio_of_roll - 3.9936).abs() < 1e-12);
+        let mut bad = m.clone();
+        bad.insert("tca.roll_positions".into(), ParamValue::Integer(2));
+        let e = tca_params(&bad).expect_err("too few positions").to_string();
+        assert!(e.contains("tca.roll_positions"), "{e}");
+    }
+
+    #[test]
+    fn defaults_parse_and_validate() {
+        let m = default_map();
+        assert!(m.contains_key("mesh.levels.t113.stiffness"));
+        let p = model_params(&m).unwrap();
+        assert_eq!(p.mesh.levels.len(), 4);
+        assert_eq!(p.blank.gear_teeth, 43);
+        assert_eq!(model_kind(&m).unwrap(), ModelKind::Nlti);
+        step_control(&m).unwrap();
+    }
+
+    #[test]
+    fn node_section_overrides_wildcard() {
+        let text = "/**:\n  ros__parameters:\n    a: 1.0\n    b: 2\n/ns/hypoid_dynamics:\n  ros__parameters:\n    a: 3.0\nother:\n  ros__parameters:\n    a: 9.0\n";
+        let m = parse_params_yaml(text, "t", "hypoid_dynamics").unwrap();
+        assert_eq!(m["a"], ParamValue::Double(3.0));
+        assert_eq!(m["b"], ParamValue::Integer(2));
+    }
+
+    fn with(key: &str, v: ParamValue) -> Result<ModelParams, ConfigError> {
+        let mut m = default_map();
+        m.insert(key.into(), v);
+        model_params(&m)
+    }
+
+    #[test]
+    fn bad_values_name_the_key() {
+        let cases: Vec<(&str, ParamValue, &str)> = vec![
+            ("system.pinion_mass", ParamValue::Double(0.0), "must be > 0"),
+            ("system.gear_mass", ParamValue::Double(-3.0), "must be > 0"),
+            ("system.lateral_support_stiffness", ParamValue::Double(-1.0), "must be > 0"),
+            ("system.gear_inertia", ParamValue::Double(f64::NAN), "finite"),
+            ("damping.mesh", ParamValue::Double(1.0), "damping ratio must be < 1"),
+            ("system.pinion_mass", ParamValue::String("heavy".into()), "expected a number, found string"),
+            ("mesh.levels.t113.lte_cos", ParamValue::DoubleArray(vec![]), "lte_"),
+        ];
+        for (key, v, needle) in cases {
+            let e = with(key, v).unwrap_err().to_string();
+            assert!(e.contains(key.split('.').next().unwrap()) && e.contains(needle), "{key}: {e}");
+        }
+        let mut m = default_map();
+        m.remove("system.pinion_inertia");
+        assert_eq!(model_params(&m).unwrap_err().to_string(), "parameter `system.pinion_inertia`: missing");
+    }
+
+    #[test]
+    fn empty_lte_series_is_rejected() {
+        let mut m = default_map();
+        m.insert("mesh.levels.t226.lte_cos".into(), ParamValue::DoubleArray(vec![]));
+        m.insert("mesh.levels.t226.lte_sin".into(), ParamValue::DoubleArray(vec![]));
+        let e = model_params(&m).unwrap_err().to_string();
+        assert!(e.contains("mesh.levels.t226.lte_cos") && e.contains("empty LTE series"), "{e}");
+    }
+
+    #[test]
+    fn no_sensors_by_default_and_sensor_errors_name_the_key() {
+        let m = default_map();
+        assert!(sensor_specs(&m, None).expect("default").is_empty());
+        let text = "/**:\n  ros__parameters:\n    sensors:\n      names: [acc]\n      acc:\n        kind: accelerometer\n        path: modal\n        modal:\n          frequency_hz: [500.0, 900.0]\n          damping_ratio: [0.02, 0.03]\n          input_participation: [0.1, 0, 0, 0, 0, 0, 0, 0.2, 0, 0, 0, 0]\n          output_participation: [0.3, 0.4]\n";
+        let mut map = default_map();
+        merge_into(&mut map, parse_params_yaml(text, "t", "hypoid_dynamics").expect("yaml")).expect("merge");
+        let s = sensor_specs(&map, None).expect("specs");
+        assert_eq!(s.len(), 1);
+        assert_eq!(s[0].orders.mesh_orders, vec![1.0, 2.0, 3.0]);
+        assert_eq!(s[0].a_weighting, None);
+        assert!(!s[0].a_weighted(), "an accelerometer is not A-weighted by default");
+        let mut asked = map.clone();
+        asked.insert("sensors.acc.a_weighting".into(), ParamValue::Bool(true));
+        assert!(sensor_specs(&asked, None).expect("specs")[0].a_weighted());
+        let cases: Vec<(&str, ParamValue, &str)> = vec![
+            ("sensors.acc.kind", ParamValue::String("geophone".into()), "expected accelerometer"),
+            ("sensors.acc.modal.damping_ratio", ParamValue::DoubleArray(vec![0.02]), "has 1 values, expected 2"),
+            ("sensors.acc.modal.input_participation", ParamValue::DoubleArray(vec![0.1; 7]), "expected 12"),
+            ("sensors.acc.path", ParamValue::String("fir".into()), "expected modal or frf"),
+            ("sensors.acc.adc_bits", ParamValue::Integer(40), "must be in 0..=32"),
+            ("sensors.acc.noise_rms", ParamValue::Double(-1.0), "must be ≥ 0"),
+            ("sensors.acc.shaft_orders", ParamValue::DoubleArray(vec![0.5]), "whole number of cycles"),
+            ("sensors.acc.a_weighting", ParamValue::String("yes".into()), "a bool"),
+            ("sensors.mic.kind", ParamValue::String("microphone".into()), "not listed in sensors.names"),
+        ];
+        for (key, v, needle) in cases {
+            let mut bad = map.clone();
+            bad.insert(key.into(), v);
+            let e = sensor_specs(&bad, None).expect_err(key).to_string();
+            assert!(e.contains(key) && e.contains(needle), "{key}: {e}");
+        }
+        // A recording's JSON keeps the names as strings.
+        let back = map_from_json(&map_to_json(&map), "t").expect("json");
+        assert_eq!(sensor_specs(&back, None).expect("specs").len(), 1);
+    }
+
+    #[test]
+    fn an_frf_csv_loads_relative_to_the_params_and_its_errors_name_file_and_line() {
+        use hypoid_sensors::discrete::Continuous;
+        let dir = std::env::temp_dir().join(format!("hypoid_frf_csv_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let m = hypoid_sensors::modal::ModalPath {
+            frequency_hz: vec![300.0, 1200.0, 4000.0],
+            damping_ratio: vec![0.03, 0.02, 0.02],
+            input_participation: vec![[0.1, 0.05, 0.02, 0.08, 0.04, 0.03]; 3],
+            output_participation: vec![0.2, 0.3, 0.1],
+        };
+        let mut csv = String::from("frequency [Hz],pinion_x re,pinion_x im,...\n");
+        for k in 0..=600 {
+            let f = 20.0 + 20.0 * k as f64;
+            let cells: Vec<String> = (0..6)
+                .map(|j| {
+                    let h = m.response(j, std::f64::consts::TAU * f);
+                    format!("{:e},{:e}", h.re, h.im)
+                })
+                .collect();
+            csv += &format!("{f},{}\n", cells.join(","));
+        }
+        std::fs::write(dir.join("h.csv"), &csv).expect("write");
+        let mut map = default_map();
+        let set = |map: &mut ParamMap, k: &str, v: ParamValue| {
+            map.insert(k.to_string(), v);
+        };
+        set(&mut map, "sensors.names", ParamValue::StringArray(vec!["acc".into()]));
+        set(&mut map, "sensors.acc.kind", ParamValue::String("accelerometer".into()));
+        set(&mut map, "sensors.acc.path", ParamValue::String("frf".into()));
+        set(&mut map, "sensors.acc.frf.file", ParamValue::String("h.csv".into()));
+        set(&mut map, "sensors.acc.frf.poles", ParamValue::Integer(8));
+        let specs = sensor_specs(&map, Some(&dir)).expect("specs");
+        let bank = hypoid_sensors::SensorBank::new(&specs, 25600.0, 10).expect("bank");
+        assert!(bank.report(0).fit_residual < 1e-3, "{:?}", bank.report(0));
+        // A corrupt cell: the key, the file and its line.
+        std::fs::write(dir.join("h.csv"), csv.replacen("40,", "40,x", 1)).expect("write");
+        let e = sensor_specs(&map, Some(&dir)).expect_err("corrupt").to_string();
+        assert!(e.contains("sensors.acc.frf.file") && e.contains("h.csv:3:"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn override_values_follow_yaml_rules() {
+        assert_eq!(parse_override_value("k", "2.5").unwrap(), ParamValue::Double(2.5));
+        assert_eq!(parse_override_value("k", "true").unwrap(), ParamValue::Bool(true));
+        assert_eq!(parse_override_value("k", "zstd").unwrap(), ParamValue::String("zstd".into()));
+        assert_eq!(parse_override_value("k", "[1.0, 2]").unwrap(), ParamValue::DoubleArray(vec![1.0, 2.0]));
+    }
+}

@@ -1,0 +1,208 @@
+//! The node's own parameters (rates, limits, recording, start-up operating point), read
+//! from the same flat map as the model's, and the merge of defaults, params files and
+//! `-p` overrides that ROS 2 does at start-up.
+
+pub use hypoid_bag::Compression;
+use hypoid_config::{self as config, ConfigError, ParamMap, Reader};
+use hypoid_model::dynamics::ModelKind;
+use hypoid_model::integrator::StepControl;
+use hypoid_model::params::ModelParams;
+
+/// Command limits (may change at run time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// |pinion speed| limit, rad/s.
+    pub max_speed: f64,
+    /// Pinion torque limit, N·m (commands must be in [−max_torque, max_torque]; < 0 is coast).
+    pub max_torque: f64,
+    /// Pinion acceleration limit, rad/s².
+    pub max_acceleration: f64,
+}
+
+/// Everything the node needs, validated.
+#[derive(Debug, Clone)]
+pub struct NodeParams {
+    pub publish_rate_hz: f64,
+    pub sample_rate_hz: f64,
+    pub use_sim_time: bool,
+    pub kind: ModelKind,
+    pub initial_speed: f64,
+    pub initial_torque: f64,
+    pub limits: Limits,
+    pub record_enabled: bool,
+    pub record_path: String,
+    pub record_compression: Compression,
+    /// Split recordings at this many bytes (0: never).
+    pub record_max_bytes: u64,
+    /// Split recordings after this many seconds (0: never).
+    pub record_max_duration: f64,
+    pub waveform_block: usize,
+    /// SCHED_FIFO priority of the tick loop, 0 for normal scheduling.
+    pub realtime_priority: i32,
+    /// Best-effort (sensor-data style) QoS on the scalar topics.
+    pub scalar_best_effort: bool,
+    /// How often the publisher thread wakes to write what the loop queued, s (0: at
+    /// every tick).
+    pub publish_batch_period: f64,
+    pub control: StepControl,
+    pub model: ModelParams,
+    /// Virtual sensors (`sensors.*`; FRF files relative to the working directory, as
+    /// `mesh.tables`), none by default.
+    pub sensors: Vec<hypoid_sensors::SensorSpec>,
+}
+
+/// Parameters that may change while the node runs; the others need a restart.
+pub const RUNTIME_SETTABLE: [&str; 3] = ["limits.max_speed", "limits.max_torque", "limits.max_acceleration"];
+
+fn invalid(key: &str, problem: String) -> ConfigError {
+    ConfigError::Invalid { key: key.into(), problem }
+}
+
+impl NodeParams {
+    /// The QoS of the four scalar output topics (`scalar_qos`).
+    pub fn scalar_qos(&self) -> hypoid_messages::topics::Qos {
+        use hypoid_messages::topics::Qos;
+        if self.scalar_best_effort {
+            Qos::BEST_EFFORT
+        } else {
+            Qos::RELIABLE
+        }
+    }
+
+    pub fn from_map(map: &ParamMap) -> Result<NodeParams, ConfigError> {
+        let r = Reader::new(map);
+        let publish_rate_hz = r.positive("publish_rate_hz")?;
+        let sample_rate_hz = r.positive("sample_rate_hz")?;
+        if publish_rate_hz > 10_000.0 {
+            return Err(invalid("publish_rate_hz", format!("at most 10000 Hz, got {publish_rate_hz}")));
+        }
+        if sample_rate_hz > 1.0e6 {
+            return Err(invalid("sample_rate_hz", format!("at most 1e6 Hz, got {sample_rate_hz}")));
+        }
+        let limits = Limits {
+            max_speed: r.positive("limits.max_speed")?,
+            max_torque: r.positive("limits.max_torque")?,
+            max_acceleration: r.positive("limits.max_acceleration")?,
+        };
+        let initial_speed = r.f64("initial_speed")?;
+        if initial_speed.abs() > limits.max_speed {
+            return Err(invalid(
+                "initial_speed",
+                format!("|{initial_speed}| exceeds limits.max_speed {}", limits.max_speed),
+            ));
+        }
+        let initial_torque = r.f64("initial_torque")?;
+        if !initial_torque.is_finite() || initial_torque.abs() > limits.max_torque {
+            return Err(invalid(
+                "initial_torque",
+                format!("|{initial_torque}| exceeds limits.max_torque {}", limits.max_torque),
+            ));
+        }
+        let record_compression = match r.string("record.compression")? {
+            "zstd" => Compression::Zstd(r.int_in("record.compression_level", -7..=19)? as i32),
+            "lz4" => Compression::Lz4(r.int_in("record.compression_level", -7..=12)?.max(0) as u32),
+            "none" => Compression::None,
+            other => return Err(invalid("record.compression", format!("must be zstd, lz4 or none, got `{other}`"))),
+        };
+        let waveform_block = r.int_in("waveform_block_size", 1..=65536)? as usize;
+        let realtime_priority = r.int_in("realtime_priority", 0..=99)? as i32;
+        let scalar_best_effort = match r.string("scalar_qos")? {
+            "reliable" => false,
+            "best_effort" => true,
+            other => return Err(invalid("scalar_qos", format!("must be reliable or best_effort, got `{other}`"))),
+        };
+        let publish_batch_period = r.non_negative("publish_batch_period")?;
+        if publish_batch_period > 0.1 {
+            return Err(invalid(
+                "publish_batch_period",
+                format!("at most 0.1 s (it delays every message by up to that), got {publish_batch_period}"),
+            ));
+        }
+        Ok(NodeParams {
+            publish_batch_period,
+            realtime_priority,
+            scalar_best_effort,
+            publish_rate_hz,
+            sample_rate_hz,
+            use_sim_time: r.bool("use_sim_time")?,
+            kind: config::model_kind(map)?,
+            initial_speed,
+            initial_torque,
+            limits,
+            record_enabled: r.bool("record.enabled")?,
+            record_path: r.string("record.path")?.to_string(),
+            record_compression,
+            record_max_bytes: r.int_in("record.max_bytes", 0..=i64::MAX)? as u64,
+            record_max_duration: r.non_negative("record.max_duration")?,
+            waveform_block,
+            control: config::step_control(map)?,
+            model: config::model_params(map)?,
+            sensors: config::sensor_specs(map, None)?,
+        })
+    }
+}
+
+impl NodeParams {
+    /// The model's start: initial operating point, sample rate and solver settings.
+    /// Names of the sensors, in order (their topics follow the outputs in the topic
+    /// table).
+    pub fn sensor_names(&self) -> Vec<String> {
+        self.sensors.iter().map(|s| s.name.clone()).collect()
+    }
+
+    pub fn sim_config(&self) -> hypoid_model::simulator::SimConfig {
+        hypoid_model::simulator::SimConfig {
+            kind: self.kind,
+            torque: self.initial_torque,
+            speed: self.initial_speed,
+            sample_rate: self.sample_rate_hz,
+            control: self.control,
+        }
+    }
+}
+
+/// Defaults, then each params file (its `/**` and node sections), then `-p` overrides.
+pub fn merged_map(
+    files: &[std::path::PathBuf],
+    overrides: &[(String, String)],
+    node_name: &str,
+) -> Result<ParamMap, ConfigError> {
+    let mut map = config::default_map();
+    for f in files {
+        let name = f.display().to_string();
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
+        let given = config::parse_params_yaml(&text, &name, node_name)?;
+        config::merge_into(&mut map, given)?;
+    }
+    for (k, v) in overrides {
+        if !map.contains_key(k) {
+            return Err(ConfigError::Unknown { key: k.clone() });
+        }
+        let value = config::parse_override_value(k, v)?;
+        map.insert(k.clone(), value);
+    }
+    Ok(map)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hypoid_config::ParamValue;
+
+    fn with(key: &str, v: ParamValue) -> Result<NodeParams, ConfigError> {
+        let mut m = config::default_map();
+        m.insert(key.into(), v);
+        NodeParams::from_map(&m)
+    }
+
+    #[test]
+    fn the_publish_batch_period_is_bounded_and_named_when_wrong() {
+        assert_eq!(NodeParams::from_map(&config::default_map()).map(|p| p.publish_batch_period).ok(), Some(0.010));
+        assert!(with("publish_batch_period", ParamValue::Double(0.0)).is_ok());
+        for bad in [-0.001, 0.2, f64::NAN, f64::INFINITY] {
+            let e = with("publish_batch_period", ParamValue::Double(bad)).err().map(|e| e.to_string());
+            assert!(e.as_deref().is_some_and(|e| e.contains("publish_batch_period")), "{bad}: {e:?}");
+        }
+    }
+}
