@@ -2,6 +2,52 @@
 //! dots, as ROS 2 does) → validated typed structs. Every error names the key.
 //!
 //! The built-in default is `params/cheng_lim_2003.yaml`, embedded in the binary.
+//!
+//! This crate is the only one between the files and the domain crates: it turns the map
+//! into [`hypoid_model::params::ModelParams`] ([`model_params`], reading the mesh table
+//! file of `mesh.tables` with [`mesh_file`]), [`hypoid_tca::TcaParams`]
+//! ([`tca_params`]), [`hypoid_sensors::SensorSpec`]s ([`sensor_specs`], reading FRF
+//! files), the model kind and the solver settings, so that none of those crates reads a
+//! file. [`load_map`] is the built-in map with a params file merged over it
+//! ([`merge_into`]); [`Reader`] reads single keys.
+//!
+//! The paper's gear set from the built-in parameters, simulated for 0.05 s:
+//!
+//! ```
+//! use hypoid_model::dynamics::GearPair;
+//! use hypoid_model::simulator::{SimConfig, Simulator};
+//!
+//! let map = hypoid_config::default_map(); // the built-in params file, flattened
+//! let params = hypoid_config::model_params(&map)?;
+//! let pair = GearPair::new(&params)?;
+//! let cfg = SimConfig {
+//!     kind: hypoid_config::model_kind(&map)?, // `model: nlti`
+//!     torque: 113.0,                          // N·m
+//!     speed: 1800.0 * std::f64::consts::TAU / 60.0,
+//!     sample_rate: 25_600.0,
+//!     control: hypoid_config::step_control(&map)?, // `solver.*`
+//! };
+//! let mut sim = Simulator::new(pair, cfg)?;
+//! let mut force = vec![];
+//! sim.advance(0.05, |s| force.push(s.mesh_force))?;
+//! let mean = force.iter().sum::<f64>() / force.len() as f64;
+//! let rms = (force.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / force.len() as f64).sqrt();
+//! println!("{} samples: mesh force mean {mean:.1} N, RMS about the mean {rms:.2} N", force.len());
+//! // The mean is the static load W0 = T/λ1 (≈ 4301 N); the RMS is the dynamic part.
+//! assert!(rms > 0.0 && (mean - sim.sample_now().static_force).abs() < 0.01 * mean);
+//!
+//! // A params file's text merged over the defaults, as `--params` does.
+//! let given = hypoid_config::parse_params_yaml(
+//!     "/**:\n  ros__parameters:\n    mesh:\n      backlash: 2.0e-4\n",
+//!     "inline.yaml",
+//!     "hypoid_dynamics",
+//! )?;
+//! let mut map = map;
+//! hypoid_config::merge_into(&mut map, given)?;
+//! assert_eq!(hypoid_config::model_params(&map)?.mesh.backlash, 2.0e-4);
+//! assert!(hypoid_config::Reader::new(&map).positive("no.such.key").is_err());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod mesh_file;
 
@@ -848,6 +894,17 @@ pub fn load_given(p: &std::path::Path, node_name: &str) -> Result<ParamMap, Conf
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    /// One default per parameter: the built-in params file and the `Default` impls of
+    /// the typed parameters say the same (a value changed in one only fails here).
+    #[test]
+    fn the_defaults_are_the_params_file() {
+        let map = default_map();
+        assert_eq!(model_params(&map).expect("params"), ModelParams::default());
+        assert_eq!(step_control(&map).expect("solver"), StepControl::default());
+        assert_eq!(model_params(&map).expect("params").blank, GearBlank::default());
+    }
 
     #[test]
     fn a_map_survives_json_with_its_types() {
@@ -859,7 +916,6 @@ mod tests {
         assert!(map_from_json("[1]", "test").is_err());
         assert!(map_from_json("{\"x\": {}}", "test").is_err());
     }
-    use super::*;
 
     #[test]
     fn tca_defaults_parse_and_bad_values_name_the_key() {

@@ -54,7 +54,8 @@ pub struct StepControl {
 
 impl Default for StepControl {
     fn default() -> Self {
-        StepControl { rtol: 1e-7, atol: 1e-12, h_max: 1e-3, h_min: 1e-13, fixed: None, event_time_tol: 1e-12 }
+        // `solver.*` of params/cheng_lim_2003.yaml (hypoid_config tests that they agree).
+        StepControl { rtol: 1e-6, atol: 1e-11, h_max: 1e-4, h_min: 1e-13, fixed: None, event_time_tol: 1e-12 }
     }
 }
 

@@ -133,3 +133,86 @@ pub struct ModelParams {
     pub damping: DampingParams,
     pub mesh: MeshParams,
 }
+
+// The built-in defaults: the gear set of `params/cheng_lim_2003.yaml`, which
+// hypoid_config's test `the_defaults_are_the_params_file` holds equal to these.
+
+/// Table 1's system data and the fitted bending levers.
+impl Default for SystemParams {
+    fn default() -> Self {
+        SystemParams {
+            pinion_inertia: 8.3e-3,
+            pinion_mass: 12.0,
+            driver_inertia: 5.5e-3,
+            load_inertia: 0.10,
+            gear_mass: 49.5,
+            gear_inertia: 0.52,
+            pinion_bending_stiffness: 1.0e6,
+            pinion_torsional_stiffness: 1.0e4,
+            gear_bending_stiffness: 8.0e6,
+            gear_torsional_stiffness: 5.0e5,
+            axial_support_stiffness: 1.0e8,
+            lateral_support_stiffness: 3.0e8,
+            pinion_bending_lever: 0.116657,
+            gear_bending_lever: 0.374727,
+        }
+    }
+}
+
+/// Damping ratios of 0.02 (the paper: 0.01–0.02).
+impl Default for DampingParams {
+    fn default() -> Self {
+        DampingParams { mesh: 0.02, support: 0.02, shaft: 0.02 }
+    }
+}
+
+/// The contact path of the time-varying mesh.
+impl Default for ContactPathParams {
+    fn default() -> Self {
+        ContactPathParams {
+            nodes: 64,
+            cutter_radius: 0.1143,
+            lengthwise_travel: 0.012,
+            contact_ratio_light: 1.1,
+            contact_ratio_heavy: 1.9,
+            contact_ratio_torque: 250.0,
+            coast_pressure_angle: 0.3491,
+            coast_stiffness_ratio: 0.9,
+        }
+    }
+}
+
+/// 0.1 mm backlash, no friction, the four torque levels (113, 226, 509, 790 N·m).
+impl Default for MeshParams {
+    fn default() -> Self {
+        let level = |torque: f64, stiffness: f64, cos: [f64; 3], sin: [f64; 3]| MeshLevel {
+            torque,
+            stiffness,
+            lte: LteSeries { mean: 0.0, cos: cos.to_vec(), sin: sin.to_vec() },
+        };
+        MeshParams {
+            backlash: 1.0e-4,
+            friction: 0.0,
+            levels: vec![
+                level(113.0, 3.4325e8, [1.8e-6, 0.30e-6, 0.12e-6], [0.5e-6, 0.10e-6, 0.05e-6]),
+                level(226.0, 4.9657e8, [1.2e-6, 0.30e-6, 0.12e-6], [0.3e-6, 0.10e-6, 0.05e-6]),
+                level(509.0, 5.5936e8, [0.5e-6, 0.28e-6, 0.12e-6], [0.1e-6, 0.10e-6, 0.05e-6]),
+                level(790.0, 5.67e8, [0.4e-6, 0.28e-6, 0.12e-6], [0.1e-6, 0.10e-6, 0.05e-6]),
+            ],
+            tables: None,
+            contact: ContactPathParams::default(),
+        }
+    }
+}
+
+/// The paper's gear set.
+impl Default for ModelParams {
+    fn default() -> Self {
+        ModelParams {
+            blank: GearBlank::default(),
+            system: SystemParams::default(),
+            damping: DampingParams::default(),
+            mesh: MeshParams::default(),
+        }
+    }
+}

@@ -565,6 +565,24 @@ fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
 }
 
+/// Proof that the CPU runs AVX2 and FMA instructions: made only by
+/// [`Avx2Fma::detect`], so the AVX2 kernels cannot be reached from safe code on a CPU
+/// without them. Every x86-64 CPU with AVX2 made since 2013 also has FMA3, but they are
+/// separate CPUID bits; std caches the answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Avx2Fma(());
+
+impl Avx2Fma {
+    /// Some where this CPU has AVX2 and FMA, else None (always None off x86-64).
+    pub fn detect() -> Option<Avx2Fma> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            return Some(Avx2Fma(()));
+        }
+        None
+    }
+}
+
 impl<const S: usize, const H: usize> Discrete<S, H> {
     /// One output sample from the input history (newest first). Inlined, so that it is
     /// compiled for the caller's target features (see [`crate::SensorBank::step`]).
@@ -577,13 +595,22 @@ impl<const S: usize, const H: usize> Discrete<S, H> {
     /// output k goes to `out[k]`. `yv` is scratch of at least `len`. Bit for bit the
     /// same as `len` calls of `step` on the windows of `rev`.
     ///
-    /// `wide`: run the AVX2 form (the caller has checked that the CPU has AVX2 and FMA).
+    /// `wide`: run the AVX2 form, with the proof that the CPU has AVX2 and FMA
+    /// ([`Avx2Fma::detect`]); None runs the baseline form. Both give the same samples
+    /// bit for bit (`tests/sensors.rs`, `the_wide_and_the_baseline_step_agree_exactly`).
     #[inline(always)]
-    pub fn step_block(&mut self, rev: &[f64], len: usize, out: &mut [f64], yv: &mut [[f64; LANES]], wide: bool) {
+    pub fn step_block(
+        &mut self,
+        rev: &[f64],
+        len: usize,
+        out: &mut [f64],
+        yv: &mut [[f64; LANES]],
+        wide: Option<Avx2Fma>,
+    ) {
         const { assert!(matches!(S / TAPS, 1 | 2 | 6) && S.is_multiple_of(TAPS) && H == DIRECT_TAPS * (S / TAPS)) };
         #[cfg(target_arch = "x86_64")]
-        if wide {
-            // SAFETY: the caller has checked AVX2 and FMA (`wide`).
+        if wide.is_some() {
+            // SAFETY: an `Avx2Fma` exists only where the CPU reports AVX2 and FMA.
             unsafe { self.step_block_avx2(rev, len, out, yv) };
             return;
         }

@@ -30,7 +30,7 @@ pub mod orders;
 pub mod weighting;
 
 use chain::{Chain, ChainSpec};
-use discrete::{Accuracy, Continuous, Discrete, DIRECT_TAPS, LANES, TAPS};
+use discrete::{Accuracy, Avx2Fma, Continuous, Discrete, DIRECT_TAPS, LANES, TAPS};
 use modal::ModalPath;
 use orders::{OrderLevel, OrderSpec, Run, Tracker, MAX_ORDERS};
 use weighting::Weighting;
@@ -288,8 +288,9 @@ pub struct SensorBank {
     base: u32,
     powers: Vec<u64>,
     pinion_teeth: u32,
-    /// Step with 256-bit vectors (the CPU has AVX2 and FMA; see [`SensorBank::step`]).
-    wide: bool,
+    /// Step with 256-bit vectors: Some only where the CPU has AVX2 and FMA (see
+    /// [`SensorBank::step`]).
+    wide: Option<Avx2Fma>,
 }
 
 fn invalid(name: &str, problem: impl std::fmt::Display) -> SensorError {
@@ -376,7 +377,7 @@ impl SensorBank {
             base,
             powers,
             pinion_teeth,
-            wide: avx2(),
+            wide: Avx2Fma::detect(),
         })
     }
     pub fn len(&self) -> usize {
@@ -440,8 +441,8 @@ impl SensorBank {
     /// product; the sections and FIR are about 3/4 multiply-adds.
     pub fn step_block(&mut self, forces: &[[f64; INPUTS]], mesh_phase: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
-        if self.wide {
-            // SAFETY: `wide` is true only where the CPU reports AVX2 and FMA (`avx2()`).
+        if self.wide.is_some() {
+            // SAFETY: `wide` holds an `Avx2Fma`, made only where the CPU reports AVX2 and FMA.
             unsafe { self.step_block_avx2(forces, mesh_phase, out) };
             return;
         }
@@ -451,7 +452,7 @@ impl SensorBank {
     /// not (`false`: the baseline x86-64 build, for comparing the two).
     #[doc(hidden)]
     pub fn set_wide(&mut self, wide: bool) {
-        self.wide = wide && avx2();
+        self.wide = if wide { Avx2Fma::detect() } else { None };
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
@@ -599,18 +600,6 @@ impl SensorBank {
     }
 }
 
-/// Whether the CPU has AVX2 and FMA (std caches the answer; every x86-64 CPU with AVX2
-/// made since 2013 also has FMA3, but they are separate CPUID bits).
-fn avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
 
 /// z^m by squaring, z = (re, im).
 #[inline]
