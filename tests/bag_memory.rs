@@ -19,7 +19,7 @@ use hypoid_bag::bag::BagWriter;
 use hypoid_bag::metadata_yaml::{self, BagStats, FileStats};
 use hypoid_messages::{hypoid_msgs, std_msgs};
 use hypoid_node::node_params::Compression;
-use hypoid_node::recorder::cdr_payload;
+use hypoid_node::wire::cdr_payload;
 
 /// Peak resident memory allowed to any tool on the bag, bytes.
 const RSS_BOUND: u64 = 100 << 20;
@@ -102,6 +102,8 @@ struct Ran {
     hwm: u64,
     maxrss: u64,
     wall: Duration,
+    /// CPU time (user + system) of the run, from wait4's rusage.
+    cpu: Duration,
 }
 
 fn vm_hwm(pid: i32) -> Option<u64> {
@@ -149,6 +151,7 @@ fn run_measured(args: &[&std::ffi::OsStr], env: &[(String, String)], out_dir: &P
     };
     let wall = t.elapsed();
     let maxrss = usage.ru_maxrss as u64 * 1024;
+    let tv = |t: libc::timeval| Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64);
     Ran {
         code: libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status)),
         stdout: std::fs::read_to_string(&out_file).unwrap_or_default(),
@@ -157,6 +160,7 @@ fn run_measured(args: &[&std::ffi::OsStr], env: &[(String, String)], out_dir: &P
         hwm,
         maxrss,
         wall,
+        cpu: tv(usage.ru_utime) + tv(usage.ru_stime),
     }
 }
 
@@ -179,11 +183,12 @@ fn tools_stream_a_large_bag_in_bounded_memory() {
     let mut report = vec![];
     let check = |what: &str, r: &Ran, report: &mut Vec<String>| {
         let line = format!(
-            "{what}: peak RSS {:.1} MiB (VmHWM {:.1}, ru_maxrss {:.1}), {:.2?}",
+            "{what}: peak RSS {:.1} MiB (VmHWM {:.1}, ru_maxrss {:.1}), {:.2?} wall, {:.2?} CPU",
             mib(r.peak),
             mib(r.hwm),
             mib(r.maxrss),
-            r.wall
+            r.wall,
+            r.cpu
         );
         eprintln!("measured: {line}");
         assert_eq!(r.code, Some(0), "{what}: {}", r.stderr);
@@ -191,7 +196,8 @@ fn tools_stream_a_large_bag_in_bounded_memory() {
         report.push(line);
     };
 
-    // info answers from the summaries: few bytes read, well under a second.
+    // info answers from the summaries: few bytes read, well under a second of CPU time
+    // (CPU, not wall time: on a shared machine a run waiting for a core does no more work).
     let info = run_measured(&[&os("info"), &os("--json"), bag.as_os_str()], &[], &base, "info");
     check("info", &info, &mut report);
     let i: serde_json::Value = serde_json::from_str(&info.stdout).expect("info json");
@@ -199,7 +205,7 @@ fn tools_stream_a_large_bag_in_bounded_memory() {
     eprintln!("measured: info read {read} of {size} bytes ({})", i["method"]);
     assert_eq!(i["method"], "summary", "{i}");
     assert!(read < 1 << 20, "info read {read} bytes of a {size}-byte bag");
-    assert!(info.wall < Duration::from_secs(1), "info took {:?}", info.wall);
+    assert!(info.cpu < Duration::from_secs(1), "info used {:?} of CPU ({:?} wall)", info.cpu, info.wall);
     assert_eq!(i["metadata_yaml"], "ok");
     let messages = i["messages"].as_u64().unwrap_or(0);
     assert!(messages > 800, "{messages} messages");

@@ -13,42 +13,9 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::bag_stream::{scan_file, scan_reader, Event, ScanOptions};
+pub use crate::records::{BagError, BagMessage, Channels};
 use crate::Compression;
 use hypoid_messages::topics::TopicSpec;
-
-/// A recorded message.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BagMessage {
-    pub topic: String,
-    /// `pkg/msg/Type` of the channel's schema ("" if none).
-    pub schema_name: String,
-    pub log_time: u64,
-    pub publish_time: u64,
-    /// CDR payload with its encapsulation header.
-    pub data: Vec<u8>,
-}
-
-/// A bag that cannot be read.
-#[derive(Debug, thiserror::Error)]
-pub enum BagError {
-    #[error("{path}: cannot read: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: not an MCAP file (no MCAP magic at the start)")]
-    NotMcap { path: PathBuf },
-    #[error("{path}: truncated or corrupt after {messages} readable messages: {detail}")]
-    Corrupt { path: PathBuf, messages: usize, detail: String },
-    #[error("{path}: {detail}")]
-    Write { path: PathBuf, detail: String },
-    #[error("{path}: cannot create: {source}")]
-    Create { path: PathBuf, source: std::io::Error },
-}
-
-/// Channels and schemas of a bag, by topic.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Channels {
-    /// topic → (schema name, schema text, message encoding, metadata)
-    pub by_topic: BTreeMap<String, (String, String, String, BTreeMap<String, String>)>,
-}
 
 /// Read all messages into memory: for tests and small files only (the tools stream,
 /// see [`super::bag_stream`]). `strict`: require the end magic and intact chunks;
@@ -79,82 +46,8 @@ fn collect<R: std::io::Read>(src: R, path: &Path, strict: bool) -> ReadResult {
     Ok((out, end.channels, end.damage))
 }
 
-/// A field of a record body, for the length checks of [`fields_fit`].
-#[derive(Clone, Copy)]
-pub(crate) enum Field {
-    Fixed(usize),
-    /// u32 length + bytes (strings and u32-prefixed byte arrays).
-    Prefixed,
-    /// u32 byte length + (string, string) entries.
-    StrMap,
-    /// u32 byte length + fixed-size entries.
-    Opaque,
-}
-
-/// Leading fields of the top-level records that carry lengths (MCAP spec).
-pub(crate) fn layout(op: u8) -> &'static [Field] {
-    use Field::*;
-    match op {
-        0x01 => &[Prefixed, Prefixed],                     // Header
-        0x03 => &[Fixed(2), Prefixed, Prefixed, Prefixed], // Schema
-        0x04 => &[Fixed(4), Prefixed, Prefixed, StrMap],   // Channel
-        0x06 => &[Fixed(28), Prefixed],                    // Chunk
-        0x07 => &[Fixed(2), Opaque],                       // MessageIndex
-        0x08 => &[Fixed(32), Opaque, Fixed(8), Prefixed],  // ChunkIndex
-        0x0B => &[Fixed(42), Opaque],                      // Statistics
-        0x09 => &[Fixed(16), Prefixed, Prefixed],          // Attachment
-        0x0A => &[Fixed(40), Prefixed, Prefixed],          // AttachmentIndex
-        0x0C => &[Prefixed, StrMap],                       // Metadata
-        0x0D => &[Fixed(16), Prefixed],                    // MetadataIndex
-        _ => &[],
-    }
-}
-
-fn u32_at(b: &[u8], i: usize) -> Option<usize> {
-    b.get(i..i + 4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]) as usize)
-}
-
-/// True when every length in `fields` fits inside `body`.
-pub(crate) fn fields_fit(body: &[u8], fields: &[Field]) -> bool {
-    let mut at = 0usize;
-    for f in fields {
-        match f {
-            Field::Fixed(n) => at += n,
-            Field::Prefixed => match u32_at(body, at) {
-                Some(n) if at + 4 + n <= body.len() => at += 4 + n,
-                _ => return false,
-            },
-            Field::Opaque => match u32_at(body, at) {
-                Some(n) if at + 4 + n <= body.len() => at += 4 + n,
-                _ => return false,
-            },
-            Field::StrMap => {
-                let Some(n) = u32_at(body, at) else { return false };
-                let end = at + 4 + n;
-                if end > body.len() {
-                    return false;
-                }
-                let mut p = at + 4;
-                while p < end {
-                    for _ in 0..2 {
-                        match u32_at(body, p) {
-                            Some(k) if p + 4 + k <= end => p += 4 + k,
-                            _ => return false,
-                        }
-                    }
-                }
-                at = end;
-            }
-        }
-        if at > body.len() {
-            return false;
-        }
-    }
-    true
-}
-
 /// Name of the metadata record that carries the parameters a recording was made with:
-/// key `params` holds them as one JSON object ([`hypoid_config::map_to_json`]), key
+/// key `params` holds them as one JSON object (`hypoid_config::map_to_json`), key
 /// `version` the hypoid_dynamics version. `resim` runs with them by default, so a
 /// recording says what drove it.
 pub const PARAMS_METADATA: &str = "hypoid_dynamics";

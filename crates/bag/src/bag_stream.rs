@@ -15,7 +15,7 @@ use std::path::Path;
 use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
-use super::bag::{fields_fit, layout, BagError, BagMessage, Channels};
+use super::records::{fields_fit, layout, BagError, BagMessage, Channels};
 
 /// No record (or decompressed chunk) may be longer: it bounds what one read can
 /// allocate, whatever a length field claims. The node writes 4 MiB chunks.

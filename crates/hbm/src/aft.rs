@@ -13,6 +13,9 @@ use std::sync::Arc;
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 
+/// Samples per period of the AFT, by default.
+pub const DEFAULT_SAMPLES: usize = 256;
+
 /// FFT plans and scratch for H harmonics on N samples (N > 2H, so no harmonic aliases
 /// onto another in synthesis).
 pub struct Aft {

@@ -44,7 +44,7 @@ type M9 = SMatrix<f64, 9, 9>;
 const REFERENCE_SPEED: f64 = 500.0;
 
 /// Samples of the table built (and checked) at construction: the default AFT grid.
-const CHECKED_SAMPLES: usize = super::gear::DEFAULT_SAMPLES;
+const CHECKED_SAMPLES: usize = super::aft::DEFAULT_SAMPLES;
 
 /// The right-hand side at one mesh phase, per contact state (SI):
 /// separated q̈ = a·q + b·q̇ + g; the drive (back) flank adds b_d·Fd (b_c·Fc) with
@@ -225,7 +225,7 @@ struct TvLaw {
     b0: M9,
     g0: V9,
     cm: f64,
-    /// Width of the contact layer, m ([`super::gear::contact_layer`]; 0: none).
+    /// Width of the contact layer, m (`contact_layer`; 0: none).
     layer: f64,
     /// The tables of the grids asked for (the first, at construction, is checked; the
     /// structure does not change with N).
@@ -272,11 +272,11 @@ impl TvLaw {
 
 impl TvLaw {
     /// The contact layer's fraction h of the engaged flank's force and ∂h/∂s, ∂h/∂ṡ of
-    /// that flank ([`super::gear::layer_fraction`]; `dt`: the sample interval, s).
+    /// that flank ([`super::layer::layer_fraction`]; `dt`: the sample interval, s).
     fn ramp(&self, k: &PhaseCoefficients, mode: Contact, d: &Deflection, dt: f64) -> (f64, f64, f64) {
         match mode {
-            Contact::DriveSide => super::gear::layer_fraction(d.s, d.sd, k.km, self.cm, self.layer, dt),
-            Contact::BackSide => super::gear::layer_fraction(d.sb, d.sbd, k.kc, self.cm, self.layer, dt),
+            Contact::DriveSide => super::layer::layer_fraction(d.s, d.sd, k.km, self.cm, self.layer, dt),
+            Contact::BackSide => super::layer::layer_fraction(d.sb, d.sbd, k.kc, self.cm, self.layer, dt),
             Contact::Separated => (1.0, 0.0, 0.0),
         }
     }
@@ -290,7 +290,7 @@ impl NonlinearLaw for TvLaw {
         let mut ja = k.a - self.a0;
         let mut jb = k.b - self.b0;
         // With the contact layer's fraction h(g) of the guard g
-        // ([`super::gear::layer_fraction`]): ∂(hF)/∂q = h·∂F/∂q + F·(∂h/∂s·∂s/∂q + ∂h/∂ṡ·∂ṡ/∂q),
+        // ([`super::layer::layer_fraction`]): ∂(hF)/∂q = h·∂F/∂q + F·(∂h/∂s·∂s/∂q + ∂h/∂ṡ·∂ṡ/∂q),
         // and the same in q̇.
         let (h, gs, gsd) = self.ramp(k, mode, &d, at.interval());
         let phi = ja * q + jb * v + k.g - self.g0 + k.flank_force(mode, &d, self.cm) * h;
@@ -340,7 +340,7 @@ impl NonlinearLaw for TvLaw {
 /// serves the tolerances and the arc length (in rad, a3's vibration is some hundred
 /// static deflections of the mesh and the continuation crawled along it). Returns
 /// the system and D. `layer`: the contact layer in units of z_scale
-/// ([`super::gear::contact_layer`]; 0: the law itself).
+/// (`contact_layer`; 0: the law itself).
 pub fn system(pair: &GearPair, torque: f64, layer: f64) -> Result<(LocalSystem, [f64; 9]), HbError> {
     let z1 = pair.params.blank.pinion_teeth as f64;
     let ode = pair.ode(ModelKind::Nltv, pair.mesh.at_torque(torque), PhaseSegment::constant(0.0, 0.0, REFERENCE_SPEED));

@@ -73,7 +73,7 @@ impl Out {
 
     /// [`Out::record_parts`]' payload into `buf` (reusing its storage); the topic index.
     pub fn record_into(&self, buf: &mut Vec<u8>) -> usize {
-        use super::recorder::cdr_payload_into;
+        use super::wire::cdr_payload_into;
         match self {
             Out::Mesh(x) => cdr_payload_into(x, buf),
             Out::PinionBearing(x) | Out::GearBearing(x) => cdr_payload_into(x, buf),
@@ -89,7 +89,7 @@ impl Out {
     /// Index in the topic table ([`hypoid_messages::topics::topic_table`]), header stamp and
     /// CDR payload: what recording needs.
     pub fn record_parts(&self) -> (usize, &builtin_interfaces::Time, Vec<u8>) {
-        use super::recorder::cdr_payload;
+        use super::wire::cdr_payload;
         match self {
             Out::Mesh(x) => (0, &x.header.stamp, cdr_payload(x)),
             Out::PinionBearing(x) => (1, &x.header.stamp, cdr_payload(x)),
@@ -676,7 +676,7 @@ mod tests {
     /// one sensor finish in one flush).
     #[test]
     fn sensor_blocks_are_contiguous_and_equal_at_any_block_size() {
-        let file = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/axle_housing_sensors.yaml");
+        let file = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../params/axle_housing_sensors.yaml");
         let map = hypoid_config::load_map(Some(&file), "hypoid_dynamics").expect("params");
         let specs = hypoid_config::sensor_specs(&map, file.parent()).expect("specs");
         let mut runs = vec![];

@@ -54,10 +54,9 @@ use super::args::{Names, RosArgs};
 use super::commands::{CommandQueue, Next};
 use super::engine::{Engine, Input, Out};
 use super::node_params::{merged_map, Limits, NodeParams, RUNTIME_SETTABLE};
-use super::recorder::{
-    cdr_payload, default_dir, now_ns, topic_table, RecordItem, Recorder, RecorderConfig, RecorderStatus,
-};
+use super::recorder::{default_dir, now_ns, topic_table, RecordItem, Recorder, RecorderConfig, RecorderStatus};
 use super::stats::{RateLimit, TickTimes};
+use super::wire::cdr_payload;
 use hypoid_config::{ConfigError, ParamValue};
 use hypoid_messages::topics::{Qos, Reliability, TopicSpec};
 use hypoid_messages::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs};

@@ -43,6 +43,7 @@ use hypoid_bag::metadata_yaml::{BagStats, FileStats};
 /// loop's 5 ms batches in the queue, and a wake-up a batch cost more than the writing.
 const POLL: Duration = Duration::from_millis(50);
 
+use super::wire::cdr_payload;
 pub use hypoid_messages::topics::{command_topics, topic_table, TopicSpec, HISTORY_DEPTH};
 
 /// A message to record.
@@ -108,28 +109,6 @@ pub struct Recorder {
     /// The bag directory.
     pub path: PathBuf,
     thread: Option<JoinHandle<()>>,
-}
-
-/// The CDR payload of a message as ROS 2 sends it (little-endian encapsulation).
-/// [`cdr_payload`] into `buf` (emptied first), reusing its storage: the recorder
-/// serialises thousands of messages a second, and a fresh `Vec` for each put the
-/// allocator on its thread as often.
-pub fn cdr_payload_into<M: serde::Serialize>(m: &M, buf: &mut Vec<u8>) {
-    buf.clear();
-    buf.extend_from_slice(&[0u8, 1, 0, 0]);
-    if let Err(e) = cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(&mut *buf, m) {
-        error!("CDR serialisation failed: {e}");
-        buf.truncate(4);
-    }
-}
-
-pub fn cdr_payload<M: serde::Serialize>(m: &M) -> Vec<u8> {
-    let mut out = vec![0u8, 1, 0, 0];
-    match cdr_encoding::to_vec::<_, byteorder::LittleEndian>(m) {
-        Ok(body) => out.extend_from_slice(&body),
-        Err(e) => error!("CDR serialisation failed: {e}"),
-    }
-    out
 }
 
 /// ns since the epoch of a header stamp.
@@ -499,6 +478,7 @@ fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::wire::cdr_payload_into;
     use hypoid_messages::topics::Qos;
 
     #[test]
@@ -543,14 +523,21 @@ mod tests {
     /// A producer that never lets the queue drain: the open chunk must still reach the
     /// file every flush interval (it used to be flushed only once the queue was empty,
     /// so under a sustained backlog nothing was committed and a SIGKILL lost it all).
+    /// Counted, not timed (a loaded machine stretches any interval): with a zero flush
+    /// interval each message is committed as soon as it is written, so the committed
+    /// count never lags the pushed count by more than the queue and the one message in
+    /// hand, however the threads are scheduled; before the fix it lagged by the whole
+    /// backlog.
     #[test]
     fn flushes_on_time_under_a_sustained_backlog() {
+        const QUEUE: u64 = 256;
+        const PUSHES: u64 = 1000;
         let dir = scratch("backlog");
         let topics = topic_table(|n| n.replace("~/", "/t/"), &[], Qos::RELIABLE);
-        let r = Recorder::start(config(dir.clone(), 256, Duration::from_millis(50)), topics).expect("start");
+        let r = Recorder::start(config(dir.clone(), QUEUE as usize, Duration::ZERO), topics).expect("start");
         // 64 KiB of noise a message: zstd makes the writer far slower than a producer
-        // that only clones it, so the 256-deep queue stays full (it would take the
-        // writer tens of ms to drain it, and the producer refills it at once).
+        // that only clones it, so the 256-deep queue stays full (the producer refills
+        // it at once).
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         let data: Vec<u8> = (0..65536)
             .map(|_| {
@@ -560,29 +547,28 @@ mod tests {
                 x as u8
             })
             .collect();
+        // PUSHES accepted messages; 60 s only bounds the wait for them.
         let t = Instant::now();
-        let (mut pushed, mut refused) = (0u64, 0u64);
-        // The longest time the committed count stood still while the producer pushed.
-        let (mut written, mut since, mut longest) = (0u64, Instant::now(), Duration::ZERO);
-        while t.elapsed() < Duration::from_millis(800) {
+        let (mut pushed, mut refused, mut lag) = (0u64, 0u64, 0u64);
+        while pushed < PUSHES && t.elapsed() < Duration::from_secs(60) {
             let item = RecordItem { topic: 4, log_time: now_ns(), publish_time: 0, data: data.clone() };
             if r.record(item) {
                 pushed += 1;
             } else {
                 refused += 1;
             }
-            let w = r.status.written.load(Ordering::Relaxed);
-            if w != written {
-                (written, since) = (w, Instant::now());
-            }
-            longest = longest.max(since.elapsed());
+            lag = lag.max(pushed - r.status.written.load(Ordering::Relaxed));
         }
+        let written = r.status.written.load(Ordering::Relaxed);
         eprintln!(
-            "measured: pushed {pushed}, refused {refused}; commits at most {longest:.1?} apart (flush every 50 ms)"
+            "measured: pushed {pushed}, refused {refused}, {written} committed; committed count at most {lag} behind \
+             (queue {QUEUE}) in {:.1?}",
+            t.elapsed()
         );
+        assert_eq!(pushed, PUSHES, "only {pushed} messages queued in 60 s");
         // The queue was full most of the time (the producer outruns the writer).
         assert!(refused > pushed, "pushed {pushed}, refused {refused}: no backlog, the test proves nothing");
-        assert!(written > 0 && longest < Duration::from_millis(250), "no commit for {longest:?} of backlog");
+        assert!(written > 0 && lag <= QUEUE + 1, "commits lagged {lag} messages behind the producer (queue {QUEUE})");
         r.finish();
         let m = hypoid_bag::metadata_yaml::read(&dir).expect("read").expect("metadata.yaml");
         assert_eq!(m.message_count, pushed, "metadata.yaml counts every message queued");

@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use log::{info, warn};
 use ros2_client::{Context, NodeName, NodeOptions, QosProfile};
 
-use super::recorder::cdr_payload;
+use super::wire::cdr_payload;
 use hypoid_bag::bag::{decode, BagMessage};
 use hypoid_messages::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, RosMessage};
 

@@ -11,7 +11,8 @@ use std::path::Path;
 
 use super::engine::{Engine, Input};
 use super::node_params::NodeParams;
-use super::recorder::{cdr_payload, stamp_ns, TopicSpec};
+use super::recorder::{stamp_ns, TopicSpec};
+use super::wire::cdr_payload;
 use hypoid_bag::bag::{decode, BagError, BagMessage, BagWriter};
 use hypoid_messages::std_msgs;
 use hypoid_messages::topics::Qos;

@@ -39,12 +39,34 @@
 //! none of these texts could be read here, so none is checked. The formulas themselves
 //! are checked by the tests (meshing residual, conjugate pinion, Hertz axes of two spheres).
 //!
-//! Frames: the fixed frame is the one of `physics::geometry`: gear axis along z through
+//! Frames: the fixed frame is the one of `hypoid_model::geometry`: gear axis along z through
 //! the origin (the gear's crossing point), pinion axis parallel to x through (0, ±E, 0),
 //! the pinion's teeth at x > 0 (its apex towards −x). The sign of the offset is the one
 //! that gives the pinion the larger spiral angle (the usual hypoid, pinion enlarged).
 //!
 //! Units: SI (m, rad) throughout; degrees and arcseconds only in reports.
+//!
+//! The parameters usually come from the params file's `tca.*` keys
+//! (`hypoid_config::tca_params`); [`table1_params`] gives Table 1's settings in code.
+//! Build the gear set, then run the analysis over a mesh cycle:
+//!
+//! ```
+//! let mut params = hypoid_tca::table1_params(); // Table 1's settings
+//! params.variant = hypoid_tca::PinionVariant::Synthesized; // the params file's pinion
+//! let set = hypoid_tca::build(&params)?;
+//! let r = set.run(50, 1, None, false)?; // 50 roll positions over 1 mesh cycle, no ellipses
+//! println!(
+//!     "unloaded TE {:.3} arcsec peak-to-peak, ratio {:.9}, path {:.1} mm at {:.1}°, transitions {:?}",
+//!     r.unloaded_te_pp_arcsec,
+//!     r.transmission_ratio,
+//!     r.path_length * 1e3,
+//!     r.path_angle_deg,
+//!     r.transitions
+//! );
+//! assert!((r.transmission_ratio - 4.3).abs() < 1e-9 * 4.3);
+//! assert_eq!(r.failures_inside, 0);
+//! # Ok::<(), hypoid_tca::TcaError>(())
+//! ```
 
 pub mod blank;
 pub mod contact;
@@ -444,7 +466,7 @@ pub fn build(p: &TcaParams) -> Result<GearSet, TcaError> {
 /// The coast (convex) side, for which Table 1 gives nothing: the drive side is
 /// synthesized first; its settings, with the inferred convex cutter radius, are the
 /// start. The cutter is then placed at the coast mean point with the gear's normal
-/// (`synthesis::place_cutter_at_mean`: radial, cradle angle, tilt, swivel, sliding base)
+/// (`placement::place_cutter_at_mean`: radial, cradle angle, tilt, swivel, sliding base)
 /// and the local synthesis derives tilt, swivel, ratio of roll, sliding base and blank
 /// offset for the coast targets. Machine root angle and machine centre to back stay at
 /// the drive side's values.
@@ -478,7 +500,7 @@ fn build_synthesized(p: &TcaParams) -> Result<GearSet, TcaError> {
             start.point_radius = p.pinion.coast_point_radius;
             let s_p =
                 (base.blank.whole_depth + base.blank.clearance - p.synthesis.mean_height) / start.blade_angle.cos();
-            let placed = synthesis::place_cutter_at_mean(&base, &start, BladeSide::Inside, s_p).ok_or_else(|| {
+            let placed = placement::place_cutter_at_mean(&base, &start, BladeSide::Inside, s_p).ok_or_else(|| {
                 TcaError::NoSolution("coast side: no cutter placement touches the coast mean point".into())
             })?;
             let targets = synthesis::SynthesisTargets { path_angle: p.synthesis.coast_path_angle, ..p.synthesis };
@@ -495,6 +517,25 @@ fn build_synthesized(p: &TcaParams) -> Result<GearSet, TcaError> {
     set.pinion.ratio *= 1.0 + p.ratio_perturbation;
     set.synthesis = Some(Box::new(syn));
     Ok(set)
+}
+
+/// The generator for settings `ps` (read in the fitted convention when flagged) with the
+/// work's sense of rotation of the start (`sense`), so a step can never flip it.
+pub fn generator(ps: &PinionSettings, side: BladeSide, whole_depth: f64, sense: Option<f64>) -> Generator {
+    let read = if ps.fitted_convention { ps.in_fitted_convention() } else { *ps };
+    let mut g = machine_generator(&read, side, whole_depth);
+    g.ratio = read.ratio_of_roll;
+    if let Some(s) = sense {
+        let axis = machine::WorkSetting {
+            machine_root_angle: read.machine_root_angle,
+            machine_center_to_back: read.machine_center_to_back,
+            sliding_base: read.sliding_base,
+            blank_offset: read.blank_offset,
+        }
+        .axis_dir();
+        g.work = machine::Axis::new(g.work.origin, s * axis);
+    }
+    g
 }
 
 /// The `machine` pinion: Table 1's settings on a cradle (cutter tilted by `ps.tilt`).
@@ -913,266 +954,5 @@ mod tests {
         }
         eprintln!("literal Table 1 pinion settings: {built} of 64 conventions built, best mismatch {best:.3} (0 = meshes at the mean point)");
         assert!(built > 0 && best.is_finite());
-    }
-
-    #[test]
-    #[ignore = "exploration: minutes"]
-    fn tca_infer_pinion_tilt() {
-        let mut rows = vec![];
-        for flags in 0..128u32 {
-            for ti in (-40..=40).step_by(2) {
-                let p = machine_params(flags, ti as f64);
-                if let Ok(g) = build(&p) {
-                    rows.push((g.seed_mismatch, flags, ti));
-                }
-            }
-        }
-        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for r in rows.iter().take(15) {
-            eprintln!("mismatch {:.4} flags {:07b} tilt {}°", r.0, r.1, r.2);
-        }
-    }
-
-    fn machine_params(flags: u32, tilt_deg: f64) -> TcaParams {
-        let mut p = table1_params();
-        p.variant = PinionVariant::Machine;
-        let f = |b: u32| if flags & (1 << b) != 0 { -1.0 } else { 1.0 };
-        p.pinion.blank_offset *= f(0);
-        p.pinion.sliding_base *= f(1);
-        p.pinion.machine_center_to_back *= f(2);
-        p.pinion.cradle_angle *= f(3);
-        p.pinion.machine_root_angle *= f(4);
-        p.pinion.swivel *= f(3);
-        if flags & 32 != 0 {
-            p.pinion.ratio_of_roll = 1.0 / p.pinion.ratio_of_roll;
-        }
-        p.pinion.tilt_axis_offset = if flags & 64 != 0 { std::f64::consts::FRAC_PI_2 } else { 0.0 };
-        p.pinion.tilt = tilt_deg.to_radians();
-        p
-    }
-
-    #[test]
-    #[ignore = "exploration"]
-    fn tca_refine_pinion_tilt() {
-        for (flags, t0) in [
-            (0b1010100u32, 6.0),
-            (0b1000000, 26.0),
-            (0b1010100, 14.0),
-            (0b1010000, 14.0),
-            (0b1011011, -16.0),
-            (0b1000100, 18.0),
-        ] {
-            let mut best = (f64::INFINITY, 0.0);
-            for k in -16..=16 {
-                let t = t0 + 0.25 * k as f64;
-                if let Ok(g) = build(&machine_params(flags, t)) {
-                    if g.seed_mismatch < best.0 {
-                        best = (g.seed_mismatch, t);
-                    }
-                }
-            }
-            let g = build(&machine_params(flags, best.1)).expect("build");
-            let c = g.solve_contact(0, g.seed_phi1, &g.seed, None);
-            eprintln!(
-                "flags {flags:07b} tilt {:.2}° mismatch {:.4}: contact {:?}",
-                best.1,
-                best.0,
-                c.map(|c| {
-                    let p = g.path_point(&c);
-                    (c.iterations, p.xi * 1e3, p.eta * 1e3, p.s1 * 1e3, p.edge, p.te * report::ARCSEC_PER_RAD)
-                })
-            );
-            if let Ok(b) = g.base_sweep() {
-                let pts: Vec<_> = b.iter().map(|c| g.path_point(c)).collect();
-                let inside = pts.iter().filter(|p| p.edge.is_none()).count();
-                eprintln!(
-                    "   base {} points, {} inside; ξ {:.1}..{:.1} η {:.1}..{:.1}; te {:.1}..{:.1}\"",
-                    pts.len(),
-                    inside,
-                    pts.iter().map(|p| p.xi).fold(f64::INFINITY, f64::min) * 1e3,
-                    pts.iter().map(|p| p.xi).fold(f64::NEG_INFINITY, f64::max) * 1e3,
-                    pts.iter().map(|p| p.eta).fold(f64::INFINITY, f64::min) * 1e3,
-                    pts.iter().map(|p| p.eta).fold(f64::NEG_INFINITY, f64::max) * 1e3,
-                    pts.iter().map(|p| p.te).fold(f64::INFINITY, f64::min) * report::ARCSEC_PER_RAD,
-                    pts.iter().map(|p| p.te).fold(f64::NEG_INFINITY, f64::max) * report::ARCSEC_PER_RAD
-                );
-            }
-        }
-    }
-
-    #[test]
-    #[ignore = "exploration"]
-    fn tca_fit_pinion_tilt() {
-        // Gauss–Newton over (s, ψ, tilt) for each convention: can Table 1's pinion, with a
-        // tilt, touch the gear's mean point in mesh with the same normal? 4 conditions
-        // (axial position, radius, 2 normal components), 3 unknowns.
-        let mut out = vec![];
-        for flags in 0..128u32 {
-            let p = machine_params(flags, 0.0);
-            let Ok(set) = build(&p) else { continue };
-            let (s2m, th2m) = set.mean;
-            let (pt, ng, _, _) = set.gear_fixed(0, set.seed[5], s2m, th2m);
-            let a1 = set.pinion_axis;
-            let cyl = |q: &V3, n: &V3| {
-                let r = q - a1.origin;
-                let ax = r.dot(&a1.dir);
-                let radial = r - a1.dir * ax;
-                let er = radial.normalize();
-                let et = a1.dir.cross(&er);
-                [ax / 1e-3, radial.norm() / 1e-3, 10.0 * n.dot(&a1.dir), 10.0 * n.dot(&er), 10.0 * n.dot(&et)]
-            };
-            let target = cyl(&pt, &(-ng));
-            let res = |x: &[f64; 3], th0: f64| -> Option<([f64; 5], f64)> {
-                let mut ps = p.pinion;
-                ps.tilt = x[2];
-                let g = machine_generator(&ps, BladeSide::Outside, p.blank.whole_depth);
-                let (th, _) = g.solve_theta(x[0], x[1], th0)?;
-                let gp = g.point(x[0], th, x[1]);
-                let c = cyl(&set.pinion_body.point(&gp.r), &set.pinion_body.vector(&gp.n));
-                Some((std::array::from_fn(|k| c[k] - target[k]), th))
-            };
-            let mut best = (f64::INFINITY, [0.0; 3]);
-            for ti in (-40..=40).step_by(5) {
-                for si in 0..=4 {
-                    for pj in -10..=10 {
-                        let x0 = [p.blank.whole_depth * si as f64 / 4.0, 0.08 * pj as f64, (ti as f64).to_radians()];
-                        let mut x = x0;
-                        let mut th = 0.0;
-                        let mut ok = false;
-                        for k in 0..12 {
-                            let Some((th_k, _)) =
-                                (0..12).find_map(|j| res(&x, th + j as f64 * PI / 6.0).map(|r| (r.1, r.0)))
-                            else {
-                                break;
-                            };
-                            th = th_k;
-                            let Some((r0, _)) = res(&x, th) else { break };
-                            let mut jm = nalgebra::SMatrix::<f64, 5, 3>::zeros();
-                            let h = [1e-6, 1e-6, 1e-6];
-                            let mut good = true;
-                            for c in 0..3 {
-                                let mut xp = x;
-                                xp[c] += h[c];
-                                match res(&xp, th) {
-                                    Some((rp, _)) => {
-                                        for rr in 0..5 {
-                                            jm[(rr, c)] = (rp[rr] - r0[rr]) / h[c];
-                                        }
-                                    }
-                                    None => good = false,
-                                }
-                            }
-                            if !good {
-                                break;
-                            }
-                            let rv = nalgebra::SVector::<f64, 5>::from_row_slice(&r0);
-                            let Ok(dx) = jm.svd(true, true).solve(&rv, 1e-12) else { break };
-                            let sc = (dx[0].abs() / 3e-3).max(dx[1].abs() / 0.1).max(dx[2].abs() / 0.1).max(1.0);
-                            for c in 0..3 {
-                                x[c] -= dx[c] / sc;
-                            }
-                            if k > 2 && dx.norm() < 1e-10 {
-                                ok = true;
-                                break;
-                            }
-                        }
-                        let _ = ok;
-                        if let Some((r, _)) = res(&x, th) {
-                            let c = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-                            if c < best.0 && x[0] > -2e-3 && x[0] < p.blank.whole_depth + 3e-3 && x[2].abs() < 0.8 {
-                                best = (c, x);
-                            }
-                        }
-                    }
-                }
-            }
-            out.push((best.0, flags, best.1));
-        }
-        out.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for r in out.iter().take(10) {
-            eprintln!(
-                "residual {:.5} flags {:07b}: s {:.2} mm ψ {:.4} tilt {:.3}°",
-                r.0,
-                r.1,
-                r.2[0] * 1e3,
-                r.2[1],
-                r.2[2].to_degrees()
-            );
-        }
-    }
-
-    #[test]
-    #[ignore = "diagnostic print-out"]
-    fn tca_diagnostics() {
-        for (v, pert) in [
-            (PinionVariant::Conjugate, 0.0),
-            (PinionVariant::Conjugate, 1e-3),
-            (PinionVariant::TiltedFormate, 0.0),
-            (PinionVariant::TiltedFormate, 1e-3),
-            (PinionVariant::Machine, 0.0),
-        ] {
-            let mut p = table1_params();
-            p.variant = v;
-            p.ratio_perturbation = pert;
-            let g = match build(&p) {
-                Ok(g) => g,
-                Err(e) => {
-                    eprintln!("{v:?} {pert}: {e}");
-                    continue;
-                }
-            };
-            let c0 = g.solve_contact(0, g.seed_phi1, &g.seed, g.line_contact.then_some(g.mean.0));
-            eprintln!("{v:?} {pert}: seed contact {:?}", c0.map(|c| (c.iterations, c.residual, c.x)));
-            let base = match g.base_sweep() {
-                Ok(b) => b,
-                Err(e) => {
-                    eprintln!("  base: {e}");
-                    continue;
-                }
-            };
-            eprintln!(
-                "  base: {} points φ1 {:.4}..{:.4} (pitch {:.4})",
-                base.len(),
-                base[0].phi1,
-                base[base.len() - 1].phi1,
-                g.pinion_pitch()
-            );
-            for c in base.iter().step_by(8) {
-                let pp = g.path_point(c);
-                eprintln!(
-                    "   φ1 {:+.4} te {:+.4e}\" ξ {:.2} η {:.2} mm s1 {:.2} s2 {:.2} edge {:?} it {}",
-                    pp.phi1,
-                    pp.te * report::ARCSEC_PER_RAD,
-                    pp.xi * 1e3,
-                    pp.eta * 1e3,
-                    pp.s1 * 1e3,
-                    pp.s2 * 1e3,
-                    pp.edge,
-                    pp.iterations
-                );
-            }
-            let geo = hypoid_model::geometry::mean_point_mesh(&hypoid_model::geometry::GearBlank::default()).ok();
-            match g.run_with_base(&base, 50, 2, geo.as_ref(), true) {
-                Ok(r) => {
-                    eprintln!("  TE pp {:.4}\" ratio {:.12} transitions {:?} edges {} it max {} mean {:.2} fail {} path {:.2} mm angle {:.1}° res {:.2e} nerr {:.2e}", r.unloaded_te_pp_arcsec, r.transmission_ratio, r.transitions, r.edge_contacts.len(), r.iterations_max, r.iterations_mean, r.failures_inside, r.path_length * 1e3, r.path_angle_deg, r.max_meshing_residual, r.max_normal_error);
-                    for c in r.cycle.iter().step_by(5) {
-                        eprintln!(
-                            "   φ1 {:+.4} te {:?} pairs {} edge {:?} cands {:?} ell {:?}",
-                            c.phi1,
-                            c.te.map(|t| t * report::ARCSEC_PER_RAD),
-                            c.pairs_inside,
-                            c.edge_contact,
-                            c.candidates
-                                .iter()
-                                .map(|x| (x.0, (x.1 * report::ARCSEC_PER_RAD * 100.0).round() / 100.0, x.2))
-                                .collect::<Vec<_>>(),
-                            c.ellipse.map(|e| (e.semi_axes[0] * 1e3, e.semi_axes[1] * 1e3))
-                        );
-                    }
-                    eprintln!("  mean {:?}\n  ellipse {:?}", r.mean, r.ellipse_at_mean);
-                }
-                Err(e) => eprintln!("  run: {e}"),
-            }
-        }
     }
 }

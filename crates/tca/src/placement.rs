@@ -4,8 +4,7 @@
 //! cradle settings. The local synthesis (`synthesis.rs`) starts from it.
 
 use super::cutter::BladeSide;
-use super::synthesis::generator;
-use super::{GearSet, PinionSettings};
+use super::{generator, GearSet, PinionSettings};
 
 /// First-order placement of the cutter at the mean point M, for a side whose settings
 /// Table 1 does not give (Litvin's step "the cutter, the pinion and the gear are in

@@ -50,10 +50,11 @@
 
 use super::contact::{Contact, Unknowns};
 use super::cutter::BladeSide;
+use super::generator;
 use super::machine::V3;
 use super::pinion_surface::Generator;
-pub use super::placement::place_cutter_at_mean;
-use super::{machine_generator, GearSet, PinionSettings, PinionVariant, TcaError};
+
+use super::{GearSet, PinionSettings, PinionVariant, TcaError};
 
 /// The designer's choices at the mean point (SI).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -207,25 +208,6 @@ pub struct Synthesis {
 
 /// Roll step for the second-order quantities, rad of pinion roll.
 const H: f64 = 0.02;
-
-/// The generator for settings `ps` (read in the fitted convention when flagged) with the
-/// work's sense of rotation of the start (`sense`), so a step can never flip it.
-pub fn generator(ps: &PinionSettings, side: BladeSide, whole_depth: f64, sense: Option<f64>) -> Generator {
-    let read = if ps.fitted_convention { ps.in_fitted_convention() } else { *ps };
-    let mut g = machine_generator(&read, side, whole_depth);
-    g.ratio = read.ratio_of_roll;
-    if let Some(s) = sense {
-        let axis = super::machine::WorkSetting {
-            machine_root_angle: read.machine_root_angle,
-            machine_center_to_back: read.machine_center_to_back,
-            sliding_base: read.sliding_base,
-            blank_offset: read.blank_offset,
-        }
-        .axis_dir();
-        g.work = super::machine::Axis::new(g.work.origin, s * axis);
-    }
-    g
-}
 
 fn work_sense(g: &Generator, ps: &PinionSettings) -> f64 {
     let read = if ps.fitted_convention { ps.in_fitted_convention() } else { *ps };
@@ -457,6 +439,7 @@ pub fn seed_of(local: &LocalMesh, set: &GearSet) -> Unknowns {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::placement::place_cutter_at_mean;
     use crate::{build, report::ARCSEC_PER_RAD, table1_params, TcaFlank, TcaParams};
 
     /// Table 1 with the fitted tilt and reading of the params file (the start).
@@ -681,181 +664,5 @@ pub(crate) mod tests {
         assert_eq!(syn.settings.machine_root_angle, d.machine_root_angle);
         assert_eq!(syn.settings.machine_center_to_back, d.machine_center_to_back);
         assert_eq!(syn.settings.blade_angle, d.blade_angle);
-    }
-
-    #[test]
-    #[ignore = "exploration: sensitivities and design choices"]
-    fn tca_synthesis_explore() {
-        let p = fitted_table1(PinionVariant::Conjugate, TcaFlank::Drive);
-        let base = build(&p).expect("base");
-        let depth = base.blank.whole_depth;
-        let g0 = generator(&p.pinion, BladeSide::Outside, depth, None);
-        let sense = work_sense(&g0, &p.pinion);
-        let set0 = base.with_pinion(g0, PinionVariant::Synthesized);
-        let (pm, nm) = base.mean_point_fixed();
-        let (x1, phi1, cost) =
-            crate::machine_seed(&set0.pinion, &set0.pinion_body, &set0.pinion_axis, &pm, &nm, depth).expect("seed");
-        let y0 = [x1[0], x1[1], x1[2], phi1];
-        let (l0, _) = set0.local_mesh(y0).expect("local mesh at the start");
-        eprintln!("start (cost {cost:.4}): {l0:?}");
-        eprintln!("te2 target {:.4e}", te2_target(&base, &p.synthesis));
-        for s in Setting::ALL {
-            let mut q = p.pinion;
-            s.set(&mut q, s.get(&p.pinion) + 1e-3 * s.scale());
-            let l = base
-                .with_pinion(generator(&q, BladeSide::Outside, depth, Some(sense)), PinionVariant::Synthesized)
-                .local_mesh(y0);
-            match l {
-                Some((l, _)) => eprintln!(
-                    "d/d{:<24} mismatch {:+.3e} {:+.3e}  te2 {:+.3e}  angle {:+.3e}  k {:+.3e}",
-                    s.name(),
-                    (l.normal_mismatch[0] - l0.normal_mismatch[0]) / 1e-3,
-                    (l.normal_mismatch[1] - l0.normal_mismatch[1]) / 1e-3,
-                    (l.te2 - l0.te2) / 1e-3,
-                    (l.path_angle - l0.path_angle) / 1e-3,
-                    (l.curvature - l0.curvature) / 1e-3
-                ),
-                None => eprintln!("d/d{}: no local mesh", s.name()),
-            }
-        }
-        // Coast: start from the drive side's synthesized settings with an inside blade of
-        // radius R, R scanned for the generated convex point nearest the coast mean point.
-        let mut d = fitted_table1(PinionVariant::Conjugate, TcaFlank::Drive);
-        d.synthesis.path_angle = 20f64.to_radians();
-        let bd = build(&d).expect("drive base");
-        let (sd, _) = synthesize(&bd, &d.pinion, BladeSide::Outside, &d.synthesis, &DEFAULT_DERIVED).expect("drive");
-        let c = fitted_table1(PinionVariant::Conjugate, TcaFlank::Coast);
-        let bc = build(&c).expect("coast base");
-        let (pc, nc) = bc.mean_point_fixed();
-        let mut scan = vec![];
-        for i in 0..=80 {
-            let mut q = sd.settings;
-            q.point_radius = 0.090 + 0.0005 * i as f64;
-            let g = generator(&q, BladeSide::Inside, depth, None);
-            let st = bc.with_pinion(g, PinionVariant::Synthesized);
-            if let Some((x, ph, cost)) =
-                crate::machine_seed(&st.pinion, &st.pinion_body, &st.pinion_axis, &pc, &nc, depth)
-            {
-                let lm = st.local_mesh([x[0], x[1], x[2], ph]).map(|l| l.0);
-                scan.push((cost.sqrt(), q.point_radius, lm));
-            }
-        }
-        scan.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for s in scan.iter().take(6) {
-            eprintln!("coast R {:.4} mm: mismatch {:.4} local {:?}", s.1 * 1e3, s.0, s.2);
-        }
-        let mut c2 = fitted_table1(PinionVariant::Conjugate, TcaFlank::Coast);
-        c2.blank.dedendum = c2.synthesis.mean_height;
-        let bc2 = build(&c2).expect("coast base at M");
-        {
-            let mut dd = d.clone();
-            dd.blank.dedendum = dd.synthesis.mean_height;
-            let bdd = build(&dd).expect("drive base at M");
-            let (sdd, _) =
-                synthesize(&bdd, &dd.pinion, BladeSide::Outside, &dd.synthesis, &DEFAULT_DERIVED).expect("drive");
-            let l = sdd.local;
-            let g = generator(&sdd.settings, BladeSide::Outside, depth, None);
-            let s_p = l.pinion_at_m[0];
-            eprintln!(
-                "drive check: s at M {:.5} mm, ψ at M {:.5}; synthesized radial {:.6} q {:.6} tilt {:.6} swivel {:.6}",
-                s_p * 1e3,
-                l.pinion_at_m[2],
-                sdd.settings.radial,
-                sdd.settings.cradle_angle,
-                sdd.settings.tilt,
-                sdd.settings.swivel
-            );
-            let _ = g;
-            match place_cutter_at_mean(&bdd, &sdd.settings, BladeSide::Outside, s_p) {
-                Some(q1) => eprintln!(
-                    "drive check: placed radial {:.6} q {:.6} tilt {:.6} swivel {:.6}",
-                    q1.radial, q1.cradle_angle, q1.tilt, q1.swivel
-                ),
-                None => eprintln!("drive check: none"),
-            }
-        }
-        for r in [c2.pinion.coast_point_radius, sd.settings.point_radius - 0.003, sd.settings.point_radius + 0.003] {
-            let mut q = sd.settings;
-            q.point_radius = r;
-            let s_p = (bc2.blank.whole_depth + bc2.blank.clearance - c2.synthesis.mean_height) / q.blade_angle.cos();
-            let Some(q1) = place_cutter_at_mean(&bc2, &q, BladeSide::Inside, s_p) else {
-                eprintln!("coast placement R {r}: none");
-                continue;
-            };
-            let g = generator(&q1, BladeSide::Inside, depth, None);
-            let st = bc2.with_pinion(g, PinionVariant::Synthesized);
-            let (pc, nc) = bc2.mean_point_fixed();
-            let seed = crate::machine_seed(&st.pinion, &st.pinion_body, &st.pinion_axis, &pc, &nc, depth);
-            eprint!(
-                "coast placement R {:.2} mm: radial {:.6} q {:.6} tilt {:.6} swivel {:.6}; seed mismatch {:?}",
-                r * 1e3,
-                q1.radial,
-                q1.cradle_angle,
-                q1.tilt,
-                q1.swivel,
-                seed.map(|s| s.2.sqrt())
-            );
-            if let Some((x, ph, _)) = seed {
-                eprintln!("\n    start local mesh {:?}", st.local_mesh([x[0], x[1], x[2], ph]).map(|l| l.0));
-            }
-            eprintln!("    coast te2 target {:.4e}", te2_target(&bc2, &c2.synthesis));
-            let sets: [&[Setting]; 3] = [
-                &DEFAULT_DERIVED,
-                &[Setting::Tilt, Setting::Swivel, Setting::RatioOfRoll, Setting::Radial, Setting::SlidingBase],
-                &[Setting::Tilt, Setting::Swivel, Setting::RatioOfRoll, Setting::SlidingBase, Setting::BlankOffset],
-            ];
-            for (si, dset) in sets.iter().enumerate() {
-                for ang in [-40.0, -20.0, 0.0, 20.0, 40.0] {
-                    let mut t = c2.synthesis;
-                    t.path_angle = f64::to_radians(ang);
-                    match synthesize(&bc2, &q1, BladeSide::Inside, &t, dset) {
-                        Ok((syn, set)) => {
-                            let r = set.run(200, 2, None, false);
-                            eprintln!(
-                                "    set {si} angle {ang}: res {:.1e} {:?}: {:?}",
-                                syn.residual,
-                                dset.iter().map(|s| (s.name(), s.get(&syn.settings))).collect::<Vec<_>>(),
-                                r.map(|r| (
-                                    r.unloaded_te_pp_arcsec,
-                                    r.transmission_ratio,
-                                    r.edge_contacts.len(),
-                                    r.working_path_length,
-                                    r.path_angle_deg,
-                                    r.transitions.len(),
-                                    r.failures_inside
-                                ))
-                            );
-                        }
-                        Err(e) => eprintln!("    set {si} angle {ang}: {e}"),
-                    }
-                }
-            }
-        }
-        for (ang, h) in [
-            (15.0, 0.01042),
-            (20.0, 0.01042),
-            (10.0, 0.00769),
-            (15.0, 0.00769),
-            (20.0, 0.00769),
-            (25.0, 0.00769),
-            (30.0, 0.00769),
-            (20.0, 0.009),
-        ] {
-            let mut q = d.clone();
-            q.synthesis.path_angle = f64::to_radians(ang);
-            q.blank.dedendum = h;
-            let bd = build(&q).expect("drive base");
-            let (syn, set) =
-                synthesize(&bd, &q.pinion, BladeSide::Outside, &q.synthesis, &DEFAULT_DERIVED).expect("drive");
-            let r = set.run(200, 2, None, false).expect("tca");
-            eprintln!(
-                "drive {ang}° height {h}: res {:.1e} TE pp {:.3}\" edges {} path {:.2} mm at {:.1}° working {:.2} mm ξ {:.1}..{:.1} η {:.1}..{:.1} ratio {:.12} changes {:?}",
-                syn.residual, r.unloaded_te_pp_arcsec, r.edge_contacts.len(), r.path_length * 1e3, r.path_angle_deg,
-                r.working_path_length * 1e3, r.working_extent[0] * 1e3, r.working_extent[1] * 1e3, r.working_extent[2] * 1e3, r.working_extent[3] * 1e3,
-                r.transmission_ratio,
-                DEFAULT_DERIVED.iter().map(|s| (s.name(), s.get(&syn.settings))).collect::<Vec<_>>()
-            );
-        }
-        let _ = ARCSEC_PER_RAD;
     }
 }
