@@ -72,7 +72,7 @@ pub struct TopicMetadata {
     /// Version 9: a sequence of profiles; older bags carry a YAML string here, which is
     /// kept as it is when read.
     #[serde(default)]
-    pub offered_qos_profiles: serde_yaml::Value,
+    pub offered_qos_profiles: serde_norway::Value,
     #[serde(default)]
     pub type_description_hash: String,
 }
@@ -108,7 +108,7 @@ struct Qos {
 /// `offered_qos_profiles` of a topic offered with `offered`, in metadata.yaml's
 /// (version 9) spelling, with its enums as names (the MCAP channel metadata spells them
 /// as integers: [`OfferedQos::offered_qos_profiles`]).
-pub fn offered_qos(offered: OfferedQos) -> serde_yaml::Value {
+pub fn offered_qos(offered: OfferedQos) -> serde_norway::Value {
     let zero = || QosTime { sec: 0, nsec: 0 };
     let q = Qos {
         history: "keep_last",
@@ -124,7 +124,7 @@ pub fn offered_qos(offered: OfferedQos) -> serde_yaml::Value {
         liveliness_lease_duration: zero(),
         avoid_ros_namespace_conventions: false,
     };
-    serde_yaml::to_value(vec![q]).unwrap_or(serde_yaml::Value::Null)
+    serde_norway::to_value(vec![q]).unwrap_or(serde_norway::Value::Null)
 }
 
 /// Message counts and log-time span of one file of a bag, topic by topic.
@@ -260,7 +260,7 @@ pub fn write(dir: &Path, m: &MetadataFile) -> Result<(), MetadataError> {
         move |source| MetadataError::Io { path: p, source }
     };
     let text =
-        serde_yaml::to_string(m).map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
+        serde_norway::to_string(m).map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
     let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
     f.write_all(text.as_bytes()).map_err(io(&tmp))?;
     // Durable before it replaces the old one: a power cut must not leave an empty file.
@@ -278,7 +278,7 @@ pub fn read(dir: &Path) -> Result<Option<BagMetadata>, MetadataError> {
         Err(source) => return Err(MetadataError::Io { path, source }),
     };
     let m: MetadataFile =
-        serde_yaml::from_str(&text).map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
+        serde_norway::from_str(&text).map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
     Ok(Some(m.rosbag2_bagfile_information))
 }
 
@@ -315,8 +315,8 @@ mod tests {
 
     #[test]
     fn the_yaml_has_jazzys_version_9_shape() {
-        let text = serde_yaml::to_string(&stats().metadata()).expect("yaml");
-        let v: serde_yaml::Value = serde_yaml::from_str(&text).expect("parse");
+        let text = serde_norway::to_string(&stats().metadata()).expect("yaml");
+        let v: serde_norway::Value = serde_norway::from_str(&text).expect("parse");
         let b = &v["rosbag2_bagfile_information"];
         assert_eq!(b["version"].as_u64(), Some(9));
         assert_eq!(b["storage_identifier"].as_str(), Some("mcap"));

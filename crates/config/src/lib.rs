@@ -192,8 +192,8 @@ pub enum ConfigError {
     Unknown { key: String },
 }
 
-fn yaml_scalar(key: &str, v: &serde_yaml::Value) -> Result<ParamValue, ConfigError> {
-    use serde_yaml::Value as Y;
+fn yaml_scalar(key: &str, v: &serde_norway::Value) -> Result<ParamValue, ConfigError> {
+    use serde_norway::Value as Y;
     let bad = |found: &str| ConfigError::WrongType {
         key: key.to_string(),
         expected: "a parameter value",
@@ -240,12 +240,12 @@ fn yaml_scalar(key: &str, v: &serde_yaml::Value) -> Result<ParamValue, ConfigErr
     })
 }
 
-fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut ParamMap) -> Result<(), ConfigError> {
-    if let serde_yaml::Value::Mapping(m) = v {
+fn flatten(prefix: &str, v: &serde_norway::Value, out: &mut ParamMap) -> Result<(), ConfigError> {
+    if let serde_norway::Value::Mapping(m) = v {
         for (k, val) in m {
             let name = match k {
-                serde_yaml::Value::String(s) => s.clone(),
-                other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
+                serde_norway::Value::String(s) => s.clone(),
+                other => serde_norway::to_string(other).unwrap_or_default().trim().to_string(),
             };
             let key = if prefix.is_empty() { name } else { format!("{prefix}.{name}") };
             flatten(&key, val, out)?;
@@ -260,13 +260,13 @@ fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut ParamMap) -> Result<()
 /// Parse a ROS 2 params YAML text. Sections `/**` and the node's name (with or without
 /// leading slash or namespace) apply, `/**` first, the node's own overriding it.
 pub fn parse_params_yaml(text: &str, source_name: &str, node_name: &str) -> Result<ParamMap, ConfigError> {
-    let doc: serde_yaml::Value = serde_yaml::from_str(text)
+    let doc: serde_norway::Value = serde_norway::from_str(text)
         .map_err(|e| ConfigError::Yaml { source_name: source_name.into(), message: e.to_string() })?;
     let layout = |m: &str| ConfigError::Layout { source_name: source_name.into(), message: m.into() };
     let top =
         doc.as_mapping().ok_or_else(|| layout("expected `<node name or /**>: ros__parameters: ...` at the top"))?;
     let mut out = ParamMap::new();
-    let mut sections: Vec<(u8, &serde_yaml::Value)> = vec![];
+    let mut sections: Vec<(u8, &serde_norway::Value)> = vec![];
     for (k, v) in top {
         let name = k.as_str().unwrap_or("");
         let last = name.trim_start_matches('/').rsplit('/').next().unwrap_or("");
@@ -295,7 +295,7 @@ pub fn parse_params_yaml(text: &str, source_name: &str, node_name: &str) -> Resu
 
 /// Parse a `-p name:=value` value as ROS 2 does (YAML scalar rules).
 pub fn parse_override_value(key: &str, text: &str) -> Result<ParamValue, ConfigError> {
-    let v: serde_yaml::Value = serde_yaml::from_str(text).unwrap_or(serde_yaml::Value::String(text.to_string()));
+    let v: serde_norway::Value = serde_norway::from_str(text).unwrap_or(serde_norway::Value::String(text.to_string()));
     yaml_scalar(key, &v)
 }
 
