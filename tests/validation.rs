@@ -1,5 +1,5 @@
 //! The physics core's validation checks, held to their thresholds (issue: physics core).
-//! `hypoid_dynamics validate` reports the same numbers in docs/validation.md.
+//! `hypoid_dynamics validate` reports the same numbers in docs/validation-report.md.
 
 use hypoid_analysis::table2::compare;
 use hypoid_analysis::validation::*;

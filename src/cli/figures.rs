@@ -1,4 +1,4 @@
-//! The paper's figures reproduced for docs/validation.md: sweeps, spectra and a
+//! The paper's figures reproduced for docs/validation-report.md: sweeps, spectra and a
 //! waterfall, each with its plot and the measured numbers beside the paper's.
 
 use std::fmt::Write as _;

@@ -1,4 +1,4 @@
-//! The time-varying mesh (NLTV) results of the paper for docs/validation.md: the mesh
+//! The time-varying mesh (NLTV) results of the paper for docs/validation-report.md: the mesh
 //! tables (Figs. 5–7), the mesh load over one cycle at the 340 Hz resonance and its
 //! spectrum (Figs. 8–9), and the NLTV / NLTI / LTI frequency responses at 509 N·m
 //! (Fig. 10), with measured numbers beside the paper's statements.
@@ -55,7 +55,7 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
     let _ = writeln!(
         w,
         "The paper takes these from its loaded tooth contact analysis (CAPP); we build them from the blank data by \
-         the travel of each pair's contact point and the 1 ↔ 2 pair alternation (`physics::contact_path`, every choice \
+         the travel of each pair's contact point and the 1 ↔ 2 pair alternation (`hypoid_model::contact_path`, every choice \
          documented there; inputs under `mesh.contact` in the params file, all inferred except the cutter radius). \
          `hypoid_dynamics mesh-tables --out FILE` writes them; users with their own LTCA load theirs with \
          `mesh.tables`. {} roll-angle nodes per mesh cycle.\n",

@@ -1,5 +1,5 @@
 //! `hbm`: the frequency response by harmonic balance with arc-length continuation and
-//! Floquet stability (src/physics/hbm), as CSV, JSON and PNG/SVG plots with stable
+//! Floquet stability (crate hypoid_hbm), as CSV, JSON and PNG/SVG plots with stable
 //! branches solid, unstable dashed, folds marked, and optionally a `sweep` CSV overlaid.
 
 use std::fmt::Write as _;

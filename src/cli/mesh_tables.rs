@@ -1,5 +1,5 @@
 //! `hypoid_dynamics mesh-tables`: write the default time-varying mesh tables of a gear
-//! set (built from its blank data, `physics::contact_path`), or check a user's table
+//! set (built from its blank data, `hypoid_model::contact_path`), or check a user's table
 //! file; summarise either per flank and torque, and plot the mesh vectors, km and the
 //! number of pairs in contact against roll angle (the paper's Figs. 5–7).
 
@@ -153,7 +153,7 @@ pub fn run(a: Args) -> CliResult {
         let comment = format!(
             "hypoid_dynamics mesh tables ({what}), written by `hypoid_dynamics mesh-tables --out`.\n\
              SI units: torque N·m, roll_angle rad (pinion, one mesh cycle = 2π/z1, z1 = {}), λ and τ m, km N/m, el m.\n\
-             Built from the blank data by physics::contact_path: see its documentation for every modelling choice.",
+             Built from the blank data by hypoid_model::contact_path: see its documentation for every modelling choice.",
             p.blank.pinion_teeth
         );
         std::fs::write(out, mesh_file::write_rows(&tables.rows, &comment))

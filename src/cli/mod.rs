@@ -73,7 +73,7 @@ enum Command {
     Modes(modes::Args),
     /// Offline time simulation at an operating point (or a speed ramp), written as CSV or as an MCAP recording.
     Simulate(simulate::Args),
-    /// Run the validation suite and write docs/validation.md.
+    /// Run the validation suite and write docs/validation-report.md.
     Validate(validate::Args),
     /// Topics, types, counts, duration and compression of a bag directory or .mcap (like `ros2 bag info`).
     Info(bags::InfoArgs),

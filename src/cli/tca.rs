@@ -1,8 +1,8 @@
 //! `hypoid_dynamics tca`: tooth surfaces from the machine settings of Table 1 and the
-//! unloaded tooth contact analysis (`physics::tca`): the contact path on both members'
+//! unloaded tooth contact analysis (crate `hypoid_tca`): the contact path on both members'
 //! projected teeth with the contact ellipses, the unloaded TE over the sampled mesh
 //! cycles, and the mean-point quantities beside today's blank-based ones
-//! (`physics::geometry`).
+//! (`hypoid_model::geometry`).
 
 use std::path::PathBuf;
 

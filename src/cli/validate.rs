@@ -1,4 +1,4 @@
-//! `hypoid_dynamics validate`: runs the validation suite and writes docs/validation.md.
+//! `hypoid_dynamics validate`: runs the validation suite and writes docs/validation-report.md.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -17,7 +17,7 @@ pub struct Args {
     params: ParamsArg,
     /// Markdown report to write; the figures go into `figures/` beside it (the report links
     /// them there).
-    #[arg(long, default_value = "docs/validation.md")]
+    #[arg(long, default_value = "docs/validation-report.md")]
     out: PathBuf,
 }
 
@@ -37,7 +37,7 @@ pub fn run(a: Args) -> CliResult {
     let _ = writeln!(
         w,
         "Written by `hypoid_dynamics validate` (parameters: {}). Every number below was measured by that run; \
-         `tests/validation.rs` holds the same checks to their thresholds in `cargo test`.\n",
+         `tests/validation.rs` holds the same checks to their thresholds in `cargo test --workspace --release`.\n",
         a.params.describe()
     );
 
@@ -130,7 +130,7 @@ pub fn run(a: Args) -> CliResult {
         w,
         "LTI model at 226 N·m, single-harmonic LTE of 0.1 µm, solver settings of the params file. Time domain: the \
          reduced 9-DOF relative-coordinate equations integrated to steady state, mesh-force amplitude from one DFT bin \
-         over 20 mesh cycles. Frequency domain: the 10-DOF absolute assembly of `physics::modal`. Largest difference \
+         over 20 mesh cycles. Frequency domain: the 10-DOF absolute assembly of `hypoid_model::modal`. Largest difference \
          {worst_fr:.3} % (required < 1 %).\n"
     );
     let _ = writeln!(w, "| mesh Hz | time domain N | frequency domain N | diff % |\n|---:|---:|---:|---:|");

@@ -1,6 +1,6 @@
 //! The validation suite of the physics core: each check returns measured numbers; the
 //! tests in `tests/validation.rs` hold them to their thresholds and
-//! `hypoid_dynamics validate` writes them to docs/validation.md.
+//! `hypoid_dynamics validate` writes them to docs/validation-report.md.
 
 use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector2};
 
