@@ -7,6 +7,40 @@
 //! linear axis steps of 1, 2 or 5 × 10ⁿ printed with just the decimals the step needs.
 //! Every series has its own colour and dash pattern, and the legend sits beside the plot
 //! area, never over the data.
+//!
+//! [`line_chart`] (series against x, linear or log y), [`color_map`] (waterfalls,
+//! order maps) and [`shape_chart`] (drawings on equal scales: a projected tooth with its
+//! contact path) each write `<stem>.png` and `<stem>.svg` and return their paths. The
+//! crate knows nothing of the model: callers pass numbers.
+//!
+//! ```
+//! use hypoid_plot::{line_chart, Series};
+//!
+//! let dir = std::env::temp_dir().join(format!("hypoid_plot_doc_{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! // |H| of a 400 Hz single-degree-of-freedom resonance, 2 % damping.
+//! let h = |f: f64| {
+//!     let r = f / 400.0;
+//!     1.0 / ((1.0 - r * r).powi(2) + (0.04 * r).powi(2)).sqrt()
+//! };
+//! let pts: Vec<(f64, f64)> = (1..=200).map(|i| (5.0 * i as f64, h(5.0 * i as f64))).collect();
+//! let files = line_chart(
+//!     &dir.join("resonance"),
+//!     "A resonance",
+//!     "frequency [Hz]",
+//!     "amplification [-]",
+//!     &[Series::nth("|H|", &pts, 0)],
+//!     true, // log y: 1, 2, 5 × 10ⁿ ticks
+//! )?;
+//! for f in &files {
+//!     println!("{} ({} bytes)", f.display(), std::fs::metadata(f)?.len());
+//! }
+//! assert_eq!(files.len(), 2);
+//! let labels: Vec<String> = hypoid_plot::linear_ticks(0.0, 1000.0, 5).into_iter().map(|t| t.label).collect();
+//! assert_eq!(labels, ["0", "200", "400", "600", "800", "1000"]);
+//! std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;

@@ -2,7 +2,7 @@
 //! six bearing force components of the model through a transfer path per sensor.
 //!
 //! Knows nothing of ROS or files (parsers take text and a source name; reading files
-//! is [`hypoid_config`]'s job). Per sensor, one waveform sample in gives one out:
+//! is `hypoid_config`'s job). Per sensor, one waveform sample in gives one out:
 //!
 //! ```text
 //! bearing forces (6, N) ──transfer path──▶ m/s² or Pa ──chain──▶ reading ──▶ levels
@@ -20,6 +20,53 @@
 //!
 //! [`SensorBank::step`] and [`SensorBank::step_block`] allocate nothing and take no
 //! lock.
+//!
+//! The specs usually come from a params file's `sensors.*` keys
+//! (`hypoid_config::sensor_specs`). One accelerometer with a one-mode housing, driven by
+//! a 600 Hz pinion bearing force at the mesh frequency of 3600 rpm (10 teeth):
+//!
+//! ```
+//! use hypoid_sensors::chain::ChainSpec;
+//! use hypoid_sensors::modal::ModalPath;
+//! use hypoid_sensors::orders::OrderSpec;
+//! use hypoid_sensors::{SensorBank, SensorKind, SensorSpec, TransferPath};
+//! use std::f64::consts::TAU;
+//!
+//! let housing = ModalPath {
+//!     frequency_hz: vec![650.0],
+//!     damping_ratio: vec![0.05],
+//!     input_participation: vec![[0.0, 0.2, 0.0, 0.0, 0.0, 0.0]], // pinion y only, 1/√kg
+//!     output_participation: vec![0.3],                           // at the sensor, 1/√kg
+//! };
+//! let spec = SensorSpec {
+//!     name: "acc_pinion".into(),
+//!     kind: SensorKind::Accelerometer,
+//!     path: TransferPath::Modal(housing),
+//!     chain: ChainSpec::default(), // no noise, no ADC
+//!     orders: OrderSpec { mesh_orders: vec![1.0, 2.0], shaft_orders: vec![], window_revolutions: 10 },
+//!     a_weighting: None,
+//! };
+//! let (fs, teeth, mesh_hz) = (25_600.0, 10, 600.0);
+//! let mut bank = SensorBank::new(&[spec], fs, teeth)?;
+//! let mut out = [0.0];
+//! for n in 0..fs as usize / 2 {
+//!     // 0.5 s: 100 N amplitude on pinion y; the mesh phase advances 2π per mesh cycle
+//!     let phase = TAU * mesh_hz * n as f64 / fs;
+//!     bank.step(&[0.0, 100.0 * phase.sin(), 0.0, 0.0, 0.0, 0.0], phase, &mut out);
+//! }
+//! let l = bank.levels(0);
+//! println!(
+//!     "{}: RMS {:.3} m/s² ({:.1} dB re 1 µm/s²), mesh order 1 {:.3}, order 2 {:.2e} m/s², {} windows",
+//!     bank.name(0),
+//!     l.rms,
+//!     l.level_db,
+//!     l.orders[0].rms,
+//!     l.orders[1].rms,
+//!     l.windows
+//! );
+//! assert!(l.windows > 0 && (l.orders[0].rms - l.rms).abs() < 0.01 * l.rms);
+//! # Ok::<(), hypoid_sensors::SensorError>(())
+//! ```
 
 pub mod chain;
 pub mod discrete;

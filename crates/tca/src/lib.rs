@@ -21,7 +21,7 @@
 //!   gear flank at the mean point with the same normal and its circle is tangent to the
 //!   gear's tooth trace there (the HFT "hypoid formate tilt" pinion; Litvin & Fuentes
 //!   2004 §21.4 with tilt, Litvin, Fuentes & Hayasaka, Mech. Mach. Theory 41 (2006)).
-//!   The cutter radius and blade angle are [T1]; the placement is [inferred]: Table 1's
+//!   The cutter radius and blade angle are \[T1\]; the placement is \[inferred\]: Table 1's
 //!   pinion settings include a swivel but no tilt, so they cannot be applied as printed
 //!   on an untilted cradle with any consistent convention we found (see `machine`).
 //! - `machine`: Table 1's pinion machine settings read literally on a Gleason cradle
@@ -52,7 +52,11 @@
 //!
 //! ```
 //! let mut params = hypoid_tca::table1_params(); // Table 1's settings
-//! params.variant = hypoid_tca::PinionVariant::Synthesized; // the params file's pinion
+//! // The params file's pinion: Table 1's with a fitted cutter tilt, then local synthesis.
+//! params.variant = hypoid_tca::PinionVariant::Synthesized;
+//! params.pinion.tilt = 0.23864; // rad
+//! params.pinion.tilt_axis_offset = std::f64::consts::FRAC_PI_2;
+//! params.pinion.fitted_convention = true;
 //! let set = hypoid_tca::build(&params)?;
 //! let r = set.run(50, 1, None, false)?; // 50 roll positions over 1 mesh cycle, no ellipses
 //! println!(
