@@ -31,6 +31,9 @@ struct Field {
     kind: Kind,
     array: bool,
     name: String,
+    /// The .msg comment that documents it: its trailing comment, else the comment lines
+    /// just above it.
+    doc: String,
 }
 
 struct Msg {
@@ -41,6 +44,13 @@ struct Msg {
     constants: Vec<(String, String, String)>,
 }
 
+/// The comment lines above a field (`pending`) or its trailing comment, as one doc text.
+fn field_doc(raw: &str, pending: &mut Vec<String>) -> String {
+    let trailing = raw.split_once('#').map(|(_, c)| c.trim().to_string()).filter(|c| !c.is_empty());
+    let above = std::mem::take(pending).join(" ");
+    trailing.unwrap_or(above)
+}
+
 fn parse_bound(what: &str, n: &str, file: &str) -> u64 {
     n.trim().parse().unwrap_or_else(|_| panic!("{file}: bad bound {n:?} in {what:?}"))
 }
@@ -49,15 +59,22 @@ fn parse(package: &str, name: &str, text: &str) -> Msg {
     let file = format!("{package}/{name}.msg");
     let mut fields = vec![];
     let mut constants = vec![];
+    let mut pending: Vec<String> = vec![];
     for raw in text.lines() {
         let line = raw.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
+            match raw.trim().strip_prefix('#') {
+                Some(c) => pending.push(c.trim().to_string()),
+                None => pending.clear(),
+            }
             continue;
         }
+        let doc = field_doc(raw, &mut pending);
         let mut parts = line.split_whitespace();
         let spec = parts.next().unwrap_or_default().to_string();
         let rest: String = parts.collect::<Vec<_>>().join(" ");
         if let Some((n, v)) = rest.split_once('=') {
+            let _ = doc;
             constants.push((spec, n.trim().to_string(), v.trim().to_string()));
             continue;
         }
@@ -93,7 +110,7 @@ fn parse(package: &str, name: &str, text: &str) -> Msg {
         } else {
             format!("{package}/{base}")
         };
-        fields.push(Field { ty, string_bound, kind, array: kind == Kind::Unbounded, name: fname });
+        fields.push(Field { ty, string_bound, kind, array: kind == Kind::Unbounded, name: fname, doc });
     }
     Msg { package: package.into(), name: name.into(), text: text.into(), fields, constants }
 }
@@ -316,7 +333,7 @@ fn main() {
     }
     let mut out = String::new();
     for (pkg, msgs) in &by_pkg {
-        let _ = writeln!(out, "pub mod {pkg} {{\n    use serde::{{Deserialize, Serialize}};");
+        let _ = writeln!(out, "/// The `{pkg}` message types.\npub mod {pkg} {{\n    use serde::{{Deserialize, Serialize}};");
         for m in msgs {
             let key = format!("{}/{}", m.package, m.name);
             let _ = writeln!(out, "    /// `{key}`, generated from its .msg file.");
@@ -325,12 +342,18 @@ fn main() {
             for f in &m.fields {
                 let t = rust_type(&f.ty);
                 let t = if f.array { format!("Vec<{t}>") } else { t };
-                let _ = writeln!(out, "        pub {}: {t},", f.name);
+                // The .msg text is plain text: escape what rustdoc would read as HTML or links.
+                let doc = if f.doc.is_empty() {
+                    format!("`{}` ({}).", f.name, f.ty)
+                } else {
+                    f.doc.replace('<', "\\<").replace('[', "\\[").replace(']', "\\]")
+                };
+                let _ = writeln!(out, "        /// {doc}\n        pub {}: {t},", f.name);
             }
             let _ = writeln!(out, "    }}");
             let _ = writeln!(out, "    impl {} {{", m.name);
             for (ty, n, v) in &m.constants {
-                let _ = writeln!(out, "        pub const {n}: {} = {v};", rust_type(ty));
+                let _ = writeln!(out, "        /// The .msg constant `{n}`.\n        pub const {n}: {} = {v};", rust_type(ty));
             }
             let _ = writeln!(out, "    }}");
             let mut d = vec![];

@@ -30,6 +30,7 @@
 //! assert_eq!(back, m);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![warn(missing_docs)]
 
 /// What every generated message knows about itself.
 pub trait RosMessage {
@@ -69,6 +70,7 @@ impl builtin_interfaces::Time {
         }
         builtin_interfaces::Time { sec: sec.clamp(i32::MIN as i64, i32::MAX as i64) as i32, nanosec }
     }
+    /// Seconds since the epoch (or since the start, for simulated time).
     pub fn as_secs(&self) -> f64 {
         self.sec as f64 + self.nanosec as f64 * 1e-9
     }

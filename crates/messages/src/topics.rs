@@ -109,7 +109,7 @@ impl TopicSpec {
     pub fn type_parts(&self) -> (&str, &str) {
         let mut it = self.schema_name.split('/');
         let package = it.next().unwrap_or("");
-        let name = it.last().unwrap_or("");
+        let name = it.next_back().unwrap_or("");
         (package, name)
     }
 }
