@@ -6,7 +6,24 @@ use rustfft::{num_complex::Complex, FftPlanner};
 
 use hypoid_model::dynamics::GearPair;
 use hypoid_model::integrator::SolverError;
-use hypoid_model::simulator::{Sample, SimConfig, Simulator};
+use hypoid_model::simulator::{CommandError, Sample, SimConfig, Simulator};
+use hypoid_sensors::SensorError;
+
+/// Why a sensor's spectrum ([`sensor_spectrum`], [`sensor_samples`]) could not be taken.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpectrumError {
+    /// The sensor bank cannot be built from the specs at the rate.
+    #[error(transparent)]
+    Sensors(#[from] SensorError),
+    /// The simulator refused its configuration.
+    #[error(transparent)]
+    Simulator(#[from] CommandError),
+    #[error("solver: {0}")]
+    Solver(#[from] SolverError),
+    /// Fewer samples than asked for came out (a bug).
+    #[error("internal: {got} of {want} sensor samples")]
+    ShortRecord { got: usize, want: usize },
+}
 
 /// Which output to analyse.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -145,7 +162,7 @@ pub fn sensor_spectrum(
     settle_cycles: f64,
     cycles: usize,
     min_rate: f64,
-) -> Result<Spectrum, String> {
+) -> Result<Spectrum, SpectrumError> {
     let per_cycle = (min_rate / mesh_hz).ceil().max(8.0);
     let rate = per_cycle * mesh_hz;
     let x = sensor_samples(pair, sim, mesh_hz, specs, sensor, settle_cycles, cycles * per_cycle as usize, rate)?;
@@ -165,11 +182,11 @@ pub fn sensor_samples(
     settle_cycles: f64,
     n: usize,
     rate: f64,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, SpectrumError> {
     let z1 = pair.params.blank.pinion_teeth;
-    let mut bank = hypoid_sensors::SensorBank::new(specs, rate, z1).map_err(|e| e.to_string())?;
+    let mut bank = hypoid_sensors::SensorBank::new(specs, rate, z1)?;
     let cfg = SimConfig { speed: std::f64::consts::TAU * mesh_hz / z1 as f64, sample_rate: rate, ..sim };
-    let mut s = Simulator::new(pair.clone(), cfg).map_err(|e| e.to_string())?;
+    let mut s = Simulator::new(pair.clone(), cfg)?;
     let settle = settle_cycles.max(bank.settling_time() * mesh_hz).ceil();
     let first = (settle * rate / mesh_hz).round() as usize + bank.delay_samples();
     let total = first + n;
@@ -182,10 +199,9 @@ pub fn sensor_samples(
             x.push(out[sensor]);
         }
         k += 1;
-    })
-    .map_err(|e| format!("solver: {e}"))?;
+    })?;
     if x.len() < n {
-        return Err(format!("internal: {} of {n} sensor samples", x.len()));
+        return Err(SpectrumError::ShortRecord { got: x.len(), want: n });
     }
     Ok(x)
 }

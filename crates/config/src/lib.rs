@@ -761,7 +761,7 @@ pub fn sensor_specs(
                     input_participation: input.chunks(INPUTS).map(|c| std::array::from_fn(|j| c[j])).collect(),
                     output_participation,
                 };
-                m.validate().map_err(|e| invalid(key("modal"), e))?;
+                m.validate().map_err(|e| invalid(key("modal"), e.to_string()))?;
                 TransferPath::Modal(m)
             }
             "frf" => {
@@ -805,7 +805,10 @@ pub fn sensor_specs(
             adc_bits: opt_int("adc_bits", 0, 0..=32)? as u32,
             adc_range: opt_f64("adc_range", 10.0)?,
         };
-        chain.validate().map_err(|e| invalid(key(e.split(' ').next().unwrap_or("chain")), e))?;
+        chain.validate().map_err(|e| {
+            let e = e.to_string();
+            invalid(key(e.split(' ').next().unwrap_or("chain")), e)
+        })?;
         let orders = OrderSpec {
             mesh_orders: opt_arr("mesh_orders", &[1.0, 2.0, 3.0])?,
             shaft_orders: opt_arr("shaft_orders", &[1.0])?,
@@ -818,9 +821,9 @@ pub fn sensor_specs(
         {
             OrderSpec { mesh_orders: m, shaft_orders: s, ..orders.clone() }
                 .validate(z1)
-                .map_err(|e| invalid(key(f), e))?;
+                .map_err(|e| invalid(key(f), e.to_string()))?;
         }
-        orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", key("mesh_orders")), e))?;
+        orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", key("mesh_orders")), e.to_string()))?;
         let a_weighting = if r.has(&key("a_weighting")) { Some(r.bool(&key("a_weighting"))?) } else { None };
         specs.push(SensorSpec { name: name.clone(), kind, path, chain, orders, a_weighting });
     }

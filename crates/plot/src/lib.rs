@@ -50,6 +50,57 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+/// A figure that could not be drawn or written; the message starts with the file's path.
+#[derive(Debug)]
+pub enum PlotError {
+    /// plotters failed on the file (its backend: the file could not be written or
+    /// encoded, or a drawing operation failed).
+    Draw { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
+    /// A colour map without a finite value, or without x or y values.
+    NoFiniteValue { path: PathBuf },
+}
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlotError::Draw { path, source } => write!(f, "{}: {source}", path.display()),
+            PlotError::NoFiniteValue { path } => write!(f, "{}: no finite value to draw", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for PlotError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PlotError::Draw { source, .. } => Some(source.as_ref()),
+            PlotError::NoFiniteValue { .. } => None,
+        }
+    }
+}
+
+/// A failure while drawing one file, before its path is attached ([`Failure::at`]).
+#[derive(Debug)]
+enum Failure {
+    Draw(Box<dyn std::error::Error + Send + Sync>),
+    NoFiniteValue,
+}
+
+impl<E: std::error::Error + Send + Sync + 'static> From<DrawingAreaErrorKind<E>> for Failure {
+    fn from(e: DrawingAreaErrorKind<E>) -> Self {
+        Failure::Draw(Box::new(e))
+    }
+}
+
+impl Failure {
+    fn at(self, path: &Path) -> PlotError {
+        let path = path.to_path_buf();
+        match self {
+            Failure::Draw(source) => PlotError::Draw { path, source },
+            Failure::NoFiniteValue => PlotError::NoFiniteValue { path },
+        }
+    }
+}
+
 static FONT: Once = Once::new();
 
 fn fonts() {
@@ -317,9 +368,9 @@ macro_rules! dashed {
     ($chart:expr, $pts:expr, $style:expr, $dash:expr) => {{
         let Dash(d, g) = $dash;
         if d == 0 {
-            $chart.draw_series(LineSeries::new($pts, $style)).map_err(|e| e.to_string())?;
+            $chart.draw_series(LineSeries::new($pts, $style))?;
         } else {
-            $chart.draw_series(DashedLineSeries::new($pts, d, g, $style)).map_err(|e| e.to_string())?;
+            $chart.draw_series(DashedLineSeries::new($pts, d, g, $style))?;
         }
     }};
 }
@@ -331,7 +382,7 @@ const LEGEND_LINE: i32 = 80;
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     series: &[Series],
-) -> Result<(), String>
+) -> Result<(), Failure>
 where
     DB::ErrorType: 'static,
 {
@@ -343,12 +394,11 @@ where
         let Dash(d, g) = s.dash;
         let line = [(6, y), (6 + LEGEND_LINE, y)];
         if d == 0 {
-            area.draw(&PathElement::new(line, style)).map_err(|e| e.to_string())?;
+            area.draw(&PathElement::new(line, style))?;
         } else {
-            area.draw(&DashedPathElement::new(line, d, g, style)).map_err(|e| e.to_string())?;
+            area.draw(&DashedPathElement::new(line, d, g, style))?;
         }
-        area.draw(&Text::new(s.label.to_string(), (14 + LEGEND_LINE, y - 9), font.clone()))
-            .map_err(|e| e.to_string())?;
+        area.draw(&Text::new(s.label.to_string(), (14 + LEGEND_LINE, y - 9), font.clone()))?;
     }
     Ok(())
 }
@@ -360,11 +410,11 @@ fn draw_lines<DB: DrawingBackend>(
     y_label: &str,
     series: &[Series],
     log_y: bool,
-) -> Result<(), String>
+) -> Result<(), Failure>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), false, 0.01);
     let (y0, y1) =
         range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), log_y, if log_y { 0.15 } else { 0.05 });
@@ -408,8 +458,7 @@ where
                 .axis_desc_style(("sans-serif", 17))
                 .light_line_style(RGBColor(235, 235, 235))
                 .bold_line_style(RGBColor(200, 200, 200))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
             for s in series {
                 let pts: Vec<(f64, f64)> =
                     s.points.iter().copied().filter(|p| p.1.is_finite() && (!log_y || p.1 > 0.0)).collect();
@@ -422,12 +471,12 @@ where
             .log_scale()
             .with_key_points(yt.iter().map(|t| t.at).collect())
             .with_light_points(log_minor(y0, y1));
-        body!(b.build_cartesian_2d(x_range, y_range).map_err(|e| e.to_string())?);
+        body!(b.build_cartesian_2d(x_range, y_range)?);
     } else {
         let y_range = ticked(y0..y1, &yt, vec![]);
-        body!(b.build_cartesian_2d(x_range, y_range).map_err(|e| e.to_string())?);
+        body!(b.build_cartesian_2d(x_range, y_range)?);
     }
-    root.present().map_err(|e| e.to_string())
+    Ok(root.present()?)
 }
 
 /// A line chart written as `<stem>.png` and `<stem>.svg`; returns the two paths. The
@@ -439,14 +488,14 @@ pub fn line_chart(
     y_label: &str,
     series: &[Series],
     log_y: bool,
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     draw_lines(BitMapBackend::new(&png, (1200, 700)).into_drawing_area(), title, x_label, y_label, series, log_y)
-        .map_err(|e| format!("{}: {e}", png.display()))?;
+        .map_err(|e| e.at(&png))?;
     draw_lines(SVGBackend::new(&svg, (1200, 700)).into_drawing_area(), title, x_label, y_label, series, log_y)
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
+        .map_err(|e| e.at(&svg))?;
     Ok(vec![png, svg])
 }
 
@@ -476,15 +525,15 @@ fn draw_map<DB: DrawingBackend>(
     y: &[f64],
     z: &[Vec<f64>],
     z_label: &str,
-) -> Result<(), String>
+) -> Result<(), Failure>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let (main, bar) = root.split_horizontally(1060);
     let zmax = z.iter().flatten().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
     if !zmax.is_finite() || x.is_empty() || y.is_empty() {
-        return Err("no finite value to draw".into());
+        return Err(Failure::NoFiniteValue);
     }
     let zmin = (zmax - 60.0).max(z.iter().flatten().copied().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min));
     let (zmin, zmax) = if zmax > zmin { (zmin, zmax) } else { (zmax - 1.0, zmax + 1.0) };
@@ -504,8 +553,7 @@ where
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(72)
-        .build_cartesian_2d(ticked(xlo..xhi, &xt, vec![]), ticked(ylo..yhi, &yt, vec![]))
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(ticked(xlo..xhi, &xt, vec![]), ticked(ylo..yhi, &yt, vec![]))?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -515,21 +563,18 @@ where
         .y_label_formatter(&y_fmt)
         .label_style(("sans-serif", TICK_PX))
         .axis_desc_style(("sans-serif", 17))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     let color = |v: f64| {
         let t = ((v - zmin) / (zmax - zmin)).clamp(0.0, 1.0);
         let t = if t.is_nan() { 0.0 } else { t };
         ViridisRGB::get_color(t)
     };
     let (xe, ye) = (&xe, &ye);
-    chart
-        .draw_series(z.iter().enumerate().flat_map(|(i, col)| {
-            col.iter()
-                .enumerate()
-                .map(move |(j, v)| Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], color(*v).filled()))
-        }))
-        .map_err(|e| e.to_string())?;
+    chart.draw_series(z.iter().enumerate().flat_map(|(i, col)| {
+        col.iter()
+            .enumerate()
+            .map(move |(j, v)| Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], color(*v).filled()))
+    }))?;
     let zt = linear_ticks(zmin, zmax, 8);
     let zl = labels(&zt);
     let z_fmt = |v: &f64| zl.get(&v.to_bits()).cloned().unwrap_or_default();
@@ -538,8 +583,7 @@ where
         .margin_bottom(64)
         .margin_right(8)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..1.0, ticked(zmin..zmax, &zt, vec![]))
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(0.0..1.0, ticked(zmin..zmax, &zt, vec![]))?;
     cb.configure_mesh()
         .disable_x_axis()
         .disable_mesh()
@@ -547,16 +591,14 @@ where
         .y_label_formatter(&z_fmt)
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     let steps = 100;
     cb.draw_series((0..steps).map(|k| {
         let a = zmin + (zmax - zmin) * k as f64 / steps as f64;
         let b = zmin + (zmax - zmin) * (k + 1) as f64 / steps as f64;
         Rectangle::new([(0.0, a), (1.0, b)], color(a).filled())
-    }))
-    .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    }))?;
+    Ok(root.present()?)
 }
 
 /// A colour map z[i][j] over x[i], y[j] (sorted), each cell centred on its (x, y), as
@@ -571,14 +613,14 @@ pub fn color_map(
     y: &[f64],
     z: &[Vec<f64>],
     z_label: &str,
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     draw_map(BitMapBackend::new(&png, (1200, 700)).into_drawing_area(), title, x_label, y_label, x, y, z, z_label)
-        .map_err(|e| format!("{}: {e}", png.display()))?;
+        .map_err(|e| e.at(&png))?;
     draw_map(SVGBackend::new(&svg, (1200, 700)).into_drawing_area(), title, x_label, y_label, x, y, z, z_label)
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
+        .map_err(|e| e.at(&svg))?;
     Ok(vec![png, svg])
 }
 
@@ -599,14 +641,14 @@ pub fn shape_chart(
     x_label: &str,
     y_label: &str,
     groups: &[Shapes],
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     draw_shapes(BitMapBackend::new(&png, (1200, 900)).into_drawing_area(), title, x_label, y_label, groups)
-        .map_err(|e| format!("{}: {e}", png.display()))?;
+        .map_err(|e| e.at(&png))?;
     draw_shapes(SVGBackend::new(&svg, (1200, 900)).into_drawing_area(), title, x_label, y_label, groups)
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
+        .map_err(|e| e.at(&svg))?;
     Ok(vec![png, svg])
 }
 
@@ -616,11 +658,11 @@ fn draw_shapes<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     groups: &[Shapes],
-) -> Result<(), String>
+) -> Result<(), Failure>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let pts = || groups.iter().flat_map(|g| g.lines.iter().flatten()).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = pts().fold((f64::MAX, f64::MIN, f64::MAX, f64::MIN), |(a, b, c, d), p| {
         (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1))
@@ -638,22 +680,19 @@ where
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .label_style(("sans-serif", TICK_PX))
         .light_line_style(WHITE.mix(0.0))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for g in groups {
         let style = g.color.stroke_width(g.width);
         let mut first = true;
         for line in g.lines {
-            let s =
-                chart.draw_series(std::iter::once(PathElement::new(line.clone(), style))).map_err(|e| e.to_string())?;
+            let s = chart.draw_series(std::iter::once(PathElement::new(line.clone(), style)))?;
             if first && !g.label.is_empty() {
                 let c = g.color;
                 s.label(g.label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
@@ -667,9 +706,8 @@ where
         .border_style(BLACK)
         .label_font(("sans-serif", TICK_PX))
         .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .draw()?;
+    Ok(root.present()?)
 }
 
 #[cfg(test)]
@@ -678,6 +716,23 @@ mod tests {
 
     fn labels(t: &[Tick]) -> Vec<&str> {
         t.iter().map(|t| t.label.as_str()).collect()
+    }
+
+    /// The message names the file; nothing to draw is an error of its own.
+    #[test]
+    fn errors_name_the_file() {
+        let dir = std::env::temp_dir().join(format!("hypoid_plot_err_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let stem = dir.join("map");
+        let e = color_map(&stem, "t", "x", "y", &[], &[], &[], "z").unwrap_err();
+        assert!(matches!(&e, PlotError::NoFiniteValue { path } if *path == stem.with_extension("png")), "{e:?}");
+        assert_eq!(e.to_string(), format!("{}: no finite value to draw", stem.with_extension("png").display()));
+        // A directory that does not exist: the backend's error, after the path.
+        let stem = dir.join("missing").join("lines");
+        let e = line_chart(&stem, "t", "x", "y", &[Series::nth("a", &[(0.0, 1.0), (1.0, 2.0)], 0)], false).unwrap_err();
+        assert!(matches!(&e, PlotError::Draw { .. }), "{e:?}");
+        assert!(e.to_string().starts_with(&format!("{}: ", stem.with_extension("png").display())), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -27,6 +27,8 @@
 //! high 52, disjoint. The tables are computed once (the layers' recursion of Marsaglia
 //! & Tsang with their r and v for 256 layers) and shared by every chain.
 
+use super::SpecError;
+
 /// The chain's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ChainSpec {
@@ -49,18 +51,18 @@ impl Default for ChainSpec {
 }
 
 impl ChainSpec {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SpecError> {
         if !(self.sensitivity.is_finite() && self.sensitivity > 0.0) {
-            return Err(format!("sensitivity {} must be > 0", self.sensitivity));
+            return Err(SpecError::Sensitivity(self.sensitivity));
         }
         if !(self.noise_rms.is_finite() && self.noise_rms >= 0.0) {
-            return Err(format!("noise_rms {} must be ≥ 0", self.noise_rms));
+            return Err(SpecError::NoiseRms(self.noise_rms));
         }
         if self.adc_bits > 32 {
-            return Err(format!("adc_bits {} must be 0 (none) to 32", self.adc_bits));
+            return Err(SpecError::AdcBits(self.adc_bits));
         }
         if !(self.adc_range.is_finite() && self.adc_range > 0.0) {
-            return Err(format!("adc_range {} V must be > 0", self.adc_range));
+            return Err(SpecError::AdcRange(self.adc_range));
         }
         Ok(())
     }
@@ -204,6 +206,21 @@ impl Chain {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The messages users read (config names the key by the first word).
+    #[test]
+    fn validation_messages() {
+        let bad = |f: fn(&mut ChainSpec)| {
+            let mut c = ChainSpec::default();
+            f(&mut c);
+            c.validate().unwrap_err().to_string()
+        };
+        assert_eq!(bad(|c| c.sensitivity = 0.0), "sensitivity 0 must be > 0");
+        assert_eq!(bad(|c| c.noise_rms = -0.5), "noise_rms -0.5 must be ≥ 0");
+        assert_eq!(bad(|c| c.adc_bits = 33), "adc_bits 33 must be 0 (none) to 32");
+        assert_eq!(bad(|c| c.adc_range = f64::NAN), "adc_range NaN V must be > 0");
+        assert_eq!(ChainSpec::default().validate(), Ok(()));
+    }
 
     #[test]
     fn noise_has_its_rms_and_repeats_with_its_seed() {

@@ -91,6 +91,21 @@ pub trait Continuous {
     }
 }
 
+/// A transfer function [`realise`] cannot realise.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RealiseError {
+    /// The const sizes of the [`Discrete`] asked for do not fit the inputs (a bug).
+    #[error("internal: {inputs} inputs for sections of {sections}, a history of {history} and {taps} taps")]
+    Shape { inputs: usize, sections: usize, history: usize, taps: usize },
+    #[error("pole {0} is not stable (Re must be < 0)")]
+    UnstablePole(Complex64),
+    /// nalgebra's SVD could not solve the fit's least squares (its message).
+    #[error("least squares failed: {0}")]
+    LeastSquares(&'static str),
+    #[error("no unknowns")]
+    NoUnknowns,
+}
+
 /// The worst error of a realisation against its continuous target over a band.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Accuracy {
@@ -755,7 +770,7 @@ pub fn realise<const S: usize, const H: usize>(
     h: &dyn Continuous,
     sample_rate: f64,
     band_low: f64,
-) -> Result<Discrete<S, H>, String> {
+) -> Result<Discrete<S, H>, RealiseError> {
     realise_taps(h, sample_rate, band_low, DIRECT_TAPS)
 }
 
@@ -767,7 +782,7 @@ pub fn realise_within<const S: usize, const H: usize>(
     sample_rate: f64,
     band_low: f64,
     budget: (f64, f64),
-) -> Result<Discrete<S, H>, String> {
+) -> Result<Discrete<S, H>, RealiseError> {
     let short = realise_taps(h, sample_rate, band_low, SHORT_DIRECT_TAPS)?;
     if short.accuracy.amplitude <= budget.0 && short.accuracy.phase_deg <= budget.1 {
         return Ok(short);
@@ -781,16 +796,16 @@ fn realise_taps<const S: usize, const H: usize>(
     sample_rate: f64,
     band_low: f64,
     taps: usize,
-) -> Result<Discrete<S, H>, String> {
+) -> Result<Discrete<S, H>, RealiseError> {
     let n_in = h.inputs();
     if n_in * TAPS != S || n_in * DIRECT_TAPS != H || !(TAPS..=DIRECT_TAPS).contains(&taps) {
-        return Err(format!("internal: {n_in} inputs for sections of {S}, a history of {H} and {taps} taps"));
+        return Err(RealiseError::Shape { inputs: n_in, sections: S, history: H, taps });
     }
     let dt = 1.0 / sample_rate;
     let poles = h.poles();
     // NaN fails every comparison: `is_finite` first.
     if let Some(p) = poles.iter().find(|p| !p.re.is_finite() || !p.im.is_finite() || p.re >= 0.0) {
-        return Err(format!("pole {p} is not stable (Re must be < 0)"));
+        return Err(RealiseError::UnstablePole(*p));
     }
     let (dens, folded, kept) = denominators(&poles, dt, sample_rate);
     let hi = BAND_FRACTION * sample_rate;
@@ -925,7 +940,7 @@ fn fit_modal(
     f: &[f64],
     dt: f64,
     taps: usize,
-) -> Result<ModalFit, String> {
+) -> Result<ModalFit, RealiseError> {
     let n_in = h.inputs();
     let nk = 2 * dens.len();
     let nf = taps - 1;
@@ -1018,12 +1033,12 @@ fn fit_modal(
 }
 
 /// Least squares `a x ≈ b` by nalgebra's SVD on unit-norm columns (for the conditioning).
-fn scaled_lsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> Result<DVector<f64>, String> {
+fn scaled_lsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> Result<DVector<f64>, RealiseError> {
     let norms: Vec<f64> = (0..a.ncols()).map(|n| a.column(n).norm().max(1e-300)).collect();
     for (n, v) in norms.iter().enumerate() {
         a.column_mut(n).scale_mut(1.0 / v);
     }
-    let mut y = a.svd(true, true).solve(b, 1e-14).map_err(|e| format!("least squares failed: {e}"))?;
+    let mut y = a.svd(true, true).solve(b, 1e-14).map_err(RealiseError::LeastSquares)?;
     for (n, v) in norms.iter().enumerate() {
         y[n] /= v;
     }
@@ -1033,9 +1048,9 @@ fn scaled_lsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> Result<DVector<f64>, Str
 /// Least squares `a x ≈ b` subject to one exact linear constraint `c · x = d`,
 /// by eliminating the unknown with the largest |c_k| (the rest by nalgebra's SVD on
 /// unit-norm columns, for the conditioning).
-fn constrained_lsq(a: &DMatrix<f64>, b: &DVector<f64>, c: &[f64], d: f64) -> Result<DVector<f64>, String> {
+fn constrained_lsq(a: &DMatrix<f64>, b: &DVector<f64>, c: &[f64], d: f64) -> Result<DVector<f64>, RealiseError> {
     let cols = a.ncols();
-    let k = (0..cols).max_by(|&i, &j| c[i].abs().total_cmp(&c[j].abs())).ok_or("no unknowns")?;
+    let k = (0..cols).max_by(|&i, &j| c[i].abs().total_cmp(&c[j].abs())).ok_or(RealiseError::NoUnknowns)?;
     let keep: Vec<usize> = (0..cols).filter(|&i| i != k).collect();
     let mut ar = DMatrix::<f64>::zeros(a.nrows(), keep.len());
     for (n, &i) in keep.iter().enumerate() {
@@ -1047,7 +1062,7 @@ fn constrained_lsq(a: &DMatrix<f64>, b: &DVector<f64>, c: &[f64], d: f64) -> Res
     for (n, v) in norms.iter().enumerate() {
         ar.column_mut(n).scale_mut(1.0 / v);
     }
-    let y = ar.svd(true, true).solve(&br, 1e-14).map_err(|e| format!("least squares failed: {e}"))?;
+    let y = ar.svd(true, true).solve(&br, 1e-14).map_err(RealiseError::LeastSquares)?;
     let mut x = DVector::<f64>::zeros(cols);
     for (n, &i) in keep.iter().enumerate() {
         x[i] = y[n] / norms[n];

@@ -34,6 +34,23 @@ const ITERATIONS: usize = 12;
 /// Floor of |H| in the weights, as a fraction of the input's peak.
 const WEIGHT_FLOOR: f64 = 1e-3;
 
+/// Why [`vector_fit`] found no model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    #[error("{frequencies} frequencies are too few for {poles} poles")]
+    TooFewFrequencies { frequencies: usize, poles: usize },
+    #[error("every FRF is zero")]
+    AllZero,
+    /// nalgebra's SVD could not solve for the relocated poles (its message).
+    #[error("pole identification failed: {0}")]
+    PoleIdentification(&'static str),
+    #[error("pole relocation diverged")]
+    PoleRelocationDiverged,
+    /// nalgebra's SVD could not solve for the residues (its message).
+    #[error("residue identification failed: {0}")]
+    ResidueIdentification(&'static str),
+}
+
 /// H_j(s) = Σ_k r_kj / (s − p_k) (+ the conjugate term for a complex p_k) + d_j.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rational {
@@ -105,10 +122,10 @@ fn real_rows(m: &mut DMatrix<f64>, row: usize, vals: &[Complex64], w: f64) {
 }
 
 /// Vector-fit `h` (per frequency, per input) at `omega` (rad/s) with `n` poles.
-pub fn vector_fit(omega: &[f64], h: &[[Complex64; INPUTS]], n: usize) -> Result<Rational, String> {
+pub fn vector_fit(omega: &[f64], h: &[[Complex64; INPUTS]], n: usize) -> Result<Rational, FitError> {
     let nf = omega.len();
     if nf < n + 2 {
-        return Err(format!("{nf} frequencies are too few for {n} poles"));
+        return Err(FitError::TooFewFrequencies { frequencies: nf, poles: n });
     }
     let w0 = omega.iter().copied().fold(0.0, f64::max);
     let s: Vec<Complex64> = omega.iter().map(|w| Complex64::new(0.0, w / w0)).collect();
@@ -116,7 +133,7 @@ pub fn vector_fit(omega: &[f64], h: &[[Complex64; INPUTS]], n: usize) -> Result<
     let weight = |i: usize, j: usize| 1.0 / h[i][j].norm().max(WEIGHT_FLOOR * peaks[j]);
     let active: Vec<usize> = (0..INPUTS).filter(|&j| peaks[j] > 0.0).collect();
     if active.is_empty() {
-        return Err("every FRF is zero".into());
+        return Err(FitError::AllZero);
     }
     // Starting poles: complex pairs spread over the band, lightly damped (the paper's §4).
     let (lo, hi) = (omega[0] / w0, 1.0);
@@ -161,7 +178,7 @@ pub fn vector_fit(omega: &[f64], h: &[[Complex64; INPUTS]], n: usize) -> Result<
             a.view_mut((k * np, 0), (np, np)).copy_from(r);
             b.rows_mut(k * np, np).copy_from(q);
         }
-        let ct = a.svd(true, true).solve(&b, 1e-15).map_err(|e| format!("pole identification failed: {e}"))?;
+        let ct = a.svd(true, true).solve(&b, 1e-15).map_err(FitError::PoleIdentification)?;
         // Zeros of σ(s) = 1 + Σ c̃ φ: eigenvalues of A − b c̃ᵀ in real form.
         let mut m = DMatrix::<f64>::zeros(np, np);
         let mut bv = DVector::<f64>::zeros(np);
@@ -183,7 +200,7 @@ pub fn vector_fit(omega: &[f64], h: &[[Complex64; INPUTS]], n: usize) -> Result<
         let z = m - bv * ct.transpose();
         let eig: Vec<Complex64> = z.complex_eigenvalues().iter().copied().collect();
         if eig.iter().any(|e| !e.re.is_finite() || !e.im.is_finite()) {
-            return Err("pole relocation diverged".into());
+            return Err(FitError::PoleRelocationDiverged);
         }
         poles = poles_of(&eig);
     }
@@ -203,7 +220,7 @@ pub fn vector_fit(omega: &[f64], h: &[[Complex64; INPUTS]], n: usize) -> Result<
             b[2 * i] = h[i][j].re * w;
             b[2 * i + 1] = h[i][j].im * w;
         }
-        let x = a.svd(true, true).solve(&b, 1e-15).map_err(|e| format!("residue identification failed: {e}"))?;
+        let x = a.svd(true, true).solve(&b, 1e-15).map_err(FitError::ResidueIdentification)?;
         let mut k = 0;
         for (pi, p) in poles.iter().enumerate() {
             if p.im != 0.0 {
@@ -241,8 +258,8 @@ pub fn realise_frf(sensor: &str, f: &FrfPath, sample_rate: f64) -> Result<(super
         problem: format!("vector fitting: {e}"),
     })?;
     let band_low = d.frequency_hz.first().copied().unwrap_or(discrete::BAND_LOW_HZ).max(1.0);
-    let path: super::Path =
-        discrete::realise_within(&model, sample_rate, band_low, super::SHORT_FIR_BUDGET).map_err(invalid)?;
+    let path: super::Path = discrete::realise_within(&model, sample_rate, band_low, super::SHORT_FIR_BUDGET)
+        .map_err(|source| SensorError::Realise { sensor: sensor.to_string(), source })?;
     let top = discrete::BAND_FRACTION * sample_rate;
     let dt = 1.0 / sample_rate;
     let mut worst = (0.0, 0usize, 0usize);

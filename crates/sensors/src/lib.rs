@@ -240,6 +240,49 @@ pub enum SensorError {
     /// A fit that does not reproduce its data, pointing at the worst data line.
     #[error("{source_name}:{line}: sensor `{sensor}`: {problem}")]
     Fit { sensor: String, source_name: String, line: usize, problem: String },
+    /// A chain, order list or modal path out of range ([`SpecError`]).
+    #[error("sensor `{sensor}`: {source}")]
+    Spec { sensor: String, source: SpecError },
+    /// A path or weighting filter that cannot be realised at the rate.
+    #[error("sensor `{sensor}`: {source}")]
+    Realise { sensor: String, source: discrete::RealiseError },
+}
+
+/// A part of a [`SensorSpec`] out of range: [`ChainSpec::validate`],
+/// [`OrderSpec::validate`], [`modal::ModalPath::validate`]. The messages describe the
+/// problem for the user; the caller names the sensor (and the key).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpecError {
+    #[error("sensitivity {0} must be > 0")]
+    Sensitivity(f64),
+    #[error("noise_rms {0} must be ≥ 0")]
+    NoiseRms(f64),
+    #[error("adc_bits {0} must be 0 (none) to 32")]
+    AdcBits(u32),
+    #[error("adc_range {0} V must be > 0")]
+    AdcRange(f64),
+    #[error("{0} orders: at most {max}", max = MAX_ORDERS)]
+    TooManyOrders(usize),
+    #[error("window_revolutions {0} must be in 1..=1000")]
+    WindowRevolutions(u32),
+    #[error(
+        "shaft order {order} must be > 0 and a whole number of cycles in the window of {window_revolutions} pinion \
+         revolution(s) (a multiple of 1/{window_revolutions})"
+    )]
+    ShaftOrder { order: f64, window_revolutions: u32 },
+    #[error("modal path with no modes")]
+    NoModes,
+    #[error(
+        "{frequencies} frequencies but {damping_ratios} damping ratios, {input_rows} input participation rows and \
+         {output_participations} output participations"
+    )]
+    ModeCounts { frequencies: usize, damping_ratios: usize, input_rows: usize, output_participations: usize },
+    #[error("mode {mode}: frequency {hz} Hz must be > 0")]
+    ModeFrequency { mode: usize, hz: f64 },
+    #[error("mode {mode}: damping ratio {ratio} must be in (0, 1)")]
+    DampingRatio { mode: usize, ratio: f64 },
+    #[error("participation {0} is not finite")]
+    Participation(f64),
 }
 
 /// The latest levels of one sensor, over its last whole order-tracking window.
@@ -344,6 +387,14 @@ fn invalid(name: &str, problem: impl std::fmt::Display) -> SensorError {
     SensorError::Invalid { sensor: name.to_string(), problem: problem.to_string() }
 }
 
+fn spec(name: &str, source: SpecError) -> SensorError {
+    SensorError::Spec { sensor: name.to_string(), source }
+}
+
+fn realise(name: &str, source: discrete::RealiseError) -> SensorError {
+    SensorError::Realise { sensor: name.to_string(), source }
+}
+
 impl SensorBank {
     pub fn new(specs: &[SensorSpec], sample_rate_hz: f64, pinion_teeth: u32) -> Result<SensorBank, SensorError> {
         let bank_err = |p: String| invalid("*", p);
@@ -359,11 +410,11 @@ impl SensorBank {
             if s.name.is_empty() || specs[..i].iter().any(|o| o.name == s.name) {
                 return Err(invalid(&s.name, "sensor names must be non-empty and distinct"));
             }
-            s.chain.validate().map_err(|e| invalid(&s.name, e))?;
-            s.orders.validate(pinion_teeth).map_err(|e| invalid(&s.name, e))?;
+            s.chain.validate().map_err(|e| spec(&s.name, e))?;
+            s.orders.validate(pinion_teeth).map_err(|e| spec(&s.name, e))?;
             let (path, report) = realise_path(s, sample_rate_hz)?;
             let weighting = match s.a_weighted() {
-                true => Some(weighting::a_weighting(sample_rate_hz).map_err(|e| invalid(&s.name, e))?),
+                true => Some(weighting::a_weighting(sample_rate_hz).map_err(|e| realise(&s.name, e))?),
                 false => None,
             };
             let so = s.orders.shaft_orders(pinion_teeth);
@@ -647,7 +698,6 @@ impl SensorBank {
     }
 }
 
-
 /// z^m by squaring, z = (re, im).
 #[inline]
 fn cpow(mut z: (f64, f64), mut m: u64) -> (f64, f64) {
@@ -667,9 +717,9 @@ fn cpow(mut z: (f64, f64), mut m: u64) -> (f64, f64) {
 fn realise_path(s: &SensorSpec, sample_rate: f64) -> Result<(Path, PathReport), SensorError> {
     match &s.path {
         TransferPath::Modal(m) => {
-            m.validate().map_err(|e| invalid(&s.name, e))?;
+            m.validate().map_err(|e| spec(&s.name, e))?;
             let d: Path = discrete::realise_within(m, sample_rate, discrete::BAND_LOW_HZ, SHORT_FIR_BUDGET)
-                .map_err(|e| invalid(&s.name, e))?;
+                .map_err(|e| realise(&s.name, e))?;
             let report = PathReport {
                 discretisation: d.accuracy,
                 fit_residual: 0.0,

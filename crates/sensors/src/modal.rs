@@ -20,6 +20,7 @@
 use rustfft::num_complex::Complex64;
 
 use super::discrete::Continuous;
+use super::SpecError;
 use super::INPUTS;
 
 /// A modal model of one sensor's transfer path.
@@ -38,31 +39,31 @@ pub struct ModalPath {
 
 impl ModalPath {
     /// Problems with the model, described for the user (the caller names the sensor).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SpecError> {
         let n = self.frequency_hz.len();
         if n == 0 {
-            return Err("modal path with no modes".into());
+            return Err(SpecError::NoModes);
         }
         if self.damping_ratio.len() != n || self.input_participation.len() != n || self.output_participation.len() != n
         {
-            return Err(format!(
-                "{n} frequencies but {} damping ratios, {} input participation rows and {} output participations",
-                self.damping_ratio.len(),
-                self.input_participation.len(),
-                self.output_participation.len()
-            ));
+            return Err(SpecError::ModeCounts {
+                frequencies: n,
+                damping_ratios: self.damping_ratio.len(),
+                input_rows: self.input_participation.len(),
+                output_participations: self.output_participation.len(),
+            });
         }
         for (k, (&f, &z)) in self.frequency_hz.iter().zip(&self.damping_ratio).enumerate() {
             if !(f.is_finite() && f > 0.0) {
-                return Err(format!("mode {k}: frequency {f} Hz must be > 0"));
+                return Err(SpecError::ModeFrequency { mode: k, hz: f });
             }
             if !(z > 0.0 && z < 1.0) {
-                return Err(format!("mode {k}: damping ratio {z} must be in (0, 1)"));
+                return Err(SpecError::DampingRatio { mode: k, ratio: z });
             }
         }
         let all = self.input_participation.iter().flatten().chain(&self.output_participation);
         if let Some(x) = all.into_iter().find(|x| !x.is_finite()) {
-            return Err(format!("participation {x} is not finite"));
+            return Err(SpecError::Participation(*x));
         }
         Ok(())
     }
@@ -116,6 +117,32 @@ mod tests {
         fn response(&self, j: usize, omega: f64) -> Complex64 {
             self.0.response(j, omega)
         }
+    }
+
+    #[test]
+    fn validation_messages() {
+        let ok = ModalPath {
+            frequency_hz: vec![100.0, 200.0],
+            damping_ratio: vec![0.02, 0.03],
+            input_participation: vec![[0.1; INPUTS]; 2],
+            output_participation: vec![1.0, 1.0],
+        };
+        assert_eq!(ok.validate(), Ok(()));
+        let err = |f: fn(&mut ModalPath)| {
+            let mut m = ok.clone();
+            f(&mut m);
+            m.validate().unwrap_err().to_string()
+        };
+        assert_eq!(err(|m| m.frequency_hz.clear()), "modal path with no modes");
+        assert_eq!(
+            err(|m| {
+                m.damping_ratio.pop();
+            }),
+            "2 frequencies but 1 damping ratios, 2 input participation rows and 2 output participations"
+        );
+        assert_eq!(err(|m| m.frequency_hz[1] = -3.0), "mode 1: frequency -3 Hz must be > 0");
+        assert_eq!(err(|m| m.damping_ratio[0] = 1.0), "mode 0: damping ratio 1 must be in (0, 1)");
+        assert_eq!(err(|m| m.output_participation[1] = f64::INFINITY), "participation inf is not finite");
     }
 
     /// The shared numerators match the model as closely as a numerator per input, also

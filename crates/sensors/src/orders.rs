@@ -17,6 +17,8 @@
 //! have a whole number of cycles in the window (o·R an integer), so they leak nothing.
 //! A window is reported only if the phase crossed it from one edge to the other.
 
+use super::SpecError;
+
 /// Most orders one sensor reports.
 pub const MAX_ORDERS: usize = 8;
 
@@ -42,23 +44,19 @@ impl OrderSpec {
     pub fn shaft_orders(&self, pinion_teeth: u32) -> Vec<f64> {
         self.mesh_orders.iter().map(|m| m * pinion_teeth as f64).chain(self.shaft_orders.iter().copied()).collect()
     }
-    pub fn validate(&self, pinion_teeth: u32) -> Result<(), String> {
+    pub fn validate(&self, pinion_teeth: u32) -> Result<(), SpecError> {
         let all = self.shaft_orders(pinion_teeth);
         if all.len() > MAX_ORDERS {
-            return Err(format!("{} orders: at most {MAX_ORDERS}", all.len()));
+            return Err(SpecError::TooManyOrders(all.len()));
         }
         if !(1..=1000).contains(&self.window_revolutions) {
-            return Err(format!("window_revolutions {} must be in 1..=1000", self.window_revolutions));
+            return Err(SpecError::WindowRevolutions(self.window_revolutions));
         }
         let r = self.window_revolutions as f64;
         for o in all {
             let cycles = o * r;
             if !(o.is_finite() && o > 0.0) || (cycles - cycles.round()).abs() > 1e-9 {
-                return Err(format!(
-                    "shaft order {o} must be > 0 and a whole number of cycles in the window of {} pinion \
-                     revolution(s) (a multiple of 1/{})",
-                    self.window_revolutions, self.window_revolutions
-                ));
+                return Err(SpecError::ShaftOrder { order: o, window_revolutions: self.window_revolutions });
             }
         }
         Ok(())
@@ -299,5 +297,28 @@ impl Tracker {
             samples: self.n,
             clipped: self.clipped,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validation_messages() {
+        let spec = |mesh: &[f64], shaft: &[f64], r: u32| OrderSpec {
+            mesh_orders: mesh.to_vec(),
+            shaft_orders: shaft.to_vec(),
+            window_revolutions: r,
+        };
+        let err = |s: OrderSpec| s.validate(9).unwrap_err().to_string();
+        assert_eq!(err(spec(&[1.0; 5], &[1.0; 4], 1)), "9 orders: at most 8");
+        assert_eq!(err(spec(&[1.0], &[], 0)), "window_revolutions 0 must be in 1..=1000");
+        assert_eq!(
+            err(spec(&[1.0], &[0.25], 2)),
+            "shaft order 0.25 must be > 0 and a whole number of cycles in the window of 2 pinion revolution(s) (a \
+             multiple of 1/2)"
+        );
+        assert_eq!(spec(&[1.0], &[0.5], 2).validate(9), Ok(()));
     }
 }

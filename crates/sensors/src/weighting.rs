@@ -48,7 +48,7 @@ impl Continuous for AWeighting {
 pub type Weighting = Discrete<{ discrete::TAPS }, { discrete::DIRECT_TAPS }>;
 
 /// The A-weighting filter at `sample_rate` Hz.
-pub fn a_weighting(sample_rate: f64) -> Result<Weighting, String> {
+pub fn a_weighting(sample_rate: f64) -> Result<Weighting, discrete::RealiseError> {
     discrete::realise(&AWeighting, sample_rate, 25.0)
 }
 
