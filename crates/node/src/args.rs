@@ -95,7 +95,12 @@ impl RosArgs {
     }
 }
 
-fn check_token(t: &str) -> Result<(), String> {
+/// A node name or namespace token that ROS 2 would refuse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("letters, digits and single underscores, not starting with a digit")]
+struct BadToken;
+
+fn check_token(t: &str) -> Result<(), BadToken> {
     let ok = !t.is_empty()
         && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         && t.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
@@ -103,7 +108,7 @@ fn check_token(t: &str) -> Result<(), String> {
     if ok {
         Ok(())
     } else {
-        Err("letters, digits and single underscores, not starting with a digit".into())
+        Err(BadToken)
     }
 }
 

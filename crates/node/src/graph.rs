@@ -47,6 +47,16 @@ struct ParticipantEntitiesInfo {
     node_entities_info_seq: Vec<NodeEntitiesInfo>,
 }
 
+/// Why the graph watch could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum GraphError {
+    /// Its topic or reader: what failed, and rustdds' error.
+    #[error("ros_discovery_info {what}: {detail}")]
+    Dds { what: &'static str, detail: String },
+    #[error("graph-watch thread: {0}")]
+    Thread(#[source] std::io::Error),
+}
+
 /// Watches the graph on its own thread; `twin` is true while another participant
 /// announces a node of our namespace and name.
 pub struct TwinWatch {
@@ -58,7 +68,7 @@ pub struct TwinWatch {
 }
 
 impl TwinWatch {
-    pub fn start(dp: &DomainParticipant, namespace: &str, name: &str) -> Result<TwinWatch, String> {
+    pub fn start(dp: &DomainParticipant, namespace: &str, name: &str) -> Result<TwinWatch, GraphError> {
         let qos: rustdds::QosPolicies = ros_discovery::QOS_SUB.clone();
         let topic = dp
             .create_topic(
@@ -67,11 +77,11 @@ impl TwinWatch {
                 &qos,
                 TopicKind::NoKey,
             )
-            .map_err(|e| format!("ros_discovery_info topic: {e:?}"))?;
+            .map_err(|e| GraphError::Dds { what: "topic", detail: format!("{e:?}") })?;
         let mut reader = dp
             .create_subscriber(&qos)
             .and_then(|s| s.create_datareader_no_key_cdr::<ParticipantEntitiesInfo>(&topic, Some(qos.clone())))
-            .map_err(|e| format!("ros_discovery_info reader: {e:?}"))?;
+            .map_err(|e| GraphError::Dds { what: "reader", detail: format!("{e:?}") })?;
         let ours = dp.guid().to_bytes();
         let dp = dp.clone();
         let (ns, nm) = (namespace.to_string(), name.to_string());
@@ -119,7 +129,7 @@ impl TwinWatch {
                     std::thread::sleep(Duration::from_millis(200));
                 }
             })
-            .map_err(|e| format!("graph-watch thread: {e}"))?;
+            .map_err(GraphError::Thread)?;
         Ok(TwinWatch { twin, life, stop, thread: Some(thread) })
     }
 }

@@ -82,6 +82,8 @@ pub enum NodeError {
     Domain(String),
     #[error("DDS: {0}")]
     Dds(String),
+    #[error("DDS: graph: {0}")]
+    Graph(#[from] super::graph::GraphError),
 }
 
 impl NodeError {
@@ -89,7 +91,7 @@ impl NodeError {
     pub fn exit_code(&self) -> u8 {
         match self {
             NodeError::Args(_) | NodeError::Config(_) | NodeError::Domain(_) => 2,
-            NodeError::Dds(_) => 1,
+            NodeError::Dds(_) | NodeError::Graph(_) => 1,
         }
     }
 }
@@ -133,17 +135,28 @@ fn to_ros_value(v: &ParamValue) -> ParameterValue {
     }
 }
 
+/// A parameter change refused at run time (the parameter service answers with its text).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum RuntimeParamError {
+    #[error("`{0}` is read at start-up only; restart the node with `-p {0}:=...` to change it")]
+    StartUpOnly(String),
+    #[error("`{name}` must be a double, got {got}")]
+    NotADouble { name: String, got: String },
+    #[error("`{name}` must be a finite number > 0, got {value}")]
+    NotPositive { name: String, value: f64 },
+}
+
 /// Validate a parameter change requested at run time.
-fn validate_runtime(name: &str, value: &ParameterValue, limits: &Limits) -> Result<(), String> {
+fn validate_runtime(name: &str, value: &ParameterValue, limits: &Limits) -> Result<(), RuntimeParamError> {
     if !RUNTIME_SETTABLE.contains(&name) {
-        return Err(format!("`{name}` is read at start-up only; restart the node with `-p {name}:=...` to change it"));
+        return Err(RuntimeParamError::StartUpOnly(name.to_string()));
     }
     let v = match value {
         ParameterValue::Double(d) => *d,
-        other => return Err(format!("`{name}` must be a double, got {other:?}")),
+        other => return Err(RuntimeParamError::NotADouble { name: name.to_string(), got: format!("{other:?}") }),
     };
     if !v.is_finite() || v <= 0.0 {
-        return Err(format!("`{name}` must be a finite number > 0, got {v}"));
+        return Err(RuntimeParamError::NotPositive { name: name.to_string(), value: v });
     }
     let _ = limits;
     Ok(())
@@ -233,50 +246,152 @@ fn set_realtime(priority: i32) {
 }
 
 /// Run the node until SIGINT or SIGTERM. `args` are the arguments after `node`.
+///
+/// In this order: the arguments and parameters, the recording (both exit 2 before
+/// anything runs), DDS and the node, its endpoints, the threads, the loop; then the
+/// threads are ended, the recording closed and the node dropped.
 pub fn run(args: &[String]) -> Result<(), NodeError> {
-    let ros = RosArgs::parse(args)?;
-    init_logging(ros.log_level.as_deref());
-    let node_name = ros.node_name.clone().unwrap_or_else(|| "hypoid_dynamics".into());
-    let names = Names::new(ros.namespace.as_deref().unwrap_or("/"), &node_name, &ros.remaps);
-    let map = merged_map(&ros.params_files, &ros.params, &node_name)?;
-    let params = NodeParams::from_map(&map)?;
-    let pair = GearPair::new(&params.model)
-        .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
-    let domain = domain_id()?;
-
-    // Topic table shared by the recorder and the message counters.
-    let sensor_names = params.sensor_names();
-    let (topic_speed, topic_torque, topic_clock) = super::recorder::command_topics(sensor_names.len());
-    let mut topics = topic_table(|n| names.resolve(n), &sensor_names, params.scalar_qos());
-    if !params.use_sim_time {
-        topics.truncate(topic_clock);
+    let setup = Setup::from_args(args)?;
+    let recorder = start_recorder(&setup)?;
+    let mut ros = RosNode::open(&setup)?;
+    let endpoints = Endpoints::create(&mut ros.node, &setup)?;
+    let Threads { stop, commands, out, shared, receiver, dog } =
+        Threads::start(&mut ros, endpoints, &setup, &recorder)?;
+    log_start(&setup, recorder.as_deref());
+    set_realtime(setup.params.realtime_priority);
+    let counts = shared.counts.clone();
+    let fqn = setup.names.fqn();
+    let mut rt = RealTime::new(&setup.params, setup.pair, ros.limits.clone(), out, shared, fqn)?;
+    let end = rt.run(&mut CommandQueue::new(commands), &stop, &dog);
+    // Before the threads it watches end on purpose.
+    drop(dog);
+    rt.log_shutdown();
+    let Shared { spinner, publisher, .. } = rt.into_shared();
+    let _ = receiver.stop.send(());
+    let _ = publisher.join();
+    let _ = receiver.thread.join();
+    // Every thread that recorded is gone: close the file with its summary and indexes.
+    finish_recording(recorder);
+    log_counts(&setup.topics, &counts);
+    if let RunEnd::DdsDead(why) = end {
+        // Dropping DDS objects whose threads are gone can wait on them for minutes:
+        // leave them to the process exit.
+        std::mem::forget(ros.node);
+        std::mem::forget(ros.context);
+        error!("exiting: {why}");
+        return Err(NodeError::Dds(why));
     }
-    // The bag directory and its first file are created here, so a path that cannot be
-    // written is a bad parameter (exit 2) before anything runs; an existing path is
-    // never written into.
-    let recorder = if params.record_enabled {
-        let (dir, unique) = if params.record_path.is_empty() {
-            (default_dir(), true)
-        } else {
-            (std::path::PathBuf::from(&params.record_path), false)
-        };
-        let cfg = RecorderConfig {
-            dir,
-            unique,
-            compression: params.record_compression,
-            max_bytes: params.record_max_bytes,
-            max_duration: params.record_max_duration,
-            flush_interval: Duration::from_secs(1),
-            queue: 16384,
-            metadata: vec![(hypoid_bag::bag::PARAMS_METADATA.to_string(), super::resim::params_metadata(&map))],
-        };
-        let r = Recorder::start(cfg, topics.clone())
-            .map_err(|problem| ConfigError::Invalid { key: "record.path".into(), problem })?;
-        Some(Arc::new(r))
-    } else {
-        None
-    };
+    drop(ros.twin_watch);
+    // Dropping the node stops its spinner and tells peers the node's entities are gone.
+    drop(ros.node);
+    let _ = spinner.join();
+    Ok(())
+}
 
+/// What the arguments and the parameters say, before anything starts.
+struct Setup {
+    names: Names,
+    node_name: String,
+    map: hypoid_config::ParamMap,
+    params: NodeParams,
+    pair: GearPair,
+    domain: u16,
+    /// The topic table, shared by the endpoints, the recorder and the message counters
+    /// (/clock only with `use_sim_time`).
+    topics: Vec<TopicSpec>,
+    /// Where the command topics and /clock are in the table.
+    cmd: CommandTopics,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct CommandTopics {
+    speed: usize,
+    torque: usize,
+    clock: usize,
+}
+
+impl Setup {
+    /// Parse the arguments, start logging, merge and check the parameters.
+    fn from_args(args: &[String]) -> Result<Setup, NodeError> {
+        let ros = RosArgs::parse(args)?;
+        init_logging(ros.log_level.as_deref());
+        let node_name = ros.node_name.clone().unwrap_or_else(|| "hypoid_dynamics".into());
+        let names = Names::new(ros.namespace.as_deref().unwrap_or("/"), &node_name, &ros.remaps);
+        let map = merged_map(&ros.params_files, &ros.params, &node_name)?;
+        let params = NodeParams::from_map(&map)?;
+        let pair = GearPair::new(&params.model)
+            .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
+        let domain = domain_id()?;
+        let sensor_names = params.sensor_names();
+        let (speed, torque, clock) = super::recorder::command_topics(sensor_names.len());
+        let mut topics = topic_table(|n| names.resolve(n), &sensor_names, params.scalar_qos());
+        if !params.use_sim_time {
+            topics.truncate(clock);
+        }
+        let cmd = CommandTopics { speed, torque, clock };
+        Ok(Setup { names, node_name, map, params, pair, domain, topics, cmd })
+    }
+}
+
+/// The recorder, with `record.enabled`. The bag directory and its first file are
+/// created here, so a path that cannot be written is a bad parameter (exit 2) before
+/// anything runs; an existing path is never written into.
+fn start_recorder(s: &Setup) -> Result<Option<Arc<Recorder>>, NodeError> {
+    let p = &s.params;
+    if !p.record_enabled {
+        return Ok(None);
+    }
+    let (dir, unique) = if p.record_path.is_empty() {
+        (default_dir(), true)
+    } else {
+        (std::path::PathBuf::from(&p.record_path), false)
+    };
+    let cfg = RecorderConfig {
+        dir,
+        unique,
+        compression: p.record_compression,
+        max_bytes: p.record_max_bytes,
+        max_duration: p.record_max_duration,
+        flush_interval: Duration::from_secs(1),
+        queue: 16384,
+        metadata: vec![(hypoid_bag::bag::PARAMS_METADATA.to_string(), super::resim::params_metadata(&s.map))],
+    };
+    let r = Recorder::start(cfg, s.topics.clone())
+        .map_err(|e| ConfigError::Invalid { key: "record.path".into(), problem: e.to_string() })?;
+    Ok(Some(Arc::new(r)))
+}
+
+/// The DDS participant's ROS 2 context, the node with its parameter services, and the
+/// graph watch. (Fields drop in this order.)
+struct RosNode {
+    twin_watch: super::graph::TwinWatch,
+    node: ros2_client::Node,
+    /// The command limits, as the parameter service sets them.
+    limits: Arc<SharedLimits>,
+    context: Context,
+}
+
+impl RosNode {
+    fn open(s: &Setup) -> Result<RosNode, NodeError> {
+        let context = participant(s.domain)?;
+        let limits = Arc::new(SharedLimits::new(s.params.limits));
+        // Parameters are checked at start-up by `NodeParams`; the validator checks
+        // run-time changes only.
+        let starting = Arc::new(AtomicBool::new(true));
+        let options = node_options(&s.map, &limits, &starting);
+        let ns = &s.names.namespace;
+        let node = context
+            .new_node(NodeName::new(ns, &s.node_name).map_err(dds("node name"))?, options)
+            .map_err(dds("node"))?;
+        starting.store(false, Ordering::SeqCst);
+        let twin_watch = super::graph::TwinWatch::start(&context.domain_participant(), ns, &s.node_name)?;
+        Ok(RosNode { twin_watch, node, limits, context })
+    }
+}
+
+/// The DDS participant on `domain` (on loopback only if ROS 2's switches say so,
+/// [`localhost_only`]), announcing the node's type hashes, as a ros2-client context.
+fn participant(domain: u16) -> Result<Context, NodeError> {
     let mut builder = rustdds::DomainParticipantBuilder::new(domain);
     if localhost_only() {
         // No multicast sockets, discovery and data on loopback only.
@@ -284,100 +399,189 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
     }
     let participant = builder.build().map_err(dds("participant"))?;
     announce_type_hashes(&participant);
-    let context = Context::from_domain_participant(participant).map_err(dds("context"))?;
-    let limits = Arc::new(SharedLimits::new(params.limits));
-    let starting = Arc::new(AtomicBool::new(true));
+    Context::from_domain_participant(participant).map_err(dds("context"))
+}
+
+/// /rosout, the parameter services with every parameter of `map` declared, run-time
+/// changes checked ([`validate_runtime`], not while `starting`) and applied to `limits`.
+fn node_options(map: &hypoid_config::ParamMap, limits: &Arc<SharedLimits>, starting: &Arc<AtomicBool>) -> NodeOptions {
     let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
-    for (k, v) in &map {
+    for (k, v) in map {
         options = options.declare_parameter(k, to_ros_value(v));
     }
     let (lv, ls, st) = (limits.clone(), limits.clone(), starting.clone());
-    options = options
+    options
         .parameter_validator(Box::new(move |name, value| {
             if st.load(Ordering::SeqCst) {
                 return Ok(());
             }
-            validate_runtime(name, value, &lv.get())
+            validate_runtime(name, value, &lv.get()).map_err(|e| e.to_string())
         }))
         .parameter_set_action(Box::new(move |name, value| {
             if let ParameterValue::Double(v) = value {
                 ls.set(name, *v);
             }
             Ok(())
-        }));
-    let ns = names.namespace.clone();
-    let mut node =
-        context.new_node(NodeName::new(&ns, &node_name).map_err(dds("node name"))?, options).map_err(dds("node"))?;
-    starting.store(false, Ordering::SeqCst);
-    let twin_watch = super::graph::TwinWatch::start(&context.domain_participant(), &ns, &node_name)
-        .map_err(|e| NodeError::Dds(format!("graph: {e}")))?;
+        }))
+}
 
-    // Every endpoint from the topic table, with the QoS it lists (the recorder declares
-    // the same table's QoS in the bag).
-    let topic = |node: &mut ros2_client::Node, spec: &TopicSpec| {
-        let n = Name::parse(&spec.topic).map_err(dds("topic name"))?;
-        let (package, ty) = spec.type_parts();
-        node.create_topic(&n, ros2_client::MessageTypeName::new(package, ty), &dds_qos(spec.qos)).map_err(dds("topic"))
-    };
-    let t_speed = topic(&mut node, &topics[topic_speed])?;
-    let t_torque = topic(&mut node, &topics[topic_torque])?;
-    if !super::watchdog::dds_threads_alive().unwrap_or(true) {
-        return Err(NodeError::Dds("rustdds' threads are not running".into()));
+/// The node's endpoints: every one from the topic table, with the QoS it lists (the
+/// recorder declares the same table's QoS in the bag).
+struct Endpoints {
+    speed: ros2_client::Subscription<std_msgs::Float64>,
+    torque: ros2_client::Subscription<std_msgs::Float64>,
+    /// With `use_sim_time` only.
+    clock: Option<ros2_client::Subscription<rosgraph_msgs::Clock>>,
+    /// In topic-table order ([`Out::topic`]): the outputs, then each sensor's waveform
+    /// and levels.
+    publishers: Vec<ros2_client::Publisher<InBatch>>,
+}
+
+impl Endpoints {
+    fn create(node: &mut ros2_client::Node, s: &Setup) -> Result<Endpoints, NodeError> {
+        let (topics, cmd) = (&s.topics, s.cmd);
+        let t_speed = create_topic(node, &topics[cmd.speed])?;
+        let t_torque = create_topic(node, &topics[cmd.torque])?;
+        if !super::watchdog::dds_threads_alive().unwrap_or(true) {
+            return Err(NodeError::Dds("rustdds' threads are not running".into()));
+        }
+        let speed = node.create_subscription::<std_msgs::Float64>(&t_speed, None).map_err(dds("subscription"))?;
+        let torque = node.create_subscription::<std_msgs::Float64>(&t_torque, None).map_err(dds("subscription"))?;
+        let clock = if s.params.use_sim_time {
+            let t_clock = create_topic(node, &topics[cmd.clock])?;
+            Some(node.create_subscription::<rosgraph_msgs::Clock>(&t_clock, None).map_err(dds("subscription"))?)
+        } else {
+            None
+        };
+        // Every publisher writes messages in place in the shared batch ([`InBatch`]); the
+        // topic's type name (given with the topic) is what peers see.
+        let mut publishers = Vec::with_capacity(cmd.speed);
+        for spec in &topics[..cmd.speed] {
+            let t = create_topic(node, spec)?;
+            publishers.push(node.create_publisher::<InBatch>(&t, Some(dds_qos(spec.qos))).map_err(dds("publisher"))?);
+        }
+        Ok(Endpoints { speed, torque, clock, publishers })
     }
+}
 
-    let sub_speed = node.create_subscription::<std_msgs::Float64>(&t_speed, None).map_err(dds("subscription"))?;
-    let sub_torque = node.create_subscription::<std_msgs::Float64>(&t_torque, None).map_err(dds("subscription"))?;
-    let sub_clock = if params.use_sim_time {
-        let t_clock = topic(&mut node, &topics[topic_clock])?;
-        Some(node.create_subscription::<rosgraph_msgs::Clock>(&t_clock, None).map_err(dds("subscription"))?)
-    } else {
-        None
-    };
-    // Every publisher writes messages in place in the shared batch ([`InBatch`]); the
-    // topic's type name (given with the topic) is what peers see. In topic-table order
-    // ([`Out::topic`]): the outputs, then each sensor's waveform and levels.
-    let mut publishers = Vec::with_capacity(topic_speed);
-    for spec in &topics[..topic_speed] {
-        let t = topic(&mut node, spec)?;
-        publishers.push(node.create_publisher::<InBatch>(&t, Some(dds_qos(spec.qos))).map_err(dds("publisher"))?);
+/// The topic of a topic-table entry, with its type name and QoS.
+fn create_topic(node: &mut ros2_client::Node, spec: &TopicSpec) -> Result<rustdds::Topic, NodeError> {
+    let n = Name::parse(&spec.topic).map_err(dds("topic name"))?;
+    let (package, ty) = spec.type_parts();
+    node.create_topic(&n, ros2_client::MessageTypeName::new(package, ty), &dds_qos(spec.qos)).map_err(dds("topic"))
+}
+
+/// The threads around the loop, started in this order: the ros2-client spinner, the
+/// signal handlers, the receiver, the publisher, the watchdog.
+struct Threads {
+    /// Set by SIGINT and SIGTERM.
+    stop: Arc<AtomicBool>,
+    /// The receiver's commands, each with its arrival time.
+    commands: mpsc::Receiver<(Instant, Input)>,
+    /// The publisher's queue.
+    out: SyncSender<Batch>,
+    shared: Shared,
+    receiver: ReceiverThread,
+    dog: super::watchdog::Watchdog,
+}
+
+impl Threads {
+    fn start(
+        ros: &mut RosNode,
+        endpoints: Endpoints,
+        s: &Setup,
+        recorder: &Option<Arc<Recorder>>,
+    ) -> Result<Threads, NodeError> {
+        let (spinner, spin_life) = spawn_spinner(&mut ros.node)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, stop.clone()).map_err(dds("signal handler"))?;
+        }
+        let counts: Arc<Vec<AtomicU64>> = Arc::new(s.topics.iter().map(|_| AtomicU64::new(0)).collect());
+        let Endpoints { speed, torque, clock, publishers } = endpoints;
+        let rx = spawn_receiver([speed, torque], clock, s.cmd, recorder.clone(), counts.clone())?;
+        let tx = spawn_publisher(publishers)?;
+        let dog = start_watchdog(
+            [("ros2-client spinner", spin_life), ("publisher", tx.life), ("receiver", rx.life)],
+            tx.progress.clone(),
+            recorder.clone(),
+            ros.twin_watch.life.clone(),
+        )
+        .map_err(dds("watchdog thread"))?;
+        let shared = Shared {
+            in_dropped: rx.dropped,
+            malformed: rx.malformed,
+            publish_errors: tx.errors,
+            counts,
+            twin: ros.twin_watch.twin.clone(),
+            recorder: recorder.clone(),
+            progress: tx.progress,
+            spinner,
+            publisher: tx.thread,
+        };
+        Ok(Threads { stop, commands: rx.commands, out: tx.out, shared, receiver: rx.thread, dog })
     }
+}
 
+/// The ros2-client spinner thread (discovery, parameter services, graph).
+fn spawn_spinner(
+    node: &mut ros2_client::Node,
+) -> Result<(std::thread::JoinHandle<()>, super::watchdog::Life), NodeError> {
     let spinner = node.spinner().map_err(dds("spinner"))?;
-    let (spin_guard, spin_life) = super::watchdog::life();
-    let spin_thread = std::thread::Builder::new()
+    let (guard, life) = super::watchdog::life();
+    let thread = std::thread::Builder::new()
         .name("ros-spinner".into())
         .spawn(move || {
-            let _life = spin_guard;
+            let _life = guard;
             if let Err(e) = futures::executor::block_on(spinner.spin()) {
                 error!("spinner stopped: {e:?}");
             }
         })
         .map_err(dds("thread"))?;
+    Ok((thread, life))
+}
 
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, stop.clone()).map_err(dds("signal handler"))?;
-    }
+/// The receiver thread and what the loop takes from it.
+struct CommandReceiver {
+    commands: mpsc::Receiver<(Instant, Input)>,
+    /// Commands the loop's queue had no room for.
+    dropped: Arc<AtomicU64>,
+    /// Commands whose body did not decode.
+    malformed: Arc<AtomicU64>,
+    life: super::watchdog::Life,
+    thread: ReceiverThread,
+}
 
-    let counts: Arc<Vec<AtomicU64>> = Arc::new(topics.iter().map(|_| AtomicU64::new(0)).collect());
+/// The receiver thread, and its stop signal.
+struct ReceiverThread {
+    stop: futures::channel::oneshot::Sender<()>,
+    thread: std::thread::JoinHandle<()>,
+}
 
-    // Receiver thread: DDS samples into the command queue (and the recording).
-    // Each command carries its arrival time: the loop applies it at the first tick due
-    // after it arrived, also when it computes a batch of ticks at once.
+/// Receiver thread: DDS samples (the speed and torque commands, /clock) into the
+/// command queue, counted, and into the recording. Each command carries its arrival
+/// time: the loop applies it at the first tick due after it arrived, also when it
+/// computes a batch of ticks at once.
+fn spawn_receiver(
+    [sub_speed, sub_torque]: [ros2_client::Subscription<std_msgs::Float64>; 2],
+    sub_clock: Option<ros2_client::Subscription<rosgraph_msgs::Clock>>,
+    cmd: CommandTopics,
+    recorder: Option<Arc<Recorder>>,
+    counts: Arc<Vec<AtomicU64>>,
+) -> Result<CommandReceiver, NodeError> {
     let (in_tx, in_rx) = mpsc::sync_channel::<(Instant, Input)>(CMD_QUEUE);
     let in_dropped = Arc::new(AtomicU64::new(0));
     let malformed = Arc::new(AtomicU64::new(0));
     let (rx_stop_tx, rx_stop_rx) = futures::channel::oneshot::channel::<()>();
     let (rx_dropped, rx_malformed) = (in_dropped.clone(), malformed.clone());
-    let (rx_rec, rx_counts) = (recorder.clone(), counts.clone());
     let (rx_guard, rx_life) = super::watchdog::life();
-    let rx_thread = std::thread::Builder::new()
+    let thread = std::thread::Builder::new()
         .name("ros-receiver".into())
         .spawn(move || {
             let _life = rx_guard;
             let push = |topic: usize, i: Input, payload: Vec<u8>| {
-                rx_counts[topic].fetch_add(1, Ordering::Relaxed);
-                if let Some(r) = &rx_rec {
+                counts[topic].fetch_add(1, Ordering::Relaxed);
+                if let Some(r) = &recorder {
                     let now = now_ns();
                     r.record(RecordItem { topic, log_time: now, publish_time: now, data: payload });
                 }
@@ -386,16 +590,15 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
                 }
             };
             let speed =
-                sub_speed.async_stream().map(|r| r.map(|(m, _)| (topic_speed, Input::Speed(m.data), cdr_payload(&m))));
-            let torque = sub_torque
-                .async_stream()
-                .map(|r| r.map(|(m, _)| (topic_torque, Input::Torque(m.data), cdr_payload(&m))));
+                sub_speed.async_stream().map(|r| r.map(|(m, _)| (cmd.speed, Input::Speed(m.data), cdr_payload(&m))));
+            let torque =
+                sub_torque.async_stream().map(|r| r.map(|(m, _)| (cmd.torque, Input::Torque(m.data), cdr_payload(&m))));
             let streams: Vec<futures::stream::BoxStream<'_, _>> = match &sub_clock {
                 Some(c) => vec![
                     speed.boxed(),
                     torque.boxed(),
                     c.async_stream()
-                        .map(|r| r.map(|(m, _)| (topic_clock, Input::Clock(m.clock.as_secs()), cdr_payload(&m))))
+                        .map(|r| r.map(|(m, _)| (cmd.clock, Input::Clock(m.clock.as_secs()), cdr_payload(&m))))
                         .boxed(),
                 ],
                 None => vec![speed.boxed(), torque.boxed()],
@@ -418,16 +621,36 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
             futures::executor::block_on(futures::future::select(Box::pin(all), rx_stop_rx));
         })
         .map_err(dds("thread"))?;
+    Ok(CommandReceiver {
+        commands: in_rx,
+        dropped: in_dropped,
+        malformed,
+        life: rx_life,
+        thread: ReceiverThread { stop: rx_stop_tx, thread },
+    })
+}
 
-    // Publisher thread: one batch per tick, each message written to DDS. Recording is
-    // not done here: the loop hands the same batch to the recorder.
+/// The publisher thread and what the loop and the watchdog take from it.
+struct PublisherThread {
+    /// Its queue of batches.
+    out: SyncSender<Batch>,
+    /// Writes DDS refused.
+    errors: Arc<AtomicU64>,
+    progress: Arc<super::watchdog::Progress>,
+    life: super::watchdog::Life,
+    thread: std::thread::JoinHandle<()>,
+}
+
+/// Publisher thread: one batch at a time, each message written to DDS. Recording is
+/// not done here: the loop hands the same batch to the recorder.
+fn spawn_publisher(publishers: Vec<ros2_client::Publisher<InBatch>>) -> Result<PublisherThread, NodeError> {
     let (out_tx, out_rx) = mpsc::sync_channel::<Batch>(OUT_QUEUE);
     let publish_errors = Arc::new(AtomicU64::new(0));
     let pe = publish_errors.clone();
     let progress = Arc::new(super::watchdog::Progress::default());
     let pub_progress = progress.clone();
     let (pub_guard, pub_life) = super::watchdog::life();
-    let pub_thread = std::thread::Builder::new()
+    let thread = std::thread::Builder::new()
         .name("ros-publisher".into())
         .spawn(move || {
             let _life = pub_guard;
@@ -439,14 +662,10 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
                 // write (vendor/rustdds/PATCHES.md, deferred-wakes).
                 rustdds::with_deferred_wakes(|| {
                     for (i, m) in batch.iter().enumerate() {
-                        let r = publishers[m.topic()].publish(InBatch(batch.clone(), i)).map_err(|e| format!("{e:?}"));
-                        match r {
-                            Ok(()) => {}
-                            Err(e) => {
-                                pe.fetch_add(1, Ordering::Relaxed);
-                                if let Some(n) = limit.pass(Duration::from_secs(1)) {
-                                    warn!("publish failed ({n} more suppressed): {e}");
-                                }
+                        if let Err(e) = publishers[m.topic()].publish(InBatch(batch.clone(), i)) {
+                            pe.fetch_add(1, Ordering::Relaxed);
+                            if let Some(n) = limit.pass(Duration::from_secs(1)) {
+                                warn!("publish failed ({n} more suppressed): {e:?}");
                             }
                         }
                     }
@@ -455,27 +674,25 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
             }
         })
         .map_err(dds("thread"))?;
+    Ok(PublisherThread { out: out_tx, errors: publish_errors, progress, life: pub_life, thread })
+}
 
-    let dog = start_watchdog(
-        [("ros2-client spinner", spin_life), ("publisher", pub_life), ("receiver", rx_life)],
-        progress.clone(),
-        recorder.clone(),
-        twin_watch.life.clone(),
-    )
-    .map_err(dds("watchdog thread"))?;
-
+/// The start-up lines: the node, its rates and model, and the recording.
+fn log_start(s: &Setup, recorder: Option<&Recorder>) {
+    let params = &s.params;
     info!(
-        "node {} on ROS_DOMAIN_ID {domain}: {} Hz topics, {} Hz waveform in blocks of {}, model {}{}",
-        names.fqn(),
+        "node {} on ROS_DOMAIN_ID {}: {} Hz topics, {} Hz waveform in blocks of {}, model {}{}",
+        s.names.fqn(),
+        s.domain,
         params.publish_rate_hz,
         params.sample_rate_hz,
         params.waveform_block,
         params.kind.name(),
         if params.use_sim_time { ", use_sim_time (waiting for /clock)" } else { "" }
     );
-    match &recorder {
+    match recorder {
         Some(r) => {
-            let rate = super::recorder::estimated_bytes_per_s(&params);
+            let rate = super::recorder::estimated_bytes_per_s(params);
             info!(
                 "recording every topic to the bag directory {}/ (metadata.yaml and {}); it grows about {:.2} MB/s \
                  ({:.1} GB an hour) of payload before {} compression{}",
@@ -496,38 +713,11 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         }
         None => info!("recording off (record.enabled:=true records every topic to a bag directory)"),
     }
-    set_realtime(params.realtime_priority);
-    let shared = Shared {
-        in_dropped,
-        malformed,
-        publish_errors,
-        counts: counts.clone(),
-        twin: twin_watch.twin.clone(),
-        recorder: recorder.clone(),
-        progress,
-        spinner: spin_thread,
-        publisher: pub_thread,
-    };
-    let mut rt = RealTime::new(&params, pair, limits, out_tx, shared, names.fqn())?;
-    let end = rt.run(&mut CommandQueue::new(in_rx), &stop, &dog);
-    // Before the threads it watches end on purpose.
-    drop(dog);
-    let (c, e) = (&rt.counters, &rt.engine.counters);
-    info!(
-        "shutting down after {:.3} s of model time: {} ticks, {} overruns, {} skipped ticks, {} rejected commands, {} dropped messages, {} solver failures",
-        rt.engine.sim.time(),
-        e.ticks,
-        c.overruns,
-        c.skipped_ticks,
-        e.rejected_speed + e.rejected_torque,
-        c.dropped_out,
-        e.solver_failures
-    );
-    let Shared { spinner: spin_thread, publisher: pub_thread, .. } = rt.into_shared();
-    let _ = rx_stop_tx.send(());
-    let _ = pub_thread.join();
-    let _ = rx_thread.join();
-    // Every thread that recorded is gone: close the file with its summary and indexes.
+}
+
+/// Close the recording with its summary and indexes, once every other holder of the
+/// recorder is gone, and say what it holds.
+fn finish_recording(recorder: Option<Arc<Recorder>>) {
     if let Some(r) = recorder.and_then(|r| Arc::try_unwrap(r).ok()) {
         let st = r.status.clone();
         r.finish();
@@ -539,22 +729,13 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
             st.files.load(Ordering::Relaxed)
         );
     }
+}
+
+/// The messages per topic, as one line.
+fn log_counts(topics: &[TopicSpec], counts: &[AtomicU64]) {
     let summary: Vec<String> =
         topics.iter().zip(counts.iter()).map(|(t, n)| format!("{}={}", t.topic, n.load(Ordering::Relaxed))).collect();
     info!("message counts: {}", summary.join(" "));
-    if let RunEnd::DdsDead(why) = end {
-        // Dropping DDS objects whose threads are gone can wait on them for minutes:
-        // leave them to the process exit.
-        std::mem::forget(node);
-        std::mem::forget(context);
-        error!("exiting: {why}");
-        return Err(NodeError::Dds(why));
-    }
-    drop(twin_watch);
-    // Dropping the node stops its spinner and tells peers the node's entities are gone.
-    drop(node);
-    let _ = spin_thread.join();
-    Ok(())
 }
 
 /// The watchdog's checks (see the module doc): fatal when DDS or one of `threads` has
@@ -688,6 +869,16 @@ struct Counters {
     dropped_out: u64,
 }
 
+/// What happened in a diagnostics window, counted since its start.
+struct WindowNews {
+    overruns: u64,
+    failures: u64,
+    rejected: u64,
+    dropped: u64,
+    malformed: u64,
+    record_dropped: u64,
+}
+
 /// One diagnostics window.
 struct Window {
     wall_start: Instant,
@@ -817,50 +1008,19 @@ impl RealTime {
         let e = &self.engine.counters;
         let rejected = e.rejected_speed + e.rejected_torque;
         let st = sim.stats();
-        let new_overruns = c.overruns - self.window.overruns;
         let new_failures = e.solver_failures - self.window.failures;
-        let new_rejected = rejected - self.window.rejected;
         let rec_failed = self.record.as_ref().is_some_and(|r| r.failed.load(Ordering::Relaxed));
         let rec_dropped = self.record.as_ref().map_or(0, |r| r.dropped.load(Ordering::Relaxed));
         let malformed = self.shared.malformed.load(Ordering::Relaxed);
-        let new_dropped = c.dropped_out - self.window.dropped;
-        let new_malformed = malformed - self.window.malformed;
-        let new_rec_dropped = rec_dropped - self.window.record_dropped;
-        let (level, message) = if let Some(why) = &self.fatal {
-            (diagnostic_msgs::DiagnosticStatus::ERROR, format!("stopping: {why}"))
-        } else if new_failures > 0 {
-            (
-                diagnostic_msgs::DiagnosticStatus::ERROR,
-                format!("solver failed: {}", e.last_solver_error.clone().unwrap_or_default()),
-            )
-        } else if rec_failed {
-            let why =
-                self.record.as_ref().and_then(|r| r.error.lock().ok().and_then(|g| g.clone())).unwrap_or_default();
-            (diagnostic_msgs::DiagnosticStatus::ERROR, format!("recording failed: {why}; publishing goes on"))
-        } else if self.shared.twin.load(Ordering::Relaxed) {
-            (
-                diagnostic_msgs::DiagnosticStatus::WARN,
-                format!("another node named {} is in the graph: its messages mix with ours", self.fqn),
-            )
-        } else if waiting_for_clock {
-            (diagnostic_msgs::DiagnosticStatus::WARN, "use_sim_time: waiting for /clock".into())
-        } else if new_overruns + new_rejected + new_dropped + new_malformed + new_rec_dropped > 0 {
-            // Name only what happened in this window.
-            let parts: Vec<String> = [
-                (new_overruns, "overruns"),
-                (new_rejected, "rejected commands"),
-                (new_malformed, "malformed commands"),
-                (new_dropped, "messages dropped before publishing"),
-                (new_rec_dropped, "messages dropped from the recording"),
-            ]
-            .iter()
-            .filter(|(n, _)| *n > 0)
-            .map(|(n, what)| format!("{n} {what}"))
-            .collect();
-            (diagnostic_msgs::DiagnosticStatus::WARN, format!("{} in the last window", parts.join(", ")))
-        } else {
-            (diagnostic_msgs::DiagnosticStatus::OK, "running".to_string())
+        let news = WindowNews {
+            overruns: c.overruns - self.window.overruns,
+            failures: new_failures,
+            rejected: rejected - self.window.rejected,
+            dropped: c.dropped_out - self.window.dropped,
+            malformed: malformed - self.window.malformed,
+            record_dropped: rec_dropped - self.window.record_dropped,
         };
+        let (level, message) = self.status(waiting_for_clock, rec_failed, &news);
         let mut values = vec![
             kv("real_time_factor", format!("{rtf:.4}")),
             kv("sim_time_s", format!("{sim_t:.6}")),
@@ -927,6 +1087,60 @@ impl RealTime {
         self.pool.current().push(Out::Diag(msg));
     }
 
+    /// The level and message of /diagnostics: the worst of what is happening, and what
+    /// happened in the window (`news`).
+    fn status(&self, waiting_for_clock: bool, rec_failed: bool, news: &WindowNews) -> (u8, String) {
+        let n = news;
+        if let Some(why) = &self.fatal {
+            (diagnostic_msgs::DiagnosticStatus::ERROR, format!("stopping: {why}"))
+        } else if n.failures > 0 {
+            let why = self.engine.counters.last_solver_error.clone().unwrap_or_default();
+            (diagnostic_msgs::DiagnosticStatus::ERROR, format!("solver failed: {why}"))
+        } else if rec_failed {
+            let why =
+                self.record.as_ref().and_then(|r| r.error.lock().ok().and_then(|g| g.clone())).unwrap_or_default();
+            (diagnostic_msgs::DiagnosticStatus::ERROR, format!("recording failed: {why}; publishing goes on"))
+        } else if self.shared.twin.load(Ordering::Relaxed) {
+            (
+                diagnostic_msgs::DiagnosticStatus::WARN,
+                format!("another node named {} is in the graph: its messages mix with ours", self.fqn),
+            )
+        } else if waiting_for_clock {
+            (diagnostic_msgs::DiagnosticStatus::WARN, "use_sim_time: waiting for /clock".into())
+        } else if n.overruns + n.rejected + n.dropped + n.malformed + n.record_dropped > 0 {
+            // Name only what happened in this window.
+            let parts: Vec<String> = [
+                (n.overruns, "overruns"),
+                (n.rejected, "rejected commands"),
+                (n.malformed, "malformed commands"),
+                (n.dropped, "messages dropped before publishing"),
+                (n.record_dropped, "messages dropped from the recording"),
+            ]
+            .iter()
+            .filter(|(n, _)| *n > 0)
+            .map(|(n, what)| format!("{n} {what}"))
+            .collect();
+            (diagnostic_msgs::DiagnosticStatus::WARN, format!("{} in the last window", parts.join(", ")))
+        } else {
+            (diagnostic_msgs::DiagnosticStatus::OK, "running".to_string())
+        }
+    }
+
+    /// The shutdown line: model time and the loop's counters.
+    fn log_shutdown(&self) {
+        let (c, e) = (&self.counters, &self.engine.counters);
+        info!(
+            "shutting down after {:.3} s of model time: {} ticks, {} overruns, {} skipped ticks, {} rejected commands, {} dropped messages, {} solver failures",
+            self.engine.sim.time(),
+            e.ticks,
+            c.overruns,
+            c.skipped_ticks,
+            e.rejected_speed + e.rejected_torque,
+            c.dropped_out,
+            e.solver_failures
+        );
+    }
+
     /// Apply the commands that arrived by `due` (all of them if `None`). False once
     /// the receiver is gone.
     fn drain(&mut self, rx: &mut CommandQueue, clock: &mut Option<f64>, due: Option<Instant>) -> bool {
@@ -950,6 +1164,65 @@ impl RealTime {
         }
     }
 
+    /// The checks made once a second on the wall clock, so that they also run when model
+    /// time stands still: the watchdog's verdict (the loop's end, said on /diagnostics
+    /// first) and, while no /clock has come (`waited` so far), the waiting notice.
+    fn every_second(
+        &mut self,
+        dog: &super::watchdog::Watchdog,
+        clock_started: bool,
+        waited: &mut Duration,
+    ) -> Option<RunEnd> {
+        if let Some(why) = dog.verdict() {
+            error!("watchdog: {why}; closing the recording and exiting");
+            // Said on /diagnostics too, while anything can still carry it (the
+            // recording does).
+            self.fatal = Some(why.clone());
+            self.diagnostics(false);
+            self.flush_batch();
+            return Some(RunEnd::DdsDead(why));
+        }
+        if self.use_sim_time && !clock_started {
+            *waited += Duration::from_secs(1);
+            // Said at once, then every 10 s; /diagnostics says it every second.
+            if waited.as_secs() == 1 || waited.as_secs().is_multiple_of(10) {
+                warn!("use_sim_time: no /clock received after {} s; waiting for /clock", waited.as_secs());
+            }
+            self.diagnostics(true);
+            self.flush_batch();
+        }
+        None
+    }
+
+    /// On the wall clock: one wake-up per group of ticks, at the deadline of its last
+    /// tick (the group after tick `k`, on the schedule that had tick `anchor_k` due at
+    /// `anchor`). Late by more than [`MAX_CATCH_UP`], the schedule is re-anchored.
+    fn wait_for_group(&mut self, anchor: &mut Instant, anchor_k: &mut u64, k: u64) {
+        let deadline = tick_due(*anchor, *anchor_k, k + self.group, self.period);
+        let now = Instant::now();
+        if now < deadline {
+            std::thread::sleep(deadline - now);
+            self.jitter.record(Instant::now().saturating_duration_since(deadline).as_secs_f64());
+            return;
+        }
+        self.jitter.record((now - deadline).as_secs_f64());
+        let late = now - deadline;
+        if late > Duration::from_secs_f64(self.period) {
+            self.counters.overruns += 1;
+        }
+        if late > MAX_CATCH_UP {
+            let skipped = (late.as_secs_f64() / self.period).floor() as u64;
+            self.counters.skipped_ticks += skipped;
+            self.engine.stamp0 += skipped as f64 * self.period;
+            // Re-anchored so that this group is due now.
+            *anchor = now;
+            *anchor_k = k + self.group;
+            if let Some(n) = self.warn_limit.pass(Duration::from_secs(1)) {
+                warn!("{} ms behind the wall clock: skipping ahead ({n} more since last warning)", late.as_millis());
+            }
+        }
+    }
+
     fn run(&mut self, rx: &mut CommandQueue, stop: &AtomicBool, dog: &super::watchdog::Watchdog) -> RunEnd {
         let per_diag = (1.0 / self.period).round().max(1.0) as u64;
         let mut k: u64 = 0;
@@ -965,23 +1238,8 @@ impl RealTime {
             // the wall clock, so they also run when model time stands still.
             if Instant::now() >= next_check {
                 next_check += Duration::from_secs(1);
-                if let Some(why) = dog.verdict() {
-                    error!("watchdog: {why}; closing the recording and exiting");
-                    // Said on /diagnostics too, while anything can still carry it (the
-                    // recording does).
-                    self.fatal = Some(why.clone());
-                    self.diagnostics(false);
-                    self.flush_batch();
-                    return RunEnd::DdsDead(why);
-                }
-                if self.use_sim_time && clock.is_none() {
-                    waited += Duration::from_secs(1);
-                    // Said at once, then every 10 s; /diagnostics says it every second.
-                    if waited.as_secs() == 1 || waited.as_secs().is_multiple_of(10) {
-                        warn!("use_sim_time: no /clock received after {} s; waiting for /clock", waited.as_secs());
-                    }
-                    self.diagnostics(true);
-                    self.flush_batch();
+                if let Some(end) = self.every_second(dog, clock.is_some(), &mut waited) {
+                    return end;
                 }
             }
             if self.use_sim_time {
@@ -1003,33 +1261,7 @@ impl RealTime {
                     continue;
                 }
             } else {
-                // One wake-up per group of ticks, at the deadline of its last tick.
-                let deadline = tick_due(anchor, anchor_k, k + self.group, self.period);
-                let now = Instant::now();
-                if now < deadline {
-                    std::thread::sleep(deadline - now);
-                    self.jitter.record(Instant::now().saturating_duration_since(deadline).as_secs_f64());
-                } else {
-                    self.jitter.record((now - deadline).as_secs_f64());
-                    let late = now - deadline;
-                    if late > Duration::from_secs_f64(self.period) {
-                        self.counters.overruns += 1;
-                    }
-                    if late > MAX_CATCH_UP {
-                        let skipped = (late.as_secs_f64() / self.period).floor() as u64;
-                        self.counters.skipped_ticks += skipped;
-                        self.engine.stamp0 += skipped as f64 * self.period;
-                        // Re-anchored so that this group is due now.
-                        anchor = now;
-                        anchor_k = k + self.group;
-                        if let Some(n) = self.warn_limit.pass(Duration::from_secs(1)) {
-                            warn!(
-                                "{} ms behind the wall clock: skipping ahead ({n} more since last warning)",
-                                late.as_millis()
-                            );
-                        }
-                    }
-                }
+                self.wait_for_group(&mut anchor, &mut anchor_k, k);
             }
             // The group's ticks, each with the commands that had arrived by its own
             // deadline, then one hand-off for all of them.
@@ -1054,5 +1286,30 @@ impl RealTime {
             }
         }
         RunEnd::Stopped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parameter service answers a refused change with these texts, word for word.
+    #[test]
+    fn runtime_parameter_refusals_keep_their_texts() {
+        let l = Limits { max_speed: 1.0, max_torque: 1.0, max_acceleration: 1.0 };
+        let refusal = |name: &str, v: ParameterValue| validate_runtime(name, &v, &l).unwrap_err().to_string();
+        assert_eq!(
+            refusal("publish_rate_hz", ParameterValue::Double(500.0)),
+            "`publish_rate_hz` is read at start-up only; restart the node with `-p publish_rate_hz:=...` to change it"
+        );
+        assert_eq!(
+            refusal("limits.max_speed", ParameterValue::Integer(3)),
+            "`limits.max_speed` must be a double, got Integer(3)"
+        );
+        assert_eq!(
+            refusal("limits.max_torque", ParameterValue::Double(-1.5)),
+            "`limits.max_torque` must be a finite number > 0, got -1.5"
+        );
+        assert!(validate_runtime("limits.max_acceleration", &ParameterValue::Double(2.0), &l).is_ok());
     }
 }

@@ -46,6 +46,31 @@ const POLL: Duration = Duration::from_millis(50);
 use super::wire::cdr_payload;
 pub use hypoid_messages::topics::{command_topics, topic_table, TopicSpec, HISTORY_DEPTH};
 
+/// Why a recording could not start, or a new file of it could not be opened; each text
+/// names the path and the OS's reason.
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderError {
+    #[error(
+        "{}: names a bag directory (rosbag2 layout: metadata.yaml and NAME_0.mcap, NAME_1.mcap, ... inside); \
+         give it without .mcap",
+        .0.display()
+    )]
+    McapName(PathBuf),
+    #[error(
+        "{}: cannot create: {source} (a recording never writes into an existing path: choose another or remove it)",
+        .dir.display()
+    )]
+    Exists { dir: PathBuf, source: std::io::Error },
+    #[error("{}: cannot create: {source}", .dir.display())]
+    CreateDir { dir: PathBuf, source: std::io::Error },
+    #[error(transparent)]
+    Bag(#[from] hypoid_bag::bag::BagError),
+    #[error(transparent)]
+    Metadata(#[from] hypoid_bag::metadata_yaml::MetadataError),
+    #[error("cannot start the recording thread: {0}")]
+    Thread(#[source] std::io::Error),
+}
+
 /// A message to record.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordItem {
@@ -152,41 +177,34 @@ struct Open {
     pending_stats: FileStats,
 }
 
-fn open(dir: &Path, cfg: &RecorderConfig, topics: &[TopicSpec], n: u64) -> Result<Open, String> {
+fn open(dir: &Path, cfg: &RecorderConfig, topics: &[TopicSpec], n: u64) -> Result<Open, RecorderError> {
     let path = hypoid_bag::bag_dir::split_file(dir, n);
-    let mut writer =
-        hypoid_bag::bag::BagWriter::create_new(&path, cfg.compression, topics).map_err(|e| e.to_string())?;
+    let mut writer = hypoid_bag::bag::BagWriter::create_new(&path, cfg.compression, topics)?;
     for (name, values) in &cfg.metadata {
-        writer.write_metadata(name, values.clone()).map_err(|e| e.to_string())?;
+        writer.write_metadata(name, values.clone())?;
     }
     // The header and channels on disk now: metadata.yaml names this file from here on.
-    writer.flush().map_err(|e| e.to_string())?;
+    writer.flush()?;
     info!("recording to {}", path.display());
     Ok(Open { writer, first_log: None, bytes: 0, pending: (0, 0), pending_stats: FileStats::default() })
 }
 
 /// Creates the bag directory as `cfg` says; the error names it and the OS's reason.
-fn create_dir(cfg: &RecorderConfig) -> Result<PathBuf, String> {
+fn create_dir(cfg: &RecorderConfig) -> Result<PathBuf, RecorderError> {
     if cfg.dir.extension().is_some_and(|e| e == "mcap") {
-        return Err(format!(
-            "{}: names a bag directory (rosbag2 layout: metadata.yaml and NAME_0.mcap, NAME_1.mcap, ... inside); \
-             give it without .mcap",
-            cfg.dir.display()
-        ));
+        return Err(RecorderError::McapName(cfg.dir.clone()));
     }
     let r = if cfg.unique {
         hypoid_bag::bag_dir::create_unused(&cfg.dir)
     } else {
         hypoid_bag::bag_dir::create(&cfg.dir).map(|()| cfg.dir.clone())
     };
-    r.map_err(|e| {
-        if e.kind() == std::io::ErrorKind::AlreadyExists {
-            format!(
-                "{}: cannot create: {e} (a recording never writes into an existing path: choose another or remove it)",
-                cfg.dir.display()
-            )
+    r.map_err(|source| {
+        let dir = cfg.dir.clone();
+        if source.kind() == std::io::ErrorKind::AlreadyExists {
+            RecorderError::Exists { dir, source }
         } else {
-            format!("{}: cannot create: {e}", cfg.dir.display())
+            RecorderError::CreateDir { dir, source }
         }
     })
 }
@@ -194,14 +212,14 @@ fn create_dir(cfg: &RecorderConfig) -> Result<PathBuf, String> {
 impl Recorder {
     /// Create the first file (an error if it cannot be created or already exists) and
     /// start recording `topics` (the order gives `RecordItem::topic`).
-    pub fn start(cfg: RecorderConfig, topics: Vec<TopicSpec>) -> Result<Recorder, String> {
+    pub fn start(cfg: RecorderConfig, topics: Vec<TopicSpec>) -> Result<Recorder, RecorderError> {
         let dir = create_dir(&cfg)?;
         let first = open(&dir, &cfg, &topics, 0)?;
         let mut stats = BagStats { topics: topics.clone(), files: vec![] };
         stats
             .files
             .push(FileStats { path: file_name(&hypoid_bag::bag_dir::split_file(&dir, 0)), ..Default::default() });
-        hypoid_bag::metadata_yaml::write(&dir, &stats.metadata()).map_err(|e| e.to_string())?;
+        hypoid_bag::metadata_yaml::write(&dir, &stats.metadata())?;
         let (tx, rx) = mpsc::sync_channel(cfg.queue.max(1));
         let status = Arc::new(RecorderStatus::default());
         status.files.store(1, Ordering::Relaxed);
@@ -210,7 +228,7 @@ impl Recorder {
         let thread = std::thread::Builder::new()
             .name("recorder".into())
             .spawn(move || run(cfg, dir, topics, stats, first, rx, &st))
-            .map_err(|e| format!("cannot start the recording thread: {e}"))?;
+            .map_err(RecorderError::Thread)?;
         Ok(Recorder { tx: Some(tx), status, path, thread: Some(thread) })
     }
 
@@ -349,7 +367,7 @@ impl Writer<'_> {
                 true
             }
             Err(e) => {
-                self.fail(e);
+                self.fail(e.to_string());
                 false
             }
         }
@@ -602,9 +620,19 @@ mod tests {
             let (msgs, _, _) = hypoid_bag::bag::read(&dir.join(&f.path), true).expect("a complete file");
             assert_eq!(msgs.len() as u64, f.message_count, "{}", f.path);
         }
+        // A name ending in .mcap is refused, with its text.
+        let mcap = Recorder::start(config(dir.with_extension("mcap"), 8, Duration::from_secs(1)), vec![]);
+        assert_eq!(
+            mcap.err().map(|e| e.to_string()),
+            Some(format!(
+                "{}: names a bag directory (rosbag2 layout: metadata.yaml and NAME_0.mcap, NAME_1.mcap, ... \
+                 inside); give it without .mcap",
+                dir.with_extension("mcap").display()
+            ))
+        );
         // An existing directory is refused, the default policy takes the next name.
         let again = Recorder::start(config(dir.clone(), 8, Duration::from_secs(1)), vec![]);
-        assert!(again.is_err_and(|e| e.contains("never writes into")));
+        assert!(again.is_err_and(|e| e.to_string().contains("never writes into")));
         let mut c = config(dir.clone(), 8, Duration::from_secs(1));
         c.unique = true;
         let other = Recorder::start(c, vec![]).expect("unique");

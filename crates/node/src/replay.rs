@@ -53,6 +53,28 @@ pub fn replay_depth(ty: &str) -> usize {
     }
 }
 
+/// Why a replay could not start or go on.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// A bag that cannot be read (listing, summaries or messages).
+    #[error(transparent)]
+    Bag(#[from] hypoid_bag::bag::BagError),
+    #[error("{}: no messages to replay", .0.display())]
+    Empty(std::path::PathBuf),
+    /// A DDS entity that could not be created: which one, and the error.
+    #[error("{what}: {detail}")]
+    Dds { what: String, detail: String },
+}
+
+/// A payload that does not decode as the type its channel names.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+struct Undecodable(String);
+
+fn dds<E: std::fmt::Debug>(what: impl Into<String>) -> impl FnOnce(E) -> ReplayError {
+    move |e| ReplayError::Dds { what: what.into(), detail: format!("{e:?}") }
+}
+
 /// Replay settings.
 #[derive(Debug, Clone)]
 pub struct ReplayConfig {
@@ -84,10 +106,10 @@ fn known<M: RosMessage>() -> String {
 }
 
 /// Some(check) for the types this package knows.
-fn check_known(schema: &str, data: &[u8]) -> Option<Result<(), String>> {
+fn check_known(schema: &str, data: &[u8]) -> Option<Result<(), Undecodable>> {
     macro_rules! try_types {
         ($($t:ty),*) => {
-            $(if schema == known::<$t>() { return Some(decode::<$t>(data).map(|_| ())); })*
+            $(if schema == known::<$t>() { return Some(decode::<$t>(data).map(|_| ()).map_err(Undecodable)); })*
         };
     }
     try_types!(
@@ -107,14 +129,14 @@ fn check_known(schema: &str, data: &[u8]) -> Option<Result<(), String>> {
 /// Replay until done (or forever with `repeat`), stopping early when `stop` is set.
 /// `path` is a bag directory (its files in split order) or one file. The messages
 /// stream from the files as they are published: memory stays bounded by a chunk.
-pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -> Result<u64, String> {
-    let bag = hypoid_bag::bag_dir::files(path).map_err(|e| e.to_string())?;
+pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -> Result<u64, ReplayError> {
+    let bag = hypoid_bag::bag_dir::files(path)?;
     // Topics and types up front, from each file's summary: the writers must exist (and
     // peers match them) before the first message. A damaged file fails here, before DDS.
     let mut types: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
     let mut total = 0usize;
     for f in &bag.files {
-        let i = hypoid_bag::bag_info::file_info(f).map_err(|e| e.to_string())?;
+        let i = hypoid_bag::bag_info::file_info(f)?;
         for (t, ty, n, _) in i.topics {
             if n > 0 && (cfg.topics.is_empty() || cfg.topics.contains(&t)) {
                 types.entry(t).or_insert(ty);
@@ -123,21 +145,21 @@ pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -
         }
     }
     if total == 0 {
-        return Err(format!("{}: no messages to replay", path.display()));
+        return Err(ReplayError::Empty(path.to_path_buf()));
     }
     let mut builder = rustdds::DomainParticipantBuilder::new(cfg.domain);
     if cfg.localhost_only {
         builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
     }
-    let participant = builder.build().map_err(|e| format!("DDS participant: {e:?}"))?;
-    let context = Context::from_domain_participant(participant.clone()).map_err(|e| format!("DDS: {e:?}"))?;
+    let participant = builder.build().map_err(dds("DDS participant"))?;
+    let context = Context::from_domain_participant(participant.clone()).map_err(dds("DDS"))?;
     let mut node = context
         .new_node(
-            NodeName::new("/", &cfg.node_name).map_err(|e| format!("node name: {e:?}"))?,
+            NodeName::new("/", &cfg.node_name).map_err(dds("node name"))?,
             NodeOptions::new().enable_rosout(false),
         )
-        .map_err(|e| format!("node: {e:?}"))?;
-    let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
+        .map_err(dds("node"))?;
+    let spinner = node.spinner().map_err(dds("spinner"))?;
     let spin = std::thread::spawn(move || {
         let _ = futures::executor::block_on(spinner.spin());
     });
@@ -150,7 +172,7 @@ pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -
     let qos_of = |depth: usize| -> rustdds::QosPolicies {
         (&QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: depth as _ })).into()
     };
-    let publisher = participant.create_publisher(&qos_of(REPLAY_DEPTH)).map_err(|e| format!("publisher: {e:?}"))?;
+    let publisher = participant.create_publisher(&qos_of(REPLAY_DEPTH)).map_err(dds("publisher"))?;
     let mut writers = std::collections::BTreeMap::new();
     if cfg.clock && !types.contains_key("/clock") {
         types.insert("/clock".into(), known::<rosgraph_msgs::Clock>());
@@ -159,17 +181,17 @@ pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -
         let qos = qos_of(replay_depth(ty));
         let topic = participant
             .create_topic(format!("rt{t}"), dds_type_name(ty), &qos, rustdds::TopicKind::NoKey)
-            .map_err(|e| format!("topic {t}: {e:?}"))?;
+            .map_err(dds(format!("topic {t}")))?;
         let w = publisher
             .create_datawriter_no_key::<Raw, RawAdapter>(&topic, Some(qos))
-            .map_err(|e| format!("writer {t}: {e:?}"))?;
+            .map_err(dds(format!("writer {t}")))?;
         writers.insert(t.clone(), w);
     }
     // Give peers a moment to match before the first message (`--delay`).
     std::thread::sleep(Duration::from_secs_f64(cfg.delay));
     let mut sent = 0u64;
     let mut skipped = 0u64;
-    let r = (|| -> Result<(), String> {
+    let r = (|| -> Result<(), ReplayError> {
         loop {
             let start = Instant::now();
             let mut t0: Option<u64> = None;
@@ -205,8 +227,7 @@ pub fn run(path: &std::path::Path, cfg: &ReplayConfig, stop: &Arc<AtomicBool>) -
                         sent += 1;
                     }
                     ControlFlow::Continue(())
-                })
-                .map_err(|e| e.to_string())?;
+                })?;
                 if stop.load(Ordering::Relaxed) {
                     return Ok(());
                 }

@@ -26,6 +26,22 @@ pub struct Timed {
     pub input: Input,
 }
 
+/// A recording whose parameters or commands cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ResimError {
+    #[error(transparent)]
+    Bag(#[from] BagError),
+    /// The recorded parameters do not parse.
+    #[error(transparent)]
+    Config(#[from] hypoid_config::ConfigError),
+    #[error("{topic}: bad Float64 payload: {detail}")]
+    BadCommand { topic: String, detail: String },
+    #[error("the recording holds no messages")]
+    NoMessages,
+    #[error("the recording has no cmd/input_speed or cmd/input_torque topic")]
+    NoCommandTopic,
+}
+
 /// What a run produced.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct RunReport {
@@ -67,15 +83,15 @@ pub fn params_metadata(map: &hypoid_config::ParamMap) -> std::collections::BTree
 
 /// The parameters a recording (a bag directory or a file) was made with, if it carries
 /// them: the record in its first file, which the recorder writes before any message.
-pub fn recorded_params(bag: &Path) -> Result<Option<hypoid_config::ParamMap>, String> {
-    let files = hypoid_bag::bag_dir::files(bag).map_err(|e| e.to_string())?;
+pub fn recorded_params(bag: &Path) -> Result<Option<hypoid_config::ParamMap>, ResimError> {
+    let files = hypoid_bag::bag_dir::files(bag)?;
     let Some(first) = files.files.first() else { return Ok(None) };
-    let meta = hypoid_bag::bag::find_metadata(first, hypoid_bag::bag::PARAMS_METADATA).map_err(|e| e.to_string())?;
+    let meta = hypoid_bag::bag::find_metadata(first, hypoid_bag::bag::PARAMS_METADATA)?;
     match meta.as_ref().and_then(|m| m.get("params")) {
         None => Ok(None),
-        Some(text) => hypoid_config::map_from_json(text, &format!("{} (recorded parameters)", bag.display()))
-            .map(Some)
-            .map_err(|e| e.to_string()),
+        Some(text) => {
+            Ok(Some(hypoid_config::map_from_json(text, &format!("{} (recorded parameters)", bag.display()))?))
+        }
     }
 }
 
@@ -90,7 +106,7 @@ pub struct Commands {
 }
 
 impl Commands {
-    pub fn add(&mut self, m: &BagMessage) -> Result<(), String> {
+    pub fn add(&mut self, m: &BagMessage) -> Result<(), ResimError> {
         self.span = Some(self.span.map_or((m.log_time, m.log_time), |(a, b)| (a.min(m.log_time), b.max(m.log_time))));
         let (prefix, speed) = if let Some(p) = m.topic.strip_suffix("/cmd/input_speed") {
             (p, true)
@@ -100,15 +116,16 @@ impl Commands {
             return Ok(());
         };
         self.fqn.get_or_insert_with(|| prefix.to_string());
-        let v: std_msgs::Float64 = decode(&m.data).map_err(|e| format!("{}: bad Float64 payload: {e}", m.topic))?;
+        let v: std_msgs::Float64 =
+            decode(&m.data).map_err(|detail| ResimError::BadCommand { topic: m.topic.clone(), detail })?;
         self.raw.push((m.log_time, speed, v.data));
         Ok(())
     }
 
     /// `(node fqn, start ns, end ns, commands)`, times from the first message.
-    pub fn finish(self) -> Result<(String, u64, u64, Vec<Timed>), String> {
-        let (start, end) = self.span.ok_or("the recording holds no messages")?;
-        let fqn = self.fqn.ok_or("the recording has no cmd/input_speed or cmd/input_torque topic")?;
+    pub fn finish(self) -> Result<(String, u64, u64, Vec<Timed>), ResimError> {
+        let (start, end) = self.span.ok_or(ResimError::NoMessages)?;
+        let fqn = self.fqn.ok_or(ResimError::NoCommandTopic)?;
         let mut cmds: Vec<Timed> = self
             .raw
             .into_iter()
@@ -123,7 +140,7 @@ impl Commands {
 }
 
 /// Commands of recorded messages (see [`Commands`]).
-pub fn commands_of(msgs: &[BagMessage]) -> Result<(String, u64, u64, Vec<Timed>), String> {
+pub fn commands_of(msgs: &[BagMessage]) -> Result<(String, u64, u64, Vec<Timed>), ResimError> {
     let mut c = Commands::default();
     for m in msgs {
         c.add(m)?;
@@ -208,4 +225,26 @@ pub fn run(
         commands_rejected: c.rejected_speed + c.rejected_torque,
         solver_failures: c.solver_failures,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `resim` prints these texts after the bag's name.
+    #[test]
+    fn a_recording_without_commands_says_why() {
+        assert_eq!(commands_of(&[]).unwrap_err().to_string(), "the recording holds no messages");
+        let m = BagMessage {
+            topic: "/diagnostics".into(),
+            schema_name: "diagnostic_msgs/msg/DiagnosticArray".into(),
+            log_time: 5,
+            publish_time: 5,
+            data: vec![],
+        };
+        assert_eq!(
+            commands_of(&[m]).unwrap_err().to_string(),
+            "the recording has no cmd/input_speed or cmd/input_torque topic"
+        );
+    }
 }
