@@ -19,8 +19,10 @@ pub const DEFAULT_SAMPLES: usize = 256;
 /// FFT plans and scratch for H harmonics on N samples (N > 2H, so no harmonic aliases
 /// onto another in synthesis).
 pub struct Aft {
-    pub harmonics: usize,
-    pub samples: usize,
+    /// Harmonics H.
+    pub(crate) harmonics: usize,
+    /// Samples N per period.
+    pub(crate) samples: usize,
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
     buf: Vec<Complex<f64>>,
@@ -111,7 +113,7 @@ impl Aft {
     /// The Galerkin matrix T (row-major, (2H+1)², added into `out` times `scale`) of
     /// the product y = g·x: the coefficients of y are T·(coefficients of x), y formed
     /// from the samples of g and x and projected back. Written through the DFT of g:
-    /// T[j][k] uses G_{j−k} and G_{j+k} (indices mod N), so this is exactly the
+    /// `T[j][k]` uses G_{j−k} and G_{j+k} (indices mod N), so this is exactly the
     /// derivative of the AFT projection, for any N, at O(H²) per matrix instead of
     /// O(H²·N) by summing over the samples.
     pub fn add_product_matrix(&mut self, g: &[f64], scale: f64, out: &mut [f64]) {

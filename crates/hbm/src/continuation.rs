@@ -8,7 +8,7 @@
 //! 1977; Krack & Gross 2019, §4.3; the secant predictor: Allgower & Georg 1990, §2.2).
 //! The corrector reuses one LU factorisation of the augmented Jacobian over many
 //! points, with Broyden updates, and renews it only when its steps stop contracting
-//! ([`Factor`], `Scaled::correct`): the continuation's cost is then mostly residual
+//! (`Factor`, `Scaled::correct`): the continuation's cost is then mostly residual
 //! evaluations, not dense factorisations. The step follows the predictor's error
 //! (`step_factor`) and shrinks when the corrector fails; it passes turning points
 //! because Ω is an unknown. A fold (saddle-node) is where Ω turns between solutions; it
@@ -64,36 +64,45 @@ impl Problem for Solver<'_> {
 /// Continuation settings (Ω in rad/s of τ).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContinuationSettings {
+    /// Ω at which the branch starts (solved there first), rad/s.
     pub omega_start: f64,
+    /// Ω at which the branch ends, rad/s.
     pub omega_end: f64,
     /// Ω scale of the arc length, rad/s.
     pub omega_scale: f64,
-    /// Initial, largest and smallest arc-length step (scaled units).
+    /// Initial arc-length step (scaled units).
     pub ds: f64,
+    /// Largest arc-length step (scaled units).
     pub ds_max: f64,
+    /// Smallest arc-length step (scaled units).
     pub ds_min: f64,
     /// Largest Ω change per step, as a fraction of Ω_scale (keeps the curve sampled on
     /// flat stretches where arc length is almost all Ω).
     pub max_step_omega: f64,
+    /// Most predictor–corrector steps (retries included) before the branch is returned
+    /// as far as it got.
     pub max_steps: usize,
     /// Renewals of the factorisation in one corrector above which the step does not
     /// grow (it was the corrector's Newton iterations aimed at before the chord
     /// corrector: see `step_factor`).
     pub target_iter: usize,
     /// Bounds the corrector: at most 3× this many linear solves, and at most
-    /// min(this, [`MAX_RENEWALS`]) renewals of the factorisation.
+    /// min(this, `MAX_RENEWALS`) renewals of the factorisation.
     pub max_corrector_iter: usize,
 }
 
 /// A solution on the branch.
 #[derive(Debug, Clone)]
 pub struct BranchPoint {
+    /// The solution: the condensed coefficients Z (see [`super::system`]).
     pub z: DVector<f64>,
+    /// The continuation parameter: Ω (rad/s) for a frequency branch.
     pub omega: f64,
     /// dΩ/ds of the unit secant from the previous point (the tangent at the first), scaled:
     /// > 0 while the branch runs towards higher Ω.
     pub tangent_omega: f64,
-    pub iterations: usize,
+    /// Linear solves of the corrector at this point.
+    pub(crate) iterations: usize,
     /// Sign of the augmented Jacobian's determinant.
     pub det_augmented_sign: f64,
 }
@@ -101,15 +110,20 @@ pub struct BranchPoint {
 /// A located fold.
 #[derive(Debug, Clone)]
 pub struct Fold {
-    pub z: DVector<f64>,
+    /// The solution at the fold.
+    pub(crate) z: DVector<f64>,
+    /// The parameter (Ω, rad/s, for a frequency branch) at the fold.
     pub omega: f64,
     /// Between points index − 1 and index of the branch.
     pub index: usize,
 }
 
+/// A branch of solutions followed by continuation.
 #[derive(Debug, Clone)]
 pub struct Branch {
+    /// The solutions, in the order of the arc length.
     pub points: Vec<BranchPoint>,
+    /// The folds (turning points in the parameter) located along it.
     pub folds: Vec<Fold>,
     /// Indices after which the augmented determinant changed sign (branch points).
     pub branch_points: Vec<usize>,

@@ -26,6 +26,7 @@ use hypoid_model::integrator::{HybridOde, Integrator, SolverError, StepControl};
 /// Floquet multipliers of one periodic solution.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Floquet {
+    /// The eigenvalues μ of the monodromy matrix.
     pub multipliers: Vec<Complex<f64>>,
 }
 
@@ -38,6 +39,7 @@ impl Floquet {
     pub fn max_modulus(&self) -> f64 {
         self.multipliers.iter().map(|m| m.norm()).fold(0.0, f64::max)
     }
+    /// Stable: no |μ| beyond 1 + [`STABILITY_MARGIN`].
     pub fn stable(&self) -> bool {
         self.max_modulus() <= 1.0 + STABILITY_MARGIN
     }
@@ -64,6 +66,7 @@ pub enum Bifurcation {
 }
 
 impl Bifurcation {
+    /// Snake-case name ("fold", "period_doubling", "neimark_sacker"), as serialised.
     pub fn name(self) -> &'static str {
         match self {
             Bifurcation::Fold => "fold",
@@ -114,14 +117,20 @@ fn flow<const N: usize, S: HybridOde<N>>(
 }
 
 /// A periodic orbit to test, and how: the state y0 at t0, the period (s), the
-/// integrator settings, and the forward-difference perturbation rel·scale[j] on state j.
+/// integrator settings, and the forward-difference perturbation `rel·scale[j]` on state j.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Orbit<const N: usize> {
+    /// Start time of the period, s (time unit of the system).
     pub t0: f64,
+    /// State on the orbit at `t0`.
     pub y0: SVector<f64, N>,
+    /// Period of the orbit, s (time unit of the system).
     pub period: f64,
+    /// Integrator settings of the flow.
     pub control: StepControl,
+    /// Scale of each state (its units): the perturbation of state j is `rel`·`scale[j]`.
     pub scale: SVector<f64, N>,
+    /// Relative size of the forward-difference perturbation.
     pub rel: f64,
 }
 

@@ -74,10 +74,14 @@ const REFERENCE_SPEED: f64 = 500.0;
 
 /// The gear pair at one torque, ready for harmonic balance.
 pub struct GearHbm {
-    pub pair: GearPair,
-    pub kind: ModelKind,
+    /// The gear pair.
+    pub(crate) pair: GearPair,
+    /// The model balanced (NLTI or NLTV).
+    pub(crate) kind: ModelKind,
     /// Pinion torque, N·m.
     pub torque: f64,
+    /// The harmonic-balance form of eqs. (8a)–(8d) reduced as in §4.1, with the mesh
+    /// force law (9)–(10) as its nonlinear element.
     pub sys: LocalSystem,
     /// The balance's coordinates are scale[i]·q_i (NLTV scales the rotations a1, a3 to
     /// lengths: [`super::nltv::system`]; NLTI's are the displacements themselves).
@@ -107,6 +111,7 @@ fn check(what: &str, a: f64, b: f64, scale: f64) -> Result<(), HbError> {
 }
 
 impl GearHbm {
+    /// The `kind` model (NLTI or NLTV) of `pair` at pinion torque `torque` (N·m, > 0).
     pub fn new(pair: &GearPair, kind: ModelKind, torque: f64) -> Result<GearHbm, HbError> {
         Self::with_contact_layer(pair, kind, torque, 0.0)
     }
@@ -373,6 +378,7 @@ fn aft_tau(n: usize, nn: usize) -> f64 {
 /// One point of the frequency response curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CurvePoint {
+    /// Outputs of the solution, as those of a time-integrated sweep point.
     #[serde(flatten)]
     pub response: SweepPoint,
     /// Asymptotically stable (all Floquet multipliers inside the unit circle).
@@ -387,6 +393,7 @@ pub struct CurvePoint {
 /// A fold (turning point) of the curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct FoldPoint {
+    /// Outputs of the solution at the fold.
     #[serde(flatten)]
     pub response: SweepPoint,
 }
@@ -394,23 +401,30 @@ pub struct FoldPoint {
 /// A change of stability between two neighbouring solutions.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StabilityChange {
+    /// Which bifurcation.
     pub kind: Bifurcation,
-    /// Between these mesh frequencies, Hz.
+    /// Between this mesh frequency, Hz …
     pub from_hz: f64,
+    /// … and this one, Hz.
     pub to_hz: f64,
 }
 
 /// Settings of a frequency response.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurveSettings {
+    /// Mesh frequency the curve starts at, Hz.
     pub from_hz: f64,
+    /// Mesh frequency the curve ends at, Hz.
     pub to_hz: f64,
+    /// Harmonics H of the balance.
     pub harmonics: usize,
+    /// AFT samples N per period (> 2H).
     pub samples: usize,
     /// Compute Floquet multipliers per point.
     pub stability: bool,
     /// Integrator settings of the monodromy.
     pub control: StepControl,
+    /// Newton settings of fixed-frequency solves.
     pub newton: NewtonSettings,
     /// Largest frequency step of the continuation, Hz.
     pub max_step_hz: f64,
@@ -450,8 +464,11 @@ impl Default for CurveSettings {
 /// A frequency response curve.
 #[derive(Debug, Clone)]
 pub struct Curve {
+    /// The solutions, in the order of the arc length.
     pub points: Vec<CurvePoint>,
+    /// Its folds (turning points in frequency: the jumps of a slow sweep).
     pub folds: Vec<FoldPoint>,
+    /// Where the stability changes along it.
     pub stability_changes: Vec<StabilityChange>,
     /// Mesh frequencies after which the augmented Jacobian changed sign (branch points).
     pub branch_points_hz: Vec<f64>,
@@ -667,9 +684,11 @@ impl GearHbm {
 /// A solution at a given frequency: outputs, stability and state at t = 0.
 #[derive(Debug, Clone)]
 pub struct Solution {
+    /// Its outputs and stability.
     pub point: CurvePoint,
-    pub floquet: Option<Floquet>,
+    /// The state at t = 0, for time integration (SI).
     pub state: State,
+    /// The condensed coefficients Z of the balance.
     pub z: DVector<f64>,
     /// AFT samples per period it was solved with.
     pub samples: usize,
@@ -727,7 +746,6 @@ impl GearHbm {
             let (stable, mm) = fl.as_ref().map_or((true, f64::NAN), |f| (f.stable(), f.max_modulus()));
             out.push(Solution {
                 point: CurvePoint { response: r, stable, max_multiplier: mm, newton_iterations: it },
-                floquet: fl,
                 state: y,
                 z,
                 samples: grids[k],
@@ -770,7 +788,6 @@ impl GearHbm {
         let (stable, mm) = fl.as_ref().map_or((true, f64::NAN), |f| (f.stable(), f.max_modulus()));
         Ok(Solution {
             point: CurvePoint { response: r, stable, max_multiplier: mm, newton_iterations: it },
-            floquet: fl,
             state: y,
             z,
             samples: s.samples,
@@ -908,6 +925,7 @@ impl Problem for TorqueProblem<'_> {
 pub struct TorquePoint {
     /// Pinion torque, N·m.
     pub torque_nm: f64,
+    /// The solution's outputs and stability.
     #[serde(flatten)]
     pub point: CurvePoint,
 }
@@ -915,10 +933,11 @@ pub struct TorquePoint {
 /// The response at one mesh frequency against torque.
 #[derive(Debug, Clone)]
 pub struct TorqueCurve {
-    pub mesh_hz: f64,
+    /// The solutions, in the order of the arc length.
     pub points: Vec<TorquePoint>,
     /// Folds in torque: where a slow torque ramp at this speed jumps, N·m and figures.
     pub folds: Vec<TorquePoint>,
+    /// Where the stability changes along it.
     pub stability_changes: Vec<TorqueStabilityChange>,
     /// The continuation's raw branch (Z and torque per point).
     pub branch: Branch,
@@ -927,10 +946,12 @@ pub struct TorqueCurve {
 /// A change of stability between two neighbouring solutions of a torque curve.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TorqueStabilityChange {
-    pub kind: Bifurcation,
-    /// Between these torques, N·m.
-    pub from_nm: f64,
-    pub to_nm: f64,
+    /// Which bifurcation.
+    pub(crate) kind: Bifurcation,
+    /// Between this torque, N·m …
+    pub(crate) from_nm: f64,
+    /// … and this one, N·m.
+    pub(crate) to_nm: f64,
 }
 
 impl GearHbm {
@@ -1007,7 +1028,7 @@ impl GearHbm {
                 });
             }
         }
-        Ok(TorqueCurve { mesh_hz: hz, points, folds, stability_changes: changes, branch })
+        Ok(TorqueCurve { points, folds, stability_changes: changes, branch })
     }
 }
 

@@ -37,7 +37,7 @@
 //! assert!(curve.points.len() > 2 && curve.points.iter().all(|p| p.response.force_rms > 0.0));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
-
+#![warn(missing_docs)]
 // Index loops here follow the subscripts of the equations (harmonic k, channel j,
 // sample n) across several arrays at once; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]

@@ -17,7 +17,8 @@ use super::system::{Eval, Hb, HbError, Receptance};
 pub struct NewtonSettings {
     /// Converged when max|residual| ≤ tol·z_scale.
     pub tol: f64,
-    pub max_iter: usize,
+    /// Most Newton iterations.
+    pub(crate) max_iter: usize,
 }
 
 impl Default for NewtonSettings {
@@ -30,8 +31,10 @@ impl Default for NewtonSettings {
 /// Ω does not change).
 #[derive(Debug)]
 pub struct Solver<'a> {
+    /// The discretised balance.
     pub hb: Hb<'a>,
-    pub newton: NewtonSettings,
+    /// Newton settings.
+    pub(crate) newton: NewtonSettings,
     cache: Option<Receptance>,
 }
 
@@ -40,6 +43,7 @@ fn max_abs(v: &DVector<f64>) -> f64 {
 }
 
 impl<'a> Solver<'a> {
+    /// A solver of `hb` with the Newton settings `newton`.
     pub fn new(hb: Hb<'a>, newton: NewtonSettings) -> Self {
         Solver { hb, newton, cache: None }
     }

@@ -21,13 +21,17 @@ use hypoid_model::integrator::HybridOde;
 /// The NLvib 2-DOF chain with a unilateral spring on mass 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnilateralChain {
+    /// Masses 1 and 2.
     pub mass: [f64; 2],
-    /// Ground–1, 1–2, 2–ground.
+    /// Spring stiffnesses: ground–1, 1–2, 2–ground.
     pub k: [f64; 3],
+    /// Damping coefficients, in the order of `k`.
     pub d: [f64; 3],
     /// Cosine force amplitude on each mass.
     pub force: [f64; 2],
+    /// Stiffness of the unilateral spring on mass 1.
     pub contact_stiffness: f64,
+    /// Gap of the unilateral spring: it acts when q1 ≥ `gap`.
     pub gap: f64,
     /// Excitation frequency (for time integration).
     pub omega: f64,

@@ -44,16 +44,20 @@ use super::aft::{self, Aft};
 /// scale with Ω.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct At {
+    /// Sample index n.
     pub n: usize,
+    /// Samples per period.
     pub samples: usize,
+    /// Phase τ = 2πn/samples, rad.
     pub tau: f64,
+    /// Frequency Ω of τ = Ωt, rad/s.
     pub omega: f64,
 }
 
 impl At {
     /// The time between samples of a period-one balance, 2π/(samples·Ω), s (a period-k
     /// balance's samples are k times as far apart; only the contact layer of continuation
-    /// in torque uses this, [`super::gear::layer_fraction`], and only with k = 1).
+    /// in torque uses this, `layer::layer_fraction`, and only with k = 1).
     pub fn interval(&self) -> f64 {
         std::f64::consts::TAU / (self.samples as f64 * self.omega)
     }
@@ -62,6 +66,8 @@ impl At {
 /// The nonlinear element: forces f (m) and their derivatives ∂f/∂u, ∂f/∂u̇ (m×m,
 /// row-major) at one instant, from the channel coordinates u and rates u̇ (SI).
 pub trait NonlinearLaw: Send + Sync {
+    /// Forces `f` (m) and their derivatives `dfdu`, `dfdud` (m×m, row-major) at `at`
+    /// from `u` and `ud` (m each).
     fn eval(&self, at: At, u: &[f64], ud: &[f64], f: &mut [f64], dfdu: &mut [f64], dfdud: &mut [f64]);
 
     /// The forces alone, for a residual without its Jacobian; `dfdu`, `dfdud` are
@@ -85,12 +91,14 @@ pub struct LocalSystem {
     pub w: DMatrix<f64>,
     /// Bf (n×m): where each channel's force acts.
     pub bf: DMatrix<f64>,
-    /// kref, cref per channel (already in A and B).
-    pub kref: Vec<f64>,
-    pub cref: Vec<f64>,
+    /// kref per channel (already in A), the reference stiffness.
+    pub(crate) kref: Vec<f64>,
+    /// cref per channel (already in B), the reference damping.
+    pub(crate) cref: Vec<f64>,
     /// r_j(τ) per channel as real Fourier coefficients of its own length (odd).
     pub offset: Vec<Vec<f64>>,
-    pub law: Box<dyn NonlinearLaw>,
+    /// The nonlinear element f(u, u̇).
+    pub(crate) law: Box<dyn NonlinearLaw>,
     /// Typical magnitude of z (for scaling tolerances and arc length), per channel.
     pub z_scale: f64,
 }
@@ -102,10 +110,12 @@ impl std::fmt::Debug for LocalSystem {
 }
 
 impl LocalSystem {
-    pub fn n(&self) -> usize {
+    /// Coordinates n.
+    pub(crate) fn n(&self) -> usize {
         self.a.nrows()
     }
-    pub fn m(&self) -> usize {
+    /// Nonlinear channels m.
+    pub(crate) fn m(&self) -> usize {
         self.w.nrows()
     }
 }
@@ -113,18 +123,47 @@ impl LocalSystem {
 /// Why a harmonic balance evaluation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HbError {
+    /// S_k(Ω) cannot be inverted (a resonance of the linear part).
     #[error("the linear part is singular at harmonic {harmonic} of Ω = {omega} rad/s")]
-    SingularLinear { harmonic: usize, omega: f64 },
+    SingularLinear {
+        /// Harmonic k.
+        harmonic: usize,
+        /// Ω, rad/s.
+        omega: f64,
+    },
+    /// The Jacobian of the condensed balance cannot be inverted.
     #[error("the harmonic balance Jacobian is singular at Ω = {omega} rad/s")]
-    SingularJacobian { omega: f64 },
+    SingularJacobian {
+        /// Ω, rad/s.
+        omega: f64,
+    },
+    /// Newton (or the corrector) did not reach the tolerance.
     #[error(
         "Newton did not converge at Ω = {omega} rad/s: residual {residual:e} (relative) after {iterations} iterations"
     )]
-    NoConvergence { omega: f64, residual: f64, iterations: usize },
+    NoConvergence {
+        /// Ω, rad/s.
+        omega: f64,
+        /// Last residual, relative to the scale of Z.
+        residual: f64,
+        /// Iterations taken.
+        iterations: usize,
+    },
+    /// The residual is NaN or infinite.
     #[error("non-finite residual at Ω = {omega} rad/s")]
-    NonFinite { omega: f64 },
+    NonFinite {
+        /// Ω, rad/s.
+        omega: f64,
+    },
+    /// The continuation found no next point at any step size.
     #[error("continuation stopped at Ω = {omega} rad/s: step below the minimum ({reason})")]
-    StepTooSmall { omega: f64, reason: String },
+    StepTooSmall {
+        /// The parameter where it stopped (Ω, rad/s, for a frequency branch).
+        omega: f64,
+        /// The last corrector's error.
+        reason: String,
+    },
+    /// Inputs that do not make a problem; the text says why.
     #[error("{0}")]
     Setup(String),
 }
@@ -132,20 +171,24 @@ pub enum HbError {
 /// The condensed linear part at one Ω, per harmonic k = 0..=H.
 #[derive(Debug, Clone)]
 pub struct Receptance {
-    pub omega: f64,
+    /// Ω it was computed at, rad/s.
+    pub(crate) omega: f64,
     /// W·S_k⁻¹·Bf (m×m).
     pub r: Vec<DMatrix<Complex<f64>>>,
     /// W·S_k⁻¹·E_k (m).
     pub p: Vec<DVector<Complex<f64>>>,
-    /// S_k⁻¹·Bf (n×m) and S_k⁻¹·E_k (n): to recover Q.
-    pub hb: Vec<DMatrix<Complex<f64>>>,
-    pub he: Vec<DVector<Complex<f64>>>,
+    /// S_k⁻¹·Bf (n×m): to recover Q.
+    pub(crate) hb: Vec<DMatrix<Complex<f64>>>,
+    /// S_k⁻¹·E_k (n): to recover Q.
+    pub(crate) he: Vec<DVector<Complex<f64>>>,
 }
 
 /// The discretised problem: H harmonics, N samples.
 #[derive(Debug)]
 pub struct Hb<'a> {
-    pub sys: &'a LocalSystem,
+    /// The system balanced.
+    pub(crate) sys: &'a LocalSystem,
+    /// The AFT transforms.
     pub aft: Aft,
     /// k: the balance spans k excitation periods, in harmonics of Ω/k (module doc).
     multiple: usize,
@@ -156,11 +199,14 @@ pub struct Hb<'a> {
 
 /// Residual (and optionally Jacobian) of the condensed balance.
 pub struct Eval {
+    /// The residual (of the condensed balance: Z − (R·Φ(Z) + P), channel-major).
     pub residual: DVector<f64>,
+    /// Its Jacobian ∂R/∂Z, when asked for.
     pub jacobian: Option<DMatrix<f64>>,
 }
 
 impl<'a> Hb<'a> {
+    /// The period-one balance of `sys` with `harmonics` harmonics on `samples` samples.
     pub fn new(sys: &'a LocalSystem, harmonics: usize, samples: usize) -> Result<Hb<'a>, HbError> {
         Self::with_period_multiple(sys, harmonics, samples, 1)
     }
@@ -286,7 +332,7 @@ impl<'a> Hb<'a> {
     }
 
     /// Channel coordinates u, u̇ (SI) and forces f with their derivatives at every sample
-    /// (channel-major; derivatives [n][j][l]).
+    /// (channel-major; derivatives `[n][j][l]`).
     pub fn forces(&mut self, z: &DVector<f64>, omega: f64) -> ChannelSamples {
         self.samples(z, omega, true)
     }
@@ -305,7 +351,6 @@ impl<'a> Hb<'a> {
             f: vec![0.0; m * nn],
             dfdu: vec![0.0; nd],
             dfdud: vec![0.0; nd],
-            samples: nn,
         };
         let (mut u, mut ud, mut f) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
         let (mut du, mut dud) = (vec![0.0; m * m], vec![0.0; m * m]);
@@ -521,12 +566,18 @@ impl<'a> Hb<'a> {
 /// per sample, m×m row-major).
 #[derive(Debug, Clone)]
 pub struct ChannelSamples {
-    pub samples: usize,
-    pub z: Vec<f64>,
-    pub zd: Vec<f64>,
-    pub u: Vec<f64>,
-    pub ud: Vec<f64>,
+    /// z = W·q.
+    pub(crate) z: Vec<f64>,
+    /// ż.
+    pub(crate) zd: Vec<f64>,
+    /// u = z + r.
+    pub(crate) u: Vec<f64>,
+    /// u̇.
+    pub(crate) ud: Vec<f64>,
+    /// Forces f(u, u̇).
     pub f: Vec<f64>,
+    /// ∂f/∂u per sample.
     pub dfdu: Vec<f64>,
-    pub dfdud: Vec<f64>,
+    /// ∂f/∂u̇ per sample.
+    pub(crate) dfdud: Vec<f64>,
 }

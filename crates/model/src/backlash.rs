@@ -29,19 +29,12 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[repr(u8)]
 pub enum Contact {
+    /// The drive flanks carry the load (s > 0, Wd > 0).
     DriveSide = 0,
+    /// The teeth are apart: no mesh force.
     Separated = 1,
+    /// The coast flanks are in contact (back-side impact, s_b > 0, Wb > 0).
     BackSide = 2,
-}
-
-impl Contact {
-    pub fn name(self) -> &'static str {
-        match self {
-            Contact::DriveSide => "DRIVE_SIDE",
-            Contact::Separated => "SEPARATED",
-            Contact::BackSide => "BACK_SIDE",
-        }
-    }
 }
 
 /// Mesh stiffness and damping of both flanks at one instant.

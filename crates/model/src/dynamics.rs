@@ -96,6 +96,7 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// Lower-case name ("lti", "nlti", "nltv"), as in the CLI and the node's messages.
     pub fn name(self) -> &'static str {
         match self {
             ModelKind::Lti => "lti",
@@ -108,12 +109,16 @@ impl ModelKind {
 /// The geared rotor system built from its parameters.
 #[derive(Debug, Clone)]
 pub struct GearPair {
+    /// The parameters the pair was built from.
     pub params: ModelParams,
+    /// Mean-point mesh (time-invariant models) with km and the LTE per torque level.
     pub mesh: MeshModel,
     /// Tables of the time-varying model: the params' own, or built from the blank data.
     pub tables: Arc<MeshTables>,
-    pub pinion: Support,
-    pub gear: Support,
+    /// Pinion bearing support, K_1b and C_1b of eq. (8b).
+    pub(crate) pinion: Support,
+    /// Gear bearing support, K_2b and C_2b of eq. (8c).
+    pub(crate) gear: Support,
     /// kt1, kt2: shaft torsional stiffnesses, N·m/rad.
     pub kt: (f64, f64),
     /// ct1, ct2: shaft torsional damping, N·m·s/rad.
@@ -121,6 +126,9 @@ pub struct GearPair {
 }
 
 impl GearPair {
+    /// Builds the pair: the mean-point mesh from the blank data, the mesh tables (the
+    /// params' own or the default ones of [`contact_path`]), supports and shaft damping.
+    /// Errors on blank data out of range or tables that do not fit the gear set.
     pub fn new(params: &ModelParams) -> Result<GearPair, GeometryError> {
         let geometry = mean_point_mesh(&params.blank)?;
         let mesh = MeshModel::new(geometry, &params.mesh);
@@ -237,6 +245,7 @@ pub struct PhaseSegment {
 }
 
 impl PhaseSegment {
+    /// Constant speed `omega` (rad/s) from time `t0` (s) and pinion angle `theta0` (rad).
     pub fn constant(t0: f64, theta0: f64, omega: f64) -> Self {
         PhaseSegment { t0, theta0, omega0: omega, alpha: 0.0 }
     }
@@ -257,13 +266,15 @@ impl PhaseSegment {
 /// stepping loop needs, precomputed. Changing the operating point does not allocate.
 #[derive(Debug, Clone)]
 pub struct GearPairOde {
-    pub kind: ModelKind,
+    /// Which physics.
+    pub(crate) kind: ModelKind,
     /// km, kc and cm; in NLTV km and kc here are cycle means (the instant's are in
     /// [`MeshInstant`]).
     pub law: MeshLaw,
     /// Mean-point mesh at the torque (NLTI, LTI), and the LTE series.
     pub mesh: LoadedMesh,
-    pub phase: PhaseSegment,
+    /// Nominal pinion rotation (angle, speed) of the segment under way.
+    pub(crate) phase: PhaseSegment,
     /// Pinion teeth z1 (mesh phase = z1 × pinion angle).
     pub z1: f64,
     /// μ signed with the direction of rotation.
@@ -304,25 +315,26 @@ pub struct GearPairOde {
 /// The drive-flank mesh at one instant (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshInstant {
-    pub n1: Vector3<f64>,
-    pub n2: Vector3<f64>,
+    /// Line-of-action unit vectors n(1) in S1 and n(2) in S2.
+    pub(crate) n1: Vector3<f64>,
+    pub(crate) n2: Vector3<f64>,
     /// dn/dφ, per rad of mesh phase.
-    pub dn1: Vector3<f64>,
-    pub dn2: Vector3<f64>,
+    pub(crate) dn1: Vector3<f64>,
+    pub(crate) dn2: Vector3<f64>,
     /// λy(1), λy(2), m.
-    pub lambda1: f64,
-    pub lambda2: f64,
+    pub(crate) lambda1: f64,
+    pub(crate) lambda2: f64,
     /// Λl = λl + μτl, m.
-    pub big_l1: f64,
-    pub big_l2: f64,
+    pub(crate) big_l1: f64,
+    pub(crate) big_l2: f64,
     /// n + μ·v: direction of the contact force with friction.
-    pub f1: Vector3<f64>,
-    pub f2: Vector3<f64>,
+    pub(crate) f1: Vector3<f64>,
+    pub(crate) f2: Vector3<f64>,
     /// km, N/m.
     pub km: f64,
     /// eL, m, and deL/dφ, m/rad.
-    pub el: f64,
-    pub del: f64,
+    pub(crate) el: f64,
+    pub(crate) del: f64,
     /// T1/Λ1, N: the drive flank's static load when it carries the torque (T1 ≥ 0); not
     /// meaningful in coast driving (see [`CoastInstant::w0`]).
     pub w0: f64,
@@ -347,21 +359,26 @@ struct FlankValues {
 /// The coast flank at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoastInstant {
-    pub n1: Vector3<f64>,
-    pub n2: Vector3<f64>,
-    pub dn1: Vector3<f64>,
-    pub dn2: Vector3<f64>,
+    /// Coast-flank line-of-action unit vectors in S1 and S2.
+    pub(crate) n1: Vector3<f64>,
+    pub(crate) n2: Vector3<f64>,
+    /// Their derivatives dn/dφ, per rad of mesh phase.
+    pub(crate) dn1: Vector3<f64>,
+    pub(crate) dn2: Vector3<f64>,
     /// κ = λc1/λ1.
     pub kappa: f64,
-    pub big_l1: f64,
-    pub big_l2: f64,
-    pub f1: Vector3<f64>,
-    pub f2: Vector3<f64>,
+    /// Λcl = λcl + μτl of the coast flank, m.
+    pub(crate) big_l1: f64,
+    pub(crate) big_l2: f64,
+    /// n + μ·v of the coast flank.
+    pub(crate) f1: Vector3<f64>,
+    pub(crate) f2: Vector3<f64>,
     /// kc, N/m.
     pub kc: f64,
-    /// Coast-flank LTE eLc, m, and its slope per rad of mesh phase.
+    /// Coast-flank LTE eLc, m.
     pub el: f64,
-    pub del: f64,
+    /// deLc/dφ, m per rad of mesh phase.
+    pub(crate) del: f64,
     /// T1/Λc1, N: the coast flank's static load when it carries the torque (T1 < 0).
     pub w0: f64,
 }

@@ -3,7 +3,7 @@
 //! The paper takes its mesh point, line of action and directional rotation radii from a
 //! loaded tooth contact analysis (CAPP) that is not available. Here they are built from
 //! the blank data as the pitch point of the two tangent pitch cones and the flank normal
-//! there, following the mean-point construction of Lim & Cheng (1999), ref. [33] of the
+//! there, following the mean-point construction of Lim & Cheng (1999), ref. \[33\] of the
 //! paper (see `shared/reference/hypoid-mesh-geometry.md`).
 //!
 //! Construction (gear-set frame G: gear axis along z through the origin, pinion axis
@@ -118,10 +118,19 @@ impl MeanPointMesh {
 /// Why the construction failed (out-of-range blank data).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GeometryError {
+    /// A blank value (or a quantity derived from it) outside its range; the text says which.
     #[error("blank data out of range: {0}")]
     OutOfRange(String),
+    /// No mean pitch point gives the requested pinion mean spiral angle βm1.
     #[error("no pitch point gives pinion spiral angle {target_deg:.2}° (reachable {lo_deg:.2}°..{hi_deg:.2}°)")]
-    SpiralAngleUnreachable { target_deg: f64, lo_deg: f64, hi_deg: f64 },
+    SpiralAngleUnreachable {
+        /// Requested pinion mean spiral angle βm1, degrees.
+        target_deg: f64,
+        /// Smallest βm1 the scan over pitch points reached, degrees.
+        lo_deg: f64,
+        /// Largest βm1 the scan over pitch points reached, degrees.
+        hi_deg: f64,
+    },
 }
 
 /// Gear pitch angle δ2 between root and face angle, split as dedendum : addendum.
@@ -316,7 +325,7 @@ fn build(b: &GearBlank, delta2: f64, rm2: f64, t: &Trial) -> Result<MeanPointMes
     })
 }
 
-/// Table 1 of the paper plus the [TCA] spiral and pressure angles: the blank of
+/// Table 1 of the paper plus the \[TCA\] spiral and pressure angles: the blank of
 /// `params/cheng_lim_2003.yaml` (`gear_set.*`), the built-in default.
 impl Default for GearBlank {
     fn default() -> GearBlank {
@@ -397,11 +406,9 @@ mod tests {
 
     #[test]
     fn out_of_range_blank_data_is_an_error() {
-        let mut b = GearBlank::default();
-        b.pinion_offset = 1.0;
+        let b = GearBlank { pinion_offset: 1.0, ..GearBlank::default() };
         assert!(matches!(mean_point_mesh(&b), Err(GeometryError::OutOfRange(_))));
-        let mut b = GearBlank::default();
-        b.pressure_angle = 0.0;
+        let b = GearBlank { pressure_angle: 0.0, ..GearBlank::default() };
         assert!(mean_point_mesh(&b).is_err());
     }
 }

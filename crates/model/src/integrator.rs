@@ -22,6 +22,7 @@ use nalgebra::SVector;
 
 /// A right-hand side with discrete modes and guards.
 pub trait HybridOde<const N: usize> {
+    /// The discrete mode (e.g. the contact state of the mesh).
     type Mode: Copy + PartialEq + std::fmt::Debug;
     /// dy/dt in the given mode.
     fn rhs(&self, t: f64, y: &SVector<f64, N>, mode: Self::Mode) -> SVector<f64, N>;
@@ -62,23 +63,47 @@ impl Default for StepControl {
 /// Counters of the integration.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
+    /// Accepted steps.
     pub accepted: u64,
+    /// Steps rejected by the error control (and retried with a smaller step).
     pub rejected: u64,
-    pub rhs_evals: u64,
+    /// Located events (mode switches).
     pub events: u64,
 }
 
 /// Why integration stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolverError {
+    /// A step produced a state that is not finite.
     #[error("state not finite at t = {t} s")]
-    NonFinite { t: f64 },
+    NonFinite {
+        /// End of the failed step, s.
+        t: f64,
+    },
+    /// The error control asked for a step below `StepControl::h_min`.
     #[error("step size {h:e} s below the minimum at t = {t} s")]
-    StepTooSmall { t: f64, h: f64 },
+    StepTooSmall {
+        /// Time reached, s.
+        t: f64,
+        /// The step size asked for, s.
+        h: f64,
+    },
+    /// Mode switches followed one another without the time advancing.
     #[error("more than {count} mode switches without progress at t = {t} s")]
-    Chattering { t: f64, count: u32 },
+    Chattering {
+        /// Time reached, s.
+        t: f64,
+        /// Switches in a row without progress.
+        count: u32,
+    },
+    /// The state left the range the model is valid in (a diverged solution).
     #[error("state left its physical range at t = {t} s: {what}")]
-    OutOfRange { t: f64, what: String },
+    OutOfRange {
+        /// Time reached, s.
+        t: f64,
+        /// What left its range, with its value.
+        what: String,
+    },
 }
 
 const C2: f64 = 1.0 / 5.0;
@@ -121,8 +146,10 @@ const D7: f64 = 69997945.0 / 29380423.0;
 /// Dense output of one step: y(t0 + θh) for θ in [0, 1].
 #[derive(Debug, Clone, Copy)]
 pub struct Dense<const N: usize> {
-    pub t0: f64,
-    pub h: f64,
+    /// Start of the step, s.
+    pub(crate) t0: f64,
+    /// Step size, s.
+    pub(crate) h: f64,
     r: [SVector<f64, N>; 5],
 }
 
@@ -140,16 +167,23 @@ impl<const N: usize> Dense<N> {
 /// The integrator's state: time, state vector, mode, step size and FSAL derivative.
 #[derive(Debug, Clone)]
 pub struct Integrator<const N: usize, M> {
+    /// Current time, s.
     pub t: f64,
+    /// State at `t` (units of the system's states).
     pub y: SVector<f64, N>,
-    pub mode: M,
-    pub control: StepControl,
+    /// Mode at `t`.
+    pub(crate) mode: M,
+    /// Step control settings.
+    pub(crate) control: StepControl,
+    /// Counters since construction.
     pub stats: Stats,
     h: f64,
     k1: Option<SVector<f64, N>>,
 }
 
 impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
+    /// Starts at time `t` (s) in state `y` and `mode`; the first step is the fixed step,
+    /// or the smaller of `h_max` and 10 µs.
     pub fn new(t: f64, y: SVector<f64, N>, mode: M, control: StepControl) -> Self {
         let h = control.fixed.unwrap_or(control.h_max.min(1e-5));
         Integrator { t, y, mode, control, stats: Stats::default(), h, k1: None }
@@ -178,10 +212,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         while self.t < t_end {
             let k1 = match self.k1 {
                 Some(k) => k,
-                None => {
-                    self.stats.rhs_evals += 1;
-                    sys.rhs(self.t, &self.y, self.mode)
-                }
+                None => sys.rhs(self.t, &self.y, self.mode),
             };
             let remaining = t_end - self.t;
             let h_prop = match self.control.fixed {
@@ -319,7 +350,6 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         let k6 = sys.rhs(t + h, &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h), m);
         let y1 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
         let k7 = sys.rhs(t + h, &y1, m);
-        self.stats.rhs_evals += 6;
         let err = if self.control.fixed.is_none() {
             let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             let scale = sys.abs_scale();

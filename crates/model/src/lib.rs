@@ -103,6 +103,7 @@
 //!
 //! The feature `test-support` adds `mesh_table::test_support`, sample mesh tables for
 //! the tests of crates that read table files (`hypoid_config`'s dev-dependency).
+#![warn(missing_docs)]
 
 pub mod backlash;
 pub mod bearing;

@@ -14,9 +14,13 @@ pub const MAX_HARMONICS: usize = 16;
 /// An LTE series ready for evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lte {
-    pub mean: f64,
-    pub cos: [f64; MAX_HARMONICS],
-    pub sin: [f64; MAX_HARMONICS],
+    /// Mean e0, m.
+    pub(crate) mean: f64,
+    /// Cosine coefficients e_rc, r = 1.., m.
+    pub(crate) cos: [f64; MAX_HARMONICS],
+    /// Sine coefficients e_rs, r = 1.., m.
+    pub(crate) sin: [f64; MAX_HARMONICS],
+    /// Harmonics in use: only the first `harmonics` coefficients are evaluated.
     pub harmonics: usize,
 }
 

@@ -64,6 +64,7 @@ impl LoadedMesh {
 /// The torque-dependent, mean-point mesh model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshModel {
+    /// The mean-point mesh the vectors come from.
     pub geometry: MeanPointMesh,
     levels: Vec<(f64, f64, Lte)>,
 }

@@ -34,11 +34,14 @@ use super::spline::{Knots, PeriodicSpline, ValueSlope};
 /// Which flank pair a row belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum Flank {
+    /// The flank pair that carries the load in forward drive.
     Drive,
+    /// The opposite flank pair, which meets in back-side contact.
     Coast,
 }
 
 impl Flank {
+    /// Lower-case name ("drive", "coast"), as in the `flank` column of mesh table files.
     pub fn name(self) -> &'static str {
         match self {
             Flank::Drive => "drive",
@@ -50,6 +53,7 @@ impl Flank {
 /// One row of a mesh table: the mesh at one roll angle, torque and flank (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshRow {
+    /// The flank pair of the row.
     pub flank: Flank,
     /// Pinion torque of the level, N·m (> 0).
     pub torque: f64,
@@ -77,8 +81,11 @@ pub struct MeshRow {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("line {line}{}: {message}", column.map(|c| format!(", column {c}")).unwrap_or_default())]
 pub struct TableError {
+    /// Line of the offending row (0 if the table was generated).
     pub line: usize,
+    /// Column name, when one column is at fault.
     pub column: Option<&'static str>,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -88,18 +95,29 @@ fn err(line: usize, column: Option<&'static str>, message: impl Into<String>) ->
 
 /// Channels interpolated for the reduced model, in this order.
 pub mod ch {
-    pub const N1: usize = 0; // n(1): 0, 1, 2
-    pub const L1: usize = 3; // λy(1), m
-    pub const N2: usize = 4; // n(2): 4, 5, 6
-    pub const L2: usize = 7; // λy(2), m
-    pub const KM: usize = 8; // km, N/m
-    pub const EL: usize = 9; // eL, m
+    /// n(1), the line of action in S1: channels 0, 1, 2.
+    pub const N1: usize = 0;
+    /// λy(1), m.
+    pub const L1: usize = 3;
+    /// n(2), the line of action in S2: channels 4, 5, 6.
+    pub const N2: usize = 4;
+    /// λy(2), m.
+    pub const L2: usize = 7;
+    /// Mesh stiffness km, N/m.
+    pub const KM: usize = 8;
+    /// Loaded transmission error eL, m.
+    pub const EL: usize = 9;
     /// Channels needed without friction.
     pub const FRICTIONLESS: usize = 10;
-    pub const V1: usize = 10; // v(1): 10, 11, 12
-    pub const T1: usize = 13; // τy(1), m
-    pub const V2: usize = 14; // v(2): 14, 15, 16
-    pub const T2: usize = 17; // τy(2), m
+    /// v(1), the sliding direction in S1: channels 10, 11, 12.
+    pub const V1: usize = 10;
+    /// τy(1), m.
+    pub const T1: usize = 13;
+    /// v(2), the sliding direction in S2: channels 14, 15, 16.
+    pub const V2: usize = 14;
+    /// τy(2), m.
+    pub const T2: usize = 17;
+    /// Number of channels (with friction).
     pub const ALL: usize = 18;
 }
 
@@ -115,7 +133,8 @@ fn channels_of(r: &MeshRow) -> [f64; ch::ALL] {
 pub struct FlankTable {
     /// Torque levels, N·m, increasing.
     pub torques: Vec<f64>,
-    pub levels: Vec<PeriodicSpline<{ ch::ALL }>>,
+    /// The spline of the channels over roll angle, per level.
+    pub(crate) levels: Vec<PeriodicSpline<{ ch::ALL }>>,
     /// Tooth pairs in contact per level and node.
     pub pairs: Vec<Vec<u32>>,
     /// Cycle means of the channels per level (trapezoidal over the periodic grid).
@@ -129,7 +148,9 @@ pub struct MeshTables {
     pub z1: u32,
     /// Roll angles of the nodes, rad.
     pub knots: Knots,
+    /// The drive flank's tables.
     pub drive: FlankTable,
+    /// The coast flank's tables (the mirrored drive flank when `coast_mirrored`).
     pub coast: FlankTable,
     /// True when the file had no coast rows and the drive flank was mirrored.
     pub coast_mirrored: bool,
@@ -369,6 +390,7 @@ impl MeshTables {
         Ok(MeshTables { z1, knots, drive, coast, coast_mirrored, rows: all_rows })
     }
 
+    /// The tables of flank `f`.
     pub fn flank(&self, f: Flank) -> &FlankTable {
         match f {
             Flank::Drive => &self.drive,
@@ -392,7 +414,8 @@ pub fn level_weights(torques: &[f64], torque: f64) -> (usize, usize, f64) {
 
 /// One flank blended to the current torque: what the stepping loop evaluates.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ActiveFlank {
+pub(crate) struct ActiveFlank {
+    /// The channels' spline blended to the torque.
     pub spline: PeriodicSpline<{ ch::ALL }>,
     /// Cycle means of the channels at this torque.
     pub mean: [f64; ch::ALL],
@@ -417,13 +440,19 @@ impl ActiveFlank {
 /// splines; changing torque blends in place.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TvMesh {
-    pub tables: Arc<MeshTables>,
-    pub drive: ActiveFlank,
-    pub coast: ActiveFlank,
-    pub torque: f64,
+    /// The tables blended from.
+    pub(crate) tables: Arc<MeshTables>,
+    /// The drive flank at `torque`.
+    pub(crate) drive: ActiveFlank,
+    /// The coast flank at `torque`.
+    pub(crate) coast: ActiveFlank,
+    /// Pinion torque of the blend, N·m.
+    pub(crate) torque: f64,
 }
 
 impl TvMesh {
+    /// Both flanks of `tables` blended to `torque` (N·m, held at the first and last
+    /// levels beyond them); allocates the blended splines.
     pub fn new(tables: Arc<MeshTables>, torque: f64) -> TvMesh {
         let drive = ActiveFlank::at(&tables.drive, torque);
         let coast = ActiveFlank::at(&tables.coast, torque);

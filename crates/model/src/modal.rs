@@ -27,15 +27,18 @@ type Vec10 = SVector<f64, DOF>;
 /// Linear matrices at one torque.
 #[derive(Debug, Clone)]
 pub struct LinearModel {
-    pub mass: Mat,
+    /// Mass matrix, kg (kg·m² on rotations).
+    pub(crate) mass: Mat,
     /// Structural stiffness plus km·h hᵀ, N/m (N·m/rad on rotations).
     pub stiffness: Mat,
     /// Structural damping plus cm·h hᵀ.
     pub damping: Mat,
     /// Mesh vector over the absolute coordinates.
     pub h: Vec10,
-    pub km: f64,
-    pub cm: f64,
+    /// Mesh stiffness km, N/m.
+    pub(crate) km: f64,
+    /// Mesh damping cm, N·s/m.
+    pub(crate) cm: f64,
 }
 
 /// One normal mode.

@@ -114,10 +114,12 @@ pub struct ContactPathParams {
     pub cutter_radius: f64,
     /// Lengthwise travel of a tooth pair's contact point per mesh cycle, m.
     pub lengthwise_travel: f64,
-    /// Loaded contact ratio εL(T) = light + (heavy − light)·T/(T + torque_scale).
+    /// Loaded contact ratio εL(T) = light + (heavy − light)·T/(T + T_s), T the pinion
+    /// torque: its light-load limit (T → 0).
     pub contact_ratio_light: f64,
+    /// The heavy-load limit of εL (T → ∞).
     pub contact_ratio_heavy: f64,
-    /// N·m.
+    /// The torque scale T_s of εL(T), N·m.
     pub contact_ratio_torque: f64,
     /// Normal pressure angle of the coast flank, rad.
     pub coast_pressure_angle: f64,
@@ -128,9 +130,13 @@ pub struct ContactPathParams {
 /// Everything the physics model needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelParams {
+    /// Gear blank data (Table 1, "Gear data", and the inferred design angles).
     pub blank: GearBlank,
+    /// Inertias, masses and stiffnesses.
     pub system: SystemParams,
+    /// Damping ratios.
     pub damping: DampingParams,
+    /// Backlash, friction, mesh levels and tables.
     pub mesh: MeshParams,
 }
 

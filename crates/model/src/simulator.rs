@@ -48,7 +48,7 @@ pub struct Sample {
 
 impl Sample {
     /// The six bearing force components, N: pinion x, y, z (S1) then gear x, y, z (S2),
-    /// the inputs of the virtual sensors ([`hypoid_sensors::SensorBank::step`]).
+    /// the inputs of the virtual sensors (`hypoid_sensors::SensorBank::step`).
     pub fn bearing_forces(&self) -> [f64; 6] {
         let (p, g) = (self.pinion_bearing, self.gear_bearing);
         [p[0], p[1], p[2], g[0], g[1], g[2]]
@@ -58,10 +58,24 @@ impl Sample {
 /// A command the model cannot take.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CommandError {
+    /// A value that is NaN or infinite.
     #[error("{what} must be finite, got {value}")]
-    NotFinite { what: &'static str, value: f64 },
+    NotFinite {
+        /// Which command or setting.
+        what: &'static str,
+        /// The value given (SI).
+        value: f64,
+    },
+    /// A finite value outside its range.
     #[error("{what} {value} is out of range ({range})")]
-    OutOfRange { what: &'static str, value: f64, range: &'static str },
+    OutOfRange {
+        /// Which command or setting.
+        what: &'static str,
+        /// The value given (SI).
+        value: f64,
+        /// The accepted range, with its unit.
+        range: &'static str,
+    },
 }
 
 /// Limits beyond which the state is taken as diverged (a solver or model failure, not
@@ -72,6 +86,7 @@ const MAX_TWIST: f64 = 1.0;
 /// Construction settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
+    /// Which physics.
     pub kind: ModelKind,
     /// Initial pinion torque, N·m (> 0: drive).
     pub torque: f64,
@@ -79,6 +94,7 @@ pub struct SimConfig {
     pub speed: f64,
     /// Output sample rate, Hz.
     pub sample_rate: f64,
+    /// Integrator step control.
     pub control: StepControl,
 }
 
@@ -139,27 +155,31 @@ impl Simulator {
         })
     }
 
-    pub fn pair(&self) -> &GearPair {
-        &self.pair
-    }
+    /// The right-hand side at the current operating point.
     pub fn ode(&self) -> &GearPairOde {
         &self.ode
     }
+    /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.integ.t
     }
+    /// The state at `time()` (SI: m, rad and their rates).
     pub fn state(&self) -> &State {
         &self.integ.y
     }
+    /// The contact state at `time()`.
     pub fn contact(&self) -> Contact {
         self.integ.mode
     }
+    /// Integration counters since the start.
     pub fn stats(&self) -> Stats {
         self.integ.stats
     }
+    /// Nominal pinion speed at `time()`, rad/s.
     pub fn speed(&self) -> f64 {
         self.ode.phase.speed(self.integ.t)
     }
+    /// Pinion (driver) torque T1, N·m.
     pub fn torque(&self) -> f64 {
         self.ode.t1
     }

@@ -37,7 +37,7 @@ pub struct Knots {
 }
 
 impl Knots {
-    /// `x` strictly increasing with x[n−1] − x[0] < period; at least 4 knots (checked by
+    /// `x` strictly increasing with `x[n−1] − x[0] < period`; at least 4 knots (checked by
     /// the importer; a violation here is a programming error and returns None).
     pub fn new(x: Vec<f64>, period: f64) -> Option<Knots> {
         let n = x.len();
@@ -51,16 +51,20 @@ impl Knots {
         Some(Knots { x, period, inv_period: 1.0 / period, uniform })
     }
 
+    /// Number of knots.
     pub fn len(&self) -> usize {
         self.x.len()
     }
+    /// True without knots (never, for knots built by [`Knots::new`]).
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
-    pub fn period(&self) -> f64 {
+    /// The period, in the knots' unit (rad of pinion roll for the mesh tables).
+    pub(crate) fn period(&self) -> f64 {
         self.period
     }
-    pub fn nodes(&self) -> &[f64] {
+    /// The knot positions, increasing.
+    pub(crate) fn nodes(&self) -> &[f64] {
         &self.x
     }
 

@@ -7,25 +7,34 @@
 //! (L, ρ) = (x cos γ_m − ΔA, x sin γ_m), x the distance from the machine centre; ξ is the
 //! coordinate along it, η the height above it (towards the tooth top). Limits:
 //! - toe and heel: ξ = R_m ∓ b/2 (Table 1's mean cone distance and face width, taken
-//!   along the root line: [inferred], the pitch-line value differs by < 0.5 mm);
+//!   along the root line: \[inferred\], the pitch-line value differs by < 0.5 mm);
 //! - gear top (face cone): η = h + (ξ − R_m)·tan(Γ_f − γ_m), h = addendum + dedendum of
 //!   Table 1 at the mean section, Γ_f Table 1's face angle;
-//! - pinion tip: η = c, the clearance above the gear root ([inferred]: Table 1 gives no
+//! - pinion tip: η = c, the clearance above the gear root (\[inferred\]: Table 1 gives no
 //!   pinion blank; the pinion's face cone is taken parallel to the gear root at
 //!   c = `tca.clearance`, and the pinion's face width as covering the gear's);
 //! - the gear fillet (s₂ = 0) lies below the pinion tip, the pinion fillet is s₁ = 0.
 
 use super::machine::V3;
 
+/// The gear blank in its axial section (see the module docs for the limits).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BlankSection {
+    /// Gear machine root angle γ_m (Table 1), rad: the slope of the cut root line.
     pub machine_root_angle: f64,
+    /// Gear machine center to back ΔA (Table 1), m.
     pub machine_center_to_back: f64,
+    /// Mean cone distance R_m (Table 1), m, taken along the root line.
     pub mean_cone_distance: f64,
+    /// Gear face width b (Table 1), m.
     pub face_width: f64,
+    /// Whole depth h = addendum + dedendum at the mean section (Table 1), m.
     pub whole_depth: f64,
+    /// Gear dedendum (Table 1), m: the pitch height above the root.
     pub dedendum: f64,
+    /// Gear face angle Γ_f (Table 1), rad.
     pub face_angle: f64,
+    /// Clearance c of the pinion tip above the gear root, m (inferred, `tca.clearance`).
     pub clearance: f64,
 }
 
@@ -33,10 +42,15 @@ pub struct BlankSection {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Edge {
+    /// The toe end of the face, ξ < R_m − b/2.
     Toe,
+    /// The heel end of the face, ξ > R_m + b/2.
     Heel,
+    /// Above the gear's face cone (the gear tooth top).
     GearTop,
+    /// Below the pinion tip line η = c.
     PinionTip,
+    /// Below the pinion fillet (s₁ < 0 on the pinion blade).
     PinionFillet,
 }
 
@@ -60,7 +74,8 @@ impl BlankSection {
         let (u, n) = self.dirs();
         (xi * u.0 + eta * n.0 - self.machine_center_to_back, xi * u.1 + eta * n.1)
     }
-    pub fn face_height(&self, xi: f64) -> f64 {
+    /// Height η of the gear top (face cone) at ξ, m.
+    pub(crate) fn face_height(&self, xi: f64) -> f64 {
         self.whole_depth + (xi - self.mean_cone_distance) * (self.face_angle - self.machine_root_angle).tan()
     }
     /// The first limit crossed by (ξ, η), if any (None: inside the working flank).

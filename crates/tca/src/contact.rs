@@ -28,15 +28,20 @@ pub type Unknowns = [f64; 6];
 /// One solved contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact {
-    pub phi1: f64,
-    pub pair: i32,
-    pub x: Unknowns,
-    /// Contact point and unit gear out-of-material normal in the fixed frame.
+    /// Pinion roll angle φ₁, rad.
+    pub(crate) phi1: f64,
+    /// Tooth pair k (0 the base pair).
+    pub(crate) pair: i32,
+    /// The solved unknowns.
+    pub(crate) x: Unknowns,
+    /// Contact point in the fixed frame, m.
     pub point: V3,
-    pub normal: V3,
+    /// Unit gear out-of-material normal in the fixed frame.
+    pub(crate) normal: V3,
     /// Largest scaled residual at the solution.
     pub residual: f64,
-    pub iterations: usize,
+    /// Iterations taken.
+    pub(crate) iterations: usize,
 }
 
 const STEPS: [f64; 6] = [1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-7];

@@ -3,7 +3,7 @@
 //! In the cutter frame S_t (axis z_t, tip plane z_t = 0), a blade point at distance s
 //! from the tip along the straight edge, at angular position θ, is (Litvin & Fuentes
 //! 2004, eq. (21.2.1) with the blade as a straight line; the tip's edge radius is
-//! neglected, so s = 0 is the fillet boundary of the generated flank — [inferred]: Table
+//! neglected, so s = 0 is the fillet boundary of the generated flank — \[inferred\]: Table
 //! 1 gives no edge radius):
 //!
 //!   r_t(s, θ) = ((R_p + σ s sin α) cos θ, (R_p + σ s sin α) sin θ, −s cos α),
@@ -15,6 +15,7 @@
 
 use super::machine::V3;
 
+/// Which blade of the head cutter cuts the flank.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BladeSide {
@@ -24,17 +25,20 @@ pub enum BladeSide {
     Inside,
 }
 
+/// A straight blade of a head cutter and the cone it sweeps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Blade {
     /// Radius at the blade tip, m.
     pub point_radius: f64,
     /// Blade angle α, rad.
     pub blade_angle: f64,
-    pub side: BladeSide,
+    /// Outside or inside blade.
+    pub(crate) side: BladeSide,
 }
 
 impl Blade {
-    pub fn sigma(&self) -> f64 {
+    /// σ = +1 for an outside blade, −1 for an inside blade.
+    pub(crate) fn sigma(&self) -> f64 {
         match self.side {
             BladeSide::Outside => 1.0,
             BladeSide::Inside => -1.0,
@@ -44,7 +48,9 @@ impl Blade {
     pub fn radius(&self, s: f64) -> f64 {
         self.point_radius + self.sigma() * s * self.blade_angle.sin()
     }
-    pub fn point(&self, s: f64, theta: f64) -> V3 {
+    /// Point r_t(s, θ) of the cone in the cutter frame S_t, m (s from the tip along the
+    /// blade, m; θ the angular position, rad).
+    pub(crate) fn point(&self, s: f64, theta: f64) -> V3 {
         let rho = self.radius(s);
         let (st, ct) = theta.sin_cos();
         V3::new(rho * ct, rho * st, -s * self.blade_angle.cos())

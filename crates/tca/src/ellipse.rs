@@ -16,6 +16,7 @@ use super::machine::V3;
 
 /// A surface near a point: (u, v) ↦ (point, unit normal), both in the fixed frame.
 pub trait LocalSurface {
+    /// Point (m) and unit normal at surface parameters (u, v); None outside the surface.
     fn eval(&self, u: f64, v: f64) -> Option<(V3, V3)>;
 }
 

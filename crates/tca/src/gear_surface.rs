@@ -10,19 +10,27 @@ use super::machine::{cutter_at_hv, Frame, WorkSetting, V3};
 /// Table 1's gear machine and cutter settings (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GearSettings {
+    /// Machine root angle γ_m, rad.
     pub machine_root_angle: f64,
+    /// Machine centre to back ΔA, m.
     pub machine_center_to_back: f64,
+    /// Horizontal setting H of the cutter centre, m.
     pub horizontal: f64,
+    /// Vertical setting V of the cutter centre, m.
     pub vertical: f64,
+    /// Cutter blade angle, rad.
     pub blade_angle: f64,
+    /// Cutter nominal radius R_n, m.
     pub nominal_radius: f64,
+    /// Cutter point width W, m.
     pub point_width: f64,
 }
 
 /// One flank of the gear (body frame S_2: origin at the crossing point, z_2 the axis).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GearFlank {
-    pub blade: Blade,
+    /// The blade that cuts this flank.
+    pub(crate) blade: Blade,
     /// Cutter frame in S_2.
     pub cutter: Frame,
     /// Gear body frame S_2 in the gear machine frame.

@@ -71,6 +71,7 @@
 //! assert_eq!(r.failures_inside, 0);
 //! # Ok::<(), hypoid_tca::TcaError>(())
 //! ```
+#![warn(missing_docs)]
 
 pub mod blank;
 pub mod contact;
@@ -95,25 +96,35 @@ use pinion_surface::Generator;
 /// Table 1's pinion machine and cutter settings (SI) plus what is inferred.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PinionSettings {
+    /// Cutter blade angle α, rad.
     pub blade_angle: f64,
+    /// Cutter point radius R_p of the drive-side (concave, outside-blade) cutter, m.
     pub point_radius: f64,
+    /// Radial setting S_r: distance of the cutter centre from the cradle axis, m.
     pub radial: f64,
+    /// Basic cradle angle q, rad.
     pub cradle_angle: f64,
+    /// Basic swivel angle j, rad.
     pub swivel: f64,
+    /// Sliding base ΔB, m.
     pub sliding_base: f64,
+    /// Blank offset E_m, m.
     pub blank_offset: f64,
+    /// Machine root angle γ_m, rad.
     pub machine_root_angle: f64,
+    /// Machine centre to back ΔA, m.
     pub machine_center_to_back: f64,
+    /// Ratio of roll m = ω_work/ω_cradle (dimensionless).
     pub ratio_of_roll: f64,
-    /// [inferred] point radius of the coast-side (convex, inside-blade) pinion cutter.
+    /// \[inferred\] point radius of the coast-side (convex, inside-blade) pinion cutter.
     pub coast_point_radius: f64,
-    /// [inferred] cutter tilt, rad (Table 1 gives a swivel but no tilt): the cutter axis
+    /// \[inferred\] cutter tilt, rad (Table 1 gives a swivel but no tilt): the cutter axis
     /// turned by this angle about the line through the cutter centre in the cradle plane
     /// at angle q + j + `tilt_axis_offset` (q cradle angle, j swivel).
     pub tilt: f64,
-    /// [inferred] convention of the tilt axis: 0 or π/2 added to q + j.
+    /// \[inferred\] convention of the tilt axis: 0 or π/2 added to q + j.
     pub tilt_axis_offset: f64,
-    /// [inferred] read the settings in the convention fitted to the gear (see
+    /// \[inferred\] read the settings in the convention fitted to the gear (see
     /// `fitted_convention`) rather than literally.
     pub fitted_convention: bool,
 }
@@ -138,17 +149,24 @@ impl PinionSettings {
     }
 }
 
+/// Which pinion is generated (`tca.pinion_variant`; see the crate docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PinionVariant {
+    /// The exact envelope of the gear flank: TE ≡ 0, line contact.
     Conjugate,
+    /// Table 1's pinion cutter, tilted and placed to touch the gear at the mean point,
+    /// in the gear's own generating motion.
     TiltedFormate,
+    /// Table 1's pinion machine settings on a Gleason cradle.
     Machine,
     /// Table 1's pinion with five settings derived by local synthesis (`synthesis.rs`).
     Synthesized,
 }
 
 impl PinionVariant {
+    /// From its params-file name ("conjugate", "tilted_formate", "machine",
+    /// "synthesized"); None for any other.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "conjugate" => Some(Self::Conjugate),
@@ -164,20 +182,30 @@ impl PinionVariant {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TcaFlank {
+    /// The flanks in contact in forward drive.
     Drive,
+    /// The flanks in contact in coast (reverse torque).
     Coast,
 }
 
+/// Everything a TCA run needs (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TcaParams {
+    /// Pinion teeth z₁ \[T1\].
     pub pinion_teeth: u32,
+    /// Gear teeth z₂ \[T1\].
     pub gear_teeth: u32,
-    /// Hypoid offset E, m [T1].
+    /// Hypoid offset E, m \[T1\].
     pub offset: f64,
+    /// Gear machine and cutter settings \[T1\].
     pub gear: GearSettings,
+    /// Pinion machine and cutter settings \[T1\] and the inferred ones.
     pub pinion: PinionSettings,
+    /// Gear blank limits in the axial section.
     pub blank: BlankSection,
+    /// Which pinion to generate.
     pub variant: PinionVariant,
+    /// Which flank pair to analyse.
     pub flank: TcaFlank,
     /// Relative change of the generating ratio of roll (0 for the nominal pinion).
     pub ratio_perturbation: f64,
@@ -191,10 +219,13 @@ pub struct TcaParams {
     pub mesh_cycles: usize,
 }
 
+/// Why a gear set could not be built or analysed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TcaError {
+    /// Parameters out of range; the text says which.
     #[error("tca parameters out of range: {0}")]
     Params(String),
+    /// A solver found no solution (mean point, contact, synthesis); the text says where.
     #[error("tca: {0}")]
     NoSolution(String),
 }
@@ -202,28 +233,38 @@ pub enum TcaError {
 /// The assembled gear set: both flanks, the axes and a start for the contact solver.
 #[derive(Debug, Clone)]
 pub struct GearSet {
-    pub z1: u32,
-    pub z2: u32,
-    pub offset_y: f64,
-    pub gear: GearFlank,
-    pub pinion: Generator,
+    /// Pinion teeth z₁.
+    pub(crate) z1: u32,
+    /// Gear teeth z₂.
+    pub(crate) z2: u32,
+    /// Pinion axis offset along y of the fixed frame (±E), m.
+    pub(crate) offset_y: f64,
+    /// The gear flank.
+    pub(crate) gear: GearFlank,
+    /// The pinion flank's generator.
+    pub(crate) pinion: Generator,
     /// Pinion body frame in the fixed frame at φ₁ = 0.
     pub pinion_body: Frame,
     /// Pinion axis with the sense of forward rotation.
     pub pinion_axis: Axis,
     /// Gear axis with the sense of rotation that φ₁ > 0 drives.
     pub gear_axis: Axis,
+    /// Gear blank limits.
     pub blank: BlankSection,
     /// Gear mean point parameters (s₂, θ₂).
     pub mean: (f64, f64),
     /// Start of the contact solver: pinion roll and unknowns at the mean-point contact.
     pub seed_phi1: f64,
-    pub seed: Unknowns,
+    /// (s₁, θ₁, ψ₁, s₂, θ₂, φ₂) at that contact.
+    pub(crate) seed: Unknowns,
     /// True when the pinion is the exact envelope of the gear (line contact expected).
     pub line_contact: bool,
+    /// Which pinion this is.
     pub variant: PinionVariant,
+    /// Which flank pair this is.
     pub flank: TcaFlank,
-    pub approach: f64,
+    /// Elastic approach δ for the contact ellipses, m.
+    pub(crate) approach: f64,
     /// For the `machine` pinion: how far (scaled: mm and 0.1 of normal components) the
     /// best generated point is from the gear's mean point in mesh; 0 otherwise.
     pub seed_mismatch: f64,
@@ -232,12 +273,15 @@ pub struct GearSet {
 }
 
 impl GearSet {
-    pub fn pinion_pitch(&self) -> f64 {
+    /// Angular pitch of the pinion, 2π/z₁, rad.
+    pub(crate) fn pinion_pitch(&self) -> f64 {
         2.0 * PI / self.z1 as f64
     }
-    pub fn gear_pitch(&self) -> f64 {
+    /// Angular pitch of the gear, 2π/z₂, rad.
+    pub(crate) fn gear_pitch(&self) -> f64 {
         2.0 * PI / self.z2 as f64
     }
+    /// Nominal transmission ratio z₂/z₁.
     pub fn ratio(&self) -> f64 {
         self.z2 as f64 / self.z1 as f64
     }

@@ -17,11 +17,11 @@
 //! - Work crossing point (the foot of the common perpendicular of the two axes of the
 //!   assembled pair) at O_w = E_m·y_m + ΔB·z_m + ΔA·a_w. That ΔA ("machine centre to
 //!   back") and ΔB ("sliding base") are measured from the crossing point, and their signs,
-//!   are [inferred] conventions: Table 1 prints numbers, not a convention.
+//!   are \[inferred\] conventions: Table 1 prints numbers, not a convention.
 //! - Work body frame S_w: z_w = a_w, x_w = (sin γ_m, 0, −cos γ_m), y_w = y_m.
 //!
 //! Signs of Table 1's pinion settings as used (`PinionSettings::in_fitted_convention`,
-//! [inferred] by the fit of `tca_fit_pinion_tilt`, the only reading of 128 that meets the
+//! \[inferred\] by the fit of `tca_fit_pinion_tilt`, the only reading of 128 that meets the
 //! gear's mean point): Table 1 prints the settings of the mirror image (a right-hand
 //! machine set-up), so E_m, the cradle angle q and the swivel j are negated. The
 //! machine centre to back is measured from the work's crossing point towards the
@@ -33,31 +33,35 @@
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
+/// A 3-vector: a point (m) or a direction (unitless).
 pub type V3 = Vector3<f64>;
-pub type M3 = Matrix3<f64>;
+/// A 3×3 matrix (rotations).
+pub(crate) type M3 = Matrix3<f64>;
 
 /// A rigid frame: local point l ↦ origin + rot·l in the parent frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
-    pub origin: V3,
-    pub rot: M3,
+    /// Origin in the parent frame, m.
+    pub(crate) origin: V3,
+    /// Rotation: columns are the local axes in the parent frame.
+    pub(crate) rot: M3,
 }
 
 impl Frame {
-    pub fn identity() -> Self {
-        Frame { origin: V3::zeros(), rot: M3::identity() }
-    }
     /// Frame with the given origin and orthonormal axes (columns) in the parent.
     pub fn from_axes(origin: V3, x: V3, y: V3, z: V3) -> Self {
         Frame { origin, rot: M3::from_columns(&[x, y, z]) }
     }
-    pub fn point(&self, l: &V3) -> V3 {
+    /// A local point in the parent frame.
+    pub(crate) fn point(&self, l: &V3) -> V3 {
         self.origin + self.rot * l
     }
-    pub fn vector(&self, l: &V3) -> V3 {
+    /// A local vector (direction) in the parent frame.
+    pub(crate) fn vector(&self, l: &V3) -> V3 {
         self.rot * l
     }
-    pub fn inverse(&self) -> Frame {
+    /// The parent frame seen from this one.
+    pub(crate) fn inverse(&self) -> Frame {
         let rt = self.rot.transpose();
         Frame { origin: -(rt * self.origin), rot: rt }
     }
@@ -70,15 +74,19 @@ impl Frame {
 /// A rotation axis: a point on it and a unit direction (the positive sense of rotation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Axis {
-    pub origin: V3,
-    pub dir: V3,
+    /// A point on the axis, m.
+    pub(crate) origin: V3,
+    /// Unit direction.
+    pub(crate) dir: V3,
 }
 
 impl Axis {
-    pub fn new(origin: V3, dir: V3) -> Self {
+    /// The axis through `origin` along `dir` (normalised here).
+    pub(crate) fn new(origin: V3, dir: V3) -> Self {
         Axis { origin, dir: dir.normalize() }
     }
-    pub fn rotation(&self, angle: f64) -> M3 {
+    /// Rotation matrix of a turn by `angle` (rad, right-handed about `dir`).
+    pub(crate) fn rotation(&self, angle: f64) -> M3 {
         Rotation3::from_axis_angle(&Unit::new_unchecked(self.dir), angle).into_inner()
     }
     /// The rigid motion "turn by `angle` about this axis" as a frame.
@@ -89,9 +97,6 @@ impl Axis {
     /// Velocity of point p of a body turning at unit rate about this axis.
     pub fn velocity(&self, p: &V3) -> V3 {
         self.dir.cross(&(p - self.origin))
-    }
-    pub fn transformed(&self, f: &Frame) -> Axis {
-        Axis { origin: f.point(&self.origin), dir: f.vector(&self.dir) }
     }
 }
 

@@ -19,9 +19,11 @@
 use super::cutter::Blade;
 use super::machine::{Axis, Frame, V3};
 
+/// The generating motion of a pinion flank: tool, generating body, work and ratio of roll.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Generator {
-    pub blade: Blade,
+    /// The tool's blade.
+    pub(crate) blade: Blade,
     /// Tool (cutter) frame in the generation frame at ψ = 0.
     pub tool: Frame,
     /// Generating body's axis (cradle or gear), positive sense of ψ.

@@ -9,82 +9,124 @@ use super::machine::V3;
 use super::{GearSet, TcaError};
 use hypoid_model::geometry::MeanPointMesh;
 
+/// Arcseconds per radian (648000/π).
 pub const ARCSEC_PER_RAD: f64 = 206_264.806_247_096_36;
 
 /// A contact with where it lies on the projected gear tooth.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PathPoint {
-    pub phi1: f64,
+    /// Pinion roll angle φ₁, rad.
+    pub(crate) phi1: f64,
+    /// Tooth pair k (0 the base pair).
     pub pair: i32,
     /// Gear angle φ₂ of this pair's contact, rad.
     pub phi2: f64,
     /// φ₂ − φ₁·z₁/z₂, rad.
     pub te: f64,
-    /// Axial section (L, ρ) of the contact point on the gear, m.
+    /// Axial section (L, ρ) of the contact point on the gear: L along the gear axis, m.
     pub l: f64,
+    /// ρ, the distance from the gear axis, m.
     pub rho: f64,
-    /// Along and above the root line, m.
+    /// ξ, along the gear root line, m.
     pub xi: f64,
+    /// η, the height above the root line, m.
     pub eta: f64,
+    /// Pinion blade coordinate s₁ (from the cutter tip), m.
     pub s1: f64,
+    /// Gear blade coordinate s₂ (from the cutter tip), m.
     pub s2: f64,
-    pub edge: Option<Edge>,
-    pub iterations: usize,
-    pub residual: f64,
+    /// The blank limit the point lies beyond, if any.
+    pub(crate) edge: Option<Edge>,
+    /// Iterations of the contact solver.
+    pub(crate) iterations: usize,
+    /// Largest scaled residual of the contact equations.
+    pub(crate) residual: f64,
+    /// Contact point in the fixed frame, m.
     pub point: [f64; 3],
+    /// Unit normal in the fixed frame (the force of the pinion on the gear).
     pub normal: [f64; 3],
 }
 
 /// One roll position of the cycle.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CyclePoint {
+    /// Pinion roll angle φ₁, rad.
     pub phi1: f64,
     /// Unloaded TE of the gear, rad (the envelope over the pairs inside the blank).
     pub te: Option<f64>,
+    /// The envelope's contact (the pair in contact), if any.
     pub contact: Option<PathPoint>,
+    /// Its contact ellipse, when asked for.
     pub ellipse: Option<Ellipse>,
     /// Pairs whose flanks have a contact solution inside the blank at this roll.
     pub pairs_inside: usize,
     /// A pair outside the blank would be ahead of the envelope: contact on an edge.
     pub edge_contact: Option<Edge>,
+    /// Every pair with a contact solution: (pair k, its TE in rad, the blank limit it
+    /// lies beyond).
     pub candidates: Vec<(i32, f64, Option<Edge>)>,
 }
 
+/// The mean-point quantities of the TCA beside those of `hypoid_model::geometry`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MeanPoint {
-    /// Mean point and unit normal (force of the pinion on the gear), fixed frame, m.
+    /// Mean point in the fixed frame of `hypoid_model::geometry` (pinion at y > 0), m.
     pub point: [f64; 3],
+    /// Unit normal there (the force of the pinion on the gear).
     pub normal: [f64; 3],
+    /// Gear mean spiral angle βm2, rad.
     pub gear_spiral_angle: f64,
+    /// Pinion mean spiral angle βm1, rad.
     pub pinion_spiral_angle: f64,
+    /// Pressure angle: the normal's angle to the gear's pitch plane, rad.
     pub pressure_angle: f64,
+    /// Directional rotation radius λy(1) of the pinion (eq. (1)), m.
     pub lambda1: f64,
+    /// Directional rotation radius λy(2) of the gear (eq. (1)), m.
     pub lambda2: f64,
-    /// The same from the blank-based construction (physics::geometry).
+    /// The same from the blank-based construction (`hypoid_model::geometry`), m.
     pub today_point: [f64; 3],
+    /// Its unit normal.
     pub today_normal: [f64; 3],
+    /// Its βm2, rad.
     pub today_gear_spiral_angle: f64,
+    /// Its βm1, rad.
     pub today_pinion_spiral_angle: f64,
+    /// Its pressure angle, rad.
     pub today_pressure_angle: f64,
+    /// Its λy(1), m.
     pub today_lambda1: f64,
+    /// Its λy(2), m.
     pub today_lambda2: f64,
-    /// Which gear flank is driven in forward drive by geometry.rs's rule (thrust away from
-    /// the pinion apex): "convex" or "concave", and whether that is the analysed one.
+    /// Whether the analysed flank is the one driven in forward drive by
+    /// `hypoid_model::geometry`'s rule (the pinion thrust away from its apex).
     pub analysed_flank_is_forward_drive: bool,
+    /// Hand of the pinion's spiral: "left" or "right".
     pub pinion_hand: &'static str,
 }
 
+/// The result of a TCA run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TcaResult {
-    pub base_path: Vec<PathPoint>,
+    /// The base pair's contacts along its sweep.
+    pub(crate) base_path: Vec<PathPoint>,
+    /// The sampled roll positions.
     pub cycle: Vec<CyclePoint>,
+    /// Peak-to-peak unloaded TE over the sampled cycles, arcsec.
     pub unloaded_te_pp_arcsec: f64,
+    /// Cycle-mean transmission ratio dφ₁/dφ₂ over the first mesh cycle.
     pub transmission_ratio: f64,
+    /// Pinion roll angles of the pair transitions, rad.
     pub transitions: Vec<f64>,
+    /// Roll angles (rad) with edge contact, and the edge.
     pub edge_contacts: Vec<(f64, Edge)>,
+    /// Most iterations of a contact solve.
     pub iterations_max: usize,
+    /// Mean iterations of a contact solve.
     pub iterations_mean: f64,
+    /// Contact solves that failed from a start inside the blank.
     pub failures_inside: usize,
+    /// Length of the base pair's path inside the blank, m.
     pub path_length: f64,
     /// Angle of the path's chord on the projected tooth, from the root line towards the
     /// top, deg (toe → heel).
@@ -93,16 +135,21 @@ pub struct TcaResult {
     /// a pattern test would mark), length along the points of each pair's run, m, and
     /// its extent on the projected gear tooth [ξ_min, ξ_max, η_min, η_max], m.
     pub working_path_length: f64,
+    /// [ξ_min, ξ_max, η_min, η_max] of the working path, m.
     pub working_extent: [f64; 4],
+    /// The mean-point quantities, when the blank-based mesh was given.
     pub mean: Option<MeanPoint>,
+    /// Contact ellipse at the mean-point contact.
     pub ellipse_at_mean: Option<Ellipse>,
-    /// Worst meshing residual and normal-length error over the solved contacts.
+    /// Worst meshing residual over the solved contacts (dimensionless).
     pub max_meshing_residual: f64,
+    /// Worst deviation of a normal's length from 1.
     pub max_normal_error: f64,
 }
 
 impl GearSet {
-    pub fn path_point(&self, c: &Contact) -> PathPoint {
+    /// Where a solved contact lies on the projected gear tooth.
+    pub(crate) fn path_point(&self, c: &Contact) -> PathPoint {
         let ratio = self.ratio();
         let gear_point = self.gear.point(c.x[3], c.x[4]);
         let (l, rho) = super::blank::BlankSection::axial(&gear_point);
@@ -215,7 +262,8 @@ impl GearSet {
         let base = self.base_sweep()?;
         self.run_with_base(&base, positions, cycles, today, ellipses)
     }
-    pub fn run_with_base(
+    /// [`GearSet::run`] with the base pair's sweep given (from [`GearSet::base_sweep`]).
+    pub(crate) fn run_with_base(
         &self,
         base: &[Contact],
         positions: usize,

@@ -31,8 +31,9 @@
 //! the major axis 2a, `ellipse.rs`), which stays finite where the ellipse does not.
 //!
 //! The coast side (Table 1 gives no settings for it) first needs a pinion that touches
-//! its mean point at all: [`place_cutter_at_mean`] puts the cutter cone through M with the
-//! gear's normal where the generation's equation of meshing holds, and reads the radial,
+//! its mean point at all: [`super::placement::place_cutter_at_mean`] puts the cutter
+//! cone through M with the gear's normal where the generation's equation of meshing
+//! holds, and reads the radial,
 //! cradle angle, tilt, swivel and sliding base off it; the local synthesis then starts
 //! there (`tca::build_synthesized`).
 //!
@@ -79,19 +80,30 @@ pub struct SynthesisTargets {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Setting {
+    /// Cutter tilt, rad.
     Tilt,
+    /// Swivel angle j, rad.
     Swivel,
+    /// Radial setting S_r, m.
     Radial,
+    /// Cradle angle q, rad.
     CradleAngle,
+    /// Ratio of roll (dimensionless).
     RatioOfRoll,
+    /// Sliding base ΔB, m.
     SlidingBase,
+    /// Blank offset E_m, m.
     BlankOffset,
+    /// Machine root angle γ_m, rad.
     MachineRootAngle,
+    /// Machine centre to back ΔA, m.
     MachineCenterToBack,
 }
 
 impl Setting {
-    pub const ALL: [Setting; 9] = [
+    /// Every setting, in declaration order (for the tests).
+    #[cfg(test)]
+    pub(crate) const ALL: [Setting; 9] = [
         Setting::Tilt,
         Setting::Swivel,
         Setting::Radial,
@@ -102,6 +114,7 @@ impl Setting {
         Setting::MachineRootAngle,
         Setting::MachineCenterToBack,
     ];
+    /// This setting's value in `p` (SI).
     pub fn get(self, p: &PinionSettings) -> f64 {
         match self {
             Setting::Tilt => p.tilt,
@@ -115,7 +128,8 @@ impl Setting {
             Setting::MachineCenterToBack => p.machine_center_to_back,
         }
     }
-    pub fn set(self, p: &mut PinionSettings, v: f64) {
+    /// Sets this setting in `p` to `v` (SI).
+    pub(crate) fn set(self, p: &mut PinionSettings, v: f64) {
         match self {
             Setting::Tilt => p.tilt = v,
             Setting::Swivel => p.swivel = v,
@@ -135,6 +149,7 @@ impl Setting {
             _ => 1e-2,
         }
     }
+    /// Its name as a field of [`PinionSettings`] (and a `tca.pinion.*` key).
     pub fn name(self) -> &'static str {
         match self {
             Setting::Tilt => "tilt",
@@ -194,15 +209,21 @@ pub struct LocalMesh {
 /// The result: settings, which were derived, the local mesh met, and the solve.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Synthesis {
+    /// The pinion settings found.
     pub settings: PinionSettings,
+    /// The settings the synthesis started from.
     pub start: PinionSettings,
+    /// The settings it changed.
     pub derived: Vec<Setting>,
+    /// The targets it met.
     pub targets: SynthesisTargets,
     /// TE″ required at M, rad/rad² (sign from which way the pairs' envelope is taken).
     pub te2_target: f64,
+    /// The local mesh at M with the settings found.
     pub local: LocalMesh,
     /// Largest scaled residual of the five conditions at the end.
     pub residual: f64,
+    /// Gauss–Newton iterations taken, over all continuation steps.
     pub iterations: usize,
 }
 
