@@ -35,62 +35,23 @@
 //! assert!((mesh.lambda2() / mesh.lambda1() - 43.0 / 10.0).abs() < 1e-9);
 //! ```
 //!
-//! A whole model from parameters written in code (the params file's values, with its
-//! 113 N·m mesh level only), its first natural frequency and a short simulation:
+//! A whole model from the paper's gear set (`ModelParams::default()`, equal to the params
+//! file's values: `hypoid_config` tests that they agree), its first natural frequency and
+//! a short simulation:
 //!
 //! ```
 //! use hypoid_model::dynamics::{GearPair, ModelKind};
-//! use hypoid_model::geometry::GearBlank;
 //! use hypoid_model::integrator::StepControl;
 //! use hypoid_model::modal::{linear_model, modes};
-//! use hypoid_model::params::*;
+//! use hypoid_model::params::ModelParams;
 //! use hypoid_model::simulator::{SimConfig, Simulator};
 //!
-//! let params = ModelParams {
-//!     blank: GearBlank::default(),
-//!     system: SystemParams {
-//!         pinion_inertia: 8.3e-3,
-//!         pinion_mass: 12.0,
-//!         driver_inertia: 5.5e-3,
-//!         load_inertia: 0.10,
-//!         gear_mass: 49.5,
-//!         gear_inertia: 0.52,
-//!         pinion_bending_stiffness: 1.0e6,
-//!         pinion_torsional_stiffness: 1.0e4,
-//!         gear_bending_stiffness: 8.0e6,
-//!         gear_torsional_stiffness: 5.0e5,
-//!         axial_support_stiffness: 1.0e8,
-//!         lateral_support_stiffness: 3.0e8,
-//!         pinion_bending_lever: 0.116657,
-//!         gear_bending_lever: 0.374727,
-//!     },
-//!     damping: DampingParams { mesh: 0.02, support: 0.02, shaft: 0.02 },
-//!     mesh: MeshParams {
-//!         backlash: 1.0e-4,
-//!         friction: 0.0,
-//!         levels: vec![MeshLevel {
-//!             torque: 113.0,
-//!             stiffness: 3.4325e8,
-//!             lte: LteSeries { mean: 0.0, cos: vec![1.8e-6, 0.30e-6, 0.12e-6], sin: vec![0.5e-6, 0.10e-6, 0.05e-6] },
-//!         }],
-//!         tables: None, // NLTV tables built from the blank data by `contact_path`
-//!         contact: ContactPathParams {
-//!             nodes: 64,
-//!             cutter_radius: 0.1143,
-//!             lengthwise_travel: 0.012,
-//!             contact_ratio_light: 1.1,
-//!             contact_ratio_heavy: 1.9,
-//!             contact_ratio_torque: 250.0,
-//!             coast_pressure_angle: 0.3491,
-//!             coast_stiffness_ratio: 0.9,
-//!         },
-//!     },
-//! };
+//! let params = ModelParams::default();
 //! let pair = GearPair::new(&params)?;
 //! let first = &modes(&linear_model(&pair, &pair.mesh.at_torque(113.0)))[0];
 //! println!("mode 1: {:.1} Hz ({})", first.frequency_hz, first.dominant.join("-")); // 206.2 Hz; Table 2: 204.1
 //!
-//! let control = StepControl { rtol: 1e-6, atol: 1e-11, h_max: 1e-4, ..StepControl::default() };
+//! let control = StepControl::default(); // rtol 1e-6, atol 1e-11, largest step 0.1 ms
 //! let speed = 1800.0 * std::f64::consts::TAU / 60.0; // rad/s
 //! let cfg = SimConfig { kind: ModelKind::Nlti, torque: 113.0, speed, sample_rate: 25_600.0, control };
 //! let mut sim = Simulator::new(pair, cfg)?;

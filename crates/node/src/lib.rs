@@ -26,7 +26,7 @@
 //! let sim = hypoid_model::simulator::Simulator::new(pair, p.sim_config())?; // 2000 rpm, 226 N·m
 //! let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, 0.0);
 //! engine.apply(Input::Torque(113.0), &p.limits);
-//! let topics = hypoid_node::resim::topics("/hypoid_dynamics", &p.sensor_names(), p.scalar_qos());
+//! let topics = hypoid_node::resim::topics("/hypoid_dynamics", &p.sensor_names(), p.scalar_qos);
 //! let mut counts = vec![0usize; topics.len()];
 //! let mut last_force = 0.0;
 //! let period = 1.0 / p.publish_rate_hz;

@@ -324,7 +324,7 @@ impl Setup {
         let domain = domain_id()?;
         let sensor_names = params.sensor_names();
         let (speed, torque, clock) = super::recorder::command_topics(sensor_names.len());
-        let mut topics = topic_table(|n| names.resolve(n), &sensor_names, params.scalar_qos());
+        let mut topics = topic_table(|n| names.resolve(n), &sensor_names, params.scalar_qos);
         if !params.use_sim_time {
             topics.truncate(clock);
         }

@@ -39,8 +39,9 @@ pub struct NodeParams {
     pub waveform_block: usize,
     /// SCHED_FIFO priority of the tick loop, 0 for normal scheduling.
     pub realtime_priority: i32,
-    /// Best-effort (sensor-data style) QoS on the scalar topics.
-    pub scalar_best_effort: bool,
+    /// The QoS of the four scalar output topics (`scalar_qos`: reliable, or best effort
+    /// as rclcpp's sensor-data QoS).
+    pub scalar_qos: hypoid_messages::topics::Qos,
     /// How often the publisher thread wakes to write what the loop queued, s (0: at
     /// every tick).
     pub publish_batch_period: f64,
@@ -59,16 +60,6 @@ fn invalid(key: &str, problem: String) -> ConfigError {
 }
 
 impl NodeParams {
-    /// The QoS of the four scalar output topics (`scalar_qos`).
-    pub fn scalar_qos(&self) -> hypoid_messages::topics::Qos {
-        use hypoid_messages::topics::Qos;
-        if self.scalar_best_effort {
-            Qos::BEST_EFFORT
-        } else {
-            Qos::RELIABLE
-        }
-    }
-
     pub fn from_map(map: &ParamMap) -> Result<NodeParams, ConfigError> {
         let r = Reader::new(map);
         let publish_rate_hz = r.positive("publish_rate_hz")?;
@@ -106,9 +97,9 @@ impl NodeParams {
         };
         let waveform_block = r.int_in("waveform_block_size", 1..=65536)? as usize;
         let realtime_priority = r.int_in("realtime_priority", 0..=99)? as i32;
-        let scalar_best_effort = match r.string("scalar_qos")? {
-            "reliable" => false,
-            "best_effort" => true,
+        let scalar_qos = match r.string("scalar_qos")? {
+            "reliable" => hypoid_messages::topics::Qos::RELIABLE,
+            "best_effort" => hypoid_messages::topics::Qos::BEST_EFFORT,
             other => return Err(invalid("scalar_qos", format!("must be reliable or best_effort, got `{other}`"))),
         };
         let publish_batch_period = r.non_negative("publish_batch_period")?;
@@ -121,7 +112,7 @@ impl NodeParams {
         Ok(NodeParams {
             publish_batch_period,
             realtime_priority,
-            scalar_best_effort,
+            scalar_qos,
             publish_rate_hz,
             sample_rate_hz,
             use_sim_time: r.bool("use_sim_time")?,

@@ -168,7 +168,7 @@ pub fn run(
     let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9)
         .with_sensors(&p.sensors)
         .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
-    let table = topics(fqn, &p.sensor_names(), p.scalar_qos());
+    let table = topics(fqn, &p.sensor_names(), p.scalar_qos);
     let (topic_speed, topic_torque, _) = super::recorder::command_topics(p.sensors.len());
     let mut w = BagWriter::create(out, p.record_compression, &table)?;
     w.write_metadata(hypoid_bag::bag::PARAMS_METADATA, params_metadata(map))?;
