@@ -102,6 +102,8 @@ pub fn error_chain(e: &dyn std::error::Error) -> String {
 }
 
 impl BagWriter {
+    /// Creates (or truncates) `path` and declares `topics` on it (indices for
+    /// [`Self::write`] in their order).
     pub fn create(path: &Path, compression: Compression, topics: &[TopicSpec]) -> Result<BagWriter, BagError> {
         let file = File::create(path).map_err(|e| BagError::Create { path: path.into(), source: e })?;
         Self::on_file(file, path, compression, topics)

@@ -48,7 +48,9 @@ fn split_index(p: &Path) -> Option<u64> {
 pub struct BagFiles {
     /// The path as given (a directory or a file).
     pub path: PathBuf,
+    /// `path` is a bag directory (not a single `.mcap` file).
     pub is_dir: bool,
+    /// The MCAP files, in split order (`path` itself for a single file).
     pub files: Vec<PathBuf>,
 }
 

@@ -16,14 +16,23 @@ use super::bag_stream::{scan_file, ScanOptions, RECORD_LIMIT};
 /// Facts about one file, or (with `files`) about a bag directory.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Info {
+    /// The file or directory, as given.
     pub path: String,
+    /// Size on disk, in bytes (a directory: the sum of its files).
     pub bytes: u64,
+    /// The MCAP profile of the Header record (`ros2`; a directory: its first file's).
     pub profile: String,
+    /// Chunk compressions met (`zstd`, `lz4`, `none` for uncompressed chunks).
     pub compression: Vec<String>,
+    /// Number of chunks.
     pub chunks: usize,
+    /// Number of messages.
     pub messages: usize,
+    /// Log time of the first message, ns since the epoch (0 without messages).
     pub start_ns: u64,
+    /// Log time of the last message, ns since the epoch (0 without messages).
     pub end_ns: u64,
+    /// `end_ns − start_ns`, in s.
     pub duration_s: f64,
     /// (topic, type, count, encoding)
     pub topics: Vec<(String, String, usize, String)>,

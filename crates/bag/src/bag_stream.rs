@@ -24,21 +24,36 @@ pub const RECORD_LIMIT: usize = 64 << 20;
 /// A channel as the file declares it.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ChannelInfo {
+    /// Topic name.
     pub topic: String,
     /// `pkg/msg/Type` ("" without a schema).
     pub schema_name: String,
     /// `ros2msg` text.
     pub schema: String,
-    pub encoding: String,
+    pub(crate) encoding: String,
+    /// The channel's metadata (`offered_qos_profiles`, `topic_type_hash`).
     pub metadata: BTreeMap<String, String>,
 }
 
 /// What a scan hands to its caller, in file order.
 pub enum Event<'a> {
-    Message { msg: BagMessage, channel: &'a ChannelInfo },
-    Metadata { name: &'a str, values: &'a BTreeMap<String, String> },
+    /// A message (of a chunk whose CRC has been checked).
+    Message {
+        /// The message.
+        msg: BagMessage,
+        /// Its channel.
+        channel: &'a ChannelInfo,
+    },
+    /// A metadata record.
+    Metadata {
+        /// The record's name (e.g. [`crate::bag::PARAMS_METADATA`]).
+        name: &'a str,
+        /// Its key/value pairs.
+        values: &'a BTreeMap<String, String>,
+    },
 }
 
+/// How a scan reads the file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScanOptions {
     /// Require the end magic and intact chunks; otherwise stop quietly at the damage.
@@ -52,11 +67,12 @@ pub struct ScanOptions {
 pub struct ScanEnd {
     /// Messages handed on (or, with `messages` off, none).
     pub messages: usize,
-    pub profile: String,
+    pub(crate) profile: String,
+    /// Chunks met.
     pub chunks: usize,
     /// Chunk compressions met ("none" for uncompressed chunks).
     pub compression: Vec<String>,
-    pub channels: Channels,
+    pub(crate) channels: Channels,
     /// What stopped a lenient scan early.
     pub damage: Option<String>,
     /// Bytes taken from the file.

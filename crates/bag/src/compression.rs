@@ -8,6 +8,7 @@ pub enum Compression {
     Zstd(i32),
     /// LZ4 frames at this level: 0–2 its fast mode, 3–12 its high-compression levels.
     Lz4(u32),
+    /// Uncompressed chunks.
     None,
 }
 
@@ -17,7 +18,7 @@ impl Compression {
     /// writes files within 3 % of level 1's size for about a third less of the
     /// recorder's CPU (README, Recording).
     pub const DEFAULT: Compression = Compression::Zstd(Self::ZSTD_DEFAULT_LEVEL);
-    pub const ZSTD_DEFAULT_LEVEL: i32 = -3;
+    pub(crate) const ZSTD_DEFAULT_LEVEL: i32 = -3;
     /// For logs: "zstd level -3", "lz4 level 0", "no".
     pub fn describe(&self) -> String {
         match self {

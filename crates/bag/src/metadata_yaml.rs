@@ -21,50 +21,62 @@ pub const FILE_NAME: &str = "metadata.yaml";
 /// The metadata version Jazzy writes.
 pub const VERSION: u32 = 9;
 
+/// The whole `metadata.yaml` (what [`write()`] writes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MetadataFile {
-    pub rosbag2_bagfile_information: BagMetadata,
+    pub(crate) rosbag2_bagfile_information: BagMetadata,
 }
 
+/// `rosbag2_bagfile_information`: the bag as `metadata.yaml` describes it (what [`read`]
+/// returns).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BagMetadata {
-    pub version: u32,
-    pub storage_identifier: String,
+    pub(crate) version: u32,
+    pub(crate) storage_identifier: String,
+    /// From the first message's log time to the last's.
     pub duration: Nanoseconds,
+    /// Log time of the first message.
     pub starting_time: SinceEpoch,
+    /// Messages in all the files.
     pub message_count: u64,
-    pub topics_with_message_count: Vec<TopicInformation>,
+    pub(crate) topics_with_message_count: Vec<TopicInformation>,
     #[serde(default)]
-    pub compression_format: String,
+    pub(crate) compression_format: String,
     #[serde(default)]
-    pub compression_mode: String,
+    pub(crate) compression_mode: String,
+    /// The files, relative to the bag directory, in split order.
     pub relative_file_paths: Vec<String>,
+    /// The files with their own counts and spans.
     #[serde(default)]
     pub files: Vec<FileInformation>,
     #[serde(default)]
-    pub custom_data: Option<std::collections::BTreeMap<String, String>>,
+    pub(crate) custom_data: Option<std::collections::BTreeMap<String, String>>,
     #[serde(default)]
-    pub ros_distro: String,
+    pub(crate) ros_distro: String,
 }
 
+/// A duration, as rosbag2 writes it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Nanoseconds {
+    /// The duration, in ns.
     pub nanoseconds: u64,
 }
 
+/// A time, as rosbag2 writes it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SinceEpoch {
+    /// ns since the epoch.
     pub nanoseconds_since_epoch: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TopicInformation {
+pub(crate) struct TopicInformation {
     pub topic_metadata: TopicMetadata,
     pub message_count: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TopicMetadata {
+pub(crate) struct TopicMetadata {
     pub name: String,
     #[serde(rename = "type")]
     pub type_name: String,
@@ -77,11 +89,14 @@ pub struct TopicMetadata {
     pub type_description_hash: String,
 }
 
+/// One file of a bag, in `metadata.yaml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FileInformation {
+    /// File name, relative to the bag directory.
     pub path: String,
-    pub starting_time: SinceEpoch,
-    pub duration: Nanoseconds,
+    pub(crate) starting_time: SinceEpoch,
+    pub(crate) duration: Nanoseconds,
+    /// Messages in the file.
     pub message_count: u64,
 }
 
@@ -139,6 +154,8 @@ pub struct FileStats {
 }
 
 impl FileStats {
+    /// Counts `n` messages of topic number `topic` logged at `log_time` (ns since the
+    /// epoch), widening the span to it.
     pub fn add(&mut self, topic: usize, log_time: u64, n: u64) {
         if self.counts.len() <= topic {
             self.counts.resize(topic + 1, 0);
@@ -163,6 +180,7 @@ impl FileStats {
         }
     }
 
+    /// Messages counted, over all topics.
     pub fn total(&self) -> u64 {
         self.counts.iter().sum()
     }
@@ -171,7 +189,9 @@ impl FileStats {
 /// What a bag directory's `metadata.yaml` is made from: its topics and its files.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BagStats {
+    /// The topics, numbered in this order ([`FileStats::counts`]).
     pub topics: Vec<TopicSpec>,
+    /// The bag's files, in split order.
     pub files: Vec<FileStats>,
 }
 
@@ -187,6 +207,7 @@ impl BagStats {
         }
     }
 
+    /// The `metadata.yaml` of these topics and files (version 9, storage `mcap`).
     pub fn metadata(&self) -> MetadataFile {
         let span = self
             .files
@@ -244,10 +265,22 @@ impl BagStats {
 /// A `metadata.yaml` that cannot be read or written; names the file and the reason.
 #[derive(Debug, thiserror::Error)]
 pub enum MetadataError {
+    /// The file (or its temporary file) could not be read, written or renamed.
     #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The YAML could not be parsed as (or serialized to) rosbag2 metadata.
     #[error("{path}: not rosbag2 metadata: {detail}")]
-    Parse { path: PathBuf, detail: String },
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// serde_norway's error.
+        detail: String,
+    },
 }
 
 /// Writes `dir/metadata.yaml` atomically: a reader (or a crash) sees the old file or

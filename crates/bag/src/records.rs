@@ -7,10 +7,13 @@ use std::path::PathBuf;
 /// A recorded message.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BagMessage {
+    /// The channel's topic name.
     pub topic: String,
     /// `pkg/msg/Type` of the channel's schema ("" if none).
     pub schema_name: String,
+    /// MCAP log time (when the message was recorded), ns since the epoch.
     pub log_time: u64,
+    /// MCAP publish time (the message's stamp as the node records it), ns since the epoch.
     pub publish_time: u64,
     /// CDR payload with its encapsulation header.
     pub data: Vec<u8>,
@@ -19,16 +22,48 @@ pub struct BagMessage {
 /// A bag that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum BagError {
+    /// The file or directory could not be opened, listed or read (or is a directory
+    /// without `.mcap` files).
     #[error("{path}: cannot read: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file does not start with the MCAP magic.
     #[error("{path}: not an MCAP file (no MCAP magic at the start)")]
-    NotMcap { path: PathBuf },
+    NotMcap {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file is cut short or corrupt: the damage a strict read stops at, or record
+    /// lengths the MCAP reader gave up on (then `messages` is 0).
     #[error("{path}: truncated or corrupt after {messages} readable messages: {detail}")]
-    Corrupt { path: PathBuf, messages: usize, detail: String },
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// Messages read before the damage.
+        messages: usize,
+        /// What is wrong, and where in the file.
+        detail: String,
+    },
+    /// Writing failed (the mcap writer's error with its causes, or an unknown topic).
     #[error("{path}: {detail}")]
-    Write { path: PathBuf, detail: String },
+    Write {
+        /// The file being written.
+        path: PathBuf,
+        /// The error and its causes ([`crate::bag::error_chain`]).
+        detail: String,
+    },
+    /// The file could not be created (or already exists, for [`crate::bag::BagWriter::create_new`]).
     #[error("{path}: cannot create: {source}")]
-    Create { path: PathBuf, source: std::io::Error },
+    Create {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
 }
 
 /// Channels and schemas of a bag, by topic.

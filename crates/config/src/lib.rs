@@ -49,6 +49,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod mesh_file;
 
 use std::collections::BTreeMap;
@@ -69,18 +71,27 @@ pub const DEFAULT_PARAMS_YAML: &str = include_str!("../../../params/cheng_lim_20
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(untagged)]
 pub enum ParamValue {
+    /// `bool`.
     Bool(bool),
+    /// `integer` (64-bit).
     Integer(i64),
+    /// `double`.
     Double(f64),
+    /// `string`.
     String(String),
+    /// `bool_array`.
     BoolArray(Vec<bool>),
+    /// `integer_array`.
     IntegerArray(Vec<i64>),
+    /// `double_array`.
     DoubleArray(Vec<f64>),
+    /// `string_array`.
     StringArray(Vec<String>),
 }
 
 impl ParamValue {
-    pub fn type_name(&self) -> &'static str {
+    /// The type's name in errors: "double", "integer array", ...
+    pub(crate) fn type_name(&self) -> &'static str {
         match self {
             ParamValue::Bool(_) => "bool",
             ParamValue::Integer(_) => "integer",
@@ -178,18 +189,54 @@ fn is_empty_array(v: &ParamValue) -> bool {
 /// A parameter problem. Displayed as `<source>: <key>: <problem>`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
+    /// The params text is not YAML.
     #[error("{source_name}: not valid YAML: {message}")]
-    Yaml { source_name: String, message: String },
+    Yaml {
+        /// The file (or other source) of the text.
+        source_name: String,
+        /// The YAML parser's error.
+        message: String,
+    },
+    /// The file cannot be read, or is not laid out as a ROS 2 params file (or, for
+    /// [`map_from_json`], the JSON is not a parameter object).
     #[error("{source_name}: {message}")]
-    Layout { source_name: String, message: String },
+    Layout {
+        /// The file (or other source) of the text.
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A required parameter is not there.
     #[error("parameter `{key}`: missing")]
-    Missing { key: String },
+    Missing {
+        /// The parameter's name.
+        key: String,
+    },
+    /// A parameter of the wrong type.
     #[error("parameter `{key}`: expected {expected}, found {found}")]
-    WrongType { key: String, expected: &'static str, found: String },
+    WrongType {
+        /// The parameter's name.
+        key: String,
+        /// What was expected ("a number", "an integer", ...).
+        expected: &'static str,
+        /// The type found.
+        found: String,
+    },
+    /// A parameter with a value that cannot be used: out of range, inconsistent with
+    /// others, or naming a file that cannot be read.
     #[error("parameter `{key}`: {problem}")]
-    Invalid { key: String, problem: String },
+    Invalid {
+        /// The parameter's name (or the group of parameters).
+        key: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A parameter the node does not have.
     #[error("parameter `{key}`: unknown parameter")]
-    Unknown { key: String },
+    Unknown {
+        /// The parameter's name.
+        key: String,
+    },
 }
 
 fn yaml_scalar(key: &str, v: &serde_norway::Value) -> Result<ParamValue, ConfigError> {
@@ -330,6 +377,7 @@ pub struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
+    /// Reads from `map`.
     pub fn new(map: &'a ParamMap) -> Self {
         Reader { map }
     }
@@ -351,6 +399,7 @@ impl<'a> Reader<'a> {
         }
         Ok(v)
     }
+    /// A finite double > 0 (an integer is accepted).
     pub fn positive(&self, key: &str) -> Result<f64, ConfigError> {
         let v = self.f64(key)?;
         if v <= 0.0 {
@@ -358,6 +407,7 @@ impl<'a> Reader<'a> {
         }
         Ok(v)
     }
+    /// A finite double ≥ 0 (an integer is accepted).
     pub fn non_negative(&self, key: &str) -> Result<f64, ConfigError> {
         let v = self.f64(key)?;
         if v < 0.0 {
@@ -365,7 +415,8 @@ impl<'a> Reader<'a> {
         }
         Ok(v)
     }
-    pub fn ratio(&self, key: &str) -> Result<f64, ConfigError> {
+    /// A damping ratio: a finite double in [0, 1).
+    pub(crate) fn ratio(&self, key: &str) -> Result<f64, ConfigError> {
         let v = self.non_negative(key)?;
         if v >= 1.0 {
             return Err(ConfigError::Invalid {
@@ -375,7 +426,8 @@ impl<'a> Reader<'a> {
         }
         Ok(v)
     }
-    pub fn count(&self, key: &str) -> Result<u32, ConfigError> {
+    /// An integer in 1..1000 (a tooth count).
+    pub(crate) fn count(&self, key: &str) -> Result<u32, ConfigError> {
         match self.get(key)? {
             ParamValue::Integer(i) if *i > 0 && *i < 1000 => Ok(*i as u32),
             ParamValue::Integer(i) => {
@@ -395,12 +447,14 @@ impl<'a> Reader<'a> {
             other => Err(Self::wrong(key, "an integer", other)),
         }
     }
+    /// A bool.
     pub fn bool(&self, key: &str) -> Result<bool, ConfigError> {
         match self.get(key)? {
             ParamValue::Bool(b) => Ok(*b),
             other => Err(Self::wrong(key, "a bool", other)),
         }
     }
+    /// A string.
     pub fn string(&self, key: &str) -> Result<&'a str, ConfigError> {
         match self.get(key)? {
             ParamValue::String(s) => Ok(s),
@@ -415,10 +469,12 @@ impl<'a> Reader<'a> {
             other => Err(Self::wrong(key, "an array of strings", other)),
         }
     }
-    pub fn has(&self, key: &str) -> bool {
+    /// Whether the map has `key`.
+    pub(crate) fn has(&self, key: &str) -> bool {
         self.map.contains_key(key)
     }
-    pub fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
+    /// An array of finite doubles (an integer array is accepted).
+    pub(crate) fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
         let v = match self.get(key)? {
             ParamValue::DoubleArray(d) => d.clone(),
             ParamValue::IntegerArray(i) => i.iter().map(|x| *x as f64).collect(),
@@ -835,6 +891,8 @@ pub fn model_kind(map: &ParamMap) -> Result<ModelKind, ConfigError> {
     parse_model_kind("model", Reader::new(map).string("model")?)
 }
 
+/// Model kind from its name (`nltv`, `nlti` or `lti`); `key` names the parameter or
+/// option in the error.
 pub fn parse_model_kind(key: &str, s: &str) -> Result<ModelKind, ConfigError> {
     match s {
         "nlti" => Ok(ModelKind::Nlti),

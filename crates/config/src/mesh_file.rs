@@ -66,11 +66,11 @@ pub const COLUMNS: [&str; 30] = [
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}{}{}: {message}", where_line(*line), column.as_ref().map(|c| format!(", column {c}")).unwrap_or_default())]
 pub struct MeshFileError {
-    pub file: String,
+    pub(crate) file: String,
     /// 1-based; 0 when the problem is not on a line (the file cannot be read).
     pub line: usize,
-    pub column: Option<String>,
-    pub message: String,
+    pub(crate) column: Option<String>,
+    pub(crate) message: String,
 }
 
 fn where_line(line: usize) -> String {

@@ -42,6 +42,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![warn(missing_docs)]
+
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -51,31 +53,23 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 /// A figure that could not be drawn or written; the message starts with the file's path.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum PlotError {
     /// plotters failed on the file (its backend: the file could not be written or
     /// encoded, or a drawing operation failed).
-    Draw { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
+    #[error("{}: {source}", path.display())]
+    Draw {
+        /// The file being drawn (`<stem>.png` or `<stem>.svg`).
+        path: PathBuf,
+        /// plotters' error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// A colour map without a finite value, or without x or y values.
-    NoFiniteValue { path: PathBuf },
-}
-
-impl std::fmt::Display for PlotError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            PlotError::Draw { path, source } => write!(f, "{}: {source}", path.display()),
-            PlotError::NoFiniteValue { path } => write!(f, "{}: no finite value to draw", path.display()),
-        }
-    }
-}
-
-impl std::error::Error for PlotError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            PlotError::Draw { source, .. } => Some(source.as_ref()),
-            PlotError::NoFiniteValue { .. } => None,
-        }
-    }
+    #[error("{}: no finite value to draw", path.display())]
+    NoFiniteValue {
+        /// The file being drawn (`<stem>.png` or `<stem>.svg`).
+        path: PathBuf,
+    },
 }
 
 /// A failure while drawing one file, before its path is attached ([`Failure::at`]).
@@ -130,9 +124,13 @@ pub const PALETTE: [RGBColor; 7] = [
 
 /// One line of a chart.
 pub struct Series<'a> {
+    /// Legend entry.
     pub label: &'a str,
+    /// The (x, y) points, in the units of the axes' labels, drawn in this order.
     pub points: &'a [(f64, f64)],
+    /// Line colour.
     pub color: RGBColor,
+    /// Dash pattern.
     pub dash: Dash,
 }
 
@@ -189,7 +187,10 @@ where
 /// A tick: position and label.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tick {
+    /// Position on the axis, in the data's units (the value itself, not its logarithm,
+    /// on a log axis).
     pub at: f64,
+    /// Text printed at the tick (on a log axis with the SI prefix and unit).
     pub label: String,
 }
 
@@ -601,7 +602,7 @@ where
     Ok(root.present()?)
 }
 
-/// A colour map z[i][j] over x[i], y[j] (sorted), each cell centred on its (x, y), as
+/// A colour map `z[i][j]` over `x[i]`, `y[j]` (sorted), each cell centred on its (x, y), as
 /// `<stem>.png` and `<stem>.svg` (60 dB range).
 #[allow(clippy::too_many_arguments)]
 pub fn color_map(
@@ -626,8 +627,11 @@ pub fn color_map(
 
 /// A group of polylines drawn in one colour with one legend entry.
 pub struct Shapes<'a> {
+    /// Legend entry of the group.
     pub label: &'a str,
+    /// The polylines, each a sequence of (x, y) points in the units of the axes' labels.
     pub lines: &'a [Vec<(f64, f64)>],
+    /// Colour of every line of the group.
     pub color: RGBColor,
     /// Line width in pixels.
     pub width: u32,

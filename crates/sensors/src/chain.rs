@@ -51,6 +51,7 @@ impl Default for ChainSpec {
 }
 
 impl ChainSpec {
+    /// Parameters out of range, described for the user (the caller names the sensor).
     pub fn validate(&self) -> Result<(), SpecError> {
         if !(self.sensitivity.is_finite() && self.sensitivity > 0.0) {
             return Err(SpecError::Sensitivity(self.sensitivity));
@@ -117,7 +118,8 @@ pub struct Chain {
 }
 
 impl Chain {
-    pub fn new(spec: ChainSpec) -> Chain {
+    /// The chain of `spec`, its noise at the start of its seed's stream.
+    pub(crate) fn new(spec: ChainSpec) -> Chain {
         let (step_v, code_max) = if spec.adc_bits > 0 {
             let codes = 2f64.powi(spec.adc_bits as i32);
             (2.0 * spec.adc_range / codes, codes / 2.0 - 1.0)
@@ -128,7 +130,8 @@ impl Chain {
         let step_units = step_v / spec.sensitivity;
         Chain { spec, rng: spec.noise_seed, zig: Ziggurat::shared(), step_v, inv_step_v, step_units, code_max }
     }
-    pub fn reset(&mut self) {
+    /// Back to the start of the noise stream.
+    pub(crate) fn reset(&mut self) {
         self.rng = self.spec.noise_seed;
     }
     fn next_u64(&mut self) -> u64 {

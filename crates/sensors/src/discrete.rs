@@ -77,7 +77,10 @@ pub const BAND_LOW_HZ: f64 = 50.0;
 /// pair, Im ≥ 0; real poles with Im = 0), all with Re < 0, and its response at s = jω
 /// for each input.
 pub trait Continuous {
+    /// The poles in the s-plane, rad/s: one of each conjugate pair (Im ≥ 0), real ones
+    /// with Im = 0, all with Re < 0.
     fn poles(&self) -> Vec<Complex64>;
+    /// Number of inputs.
     fn inputs(&self) -> usize;
     /// H(jω) of input `j`, ω in rad/s (ω = 0: the static response).
     fn response(&self, j: usize, omega: f64) -> Complex64;
@@ -96,12 +99,23 @@ pub trait Continuous {
 pub enum RealiseError {
     /// The const sizes of the [`Discrete`] asked for do not fit the inputs (a bug).
     #[error("internal: {inputs} inputs for sections of {sections}, a history of {history} and {taps} taps")]
-    Shape { inputs: usize, sections: usize, history: usize, taps: usize },
+    Shape {
+        /// Inputs of the transfer function ([`Continuous::inputs`]).
+        inputs: usize,
+        /// Numerator coefficients per section, `S` (must be `TAPS` × inputs).
+        sections: usize,
+        /// Input history, `H` (must be `DIRECT_TAPS` × inputs).
+        history: usize,
+        /// Direct FIR taps per input asked for (must be in `TAPS..=DIRECT_TAPS`).
+        taps: usize,
+    },
+    /// A pole with Re ≥ 0 (or not finite), rad/s.
     #[error("pole {0} is not stable (Re must be < 0)")]
     UnstablePole(Complex64),
     /// nalgebra's SVD could not solve the fit's least squares (its message).
     #[error("least squares failed: {0}")]
     LeastSquares(&'static str),
+    /// A least-squares problem without unknowns (a bug).
     #[error("no unknowns")]
     NoUnknowns,
 }
@@ -121,9 +135,9 @@ pub struct Accuracy {
 /// m < [`TAPS`]. `S = TAPS · inputs`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Section<const S: usize> {
-    pub a1: f64,
-    pub a2: f64,
-    pub b: [f64; S],
+    pub(crate) a1: f64,
+    pub(crate) a2: f64,
+    pub(crate) b: [f64; S],
 }
 
 /// A discrete multi-input, single-output filter: sections plus a direct FIR, on a
@@ -131,14 +145,14 @@ pub struct Section<const S: usize> {
 /// `[x(n) for each input, x(n−1) for each input, …]` (`S = TAPS · inputs`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Discrete<const S: usize, const H: usize> {
-    pub sections: Vec<Section<S>>,
-    pub direct: [f64; H],
+    pub(crate) sections: Vec<Section<S>>,
+    pub(crate) direct: [f64; H],
     /// Taps of the direct FIR per input (≤ [`DIRECT_TAPS`]; `direct` is 0 beyond).
     pub taps: usize,
     /// Continuous poles realised as sections, and those left to the FIR taps.
-    pub realised_poles: usize,
-    pub folded_poles: usize,
-    pub accuracy: Accuracy,
+    pub(crate) realised_poles: usize,
+    pub(crate) folded_poles: usize,
+    pub(crate) accuracy: Accuracy,
     /// A modal model's realisation: the numerators shared by the inputs (`sections`
     /// then hold their products with the weights).
     pub modal: Option<Modal>,
@@ -150,8 +164,8 @@ pub struct Discrete<const S: usize, const H: usize> {
 /// of one per mode and input ([`Continuous::modal_weights`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Modal {
-    pub weights: Vec<Vec<f64>>,
-    pub numerators: Vec<[f64; TAPS]>,
+    pub(crate) weights: Vec<Vec<f64>>,
+    pub(crate) numerators: Vec<[f64; TAPS]>,
 }
 
 /// Sections per block of the stepping loop.
@@ -662,7 +676,8 @@ impl<const S: usize, const H: usize> Discrete<S, H> {
     pub fn prime(&mut self, hist: &[f64; H]) {
         self.run.run(hist, true);
     }
-    pub fn reset(&mut self) {
+    /// Every state to 0 (at rest under no input).
+    pub(crate) fn reset(&mut self) {
         let r = &mut self.run;
         for x in r.w1.iter_mut().chain(&mut r.w2).chain(&mut r.f1).chain(&mut r.f2) {
             *x = 0.0;

@@ -37,13 +37,21 @@ const WEIGHT_FLOOR: f64 = 1e-3;
 /// Why [`vector_fit`] found no model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FitError {
+    /// Fewer than `poles` + 2 frequencies.
     #[error("{frequencies} frequencies are too few for {poles} poles")]
-    TooFewFrequencies { frequencies: usize, poles: usize },
+    TooFewFrequencies {
+        /// Frequencies of the data.
+        frequencies: usize,
+        /// Poles asked for.
+        poles: usize,
+    },
+    /// Every input's FRF is zero at every frequency.
     #[error("every FRF is zero")]
     AllZero,
     /// nalgebra's SVD could not solve for the relocated poles (its message).
     #[error("pole identification failed: {0}")]
     PoleIdentification(&'static str),
+    /// The relocated poles stopped being finite.
     #[error("pole relocation diverged")]
     PoleRelocationDiverged,
     /// nalgebra's SVD could not solve for the residues (its message).

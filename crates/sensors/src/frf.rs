@@ -46,9 +46,10 @@ pub struct Frf {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{source_name}:{line}: {message}")]
 pub struct FrfError {
-    pub source_name: String,
+    pub(crate) source_name: String,
+    /// The line of the problem (1-based).
     pub line: usize,
-    pub message: String,
+    pub(crate) message: String,
 }
 
 struct Ctx<'a> {
@@ -64,7 +65,9 @@ impl Ctx<'_> {
 /// The UFF reference nodes of the two bearings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UffNodes {
+    /// Reference node of the pinion bearing's inputs (directions x, y, z in S1).
     pub pinion_node: i64,
+    /// Reference node of the gear bearing's inputs (directions x, y, z in S2).
     pub gear_node: i64,
 }
 

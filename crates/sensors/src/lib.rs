@@ -68,6 +68,8 @@
 //! # Ok::<(), hypoid_sensors::SensorError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod chain;
 pub mod discrete;
 pub mod fit;
@@ -161,23 +163,20 @@ pub enum SensorKind {
 }
 
 impl SensorKind {
+    /// SI unit of the quantity: "m/s²" or "Pa".
     pub fn unit(&self) -> &'static str {
         match self {
             SensorKind::Accelerometer => "m/s²",
             SensorKind::Microphone => "Pa",
         }
     }
+    /// The kind named `accelerometer` or `microphone` (the `sensors.<name>.kind`
+    /// parameter).
     pub fn parse(s: &str) -> Option<SensorKind> {
         match s {
             "accelerometer" => Some(SensorKind::Accelerometer),
             "microphone" => Some(SensorKind::Microphone),
             _ => None,
-        }
-    }
-    pub fn name(&self) -> &'static str {
-        match self {
-            SensorKind::Accelerometer => "accelerometer",
-            SensorKind::Microphone => "microphone",
         }
     }
     /// Reference of `level_db`: 20 µPa for sound pressure; 1 µm/s² for acceleration
@@ -193,6 +192,7 @@ impl SensorKind {
 /// FRF transfer path: the measured data and how to fit it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrfPath {
+    /// The measured FRFs.
     pub data: frf::Frf,
     /// Poles of the rational fit (even: complex pairs).
     pub poles: usize,
@@ -203,17 +203,24 @@ pub struct FrfPath {
 /// The transfer path from the bearing forces to the sensor's quantity.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TransferPath {
+    /// A modal model.
     Modal(ModalPath),
+    /// Measured FRFs, fitted by a rational model.
     Frf(FrfPath),
 }
 
 /// One sensor.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorSpec {
+    /// The sensor's name (non-empty, distinct within a bank).
     pub name: String,
+    /// What it measures.
     pub kind: SensorKind,
+    /// From the bearing forces to the measured quantity.
     pub path: TransferPath,
+    /// The measurement chain after the path.
     pub chain: ChainSpec,
+    /// The orders it tracks.
     pub orders: OrderSpec,
     /// Whether to A-weight the reading for `a_weighted_rms` and `level_db` (IEC
     /// 61672-1); `None`: the kind's default, [`SensorSpec::a_weighted`].
@@ -235,17 +242,44 @@ impl SensorSpec {
 /// A sensor the bank cannot build.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SensorError {
+    /// A sensor (or the bank: sensor `*`) that cannot be built as given: a name
+    /// missing or repeated, the sample rate or pinion teeth out of range, `frf.poles`
+    /// out of range.
     #[error("sensor `{sensor}`: {problem}")]
-    Invalid { sensor: String, problem: String },
+    Invalid {
+        /// The sensor's name (`*` for the whole bank).
+        sensor: String,
+        /// What is wrong.
+        problem: String,
+    },
     /// A fit that does not reproduce its data, pointing at the worst data line.
     #[error("{source_name}:{line}: sensor `{sensor}`: {problem}")]
-    Fit { sensor: String, source_name: String, line: usize, problem: String },
+    Fit {
+        /// The sensor's name.
+        sensor: String,
+        /// The FRF file ([`frf::Frf::source_name`]).
+        source_name: String,
+        /// The line of the worst-fitted value (1-based).
+        line: usize,
+        /// What is wrong.
+        problem: String,
+    },
     /// A chain, order list or modal path out of range ([`SpecError`]).
     #[error("sensor `{sensor}`: {source}")]
-    Spec { sensor: String, source: SpecError },
+    Spec {
+        /// The sensor's name.
+        sensor: String,
+        /// The problem.
+        source: SpecError,
+    },
     /// A path or weighting filter that cannot be realised at the rate.
     #[error("sensor `{sensor}`: {source}")]
-    Realise { sensor: String, source: discrete::RealiseError },
+    Realise {
+        /// The sensor's name.
+        sensor: String,
+        /// The problem.
+        source: discrete::RealiseError,
+    },
 }
 
 /// A part of a [`SensorSpec`] out of range: [`ChainSpec::validate`],
@@ -253,34 +287,70 @@ pub enum SensorError {
 /// problem for the user; the caller names the sensor (and the key).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SpecError {
+    /// [`ChainSpec::sensitivity`] not > 0 (or not finite), V/(m/s²) or V/Pa.
     #[error("sensitivity {0} must be > 0")]
     Sensitivity(f64),
+    /// [`ChainSpec::noise_rms`] not ≥ 0 (or not finite), m/s² or Pa.
     #[error("noise_rms {0} must be ≥ 0")]
     NoiseRms(f64),
+    /// [`ChainSpec::adc_bits`] above 32.
     #[error("adc_bits {0} must be 0 (none) to 32")]
     AdcBits(u32),
+    /// [`ChainSpec::adc_range`] not > 0 (or not finite), V.
     #[error("adc_range {0} V must be > 0")]
     AdcRange(f64),
+    /// More than [`MAX_ORDERS`] orders (mesh and shaft orders together).
     #[error("{0} orders: at most {max}", max = MAX_ORDERS)]
     TooManyOrders(usize),
+    /// [`OrderSpec::window_revolutions`] outside 1..=1000.
     #[error("window_revolutions {0} must be in 1..=1000")]
     WindowRevolutions(u32),
+    /// An order not > 0, or not a whole number of cycles in the window.
     #[error(
         "shaft order {order} must be > 0 and a whole number of cycles in the window of {window_revolutions} pinion \
          revolution(s) (a multiple of 1/{window_revolutions})"
     )]
-    ShaftOrder { order: f64, window_revolutions: u32 },
+    ShaftOrder {
+        /// The order, in pinion shaft orders (a mesh order times the pinion teeth).
+        order: f64,
+        /// [`OrderSpec::window_revolutions`].
+        window_revolutions: u32,
+    },
+    /// A modal path without modes.
     #[error("modal path with no modes")]
     NoModes,
+    /// A modal path whose lists are not one entry per mode.
     #[error(
         "{frequencies} frequencies but {damping_ratios} damping ratios, {input_rows} input participation rows and \
          {output_participations} output participations"
     )]
-    ModeCounts { frequencies: usize, damping_ratios: usize, input_rows: usize, output_participations: usize },
+    ModeCounts {
+        /// Entries of [`ModalPath::frequency_hz`].
+        frequencies: usize,
+        /// Entries of [`ModalPath::damping_ratio`].
+        damping_ratios: usize,
+        /// Rows of [`ModalPath::input_participation`].
+        input_rows: usize,
+        /// Entries of [`ModalPath::output_participation`].
+        output_participations: usize,
+    },
+    /// A mode's natural frequency not > 0 (or not finite).
     #[error("mode {mode}: frequency {hz} Hz must be > 0")]
-    ModeFrequency { mode: usize, hz: f64 },
+    ModeFrequency {
+        /// The mode's index (0-based).
+        mode: usize,
+        /// Its frequency, Hz.
+        hz: f64,
+    },
+    /// A mode's damping ratio outside (0, 1).
     #[error("mode {mode}: damping ratio {ratio} must be in (0, 1)")]
-    DampingRatio { mode: usize, ratio: f64 },
+    DampingRatio {
+        /// The mode's index (0-based).
+        mode: usize,
+        /// Its damping ratio.
+        ratio: f64,
+    },
+    /// An input or output participation that is not finite.
     #[error("participation {0} is not finite")]
     Participation(f64),
 }
@@ -299,6 +369,7 @@ pub struct SensorLevels {
     pub level_db: f64,
     /// The configured orders, `order_count` of them: mesh orders, then shaft orders.
     pub orders: [OrderLevel; MAX_ORDERS],
+    /// Number of configured orders: the first `order_count` of `orders` hold them.
     pub order_count: usize,
     /// Index (samples out of `step` since the last reset) of the window's first sample.
     pub window_first_sample: u64,
@@ -318,7 +389,7 @@ pub struct PathReport {
     /// FRF paths: worst relative residual |H_realised − H_data| / |H_data| over the
     /// data points in the band, and the fitted poles. Modal paths: 0 and their modes.
     pub fit_residual: f64,
-    pub poles: usize,
+    pub(crate) poles: usize,
     /// Poles above 0.45 of the sample rate, carried by the FIR taps.
     pub folded_poles: usize,
     /// Taps per input of the direct FIR ([`SHORT_FIR_BUDGET`]).
@@ -396,6 +467,8 @@ fn realise(name: &str, source: discrete::RealiseError) -> SensorError {
 }
 
 impl SensorBank {
+    /// The sensors of `specs`, stepped at `sample_rate_hz` (Hz, ≥ 1000) on a pinion of
+    /// `pinion_teeth` teeth (for the mesh orders); each path realised and checked.
     pub fn new(specs: &[SensorSpec], sample_rate_hz: f64, pinion_teeth: u32) -> Result<SensorBank, SensorError> {
         let bank_err = |p: String| invalid("*", p);
         if !(sample_rate_hz.is_finite() && sample_rate_hz >= 1000.0) {
@@ -478,15 +551,19 @@ impl SensorBank {
             wide: Avx2Fma::detect(),
         })
     }
+    /// Number of sensors.
     pub fn len(&self) -> usize {
         self.sensors.len()
     }
+    /// Whether the bank has no sensors.
     pub fn is_empty(&self) -> bool {
         self.sensors.is_empty()
     }
+    /// Sensor i's name.
     pub fn name(&self, i: usize) -> &str {
         &self.sensors[i].name
     }
+    /// Sensor i's kind.
     pub fn kind(&self, i: usize) -> SensorKind {
         self.sensors[i].kind
     }
@@ -494,6 +571,7 @@ impl SensorBank {
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.sensors.iter().position(|s| s.name == name)
     }
+    /// The sample rate, Hz.
     pub fn sample_rate(&self) -> f64 {
         self.sample_rate
     }

@@ -44,6 +44,8 @@ impl OrderSpec {
     pub fn shaft_orders(&self, pinion_teeth: u32) -> Vec<f64> {
         self.mesh_orders.iter().map(|m| m * pinion_teeth as f64).chain(self.shaft_orders.iter().copied()).collect()
     }
+    /// Orders or window out of range for a pinion of `pinion_teeth`, described for the
+    /// user (the caller names the sensor).
     pub fn validate(&self, pinion_teeth: u32) -> Result<(), SpecError> {
         let all = self.shaft_orders(pinion_teeth);
         if all.len() > MAX_ORDERS {
@@ -81,9 +83,9 @@ pub struct OrderLevel {
 #[derive(Debug, Clone)]
 pub struct Tracker {
     /// Indices into the bank's table of phasors, and the shaft orders.
-    pub order_index: Vec<usize>,
-    pub orders: Vec<f64>,
-    pub pinion_teeth: u32,
+    pub(crate) order_index: Vec<usize>,
+    pub(crate) orders: Vec<f64>,
+    pub(crate) pinion_teeth: u32,
     /// 1 / the window length in mesh phase, 1/rad.
     inv_window: f64,
     current: i64,
@@ -102,26 +104,28 @@ pub struct Tracker {
 
 /// A run of samples for [`Tracker::push_run`] (its doc says what each field is).
 pub struct Run<'a, R: Fn(usize) -> (f64, f64, bool)> {
-    pub index0: u64,
-    pub reading: R,
-    pub track: &'a [(bool, f64, f64)],
-    pub phasors: &'a [(f64, f64)],
-    pub stride: usize,
+    pub(crate) index0: u64,
+    pub(crate) reading: R,
+    pub(crate) track: &'a [(bool, f64, f64)],
+    pub(crate) phasors: &'a [(f64, f64)],
+    pub(crate) stride: usize,
 }
 
 /// What a finished window gives.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Window {
-    pub rms: f64,
-    pub a_rms: f64,
-    pub orders: [OrderLevel; MAX_ORDERS],
-    pub first_sample: u64,
-    pub samples: u64,
-    pub clipped: u64,
+    pub(crate) rms: f64,
+    pub(crate) a_rms: f64,
+    pub(crate) orders: [OrderLevel; MAX_ORDERS],
+    pub(crate) first_sample: u64,
+    pub(crate) samples: u64,
+    pub(crate) clipped: u64,
 }
 
 impl Tracker {
-    pub fn new(orders: Vec<f64>, order_index: Vec<usize>, pinion_teeth: u32, revolutions: u32) -> Tracker {
+    /// A tracker of `orders` (pinion shaft orders; `order_index` their places in the
+    /// bank's phasor table) over windows of `revolutions` pinion revolutions.
+    pub(crate) fn new(orders: Vec<f64>, order_index: Vec<usize>, pinion_teeth: u32, revolutions: u32) -> Tracker {
         Tracker {
             order_index,
             orders,
@@ -141,7 +145,9 @@ impl Tracker {
             last: Window::default(),
         }
     }
-    pub fn reset(&mut self) {
+    /// Starts over as new at sample index 0: the partial window's sums are dropped (the
+    /// latest finished window stays in `last`).
+    pub(crate) fn reset(&mut self) {
         self.current = 0;
         self.entered_low = true;
         self.entered_high = false;
@@ -165,7 +171,7 @@ impl Tracker {
     /// `phasors[k * stride..]`. Untracked samples are skipped. Returns
     /// how many windows finished ([`Tracker::last`] holds the latest).
     ///
-    /// Always inlined, with the window change out of line ([`Tracker::enter`]): it runs
+    /// Always inlined, with the window change out of line (`Tracker::enter`): it runs
     /// inside the bank's AVX2-compiled loop, where a call of its own per sample,
     /// returning the whole window by value, cost more than the accumulation (perf of
     /// `cargo bench --bench solver -- sensor`). Between window changes the sums are
