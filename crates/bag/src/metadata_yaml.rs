@@ -310,8 +310,8 @@ pub fn read(dir: &Path) -> Result<Option<BagMetadata>, MetadataError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(source) => return Err(MetadataError::Io { path, source }),
     };
-    let m: MetadataFile =
-        serde_norway::from_str(&text).map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
+    let m: MetadataFile = serde_norway::from_str(&text)
+        .map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
     Ok(Some(m.rosbag2_bagfile_information))
 }
 
