@@ -333,7 +333,10 @@ fn main() {
     }
     let mut out = String::new();
     for (pkg, msgs) in &by_pkg {
-        let _ = writeln!(out, "/// The `{pkg}` message types.\npub mod {pkg} {{\n    use serde::{{Deserialize, Serialize}};");
+        let _ = writeln!(
+            out,
+            "/// The `{pkg}` message types.\npub mod {pkg} {{\n    use serde::{{Deserialize, Serialize}};"
+        );
         for m in msgs {
             let key = format!("{}/{}", m.package, m.name);
             let _ = writeln!(out, "    /// `{key}`, generated from its .msg file.");
@@ -353,7 +356,11 @@ fn main() {
             let _ = writeln!(out, "    }}");
             let _ = writeln!(out, "    impl {} {{", m.name);
             for (ty, n, v) in &m.constants {
-                let _ = writeln!(out, "        /// The .msg constant `{n}`.\n        pub const {n}: {} = {v};", rust_type(ty));
+                let _ = writeln!(
+                    out,
+                    "        /// The .msg constant `{n}`.\n        pub const {n}: {} = {v};",
+                    rust_type(ty)
+                );
             }
             let _ = writeln!(out, "    }}");
             let mut d = vec![];
