@@ -17,16 +17,14 @@ fn have_cyclone_c() -> bool {
     Command::new("pkg-config").args(["--exists", "CycloneDDS"]).status().is_ok_and(|s| s.success())
 }
 
-/// Build tests/peer/c/endpoints.c against the system's Cyclone DDS. Like the Python
-/// venv, the harness provides what it needs: on a Debian machine, as root, it installs
-/// cyclonedds-dev and pkg-config itself (`.ci/run` does so up front).
+/// Build tests/peer/c/endpoints.c against the system's Cyclone DDS, which
+/// `bash .ci/setup` installs (Debian's cyclonedds-dev and pkg-config); the test
+/// installs nothing itself.
 fn endpoints_tool() -> PathBuf {
-    if !have_cyclone_c() && is_root() {
-        let _ = Command::new("apt-get").args(["install", "-y", "cyclonedds-dev", "pkg-config"]).status();
-    }
     assert!(
         have_cyclone_c(),
-        "needs Eclipse Cyclone DDS's C library: `apt-get install cyclonedds-dev pkg-config` (Debian)"
+        "needs Eclipse Cyclone DDS's C library (`pkg-config --exists CycloneDDS` fails): \
+         run `bash .ci/setup` first (as root on Debian it installs cyclonedds-dev and pkg-config)"
     );
     let out = common::target_dir().join("cyclone-endpoints");
     let src = common::peer_dir().join("c").join("endpoints.c");
@@ -41,13 +39,6 @@ fn endpoints_tool() -> PathBuf {
         .expect("cc");
     assert!(st.success(), "building {}", src.display());
     out
-}
-
-fn is_root() -> bool {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("Uid:")).map(|l| l.split_whitespace().nth(1) == Some("0")))
-        .unwrap_or(false)
 }
 
 #[test]

@@ -303,10 +303,31 @@ fn follows_sim_time_from_clock() {
     assert!(stamps.len() > 100, "mesh_force under sim time: {}", stamps.len());
     let (lo, hi) = (stamps.iter().cloned().fold(f64::INFINITY, f64::min), stamps.iter().cloned().fold(0.0, f64::max));
     assert!(lo >= 1000.0 && hi <= 1002.0, "stamps follow /clock: {lo}..{hi}");
-    // Half-speed clock: about 500 ticks per wall second at 1 kHz.
+    // Half-speed clock: the node ticks once per 1 ms of /clock time, not of wall time.
+    // Checked on stamps and counts rather than messages per wall second, which a loaded
+    // machine bends. (1) Model time is /clock time: the stamps step 1 ms a tick.
+    let mut st = stamps.clone();
+    st.sort_by(f64::total_cmp);
+    let mut dt: Vec<f64> = st.windows(2).map(|w| w[1] - w[0]).collect();
+    dt.sort_by(f64::total_cmp);
+    let median = dt[dt.len() / 2];
+    assert!((median - 1e-3).abs() < 1e-6, "one tick per ms of /clock time: median stamp step {median} s");
+    // (2) Never ahead of the clock: the peer sends 1000 + 0.5·t at its time t, so a
+    // message it received at t carries at most that stamp, however late either process
+    // ran. A node ticking on its wall clock from the first /clock would be at about
+    // 1000 + t.
     let t = col(&r, "mesh_force", "t");
-    let n = t.iter().filter(|&&x| (0.5..2.5).contains(&x)).count() as f64 / 2.0;
-    assert!((n - 500.0).abs() < 100.0, "{n} messages per wall second");
+    assert_eq!(t.len(), stamps.len(), "one receive time per stamp");
+    let ahead = stamps.iter().zip(&t).map(|(s, t)| s - (1000.0 + 0.5 * t)).fold(f64::MIN, f64::max);
+    eprintln!(
+        "measured: {} ticks, stamps {lo:.3}..{hi:.3} s, median step {:.6} s, stamp - /clock sent by its receipt <= {:+.4} s",
+        st.len(),
+        median,
+        ahead
+    );
+    assert!(ahead <= 1e-6, "a stamp {ahead:.6} s ahead of the /clock sent by the time it was received");
+    // (3) It followed the clock: at least 500 ticks (0.5 s) of the 1.5 s of /clock sent.
+    assert!(st.len() >= 500, "{} ticks of /clock time received ({lo}..{hi})", st.len());
 }
 
 #[test]

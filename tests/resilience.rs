@@ -265,9 +265,20 @@ fn dead_dds_ends_the_node_non_zero_with_the_recording_closed() {
         &[("RUSTDDS_TEST_FAULT_EXIT_EVENT_LOOP_MS", "3000")],
     );
     let (code, log, took) = wait_exit(node.take(), Duration::from_secs(30));
-    eprintln!("measured: the node exited {took:.1?} after start (DDS died at about 3 s), code {code:?}");
+    // How long the node ran, in model time (its own count of ticks, from the shutdown
+    // line): the loop never runs ahead of the wall clock (late ticks are skipped, not
+    // caught up), so this stays within the wall time to the exit however loaded the
+    // machine is, and a node that ran on after DDS died would pile up ticks here.
+    let model_s: f64 = log
+        .lines()
+        .find_map(|l| l.split("shutting down after ").nth(1)?.split(" s of model time").next()?.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no model time in the shutdown line:\n{log}"));
+    eprintln!(
+        "measured: the node exited after {model_s:.3} s of model time, {took:.1?} of wall time \
+         (DDS died at about 3 s), code {code:?}"
+    );
     assert_eq!(code, Some(1), "{log}");
-    assert!(took < Duration::from_secs(3 + 5), "exited only after {took:?}: {log}");
+    assert!(model_s < (3 + 5) as f64, "exited only after {model_s:.3} s of model time: {log}");
     assert!(log.contains("watchdog") && log.contains("DDS is dead"), "{log}");
     // Closed with its summary: the strict independent reader reads it.
     let d = decode(&bag);
@@ -338,9 +349,13 @@ fn a_writer_of_another_type_on_a_command_topic_is_not_taken() {
         .expect("topic");
     let w =
         dp.create_publisher(&q).expect("publisher").create_datawriter_no_key_cdr::<Vector3>(&t, None).expect("writer");
+    // A count of writes, not a span of wall time: at least WRITES of them, 2 ms apart,
+    // and for at least the 5 s the peer listens (so they overlap its run when
+    // discovery is quick). The 60 s only bounds the wait on a loaded machine.
+    const WRITES: u64 = 2000;
     let t0 = Instant::now();
     let mut sent = 0;
-    while t0.elapsed() < Duration::from_secs(5) {
+    while (sent < WRITES || t0.elapsed() < Duration::from_secs(5)) && t0.elapsed() < Duration::from_secs(60) {
         if w.write(Vector3 { x: 123.456, y: 0.0, z: 0.0 }, None).is_ok() {
             sent += 1;
         }
@@ -351,7 +366,7 @@ fn a_writer_of_another_type_on_a_command_topic_is_not_taken() {
     assert_eq!(code, Some(0), "{log}");
     let last = &r["topics"]["diagnostics"]["last"]["status"][0]["values"];
     eprintln!("measured: {sent} Vector3 written on cmd/input_torque; node torque {}", last["pinion_torque_nm"]);
-    assert!(sent > 1000, "{sent} written");
+    assert!(sent >= WRITES, "only {sent} of {WRITES} written in 60 s");
     assert_eq!(last["accepted_commands"], "0", "{last}");
     let torque: f64 = last["pinion_torque_nm"].as_str().and_then(|s| s.parse().ok()).unwrap_or(f64::NAN);
     assert!((torque - 226.0).abs() < 1e-9, "the Vector3 became a torque command: {torque}");

@@ -412,7 +412,7 @@ fn a_burst_of_writes_wakes_the_event_loop_once() {
 fn a_writer_waiting_for_acknowledgements_is_woken() {
     // PATCH(notify-only-waiters): the send buffer skips its condvar notify when nobody
     // waits. A thread in `wait_for_acknowledgments` does wait on it: if it were not
-    // counted, it would sleep its whole max_wait (5 s here) every time instead of
+    // counted, it would sleep its whole max_wait (600 s here) every time instead of
     // waking at the ACKNACK.
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let domain = common::free_domain();
@@ -421,17 +421,38 @@ fn a_writer_waiting_for_acknowledgements_is_woken() {
     let w = writer(&a, "acked", "Sample", &q);
     let mut r = reader(&b, "acked", "Sample", &q);
     assert!(wait_matched(&w, &mut r, Duration::from_secs(10)), "not matched");
+    // No bound on how quick a wake-up is (a loaded machine stretches any): the waiter's
+    // own timeout is far beyond any acknowledgement round trip, so one that is not woken
+    // does not come back at all. This thread waits up to 60 s for each acknowledged
+    // write: a bound on waiting for the event, 10 times shorter than the waiter's sleep.
+    const MAX_WAIT: Duration = Duration::from_secs(600);
+    const WRITES: usize = 20;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let waiter = std::thread::spawn(move || {
+        for k in 0..WRITES {
+            w.write(Sample { data: k as f64 }, None).expect("write");
+            let t0 = Instant::now();
+            let acked = w.wait_for_acknowledgments(MAX_WAIT).map_err(|e| format!("{e:?}"));
+            if tx.send((k, acked, t0.elapsed())).is_err() {
+                return;
+            }
+            while let Ok(Some(_)) = r.take_next_sample() {}
+        }
+    });
     let mut longest = Duration::ZERO;
-    for k in 0..20 {
-        w.write(Sample { data: k as f64 }, None).expect("write");
-        let t0 = Instant::now();
-        let acked = w.wait_for_acknowledgments(Duration::from_secs(5));
-        longest = longest.max(t0.elapsed());
-        assert!(matches!(acked, Ok(true)), "write {k} not acknowledged in 5 s: {acked:?}");
-        while let Ok(Some(_)) = r.take_next_sample() {}
+    for k in 0..WRITES {
+        let (got, acked, took) = rx.recv_timeout(Duration::from_secs(60)).unwrap_or_else(|_| {
+            panic!("write {k}: not back within 60 s: the waiter sleeps to its {MAX_WAIT:?} timeout, not woken")
+        });
+        assert_eq!(got, k);
+        assert_eq!(acked, Ok(true), "write {k} not acknowledged");
+        longest = longest.max(took);
     }
-    eprintln!("measured: longest wait for an acknowledgement {:.1} ms", longest.as_secs_f64() * 1e3);
-    assert!(longest < Duration::from_millis(2500), "a waiter slept to its timeout ({longest:?}): not woken");
+    waiter.join().expect("waiter thread");
+    eprintln!(
+        "measured: {WRITES} acknowledged writes, longest wait {:.1} ms (the waiter's timeout {MAX_WAIT:?})",
+        longest.as_secs_f64() * 1e3
+    );
 }
 
 /// The sequence number of the last sample `w` stored, as `write_with_options` reports it.

@@ -1,5 +1,7 @@
 //! Shared helpers for the integration tests that drive hypoid_dynamics from a
 //! third-party DDS peer (Eclipse Cyclone DDS via PyPI `cyclonedds`, see tests/peer/).
+//! What they need from outside the cargo graph (the Python venv, Cyclone's C library)
+//! comes from `bash .ci/setup`, never from a test.
 //!
 //! Include with `mod common;`. Every test binary uses a different subset, hence the
 //! blanket `dead_code` allowance.
@@ -7,14 +9,14 @@
 
 use std::ffi::OsStr;
 use std::fs;
-use std::io::{ErrorKind, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
@@ -33,11 +35,12 @@ pub fn target_dir() -> PathBuf {
 
 // ------------------------------------------------------------------ Python venv
 
-/// Bumped when the way the venv is built changes, so old venvs get rebuilt.
+/// Bumped when the way the venv is built changes, so old venvs count as stale.
+/// `.ci/setup` writes the same format.
 const VENV_FORMAT: &str = "pyenv-v1";
 
 /// FNV-1a: a hash that stays the same across Rust releases (unlike DefaultHasher),
-/// so a toolchain update does not force a pip reinstall.
+/// and that `.ci/setup` recomputes in a few lines of Python.
 fn fnv1a64(parts: &[&[u8]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for p in parts {
@@ -49,117 +52,53 @@ fn fnv1a64(parts: &[&[u8]]) -> u64 {
     h
 }
 
-/// Removes the lock directory when the builder finishes or panics.
-struct DirLock(PathBuf);
-impl Drop for DirLock {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
+/// The test venv's directory: `$HYPOID_PYENV`, else `<target>/pyenv` (the rule
+/// `.ci/setup` follows).
+pub fn venv_dir() -> PathBuf {
+    std::env::var_os("HYPOID_PYENV").map(PathBuf::from).unwrap_or_else(|| target_dir().join("pyenv"))
 }
 
-/// Cross-process lock: `mkdir` is atomic, so exactly one test binary builds the venv
-/// while the others wait. A lock whose owner process is gone (killed test run) is
-/// taken over.
-fn acquire_lock(lock: &Path, what: &str) -> DirLock {
-    let start = Instant::now();
-    loop {
-        match fs::create_dir(lock) {
-            Ok(()) => {
-                let _ = fs::write(lock.join("pid"), std::process::id().to_string());
-                return DirLock(lock.to_path_buf());
-            }
-            Err(e) if e.kind() == ErrorKind::AlreadyExists => {
-                let owner = fs::read_to_string(lock.join("pid")).ok();
-                let stale = match owner.as_deref().map(str::trim).map(str::parse::<u32>) {
-                    Some(Ok(pid)) => !Path::new(&format!("/proc/{pid}")).exists(),
-                    // No pid yet: the owner may be between mkdir and write; only
-                    // call it stale once it has been like that for a while.
-                    _ => fs::metadata(lock)
-                        .and_then(|m| m.modified())
-                        .map(|t| SystemTime::now().duration_since(t).unwrap_or_default() > Duration::from_secs(30))
-                        .unwrap_or(false),
-                };
-                if stale {
-                    let _ = fs::remove_dir_all(lock);
-                    continue;
-                }
-                if start.elapsed() > Duration::from_secs(20 * 60) {
-                    panic!("timed out after 20 min waiting for {what} lock {} (held by pid {owner:?})", lock.display());
-                }
-                std::thread::sleep(Duration::from_millis(200));
-            }
-            Err(e) => panic!("cannot create lock {}: {e}", lock.display()),
-        }
-    }
-}
-
-fn run_logged(cmd: &mut Command, what: &str) {
-    let out = cmd.stdin(Stdio::null()).output().unwrap_or_else(|e| panic!("{what}: cannot run {cmd:?}: {e}"));
-    if !out.status.success() {
-        panic!(
-            "{what} failed ({}): {cmd:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-            out.status,
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-}
-
-fn build_venv() -> PathBuf {
-    let venv = std::env::var_os("HYPOID_PYENV").map(PathBuf::from).unwrap_or_else(|| target_dir().join("pyenv"));
+/// What `.ci/setup` writes to `<venv>/.hypoid-stamp` for the current requirements.txt
+/// and base interpreter (`$HYPOID_PYTHON`, default `python3`).
+fn venv_stamp() -> String {
     let base_python = std::env::var("HYPOID_PYTHON").unwrap_or_else(|_| "python3".to_string());
     let req = peer_dir().join("requirements.txt");
     let req_text = fs::read(&req).unwrap_or_else(|e| panic!("cannot read {}: {e}", req.display()));
-    let stamp_want =
-        format!("{VENV_FORMAT} {:016x}\n", fnv1a64(&[VENV_FORMAT.as_bytes(), base_python.as_bytes(), &req_text]));
+    format!("{VENV_FORMAT} {:016x}", fnv1a64(&[VENV_FORMAT.as_bytes(), base_python.as_bytes(), &req_text]))
+}
+
+fn find_venv() -> PathBuf {
+    let venv = venv_dir();
     let py = venv.join("bin").join("python");
     let stamp = venv.join(".hypoid-stamp");
-    let ready = || py.exists() && fs::read_to_string(&stamp).map(|s| s == stamp_want).unwrap_or(false);
-    if ready() {
+    let want = venv_stamp();
+    let have = fs::read_to_string(&stamp).ok();
+    if py.exists() && have.as_deref().map(str::trim_end) == Some(want.as_str()) {
         return py;
     }
-
-    if let Some(parent) = venv.parent() {
-        fs::create_dir_all(parent).unwrap_or_else(|e| panic!("cannot create {}: {e}", parent.display()));
-    }
-    let mut lock_name = venv.file_name().unwrap_or(OsStr::new("pyenv")).to_os_string();
-    lock_name.push(".lock");
-    let _lock = acquire_lock(&venv.with_file_name(lock_name), "venv");
-    if ready() {
-        return py; // another test binary built it while we waited
-    }
-
-    eprintln!("[common] building Python venv {} from {}", venv.display(), req.display());
-    let _ = fs::remove_dir_all(&venv);
-    run_logged(Command::new(&base_python).arg("-m").arg("venv").arg(&venv), "python -m venv");
-    run_logged(
-        Command::new(&py)
-            .args(["-m", "pip", "install", "--disable-pip-version-check", "--no-input", "-q", "-r"])
-            .arg(&req),
-        "pip install -r tests/peer/requirements.txt (needs PyPI)",
+    let why = match (py.exists(), have) {
+        (false, _) => format!("{} does not exist", py.display()),
+        (true, None) => format!("{} is missing (a half-built venv)", stamp.display()),
+        (true, Some(h)) => format!(
+            "it is stale: its stamp is `{}`, tests/peer/requirements.txt (or $HYPOID_PYTHON) now needs `{want}`",
+            h.trim_end()
+        ),
+    };
+    panic!(
+        "the tests' Python venv {} is not ready: {why}.\n\
+         The tests do not install anything: run `bash .ci/setup` first (it builds the venv \
+         from tests/peer/requirements.txt, and installs Cyclone DDS's C library).",
+        venv.display()
     );
-    run_logged(
-        Command::new(&py).args([
-            "-c",
-            "import cyclonedds.domain, mcap.reader, mcap_ros2.decoder, rosbags.typesys, catkin_pkg.package",
-        ]),
-        "importing the installed peer packages",
-    );
-    // Stamp last and atomically: a half-built venv never looks ready.
-    let tmp = venv.join(".hypoid-stamp.tmp");
-    fs::write(&tmp, &stamp_want).expect("write venv stamp");
-    fs::rename(&tmp, &stamp).expect("rename venv stamp");
-    py
 }
 
 /// The Python interpreter of the test venv (`<target>/pyenv`, or `$HYPOID_PYENV`),
-/// built on first use from tests/peer/requirements.txt with `$HYPOID_PYTHON`
-/// (default `python3`). Later calls, in this or any other test process, only compare
-/// a stamp file holding the requirements' hash. Safe to call from many threads and
-/// test binaries at once. Panics with pip's output if the install fails.
+/// which `bash .ci/setup` builds from tests/peer/requirements.txt. The tests never
+/// build or change it: a missing venv, or one whose stamp does not match the current
+/// requirements, panics naming `bash .ci/setup`.
 pub fn python() -> PathBuf {
     static PY: OnceLock<PathBuf> = OnceLock::new();
-    PY.get_or_init(build_venv).clone()
+    PY.get_or_init(find_venv).clone()
 }
 
 // ------------------------------------------------------------------ DDS isolation

@@ -239,10 +239,23 @@ mod tests {
         // Checking stopped at the first reason.
         std::thread::sleep(Duration::from_millis(50));
         assert_eq!(n.load(Ordering::Relaxed), 4);
-        let quiet = Watchdog::start(Duration::from_secs(3600), || None).expect("start");
-        let t = Instant::now();
-        drop(quiet);
-        assert!(t.elapsed() < Duration::from_secs(1), "drop waited for the period");
+        // Drop does not wait for the period: a count (the check never ran, so no period
+        // passed), and the drop is awaited up to 60 s, a bound on waiting only (the
+        // period is an hour).
+        let checks = Arc::new(AtomicU64::new(0));
+        let c = checks.clone();
+        let quiet = Watchdog::start(Duration::from_secs(3600), move || {
+            c.fetch_add(1, Ordering::Relaxed);
+            None
+        })
+        .expect("start");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            drop(quiet);
+            let _ = tx.send(());
+        });
+        assert!(rx.recv_timeout(Duration::from_secs(60)).is_ok(), "drop waited for the period");
+        assert_eq!(checks.load(Ordering::Relaxed), 0, "the check ran: a period passed before the drop returned");
     }
 
     #[test]
