@@ -9,11 +9,17 @@ use std::path::PathBuf;
 /// Parsed `--ros-args`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RosArgs {
+    /// Parameter overrides from `-p name:=value`, in order.
     pub params: Vec<(String, String)>,
+    /// Files given with `--params-file`, in order.
     pub params_files: Vec<PathBuf>,
+    /// Remaps from `-r from:=to`, in order (`__ns` and `__node` not included).
     pub remaps: Vec<(String, String)>,
+    /// The namespace from `-r __ns:=/x`, if given.
     pub namespace: Option<String>,
+    /// The node name from `-r __node:=name`, if given.
     pub node_name: Option<String>,
+    /// The `--log-level` argument as given (`level` or `logger:=level`).
     pub log_level: Option<String>,
 }
 
@@ -117,11 +123,14 @@ fn check_token(t: &str) -> Result<(), BadToken> {
 pub struct Names {
     /// Namespace, absolute, no trailing slash ("/" for the root).
     pub namespace: String,
+    /// Node name (without namespace).
     pub node: String,
     remaps: Vec<(String, String)>,
 }
 
 impl Names {
+    /// Names for node `node` in `namespace`, with these remaps (`from`, `to`; expanded
+    /// against this namespace and node).
     pub fn new(namespace: &str, node: &str, remaps: &[(String, String)]) -> Names {
         let ns = if namespace.len() > 1 { namespace.trim_end_matches('/').to_string() } else { "/".to_string() };
         let mut n = Names { namespace: ns, node: node.to_string(), remaps: vec![] };

@@ -21,6 +21,8 @@ pub const SLOTS: usize = 256;
 /// two, a diagnostics array).
 const CAPACITY: usize = 16;
 
+/// A ring of [`SLOTS`] reusable message batches for the real-time loop (a batch's
+/// storage is reused once no consumer holds it).
 pub struct BatchPool {
     slots: Vec<Arc<Vec<Out>>>,
     next: usize,

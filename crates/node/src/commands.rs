@@ -8,6 +8,8 @@ use std::time::Instant;
 
 use super::engine::Input;
 
+/// The receiving end of the command channel, releasing each command to the first
+/// tick due after its arrival.
 pub struct CommandQueue {
     rx: Receiver<(Instant, Input)>,
     /// The first command not yet due (it arrived after the tick being computed).
@@ -15,7 +17,9 @@ pub struct CommandQueue {
 }
 
 #[derive(Debug, PartialEq)]
+/// What [`CommandQueue::next`] found.
 pub enum Next {
+    /// A command that had arrived by the deadline.
     Command(Input),
     /// Nothing (more) has arrived by the tick's deadline.
     NotYet,
@@ -24,6 +28,7 @@ pub enum Next {
 }
 
 impl CommandQueue {
+    /// A queue over the channel of (arrival time, command) pairs.
     pub fn new(rx: Receiver<(Instant, Input)>) -> Self {
         CommandQueue { rx, held: None }
     }

@@ -28,11 +28,17 @@ pub enum Input {
 /// An output message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Out {
+    /// Mesh force (`mesh_force`).
     Mesh(hypoid_msgs::MeshForce),
+    /// Pinion bearing force.
     PinionBearing(geometry_msgs::WrenchStamped),
+    /// Gear bearing force.
     GearBearing(geometry_msgs::WrenchStamped),
+    /// Transmission error.
     Te(hypoid_msgs::TransmissionError),
+    /// A finished waveform block.
     Wave(hypoid_msgs::DynamicsWaveform),
+    /// The `/diagnostics` array.
     Diag(hypoid_messages::diagnostic_msgs::DiagnosticArray),
     /// Sensor i's waveform block.
     SensorWave(usize, hypoid_msgs::SensorWaveform),
@@ -351,16 +357,23 @@ impl WaveBlock {
 /// Counters of commands and failures.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EngineCounters {
+    /// Ticks computed.
     pub ticks: u64,
+    /// Speed commands rejected (non-finite, beyond the limit, or refused by the model).
     pub rejected_speed: u64,
+    /// Torque commands rejected (non-finite, beyond the limit, or refused by the model).
     pub rejected_torque: u64,
+    /// Speed and torque commands accepted.
     pub accepted_commands: u64,
+    /// Ticks whose solver step failed (the model was reset).
     pub solver_failures: u64,
+    /// The last solver failure's message.
     pub last_solver_error: Option<String>,
 }
 
 /// The model, its waveform block and the message stamps.
 pub struct Engine {
+    /// The simulator the engine steps.
     pub sim: Simulator,
     sample_rate: f64,
     block: WaveBlock,
@@ -369,6 +382,7 @@ pub struct Engine {
     next_index: u64,
     /// Stamp of model time 0, s since the epoch.
     pub stamp0: f64,
+    /// Counters of commands and failures.
     pub counters: EngineCounters,
     warn_limit: [RateLimit; 2],
     /// Storage of sent messages, given back by [`Engine::recycle`] for reuse.
@@ -408,6 +422,8 @@ fn wrench(
 }
 
 impl Engine {
+    /// An engine on `sim`, sampling waveforms at `sample_rate` Hz in blocks of `block`
+    /// samples, stamping messages from `stamp0` (s since the epoch) at model time 0.
     pub fn new(sim: Simulator, sample_rate: f64, block: usize, stamp0: f64) -> Engine {
         Engine {
             sim,

@@ -52,14 +52,21 @@ struct ParticipantEntitiesInfo {
 pub enum GraphError {
     /// Its topic or reader: what failed, and rustdds' error.
     #[error("ros_discovery_info {what}: {detail}")]
-    Dds { what: &'static str, detail: String },
+    Dds {
+        /// The entity that failed (`topic` or `reader`).
+        what: &'static str,
+        /// rustdds' error.
+        detail: String,
+    },
     #[error("graph-watch thread: {0}")]
+    /// The watching thread could not be spawned.
     Thread(#[source] std::io::Error),
 }
 
 /// Watches the graph on its own thread; `twin` is true while another participant
 /// announces a node of our namespace and name.
 pub struct TwinWatch {
+    /// Set while another participant announces a node with our namespace and name.
     pub twin: Arc<AtomicBool>,
     /// Whether the watching thread has ended (for the node's watchdog).
     pub life: super::watchdog::Life,
@@ -68,6 +75,8 @@ pub struct TwinWatch {
 }
 
 impl TwinWatch {
+    /// Start watching `ros_discovery_info` on `dp` for a twin of node `name` in
+    /// `namespace`.
     pub fn start(dp: &DomainParticipant, namespace: &str, name: &str) -> Result<TwinWatch, GraphError> {
         let qos: rustdds::QosPolicies = ros_discovery::QOS_SUB.clone();
         let topic = dp

@@ -46,6 +46,7 @@
 //! assert_eq!(counts[4], 2); // waveform: 20 ms at 25.6 kHz in blocks of 256 samples (10 ms)
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![warn(missing_docs)]
 
 pub mod args;
 pub mod batch;

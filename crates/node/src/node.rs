@@ -75,14 +75,19 @@ const CMD_QUEUE: usize = 1024;
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
     #[error("{0}")]
+    /// Malformed `--ros-args`.
     Args(#[from] super::args::ArgsError),
     #[error("{0}")]
+    /// Invalid parameters.
     Config(#[from] ConfigError),
     #[error("ROS_DOMAIN_ID `{0}`: must be an integer in 0..=232")]
+    /// `ROS_DOMAIN_ID` is not an integer in 0..=232.
     Domain(String),
     #[error("DDS: {0}")]
+    /// A DDS entity could not be created.
     Dds(String),
     #[error("DDS: graph: {0}")]
+    /// The graph watch could not start.
     Graph(#[from] super::graph::GraphError),
 }
 
@@ -162,6 +167,7 @@ fn validate_runtime(name: &str, value: &ParameterValue, limits: &Limits) -> Resu
     Ok(())
 }
 
+/// The DDS domain from `ROS_DOMAIN_ID` (0 when unset or empty).
 pub fn domain_id() -> Result<u16, NodeError> {
     match std::env::var("ROS_DOMAIN_ID") {
         Err(_) => Ok(0),
@@ -177,6 +183,8 @@ pub fn localhost_only() -> bool {
         || std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v.trim() == "1")
 }
 
+/// Set up logging at a ROS 2 `--log-level` (`level` or `logger:=level`; FATAL maps
+/// to error, UNSET or `None` to info).
 pub fn init_logging(level: Option<&str>) {
     // ROS 2's severities onto the log crate's: FATAL is ERROR here, UNSET the default.
     let lvl = level.map(|l| match l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase().as_str() {

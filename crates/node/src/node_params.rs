@@ -22,20 +22,31 @@ pub struct Limits {
 /// Everything the node needs, validated.
 #[derive(Debug, Clone)]
 pub struct NodeParams {
+    /// Rate of ticks and scalar messages, Hz.
     pub publish_rate_hz: f64,
+    /// Waveform sample rate of the model, Hz.
     pub sample_rate_hz: f64,
+    /// Take time from `/clock` rather than the system clock.
     pub use_sim_time: bool,
+    /// Which physics the model runs (`model`: LTI, NLTI or NLTV).
     pub kind: ModelKind,
+    /// Initial pinion speed, rad/s.
     pub initial_speed: f64,
+    /// Initial pinion torque, N·m.
     pub initial_torque: f64,
+    /// Limits on speed and torque commands.
     pub limits: Limits,
+    /// Record to a bag from the start (`record.enabled`).
     pub record_enabled: bool,
+    /// Bag directory for recordings (`record.path`).
     pub record_path: String,
+    /// Chunk compression of recordings (`record.compression`, `record.compression_level`).
     pub record_compression: Compression,
     /// Split recordings at this many bytes (0: never).
     pub record_max_bytes: u64,
     /// Split recordings after this many seconds (0: never).
     pub record_max_duration: f64,
+    /// Waveform samples per published block (`waveform_block_size`).
     pub waveform_block: usize,
     /// SCHED_FIFO priority of the tick loop, 0 for normal scheduling.
     pub realtime_priority: i32,
@@ -45,7 +56,9 @@ pub struct NodeParams {
     /// How often the publisher thread wakes to write what the loop queued, s (0: at
     /// every tick).
     pub publish_batch_period: f64,
+    /// The solver's step control.
     pub control: StepControl,
+    /// The gear pair's model parameters.
     pub model: ModelParams,
     /// Virtual sensors (`sensors.*`; FRF files relative to the working directory, as
     /// `mesh.tables`), none by default.
@@ -60,6 +73,7 @@ fn invalid(key: &str, problem: String) -> ConfigError {
 }
 
 impl NodeParams {
+    /// Read and validate the node's parameters from a parameter map.
     pub fn from_map(map: &ParamMap) -> Result<NodeParams, ConfigError> {
         let r = Reader::new(map);
         let publish_rate_hz = r.positive("publish_rate_hz")?;
@@ -134,13 +148,13 @@ impl NodeParams {
 }
 
 impl NodeParams {
-    /// The model's start: initial operating point, sample rate and solver settings.
     /// Names of the sensors, in order (their topics follow the outputs in the topic
     /// table).
     pub fn sensor_names(&self) -> Vec<String> {
         self.sensors.iter().map(|s| s.name.clone()).collect()
     }
 
+    /// The model's start: initial operating point, sample rate and solver settings.
     pub fn sim_config(&self) -> hypoid_model::simulator::SimConfig {
         hypoid_model::simulator::SimConfig {
             kind: self.kind,

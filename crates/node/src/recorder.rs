@@ -55,19 +55,35 @@ pub enum RecorderError {
          give it without .mcap",
         .0.display()
     )]
+    /// The path ends in `.mcap`: a bag is a directory.
     McapName(PathBuf),
     #[error(
         "{}: cannot create: {source} (a recording never writes into an existing path: choose another or remove it)",
         .dir.display()
     )]
-    Exists { dir: PathBuf, source: std::io::Error },
+    /// The bag directory already exists.
+    Exists {
+        /// The bag directory.
+        dir: PathBuf,
+        /// The OS's error.
+        source: std::io::Error,
+    },
     #[error("{}: cannot create: {source}", .dir.display())]
-    CreateDir { dir: PathBuf, source: std::io::Error },
+    /// The bag directory could not be created.
+    CreateDir {
+        /// The bag directory.
+        dir: PathBuf,
+        /// The OS's error.
+        source: std::io::Error,
+    },
     #[error(transparent)]
+    /// Writing a bag file failed.
     Bag(#[from] hypoid_bag::bag::BagError),
     #[error(transparent)]
+    /// Writing `metadata.yaml` failed.
     Metadata(#[from] hypoid_bag::metadata_yaml::MetadataError),
     #[error("cannot start the recording thread: {0}")]
+    /// The recording thread could not be spawned.
     Thread(#[source] std::io::Error),
 }
 
@@ -93,12 +109,15 @@ pub struct RecorderConfig {
     /// When `dir` is taken: true picks `<dir>-2`, `<dir>-3`, ... (the default name);
     /// false is an error (a path the user gave is never written into).
     pub unique: bool,
+    /// Chunk compression.
     pub compression: Compression,
     /// Split when a file reaches this many bytes (0: never).
     pub max_bytes: u64,
     /// Split after this many seconds of log time (0: never).
     pub max_duration: f64,
+    /// Finish and flush the open chunk at least this often.
     pub flush_interval: Duration,
+    /// Capacity of the queue to the recording thread, entries (at least 1).
     pub queue: usize,
     /// Metadata records written at the start of every file (name → key/values).
     pub metadata: Vec<(String, std::collections::BTreeMap<String, String>)>,
@@ -113,7 +132,9 @@ pub struct RecorderStatus {
     pub dropped: AtomicU64,
     /// Payload bytes of `written`.
     pub bytes: AtomicU64,
+    /// Bag files started (the first counts).
     pub files: AtomicU64,
+    /// Set when a write failed and the recording stopped.
     pub failed: AtomicBool,
     /// The error that stopped the recording, with the OS's text.
     pub error: std::sync::Mutex<Option<String>>,
@@ -130,6 +151,7 @@ enum Entry {
 /// Handle to the recording thread.
 pub struct Recorder {
     tx: Option<SyncSender<Entry>>,
+    /// Counters shared with /diagnostics.
     pub status: Arc<RecorderStatus>,
     /// The bag directory.
     pub path: PathBuf,

@@ -60,10 +60,16 @@ pub enum ReplayError {
     #[error(transparent)]
     Bag(#[from] hypoid_bag::bag::BagError),
     #[error("{}: no messages to replay", .0.display())]
+    /// The bag holds no messages to replay.
     Empty(std::path::PathBuf),
     /// A DDS entity that could not be created: which one, and the error.
     #[error("{what}: {detail}")]
-    Dds { what: String, detail: String },
+    Dds {
+        /// The entity that failed.
+        what: String,
+        /// rustdds' error.
+        detail: String,
+    },
 }
 
 /// A payload that does not decode as the type its channel names.
@@ -78,16 +84,21 @@ fn dds<E: std::fmt::Debug>(what: impl Into<String>) -> impl FnOnce(E) -> ReplayE
 /// Replay settings.
 #[derive(Debug, Clone)]
 pub struct ReplayConfig {
+    /// Playback speed factor (1: as recorded, 2: twice as fast).
     pub rate: f64,
+    /// Start over at the end, until stopped.
     pub repeat: bool,
     /// Only these topics (all when empty).
     pub topics: Vec<String>,
     /// Publish /clock (rosgraph_msgs/Clock) from the recording's time, at ≥ 100 Hz.
     pub clock: bool,
+    /// Name of the replaying node.
     pub node_name: String,
     /// Seconds between creating the publishers and the first message.
     pub delay: f64,
+    /// DDS domain id.
     pub domain: u16,
+    /// Keep discovery on this host.
     pub localhost_only: bool,
 }
 

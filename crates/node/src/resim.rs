@@ -22,7 +22,9 @@ use hypoid_model::simulator::Simulator;
 /// A command at a time (s from the start).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Timed {
+    /// Time of the command, s from the start of the recording.
     pub t: f64,
+    /// The command.
     pub input: Input,
 }
 
@@ -30,26 +32,41 @@ pub struct Timed {
 #[derive(Debug, thiserror::Error)]
 pub enum ResimError {
     #[error(transparent)]
+    /// The bag cannot be read.
     Bag(#[from] BagError),
     /// The recorded parameters do not parse.
     #[error(transparent)]
     Config(#[from] hypoid_config::ConfigError),
+    /// A command message that does not decode as `std_msgs/Float64`.
     #[error("{topic}: bad Float64 payload: {detail}")]
-    BadCommand { topic: String, detail: String },
+    BadCommand {
+        /// The command topic.
+        topic: String,
+        /// The decoder's error.
+        detail: String,
+    },
     #[error("the recording holds no messages")]
+    /// The bag has no messages at all.
     NoMessages,
     #[error("the recording has no cmd/input_speed or cmd/input_torque topic")]
+    /// No command topic found.
     NoCommandTopic,
 }
 
 /// What a run produced.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct RunReport {
+    /// Model time simulated, s.
     pub simulated_s: f64,
+    /// Ticks computed.
     pub ticks: u64,
+    /// Output messages written.
     pub messages: u64,
+    /// Commands accepted.
     pub commands_applied: u64,
+    /// Commands rejected (out of limits or refused by the model).
     pub commands_rejected: u64,
+    /// Ticks whose solver step failed.
     pub solver_failures: u64,
 }
 
@@ -106,6 +123,8 @@ pub struct Commands {
 }
 
 impl Commands {
+    /// Take one recorded message: commands (`cmd/input_speed`, `cmd/input_torque`) are
+    /// kept, and every message widens the recording's time span.
     pub fn add(&mut self, m: &BagMessage) -> Result<(), ResimError> {
         self.span = Some(self.span.map_or((m.log_time, m.log_time), |(a, b)| (a.min(m.log_time), b.max(m.log_time))));
         let (prefix, speed) = if let Some(p) = m.topic.strip_suffix("/cmd/input_speed") {

@@ -13,13 +13,18 @@ pub struct TickTimes {
 /// Summary of a window, µs.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TickSummary {
+    /// Ticks in the window.
     pub count: usize,
+    /// Mean compute time, µs.
     pub mean_us: f64,
+    /// 99th-percentile compute time, µs.
     pub p99_us: f64,
+    /// Longest compute time, µs.
     pub max_us: f64,
 }
 
 impl TickTimes {
+    /// Room for `capacity` ticks (at least 1), allocated now.
     pub fn new(capacity: usize) -> Self {
         let c = capacity.max(1);
         TickTimes { buf: vec![0.0; c].into(), scratch: vec![0.0; c].into(), len: 0, sum: 0.0, max: 0.0 }

@@ -54,6 +54,7 @@ impl Drop for LifeGuard {
 pub struct Life(Arc<AtomicBool>);
 
 impl Life {
+    /// Whether the thread has ended (its [`LifeGuard`] was dropped).
     pub fn ended(&self) -> bool {
         self.0.load(Ordering::Acquire)
     }
@@ -69,7 +70,9 @@ pub fn life() -> (LifeGuard, Life) {
 /// wait and none leaves for [`STALL`], the path to DDS is stuck.
 #[derive(Default)]
 pub struct Progress {
+    /// Batches handed to the publisher.
     pub queued: AtomicU64,
+    /// Batches the publisher has finished writing.
     pub written: AtomicU64,
 }
 
@@ -94,6 +97,8 @@ pub struct StallCheck {
 pub const PAUSE: Duration = Duration::from_secs(2);
 
 impl StallCheck {
+    /// Feed one observation of the counters at `now`; `Some(reason)` once the publisher
+    /// counts as stuck.
     pub fn observe(&mut self, queued: u64, written: u64, now: Instant) -> Option<String> {
         let paused = self.last_seen.is_some_and(|t| now.saturating_duration_since(t) > PAUSE);
         self.last_seen = Some(now);
@@ -125,6 +130,8 @@ pub struct Watchdog {
 }
 
 impl Watchdog {
+    /// Start the `watchdog` thread: `check` runs every `period` until it returns a
+    /// reason or the watchdog is stopped.
     pub fn start<F>(period: Duration, mut check: F) -> std::io::Result<Watchdog>
     where
         F: FnMut() -> Option<String> + Send + 'static,

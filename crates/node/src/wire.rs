@@ -3,7 +3,6 @@
 
 use log::error;
 
-/// The CDR payload of a message as ROS 2 sends it (little-endian encapsulation).
 /// [`cdr_payload`] into `buf` (emptied first), reusing its storage: the recorder
 /// serialises thousands of messages a second, and a fresh `Vec` for each put the
 /// allocator on its thread as often.
@@ -16,6 +15,7 @@ pub fn cdr_payload_into<M: serde::Serialize>(m: &M, buf: &mut Vec<u8>) {
     }
 }
 
+/// The CDR payload of a message as ROS 2 sends it (little-endian encapsulation).
 pub fn cdr_payload<M: serde::Serialize>(m: &M) -> Vec<u8> {
     let mut out = vec![0u8, 1, 0, 0];
     match cdr_encoding::to_vec::<_, byteorder::LittleEndian>(m) {
