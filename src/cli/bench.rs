@@ -2,10 +2,11 @@
 
 use super::limits;
 use super::{CliError, CliResult, ParamsArg};
-use hypoid_analysis::bench::{run_case, CASES};
+use hypoid_analysis::bench::{run_case, time_sweep, CASES, SWEEP};
+use hypoid_analysis::sweep::SweepError;
 use hypoid_config as config;
 use hypoid_model::dynamics::{GearPair, ModelKind};
-use hypoid_model::simulator::SimConfig;
+use hypoid_model::integrator::StepControl;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -30,43 +31,6 @@ pub struct Args {
     json: bool,
 }
 
-/// The timed sweep: mesh frequencies (Hz) and cycles settled and recorded per step.
-const SWEEP: (f64, f64, f64, f64, f64) = (100.0, 2000.0, 5.0, 150.0, 50.0);
-
-/// Model time of one branch of the timed sweep, s.
-fn sweep_model_seconds() -> f64 {
-    let (from, to, step, settle, record) = SWEEP;
-    hypoid_analysis::sweep::frequencies(from, to, step).iter().map(|f| (settle + record) / f).sum()
-}
-
-/// Wall seconds of an up-and-down stepped sweep at 113 N·m, branches in parallel.
-fn time_sweep(
-    pair: &GearPair,
-    kind: ModelKind,
-    control: hypoid_model::integrator::StepControl,
-) -> Result<f64, CliError> {
-    use hypoid_analysis::sweep::{frequencies, sweep, SweepConfig};
-    use rayon::prelude::*;
-    let (from, to, step, settle, record) = SWEEP;
-    let start = std::time::Instant::now();
-    [frequencies(from, to, step), frequencies(to, from, step)]
-        .into_par_iter()
-        .map(|f| {
-            let cfg = SweepConfig {
-                sim: SimConfig { kind, torque: 113.0, speed: 100.0, sample_rate: 1000.0, control },
-                mesh_hz: f,
-                settle_cycles: settle,
-                record_cycles: record,
-                samples_per_cycle: 32.0,
-                lte_harmonics: None,
-                stiffness: None,
-            };
-            sweep(pair, &cfg, |_| {}).map(|_| ()).map_err(|e| CliError::runtime(format!("solver: {e}")))
-        })
-        .collect::<Result<Vec<()>, CliError>>()?;
-    Ok(start.elapsed().as_secs_f64())
-}
-
 pub fn run(a: Args) -> CliResult {
     let (map, p) = a.params.model()?;
     let control = config::step_control(&map)?;
@@ -83,19 +47,33 @@ pub fn run(a: Args) -> CliResult {
         )));
     }
     // Two models, two branches each.
-    let sweep_s = if a.sweep { 4.0 * sweep_model_seconds() } else { 0.0 };
+    let sweep_s = if a.sweep { 4.0 * SWEEP.branch_model_seconds() } else { 0.0 };
     limits::work(
         "this bench",
         a.repeat as f64 * (CASES.len() as f64 * a.seconds + sweep_s),
         "give fewer --seconds or --repeat",
     )?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    let doc = time_cases(&a, &pair, control)?;
+    let (sweeps, hbm) =
+        if a.sweep { (time_sweeps(&a, &pair, control)?, time_hbm(&a, &pair)?) } else { (vec![], vec![]) };
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({ "sample_rate_hz": a.sample_rate, "cases": doc, "sweeps": sweeps, "hbm": hbm })
+        );
+    }
+    Ok(())
+}
+
+/// The timed cases, each `--repeat` times; a line of each on stdout without --json.
+fn time_cases(a: &Args, pair: &GearPair, control: StepControl) -> Result<Vec<serde_json::Value>, CliError> {
     let mut doc = vec![];
     for case in &CASES {
         let mut runs = vec![];
         for _ in 0..a.repeat {
             runs.push(
-                run_case(&pair, case, control, a.sample_rate, a.seconds)
+                run_case(pair, case, control, a.sample_rate, a.seconds)
                     .map_err(|e| CliError::runtime(format!("solver: {e}")))?,
             );
         }
@@ -119,75 +97,81 @@ pub fn run(a: Args) -> CliResult {
         }
         doc.push(serde_json::json!({"case": case, "median_realtime_factor": median, "runs": runs}));
     }
+    Ok(doc)
+}
+
+/// The timed stepped sweep of each nonlinear model.
+fn time_sweeps(a: &Args, pair: &GearPair, control: StepControl) -> Result<Vec<serde_json::Value>, CliError> {
     let mut sweeps = vec![];
-    if a.sweep {
-        for kind in [ModelKind::Nltv, ModelKind::Nlti] {
-            let mut w: Vec<f64> = (0..a.repeat).map(|_| time_sweep(&pair, kind, control)).collect::<Result<_, _>>()?;
-            w.sort_by(f64::total_cmp);
-            if !a.json {
-                println!(
-                    "sweep_{}_113Nm_100-2000Hz_5Hz_up+down  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs)",
-                    kind.name(),
-                    w[w.len() / 2],
-                    w[0],
-                    w[w.len() - 1],
-                    a.repeat
-                );
-            }
-            sweeps.push(serde_json::json!({"model": kind.name(), "wall_s": w}));
+    for kind in [ModelKind::Nltv, ModelKind::Nlti] {
+        let mut w: Vec<f64> = (0..a.repeat)
+            .map(|_| {
+                time_sweep(pair, &SWEEP, kind, control).map_err(|e| match e {
+                    SweepError::Solver { source, .. } => CliError::runtime(format!("solver: {source}")),
+                    e => CliError::runtime(e),
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        w.sort_by(f64::total_cmp);
+        if !a.json {
+            println!(
+                "sweep_{}_113Nm_100-2000Hz_5Hz_up+down  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs)",
+                kind.name(),
+                w[w.len() / 2],
+                w[0],
+                w[w.len() - 1],
+                a.repeat
+            );
         }
+        sweeps.push(serde_json::json!({"model": kind.name(), "wall_s": w}));
     }
+    Ok(sweeps)
+}
+
+/// The same band and torque by harmonic balance, both nonlinear models: both branches
+/// and the unstable one between them, with Floquet stability at every point, on one
+/// thread.
+fn time_hbm(a: &Args, pair: &GearPair) -> Result<Vec<serde_json::Value>, CliError> {
+    use hypoid_hbm::gear::{CurveSettings, GearHbm};
     let mut hbm = vec![];
-    if a.sweep {
-        // The same band and torque by harmonic balance, both nonlinear models: both
-        // branches and the unstable one between them, with Floquet stability at every
-        // point, on one thread.
-        use hypoid_hbm::gear::{CurveSettings, GearHbm};
-        for kind in [ModelKind::Nlti, ModelKind::Nltv] {
-            let g = GearHbm::new(&pair, kind, 113.0).map_err(CliError::runtime)?;
-            let s = CurveSettings { from_hz: SWEEP.0, to_hz: SWEEP.1, ..Default::default() };
-            let mut w = vec![];
-            let mut cpu = vec![];
-            let mut last = None;
-            for _ in 0..a.repeat {
-                let (start, c0) = (std::time::Instant::now(), thread_cpu_seconds());
-                let c = g.curve(&s).map_err(|e| CliError::runtime(format!("harmonic balance: {e}")))?;
-                w.push(start.elapsed().as_secs_f64());
-                cpu.push(thread_cpu_seconds() - c0);
-                last = Some(c);
-            }
-            w.sort_by(f64::total_cmp);
-            cpu.sort_by(f64::total_cmp);
-            let (n, unstable, folds) = last.map_or((0, 0, vec![]), |c| {
-                let u = c.points.iter().filter(|p| !p.stable).count();
-                (c.points.len(), u, c.folds.iter().map(|f| f.response.mesh_hz).collect::<Vec<_>>())
-            });
-            if !a.json {
-                println!(
-                    "hbm_{}_113Nm_100-2000Hz_H{}_stability  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs), median {:.2} s CPU of its one thread (min {:.2}, max {:.2}); {n} points, {unstable} unstable, folds at {:.1?} Hz",
-                    kind.name(),
-                    s.harmonics,
-                    w[w.len() / 2],
-                    w[0],
-                    w[w.len() - 1],
-                    a.repeat,
-                    cpu[cpu.len() / 2],
-                    cpu[0],
-                    cpu[cpu.len() - 1],
-                    folds
-                );
-            }
-            hbm.push(serde_json::json!({"model": kind.name(), "torque_nm": 113.0, "harmonics": s.harmonics,
-                "wall_s": w, "cpu_s": cpu, "points": n, "unstable_points": unstable, "folds_hz": folds}));
+    for kind in [ModelKind::Nlti, ModelKind::Nltv] {
+        let g = GearHbm::new(pair, kind, SWEEP.torque).map_err(CliError::runtime)?;
+        let s = CurveSettings { from_hz: SWEEP.from_hz, to_hz: SWEEP.to_hz, ..Default::default() };
+        let mut w = vec![];
+        let mut cpu = vec![];
+        let mut last = None;
+        for _ in 0..a.repeat {
+            let (start, c0) = (std::time::Instant::now(), thread_cpu_seconds());
+            let c = g.curve(&s).map_err(|e| CliError::runtime(format!("harmonic balance: {e}")))?;
+            w.push(start.elapsed().as_secs_f64());
+            cpu.push(thread_cpu_seconds() - c0);
+            last = Some(c);
         }
+        w.sort_by(f64::total_cmp);
+        cpu.sort_by(f64::total_cmp);
+        let (n, unstable, folds) = last.map_or((0, 0, vec![]), |c| {
+            let u = c.points.iter().filter(|p| !p.stable).count();
+            (c.points.len(), u, c.folds.iter().map(|f| f.response.mesh_hz).collect::<Vec<_>>())
+        });
+        if !a.json {
+            println!(
+                "hbm_{}_113Nm_100-2000Hz_H{}_stability  median {:.2} s wall (min {:.2} s, max {:.2} s, {} runs), median {:.2} s CPU of its one thread (min {:.2}, max {:.2}); {n} points, {unstable} unstable, folds at {:.1?} Hz",
+                kind.name(),
+                s.harmonics,
+                w[w.len() / 2],
+                w[0],
+                w[w.len() - 1],
+                a.repeat,
+                cpu[cpu.len() / 2],
+                cpu[0],
+                cpu[cpu.len() - 1],
+                folds
+            );
+        }
+        hbm.push(serde_json::json!({"model": kind.name(), "torque_nm": SWEEP.torque, "harmonics": s.harmonics,
+            "wall_s": w, "cpu_s": cpu, "points": n, "unstable_points": unstable, "folds_hz": folds}));
     }
-    if a.json {
-        println!(
-            "{}",
-            serde_json::json!({ "sample_rate_hz": a.sample_rate, "cases": doc, "sweeps": sweeps, "hbm": hbm })
-        );
-    }
-    Ok(())
+    Ok(hbm)
 }
 
 /// CPU time of the calling thread, s (wall time on a shared machine also counts the

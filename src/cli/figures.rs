@@ -4,57 +4,40 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use rayon::prelude::*;
-
 use super::CliError;
-use hypoid_analysis::spectrum::{steady_spectrum, Output};
+use hypoid_analysis::spectrum::{order_map, steady_spectrum, Output};
 use hypoid_analysis::sweep::{
-    describe_bands, frequencies, jumps, separation_bands, sweep, SweepConfig, SweepPoint, JUMP_TOLERANCE,
+    describe_bands, jumps, mean_force_rms, peak_force, separation_bands, sweep_cases, Direction, Jump, SweepCase,
+    SweepPoint, JUMP_TOLERANCE,
 };
 use hypoid_model::dynamics::{GearPair, ModelKind};
 use hypoid_model::integrator::StepControl;
 use hypoid_model::simulator::SimConfig;
 use hypoid_plot::{color_map, line_chart, Series};
 
-pub(super) struct Case {
-    label: String,
+/// A sweep of a figure: `up` from the band's low end, else down from its top.
+pub(super) fn case(
+    label: &str,
     torque: f64,
     kind: ModelKind,
     harmonics: Option<usize>,
     km: Option<f64>,
     up: bool,
+) -> SweepCase {
+    let direction = if up { Direction::Up } else { Direction::Down };
+    SweepCase { label: label.into(), model: kind, torque, lte_harmonics: harmonics, stiffness: km, direction }
 }
 
+/// [`sweep_cases`]: each case's points in frequency order.
 pub(super) fn run_cases(
     pair: &GearPair,
     control: StepControl,
-    cases: &[Case],
+    cases: &[SweepCase],
     from: f64,
     to: f64,
     step: f64,
 ) -> Result<Vec<Vec<SweepPoint>>, CliError> {
-    cases
-        .par_iter()
-        .map(|c| {
-            let mut f = frequencies(from, to, step);
-            if !c.up {
-                f.reverse();
-            }
-            let cfg = SweepConfig {
-                sim: SimConfig { kind: c.kind, torque: c.torque, speed: 100.0, sample_rate: 1000.0, control },
-                mesh_hz: f,
-                settle_cycles: 150.0,
-                record_cycles: 50.0,
-                samples_per_cycle: 32.0,
-                lte_harmonics: c.harmonics,
-                stiffness: c.km,
-            };
-            let mut r =
-                sweep(pair, &cfg, |_| {}).map_err(|e| CliError::runtime(format!("solver in {}: {e}", c.label)))?;
-            r.sort_by(|a, b| a.mesh_hz.total_cmp(&b.mesh_hz));
-            Ok(r)
-        })
-        .collect()
+    sweep_cases(pair, control, cases, from, to, step).map_err(CliError::runtime)
 }
 
 pub(super) fn plot(
@@ -62,7 +45,7 @@ pub(super) fn plot(
     stem: &str,
     title: &str,
     ylab: &str,
-    cases: &[Case],
+    cases: &[SweepCase],
     res: &[Vec<SweepPoint>],
     f: fn(&SweepPoint) -> f64,
 ) -> Result<String, CliError> {
@@ -73,31 +56,21 @@ pub(super) fn plot(
     Ok(format!("![{title}](figures/{stem}.png)"))
 }
 
-pub(super) fn peak(r: &[SweepPoint], lo: f64, hi: f64) -> (f64, f64) {
-    r.iter()
-        .filter(|p| p.mesh_hz >= lo && p.mesh_hz <= hi)
-        .map(|p| (p.mesh_hz, p.force_rms))
-        .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a })
-}
-
-pub(super) fn case(
-    label: &str,
-    torque: f64,
-    kind: ModelKind,
-    harmonics: Option<usize>,
-    km: Option<f64>,
-    up: bool,
-) -> Case {
-    Case { label: label.into(), torque, kind, harmonics, km, up }
-}
-
 /// Reproduce the figures into `dir` and append their sections to `w`.
 pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
-    let n = ModelKind::Nlti;
+    load_sweeps(pair, control, dir, w)?;
+    constant_km(pair, control, dir, w)?;
+    lte_harmonics(pair, control, dir, w)?;
+    dte(pair, control, dir, w)?;
+    dte_spectrum(pair, control, dir, w)?;
+    waterfall(pair, control, dir, w)
+}
 
-    // Figs. 12–13: load-dependent km, 113 / 509 / 790 N·m; both directions at 113.
+/// Figs. 12–14: load-dependent km, 113 / 509 / 790 N·m; both directions at 113.
+fn load_sweeps(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: load sweeps ...");
+    let n = ModelKind::Nlti;
     let cases = vec![
         case("113 N·m, up", 113.0, n, None, None, true),
         case("113 N·m, down", 113.0, n, None, None, false),
@@ -134,8 +107,9 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
     );
     let j = jumps(&res[0], &res[1], JUMP_TOLERANCE);
     let sep = |r: &[SweepPoint]| describe_bands(&separation_bands(r));
-    let jump = |x: Option<hypoid_analysis::sweep::Jump>| x.map(|x| x.to_string()).unwrap_or_else(|| "none".into());
+    let jump = |x: Option<Jump>| x.map(|x| x.to_string()).unwrap_or_else(|| "none".into());
     let back = res.iter().flatten().map(|p| p.back_fraction).fold(0.0, f64::max);
+    let (peak_hz, peak_rms) = peak_force(&res[0], 1000.0..=2000.0);
     let _ = writeln!(
         w,
         "| quantity | paper | ours |\n|---|---|---|\n\
@@ -144,7 +118,7 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
          | hysteresis band at 113 N·m | upper branch on the way down | {} |\n\
          | back-side contact at 113 N·m | none | largest fraction {back:.3} |\n\
          | separation at 509 / 790 N·m | none | {} / {} |\n\
-         | 113 N·m top resonance (up) | — | {:.0} N RMS at {:.0} Hz |\n",
+         | 113 N·m top resonance (up) | — | {peak_rms:.0} N RMS at {peak_hz:.0} Hz |\n",
         sep(&res[0]),
         sep(&res[1]),
         jump(j.up),
@@ -154,8 +128,6 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
             .unwrap_or_else(|| "none (branches within 5 %)".into()),
         sep(&res[2]),
         sep(&res[3]),
-        peak(&res[0], 1000.0, 2000.0).1,
-        peak(&res[0], 1000.0, 2000.0).0,
     );
     let _ = writeln!(
         w,
@@ -166,9 +138,13 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
         jump(j.down),
         jump(j.up),
     );
+    Ok(())
+}
 
-    // Fig. 11: the same km for all loads.
+/// Fig. 11: the same km for all loads.
+fn constant_km(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: constant km ...");
+    let n = ModelKind::Nlti;
     let cases = vec![
         case("113 N·m, km 3e8", 113.0, n, None, Some(3e8), true),
         case("509 N·m, km 3e8", 509.0, n, None, Some(3e8), true),
@@ -189,18 +165,21 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
             |p| p.force_rms
         )?
     );
-    let mean = |r: &[SweepPoint]| r.iter().map(|p| p.force_rms).sum::<f64>() / r.len().max(1) as f64;
     let _ = writeln!(
         w,
         "Band-averaged RMS mesh force: 113 N·m {:.0} N, 509 N·m {:.0} N, 790 N·m {:.0} N (paper: the lighter load, with \
          its larger LTE, responds more).\n",
-        mean(&res[0]),
-        mean(&res[1]),
-        mean(&res[2])
+        mean_force_rms(&res[0], ..),
+        mean_force_rms(&res[1], ..),
+        mean_force_rms(&res[2], ..)
     );
+    Ok(())
+}
 
-    // Fig. 15: fundamental only against harmonics 1–3 at 509 N·m; Fig. 10's LTI beside.
+/// Fig. 15: fundamental only against harmonics 1–3 at 509 N·m; Fig. 10's LTI beside.
+fn lte_harmonics(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: harmonics ...");
+    let n = ModelKind::Nlti;
     let cases = vec![
         case("harmonics 1–3", 509.0, n, None, None, true),
         case("fundamental only", 509.0, n, Some(1), None, true),
@@ -221,7 +200,7 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
             |p| p.force_rms
         )?
     );
-    let (f3, a3) = peak(&res[0], 850.0, 950.0);
+    let (f3, a3) = peak_force(&res[0], 850.0..=950.0);
     let a1 = res[1].iter().find(|p| (p.mesh_hz - f3).abs() < 1e-6).map(|p| p.force_rms).unwrap_or(0.0);
     let _ = writeln!(
         w,
@@ -229,9 +208,13 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
          | same frequency, fundamental only | peak absent | {a1:.0} N RMS |\n\
          | NLTI against LTI | super-harmonics absent from LTI | LTI equals NLTI here: no separation at 509 N·m, so the model is linear; the super-harmonic comes from the LTE harmonics, present in both |\n"
     );
+    Ok(())
+}
 
-    // Fig. 16: DTE at 113 and 226 N·m, constant km as in the paper, LTI beside.
+/// Fig. 16: DTE at 113 and 226 N·m, constant km as in the paper, LTI beside.
+fn dte(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: DTE ...");
+    let n = ModelKind::Nlti;
     let cases = vec![
         case("113 N·m", 113.0, n, None, Some(3e8), true),
         case("226 N·m", 226.0, n, None, Some(3e8), true),
@@ -245,10 +228,13 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
         "{}\n",
         plot(dir, "fig16_dte", "Dynamic transmission error (Fig. 16)", "RMS DTE [m]", &cases, &res, |p| p.dte_rms)?
     );
+    Ok(())
+}
 
-    // Fig. 17: DTE spectrum at 580 Hz, 226 N·m.
+/// Fig. 17: DTE spectrum at 580 Hz, 226 N·m.
+fn dte_spectrum(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: spectrum ...");
-    let sim = SimConfig { kind: n, torque: 226.0, speed: 100.0, sample_rate: 1000.0, control };
+    let sim = SimConfig { kind: ModelKind::Nlti, torque: 226.0, speed: 100.0, sample_rate: 1000.0, control };
     let s = steady_spectrum(pair, sim, 580.0, Output::Dte, 300.0, 64, 128)
         .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
     let pts: Vec<(f64, f64)> =
@@ -275,22 +261,22 @@ pub fn figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String
         s.at_order(3.0),
         s.at_order(3.0) / s.at_order(1.0)
     );
+    Ok(())
+}
 
-    // Fig. 18: waterfall of the pinion bearing force at 509 N·m.
+/// Fig. 18: waterfall of the pinion bearing force at 509 N·m.
+fn waterfall(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: waterfall ...");
     let rpms: Vec<f64> = (0..60).map(|i| 600.0 + 9000.0 * i as f64 / 59.0).collect();
     let z1 = pair.params.blank.pinion_teeth as f64;
-    let sim = SimConfig { kind: n, torque: 509.0, speed: 100.0, sample_rate: 1000.0, control };
+    let mesh_hz: Vec<f64> = rpms.iter().map(|r| z1 * r / 60.0).collect();
+    let sim = SimConfig { kind: ModelKind::Nlti, torque: 509.0, speed: 100.0, sample_rate: 1000.0, control };
     let per = 4usize;
-    let cols: Vec<Vec<f64>> = rpms
-        .par_iter()
-        .map(|r| {
-            let s = steady_spectrum(pair, sim, z1 * r / 60.0, Output::PinionBearing, 200.0, per * 8, 64)
-                .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
-            Ok((1..=4 * per).map(|k| 20.0 * s.at_order(k as f64 / per as f64).max(1e-300).log10()).collect())
-        })
-        .collect::<Result<_, CliError>>()?;
     let orders: Vec<f64> = (1..=4 * per).map(|k| k as f64 / per as f64).collect();
+    let map = order_map(pair, sim, &mesh_hz, Output::PinionBearing, 200.0, per * 8, 64, &orders)
+        .map_err(|e| CliError::runtime(format!("solver: {e}")))?;
+    let cols: Vec<Vec<f64>> =
+        map.iter().map(|col| col.iter().map(|a| 20.0 * a.max(1e-300).log10()).collect()).collect();
     color_map(
         &dir.join("fig18_waterfall"),
         "Pinion bearing force waterfall, 509 N·m (Fig. 18a)",

@@ -6,48 +6,41 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::figures::{case, peak, plot, run_cases, Case};
+use super::figures::{case, plot, run_cases};
 use super::mesh_tables::{plots, summary};
 use super::CliError;
-use hypoid_analysis::spectrum::{amplitude_spectrum, steady_samples};
-use hypoid_analysis::sweep::SweepPoint;
+use hypoid_analysis::spectrum::{steady_mesh_load, MeshLoad};
+use hypoid_analysis::sweep::{mean_force_rms, peak_force, SweepCase, SweepPoint};
 use hypoid_model::dynamics::{GearPair, ModelKind};
 use hypoid_model::integrator::StepControl;
-use hypoid_model::simulator::{Sample, SimConfig};
+use hypoid_model::simulator::SimConfig;
 use hypoid_plot::{line_chart, Series};
 
 const PER_CYCLE: usize = 128;
 const CYCLES: usize = 64;
 
-struct Steady {
-    samples: Vec<Sample>,
-    mean: f64,
-    rms: f64,
-    peak_to_peak: f64,
-    orders: Vec<f64>,
-}
-
+/// The steady mesh load at a torque and mesh frequency, 300 cycles settled.
 fn steady(
     pair: &GearPair,
     kind: ModelKind,
     control: StepControl,
     torque: f64,
     mesh_hz: f64,
-) -> Result<Steady, CliError> {
+) -> Result<MeshLoad, CliError> {
     let sim = SimConfig { kind, torque, speed: 100.0, sample_rate: 1000.0, control };
-    let samples = steady_samples(pair, sim, mesh_hz, 300.0, CYCLES, PER_CYCLE)
-        .map_err(|e| CliError::runtime(format!("solver ({}): {e}", kind.name())))?;
-    let f: Vec<f64> = samples.iter().map(|s| s.mesh_force).collect();
-    let mean = f.iter().sum::<f64>() / f.len() as f64;
-    let rms = (f.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / f.len() as f64).sqrt();
-    let (lo, hi) = f.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-    let (_, amp) = amplitude_spectrum(&f, mesh_hz * PER_CYCLE as f64);
-    let orders = (1..=8).map(|k| amp[k * CYCLES]).collect();
-    Ok(Steady { samples, mean, rms, peak_to_peak: hi - lo, orders })
+    steady_mesh_load(pair, sim, mesh_hz, 300.0, CYCLES, PER_CYCLE)
+        .map_err(|e| CliError::runtime(format!("solver ({}): {e}", kind.name())))
 }
 
 /// Reproduce Figs. 5–10 into `dir` and append their sections to `w`.
 pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
+    mesh_tables(pair, dir, w)?;
+    mesh_load(pair, control, dir, w)?;
+    responses(pair, control, dir, w)
+}
+
+/// Figs. 5–7: the mesh tables.
+fn mesh_tables(pair: &GearPair, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: NLTV mesh tables ...");
     let tables = &pair.tables;
     let files = plots(tables, dir)?;
@@ -94,7 +87,11 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
             let _ = writeln!(w, "![{stem}](figures/{stem}.png)\n");
         }
     }
+    Ok(())
+}
 
+/// Figs. 8–9: the mesh load over a cycle and its spectrum at the 340 Hz resonance.
+fn mesh_load(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: Figs. 8–9 (509 N·m, 340 Hz) ...");
     let (torque, hz) = (509.0, 340.0);
     let tv = steady(pair, ModelKind::Nltv, control, torque, hz)?;
@@ -103,36 +100,7 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
     p6.mesh.contact.lengthwise_travel *= 0.5;
     let pair6 = GearPair::new(&p6).map_err(CliError::runtime)?;
     let tv6 = steady(&pair6, ModelKind::Nltv, control, torque, hz)?;
-    let z1 = pair.params.blank.pinion_teeth as f64;
-    let last = |s: &Steady| -> Vec<(f64, f64)> {
-        s.samples[(CYCLES - 1) * PER_CYCLE..]
-            .iter()
-            .enumerate()
-            .map(|(i, x)| ((std::f64::consts::TAU * i as f64 / PER_CYCLE as f64 / z1).to_degrees(), x.mesh_force))
-            .collect()
-    };
-    let (a, b) = (last(&tv), last(&ti));
-    line_chart(
-        &dir.join("fig08_mesh_load_cycle"),
-        "Mesh load over one mesh cycle, 509 N·m, 340 Hz (Fig. 8)",
-        "pinion roll angle within the cycle [deg]",
-        "mesh force [N]",
-        &[Series::nth("time-varying mesh (NLTV)", &a, 0), Series::nth("time-invariant mesh (NLTI)", &b, 1)],
-        false,
-    )
-    .map_err(CliError::runtime)?;
-    let spec =
-        |s: &Steady| -> Vec<(f64, f64)> { s.orders.iter().enumerate().map(|(k, a)| ((k + 1) as f64, *a)).collect() };
-    let (sa, sb) = (spec(&tv), spec(&ti));
-    line_chart(
-        &dir.join("fig09_mesh_load_spectrum"),
-        "Mesh load spectrum, 509 N·m, 340 Hz (Fig. 9)",
-        "mesh order [-]",
-        "amplitude [N]",
-        &[Series::nth("NLTV", &sa, 0), Series::nth("NLTI", &sb, 1)],
-        true,
-    )
-    .map_err(CliError::runtime)?;
+    mesh_load_plots(pair, dir, &tv, &ti)?;
     let _ = writeln!(w, "\n## Figs. 8–9: mesh load at the 340 Hz resonance, 509 N·m, μ = 0\n");
     let _ = writeln!(
         w,
@@ -174,9 +142,49 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         tv6.rms,
         tv6.rms / ti.rms
     );
+    Ok(())
+}
 
+/// Figs. 8 and 9 drawn: the last recorded mesh cycle, and the order spectrum.
+fn mesh_load_plots(pair: &GearPair, dir: &Path, tv: &MeshLoad, ti: &MeshLoad) -> Result<(), CliError> {
+    let z1 = pair.params.blank.pinion_teeth as f64;
+    let last = |s: &MeshLoad| -> Vec<(f64, f64)> {
+        s.samples[(CYCLES - 1) * PER_CYCLE..]
+            .iter()
+            .enumerate()
+            .map(|(i, x)| ((std::f64::consts::TAU * i as f64 / PER_CYCLE as f64 / z1).to_degrees(), x.mesh_force))
+            .collect()
+    };
+    let (a, b) = (last(tv), last(ti));
+    line_chart(
+        &dir.join("fig08_mesh_load_cycle"),
+        "Mesh load over one mesh cycle, 509 N·m, 340 Hz (Fig. 8)",
+        "pinion roll angle within the cycle [deg]",
+        "mesh force [N]",
+        &[Series::nth("time-varying mesh (NLTV)", &a, 0), Series::nth("time-invariant mesh (NLTI)", &b, 1)],
+        false,
+    )
+    .map_err(CliError::runtime)?;
+    let spec =
+        |s: &MeshLoad| -> Vec<(f64, f64)> { s.orders.iter().enumerate().map(|(k, a)| ((k + 1) as f64, *a)).collect() };
+    let (sa, sb) = (spec(tv), spec(ti));
+    line_chart(
+        &dir.join("fig09_mesh_load_spectrum"),
+        "Mesh load spectrum, 509 N·m, 340 Hz (Fig. 9)",
+        "mesh order [-]",
+        "amplitude [N]",
+        &[Series::nth("NLTV", &sa, 0), Series::nth("NLTI", &sb, 1)],
+        true,
+    )
+    .map_err(CliError::runtime)?;
+    Ok(())
+}
+
+/// Fig. 10: the NLTV, NLTI and LTI frequency responses at 509 N·m.
+fn responses(pair: &GearPair, control: StepControl, dir: &Path, w: &mut String) -> Result<(), CliError> {
     eprintln!("figures: Fig. 10 (NLTV / NLTI / LTI at 509 N·m) ...");
-    let cases: Vec<Case> = vec![
+    let torque = 509.0;
+    let cases: Vec<SweepCase> = vec![
         case("NLTV", torque, ModelKind::Nltv, None, None, true),
         case("NLTI", torque, ModelKind::Nlti, None, None, true),
         case("LTI", torque, ModelKind::Lti, None, None, true),
@@ -209,10 +217,6 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
             |p| p.pinion_bearing_rms
         )?
     );
-    let band_mean = |r: &[SweepPoint], lo: f64, hi: f64| {
-        let v: Vec<f64> = r.iter().filter(|p| p.mesh_hz >= lo && p.mesh_hz <= hi).map(|p| p.force_rms).collect();
-        v.iter().sum::<f64>() / v.len().max(1) as f64
-    };
     let sep = res.iter().flatten().map(|p| p.separated_fraction).fold(0.0, f64::max);
     let _ = writeln!(w, "| quantity | paper | NLTV | NLTI | LTI |\n|---|---|---|---|---|");
     for (name, lo, hi) in [
@@ -222,7 +226,7 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         ("super-harmonic f9/2 (850–950 Hz)", 850.0, 950.0),
     ] {
         let cell = |r: &[SweepPoint]| {
-            let (f, a) = peak(r, lo, hi);
+            let (f, a) = peak_force(r, lo..=hi);
             format!("{a:.0} N at {f:.0} Hz")
         };
         let paper = if name.starts_with("super") { "present in NLTV and NLTI, absent in LTI" } else { "resonance" };
@@ -233,12 +237,12 @@ pub fn nltv_figures(pair: &GearPair, control: StepControl, dir: &Path, w: &mut S
         "| band-mean RMS ≤ 400 Hz | NLTV slightly above NLTI | {:.0} N | {:.0} N | {:.0} N |\n\
          | band-mean RMS 400–2000 Hz | — | {:.0} N | {:.0} N | {:.0} N |\n\
          | largest separated fraction | no separation | {sep:.3} (all three) | | |\n",
-        band_mean(&res[0], 100.0, 400.0),
-        band_mean(&res[1], 100.0, 400.0),
-        band_mean(&res[2], 100.0, 400.0),
-        band_mean(&res[0], 400.0, 2000.0),
-        band_mean(&res[1], 400.0, 2000.0),
-        band_mean(&res[2], 400.0, 2000.0),
+        mean_force_rms(&res[0], 100.0..=400.0),
+        mean_force_rms(&res[1], 100.0..=400.0),
+        mean_force_rms(&res[2], 100.0..=400.0),
+        mean_force_rms(&res[0], 400.0..=2000.0),
+        mean_force_rms(&res[1], 400.0..=2000.0),
+        mean_force_rms(&res[2], 400.0..=2000.0),
     );
     Ok(())
 }

@@ -238,11 +238,35 @@ pub fn run(a: Args) -> CliResult {
     }
     let overlay = a.overlay.as_deref().map(read_overlay).transpose()?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    let settings = CurveSettings { from_hz: lo, to_hz: hi, ..settings(&a) };
+    let curves = solve_curves(&pair, kind, &torques, &CurveSettings { from_hz: lo, to_hz: hi, ..settings(&a) })?;
+    std::fs::create_dir_all(&a.out).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
+    write(&a.out.join("hbm.csv"), &curves_csv(kind, &curves))?;
+    let doc = curves_json(&a, kind, &curves);
+    write(&a.out.join("hbm.json"), &doc.to_string())?;
+    let mut files = vec![a.out.join("hbm.csv"), a.out.join("hbm.json")];
+    files.extend(curve_plots(&a.out, &curves, overlay.as_ref())?);
+    if a.json {
+        println!("{doc}");
+    } else {
+        print_curves(kind, &curves);
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+/// The curve at each torque, with a note on stderr where a sample grid failed.
+fn solve_curves(
+    pair: &GearPair,
+    kind: ModelKind,
+    torques: &[f64],
+    settings: &CurveSettings,
+) -> Result<Vec<(f64, Curve)>, CliError> {
     let mut curves: Vec<(f64, Curve)> = vec![];
-    for &t in &torques {
-        let g = GearHbm::new(&pair, kind, t).map_err(CliError::usage)?;
-        let c = g.curve(&settings).map_err(|e| CliError::runtime(format!("harmonic balance at {t} N·m: {e}")))?;
+    for &t in torques {
+        let g = GearHbm::new(pair, kind, t).map_err(CliError::usage)?;
+        let c = g.curve(settings).map_err(|e| CliError::runtime(format!("harmonic balance at {t} N·m: {e}")))?;
         for (n, why) in &c.failed_grids {
             eprintln!("hypoid_dynamics: note: at {t} N·m the {n}-sample balance stopped ({why})");
         }
@@ -251,11 +275,15 @@ pub fn run(a: Args) -> CliResult {
         }
         curves.push((t, c));
     }
-    std::fs::create_dir_all(&a.out).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
+    Ok(curves)
+}
+
+/// `hbm.csv`: a row per point of every curve.
+fn curves_csv(kind: ModelKind, curves: &[(f64, Curve)]) -> String {
     let mut csv = String::from(
         "torque [N*m],mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-],stable,max_floquet_multiplier [-],model\n",
     );
-    for (t, c) in &curves {
+    for (t, c) in curves {
         for q in &c.points {
             let r = &q.response;
             let _ = writeln!(
@@ -276,7 +304,11 @@ pub fn run(a: Args) -> CliResult {
             );
         }
     }
-    write(&a.out.join("hbm.csv"), &csv)?;
+    csv
+}
+
+/// `hbm.json`: the curves with their folds, stability changes and branch points.
+fn curves_json(a: &Args, kind: ModelKind, curves: &[(f64, Curve)]) -> serde_json::Value {
     let docs: Vec<serde_json::Value> = curves
         .iter()
         .map(|(t, c)| {
@@ -287,14 +319,18 @@ pub fn run(a: Args) -> CliResult {
             })
         })
         .collect();
-    let doc = serde_json::json!({ "curves": docs });
-    write(&a.out.join("hbm.json"), &doc.to_string())?;
-    let mut files = vec![a.out.join("hbm.csv"), a.out.join("hbm.json")];
+    serde_json::json!({ "curves": docs })
+}
+
+/// The mesh force and DTE plots: stable runs solid, unstable dashed, folds marked, the
+/// overlaid sweep beside.
+fn curve_plots(dir: &Path, curves: &[(f64, Curve)], overlay: Option<&Overlay>) -> Result<Vec<PathBuf>, CliError> {
     type Get = fn(&SweepPoint) -> f64;
     let plots: [(&str, &str, &str, Get, usize); 2] = [
         ("hbm_mesh_force_rms", "Dynamic mesh force (harmonic balance)", "RMS mesh force [N]", |r| r.force_rms, 1),
         ("hbm_dte_rms", "Dynamic transmission error (harmonic balance)", "RMS DTE [m]", |r| r.dte_rms, 2),
     ];
+    let mut files = vec![];
     for (stem, title, ylab, get, ov) in plots {
         let mut data: Vec<Line> = vec![];
         for (i, (t, c)) in curves.iter().enumerate() {
@@ -306,7 +342,7 @@ pub fn run(a: Args) -> CliResult {
                 data.push((label, vec![(m.0, m.1 / 1.15), (m.0, m.1 * 1.15)], i, Dash(0, 0)));
             }
         }
-        if let Some(o) = &overlay {
+        if let Some(o) = overlay {
             for (j, (label, pts)) in o.iter().enumerate() {
                 let v: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, if ov == 1 { p.1 } else { p.2 })).collect();
                 data.push((label.clone(), v, curves.len() + j, DASHES[2]));
@@ -317,34 +353,31 @@ pub fn run(a: Args) -> CliResult {
             .map(|(l, pts, ci, dash)| Series { label: l, points: pts, color: PALETTE[ci % PALETTE.len()], dash: *dash })
             .collect();
         files.extend(
-            line_chart(&a.out.join(stem), title, "mesh frequency [Hz]", ylab, &series, true)
+            line_chart(&dir.join(stem), title, "mesh frequency [Hz]", ylab, &series, true)
                 .map_err(CliError::runtime)?,
         );
     }
-    if a.json {
-        println!("{doc}");
-    } else {
-        for (t, c) in &curves {
-            let folds: Vec<String> = c.folds.iter().map(|f| format!("{:.1} Hz", f.response.mesh_hz)).collect();
-            let changes: Vec<String> = c
-                .stability_changes
-                .iter()
-                .map(|s| format!("{} {:.1}–{:.1} Hz", s.kind.name(), s.from_hz, s.to_hz))
-                .collect();
-            eprintln!(
-                "{} {t} N·m: {} points, {} unstable; folds {}; stability changes {}",
-                kind.name(),
-                c.points.len(),
-                c.points.iter().filter(|p| !p.stable).count(),
-                if folds.is_empty() { "none".into() } else { folds.join(", ") },
-                if changes.is_empty() { "none".into() } else { changes.join(", ") }
-            );
-        }
-        for f in files {
-            eprintln!("wrote {}", f.display());
-        }
+    Ok(files)
+}
+
+/// A line per curve on stderr: points, unstable points, folds, stability changes.
+fn print_curves(kind: ModelKind, curves: &[(f64, Curve)]) {
+    for (t, c) in curves {
+        let folds: Vec<String> = c.folds.iter().map(|f| format!("{:.1} Hz", f.response.mesh_hz)).collect();
+        let changes: Vec<String> = c
+            .stability_changes
+            .iter()
+            .map(|s| format!("{} {:.1}–{:.1} Hz", s.kind.name(), s.from_hz, s.to_hz))
+            .collect();
+        eprintln!(
+            "{} {t} N·m: {} points, {} unstable; folds {}; stability changes {}",
+            kind.name(),
+            c.points.len(),
+            c.points.iter().filter(|p| !p.stable).count(),
+            if folds.is_empty() { "none".into() } else { folds.join(", ") },
+            if changes.is_empty() { "none".into() } else { changes.join(", ") }
+        );
     }
-    Ok(())
 }
 
 /// The curve split where stability changes: stable runs solid, unstable dashed (each run

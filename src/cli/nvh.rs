@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -12,11 +13,14 @@ use super::limits::{self, OperatingLimits};
 use super::{CliError, CliResult, ParamsArg};
 use hypoid_analysis::spectrum::{sensor_spectrum, steady_spectrum, Output};
 use hypoid_analysis::sweep::{
-    describe_bands, frequencies, jumps, separation_bands, sweep_with_sensors, SweepConfig, SweepPoint, JUMP_TOLERANCE,
+    describe_bands, run_sweep, BranchKey, Direction, SweepError, SweepPlan, SweepPoint, SweepProgress, SweepReport,
+    SweepSensors,
 };
 use hypoid_config as config;
 use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::integrator::StepControl;
 use hypoid_model::lte::MAX_HARMONICS;
+use hypoid_model::params::ModelParams;
 use hypoid_model::simulator::SimConfig;
 use hypoid_plot::{color_map, line_chart, Series, DASHES, PALETTE};
 
@@ -109,10 +113,8 @@ pub(crate) fn choose(s: &str, specs: &[hypoid_sensors::SensorSpec], allowed: &st
         .ok_or_else(|| CliError::usage(format!("--output `{s}` unknown: expected {allowed} or sensor:<name>")))
 }
 
-/// (model, torque N·m, direction, points) of one sweep branch.
-type Branch = (ModelKind, f64, &'static str, Vec<SweepPoint>);
-/// A branch and its sensors' RMS per step, `[sensor][step]`.
-type BranchSensors = (Branch, Vec<Vec<f64>>);
+/// A sensor swept beside the model: its index in the params' sensors, name and unit.
+type SweptSensor = (usize, String, &'static str);
 /// (file stem, title, y label, value, log scale) of one sweep plot.
 type PlotSpec = (&'static str, &'static str, &'static str, fn(&SweepPoint) -> f64, bool);
 
@@ -163,14 +165,45 @@ pub struct SweepArgs {
 pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     let (map, p) = a.params.model()?;
     outputs_not_inputs(&a.params, &map, &a.out, &["sweep.csv", "sweep.json"])?;
-    let kinds: Vec<ModelKind> = match &a.model {
+    let mut plan = sweep_plan(&a, &map, &p)?;
+    let specs = sensors_of(&a.params, &map)?;
+    let chosen = swept_sensors(&a.outputs, &specs)?;
+    let rate = config::Reader::new(&map).positive("sample_rate_hz")?;
+    let pair = GearPair::new(&p).map_err(CliError::usage)?;
+    // The solver settings are read last (and the `model` parameter with them, even under
+    // --model), as each branch read them before.
+    plan.control = sim_config(&map, &None, 0.0)?.control;
+    if !chosen.is_empty() {
+        plan.sensors = Some(SweepSensors { specs, sample_rate: rate });
+    }
+    let report = run_with_bars(&pair, &plan, a.quiet || a.json)?;
+    out_dir(&a.out)?;
+    write(&a.out.join("sweep.csv"), &sweep_csv(&report, &chosen))?;
+    let doc = serde_json::json!({ "sweeps": summaries(&report, &chosen, !a.json) });
+    write(&a.out.join("sweep.json"), &doc.to_string())?;
+    let mut files = vec![a.out.join("sweep.csv"), a.out.join("sweep.json")];
+    files.extend(model_plots(&a.out, &plan, &report)?);
+    files.extend(sensor_plots(&a.out, &plan, &report, &chosen)?);
+    if a.json {
+        println!("{doc}");
+    } else {
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+/// The study the arguments ask for, every number checked against the limits (the solver
+/// settings still the defaults, no sensors yet).
+fn sweep_plan(a: &SweepArgs, map: &config::ParamMap, p: &ModelParams) -> Result<SweepPlan, CliError> {
+    let models: Vec<ModelKind> = match &a.model {
         Some(list) => {
             list.split(',').map(|m| config::parse_model_kind("--model", m.trim())).collect::<Result<_, _>>()?
         }
-        None => vec![config::model_kind(&map)?],
+        None => vec![config::model_kind(map)?],
     };
-    let kind_name = kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
-    let lim = OperatingLimits::of(&map, &p)?;
+    let lim = OperatingLimits::of(map, p)?;
     let torques = a.band.torques(&lim)?;
     let (lo, hi) = a.band.band(&lim)?;
     limits::positive("--step", a.step)?;
@@ -193,23 +226,41 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
     if let Some(h) = a.harmonics {
         limits::count("--harmonics", h, 1, MAX_HARMONICS, "the LTE series hold at most that many harmonics")?;
     }
-    let dirs: Vec<&'static str> = match a.direction.as_str() {
-        "up" => vec!["up"],
-        "down" => vec!["down"],
-        "both" => vec!["up", "down"],
+    let directions = match a.direction.as_str() {
+        "up" => vec![Direction::Up],
+        "down" => vec![Direction::Down],
+        "both" => vec![Direction::Up, Direction::Down],
         o => return Err(CliError::usage(format!("--direction must be up, down or both, got `{o}`"))),
     };
-    let per_branch: f64 = frequencies(lo, hi, a.step).iter().map(|f| (a.settle_cycles + a.record_cycles) / f).sum();
-    let branches = kinds.len() * torques.len() * dirs.len();
+    let plan = SweepPlan {
+        models,
+        torques,
+        directions,
+        from_hz: lo,
+        to_hz: hi,
+        step_hz: a.step,
+        settle_cycles: a.settle_cycles,
+        record_cycles: a.record_cycles,
+        samples_per_cycle: 32.0,
+        lte_harmonics: a.harmonics,
+        stiffness: a.km,
+        control: StepControl::default(),
+        sensors: None,
+    };
     limits::work(
-        &format!("this sweep ({branches} branches of {points} steps)"),
-        per_branch * branches as f64,
+        &format!("this sweep ({} branches of {points} steps)", plan.branches().len()),
+        plan.model_seconds(),
         "raise --from, give a larger --step, fewer --settle-cycles or --record-cycles, or fewer torques or models",
     )?;
-    let specs = sensors_of(&a.params, &map)?;
-    let mut chosen: Vec<(usize, String, &'static str)> = vec![];
-    for o in &a.outputs {
-        match choose(o, &specs, "sensor:<name>")? {
+    Ok(plan)
+}
+
+/// The sensors `--output sensor:<name>` adds (a model output is refused: a sweep
+/// reports them all).
+fn swept_sensors(outputs: &[String], specs: &[hypoid_sensors::SensorSpec]) -> Result<Vec<SweptSensor>, CliError> {
+    let mut chosen = vec![];
+    for o in outputs {
+        match choose(o, specs, "sensor:<name>")? {
             Chosen::Sensor { index, name, unit } => chosen.push((index, name, unit)),
             Chosen::Model(m) => {
                 return Err(CliError::usage(format!(
@@ -219,62 +270,46 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             }
         }
     }
-    let rate = config::Reader::new(&map).positive("sample_rate_hz")?;
-    let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    let mp = progress(a.quiet || a.json);
-    let mut jobs = vec![];
-    for &k in &kinds {
-        for &t in &torques {
-            for &d in &dirs {
-                // Both branches on the same steps: the down branch is the up one reversed.
-                let mut f = frequencies(lo, hi, a.step);
-                if d == "down" {
-                    f.reverse();
-                }
-                jobs.push((k, t, d, f));
+    Ok(chosen)
+}
+
+/// [`run_sweep`] with a progress bar per branch (hidden when `quiet` or off a terminal).
+fn run_with_bars(pair: &GearPair, plan: &SweepPlan, quiet: bool) -> Result<SweepReport, CliError> {
+    let mp = progress(quiet);
+    let bars: Vec<OnceLock<ProgressBar>> = plan.branches().iter().map(|_| OnceLock::new()).collect();
+    let on = |branch: usize, f: &dyn Fn(&ProgressBar)| {
+        if let Some(b) = bars.get(branch).and_then(OnceLock::get) {
+            f(b);
+        }
+    };
+    run_sweep(pair, plan, |e| match e {
+        SweepProgress::Started { branch, key, steps } => {
+            let what = format!("{} {} N·m {}", key.model.name(), key.torque, key.direction);
+            if let Some(slot) = bars.get(branch) {
+                let _ = slot.set(bar(&mp, steps, what));
             }
         }
-    }
-    let several = kinds.len() > 1;
-    let results: Vec<Result<BranchSensors, CliError>> = jobs
-        .into_par_iter()
-        .map(|(k, t, d, f)| {
-            let b = bar(&mp, f.len(), format!("{} {t} N·m {d}", k.name()));
-            let cfg = SweepConfig {
-                sim: SimConfig { kind: k, ..sim_config(&map, &None, t)? },
-                mesh_hz: f,
-                settle_cycles: a.settle_cycles,
-                record_cycles: a.record_cycles,
-                samples_per_cycle: 32.0,
-                lte_harmonics: a.harmonics,
-                stiffness: a.km,
-            };
-            let mut bank = if chosen.is_empty() {
-                None
-            } else {
-                Some(
-                    hypoid_sensors::SensorBank::new(&specs, rate, p.blank.pinion_teeth)
-                        .map_err(|e| CliError::usage(e.to_string()))?,
-                )
-            };
-            let (r, rms) = sweep_with_sensors(&pair, &cfg, bank.as_mut(), |_| b.inc(1))
-                .map_err(|e| CliError::runtime(format!("solver at {t} N·m: {e}")))?;
-            b.finish();
-            Ok(((k, t, d, r), rms))
-        })
-        .collect();
-    let results: Vec<BranchSensors> = results.into_iter().collect::<Result<_, _>>()?;
-    let (results, sensor_rms): (Vec<Branch>, Vec<Vec<Vec<f64>>>) = results.into_iter().unzip();
-    out_dir(&a.out)?;
+        SweepProgress::Stepped { branch } => on(branch, &|b| b.inc(1)),
+        SweepProgress::Finished { branch } => on(branch, &|b| b.finish()),
+    })
+    .map_err(|e| match e {
+        SweepError::Sensors(e) => CliError::usage(e.to_string()),
+        e @ SweepError::Solver { .. } => CliError::runtime(e.to_string()),
+    })
+}
+
+/// `sweep.csv`: a row per step of every branch, the chosen sensors' RMS last.
+fn sweep_csv(report: &SweepReport, chosen: &[SweptSensor]) -> String {
     let mut csv = String::from(
         "torque [N*m],direction,mesh_frequency [Hz],mesh_force_mean [N],mesh_force_rms [N],mesh_force_pp [N],dte_rms [m],pinion_bearing_rms [N],gear_bearing_rms [N],separated_fraction [-],back_side_fraction [-],model",
     );
-    for (_, name, unit) in &chosen {
+    for (_, name, unit) in chosen {
         let _ = write!(csv, ",sensor_{name}_rms [{unit}]");
     }
     csv.push('\n');
-    for ((k, t, d, pts), rms) in results.iter().zip(&sensor_rms) {
-        for (i, p) in pts.iter().enumerate() {
+    for b in &report.branches {
+        let (t, d) = (b.key.torque, b.key.direction);
+        for (i, p) in b.points.iter().enumerate() {
             let _ = write!(
                 csv,
                 "{t},{d},{},{},{},{},{:e},{},{},{},{},{}",
@@ -287,57 +322,76 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
                 p.gear_bearing_rms,
                 p.separated_fraction,
                 p.back_fraction,
-                k.name()
+                b.key.model.name()
             );
-            for (idx, _, _) in &chosen {
-                let _ = write!(csv, ",{:e}", rms[*idx][i]);
+            for (idx, _, _) in chosen {
+                let _ = write!(csv, ",{:e}", b.sensor_rms[*idx][i]);
             }
             csv.push('\n');
         }
     }
-    write(&a.out.join("sweep.csv"), &csv)?;
+    csv
+}
+
+/// The `sweeps` of `sweep.json`, one per model and torque; with `tell`, a line of each
+/// on stderr (separation, jumps, hysteresis).
+fn summaries(report: &SweepReport, chosen: &[SweptSensor], tell: bool) -> Vec<serde_json::Value> {
+    let sensors_json = |branch: Option<usize>| -> serde_json::Value {
+        let Some(b) = branch.and_then(|i| report.branches.get(i)) else {
+            return serde_json::json!({});
+        };
+        chosen
+            .iter()
+            .map(|(idx, name, _)| (name.clone(), serde_json::json!(b.sensor_rms[*idx])))
+            .collect::<serde_json::Map<_, _>>()
+            .into()
+    };
     let mut per_torque = vec![];
-    for (&k, &t) in kinds.iter().flat_map(|k| torques.iter().map(move |t| (k, t))) {
-        let get = |d: &str| {
-            results.iter().find(|r| r.0 == k && r.1 == t && r.2 == d).map(|r| r.3.clone()).unwrap_or_default()
-        };
-        let sensors_json = |d: &str| -> serde_json::Value {
-            let Some(i) = results.iter().position(|r| r.0 == k && r.1 == t && r.2 == d) else {
-                return serde_json::json!({});
-            };
-            chosen
-                .iter()
-                .map(|(idx, name, _)| (name.clone(), serde_json::json!(sensor_rms[i][*idx])))
-                .collect::<serde_json::Map<_, _>>()
-                .into()
-        };
-        let (up, down) = (get("up"), get("down"));
-        let j = jumps(&up, &down, JUMP_TOLERANCE);
-        let (sep_up, sep_down) = (separation_bands(&up), separation_bands(&down));
+    for s in &report.summaries {
+        let (up, down) = (report.points(s.up), report.points(s.down));
         per_torque.push(serde_json::json!({
-            "model": k.name(), "torque_nm": t, "up": up, "down": down, "jumps": j,
-            "sensor_rms": { "up": sensors_json("up"), "down": sensors_json("down"),
+            "model": s.model.name(), "torque_nm": s.torque, "up": up, "down": down, "jumps": s.jumps,
+            "sensor_rms": { "up": sensors_json(s.up), "down": sensors_json(s.down),
                 "units": chosen.iter().map(|(_, n, u)| (n.clone(), serde_json::json!(u))).collect::<serde_json::Map<_, _>>() },
-            "separated_bands_hz": { "up": sep_up, "down": sep_down },
-            "max_back_side_fraction": up.iter().chain(&down).map(|p| p.back_fraction).fold(0.0, f64::max),
+            "separated_bands_hz": { "up": s.separated_up, "down": s.separated_down },
+            "max_back_side_fraction": s.max_back_fraction,
         }));
-        if !a.json {
+        if tell {
             let sep =
                 |name: &str, b: &[(f64, f64)], given: bool| given.then(|| format!("{name} {}", describe_bands(b)));
-            let seps: Vec<String> = [sep("up", &sep_up, !up.is_empty()), sep("down", &sep_down, !down.is_empty())]
-                .into_iter()
-                .flatten()
-                .collect();
+            let seps: Vec<String> =
+                [sep("up", &s.separated_up, !up.is_empty()), sep("down", &s.separated_down, !down.is_empty())]
+                    .into_iter()
+                    .flatten()
+                    .collect();
             let jumps = if up.is_empty() || down.is_empty() {
                 "jumps and hysteresis need both branches (--direction both)".to_string()
             } else {
-                j.to_string()
+                s.jumps.to_string()
             };
-            eprintln!("{} {t} N·m: separation {}; {jumps}", k.name(), seps.join(", "));
+            eprintln!("{} {} N·m: separation {}; {jumps}", s.model.name(), s.torque, seps.join(", "));
         }
     }
-    let doc = serde_json::json!({ "sweeps": per_torque });
-    write(&a.out.join("sweep.json"), &doc.to_string())?;
+    per_torque
+}
+
+/// A branch's legend entry (the model named when several are swept).
+fn branch_label(plan: &SweepPlan, key: &BranchKey) -> String {
+    let (t, d) = (key.torque, key.direction);
+    if plan.models.len() > 1 {
+        format!("{} {t} N·m, sweep {d}", key.model.name().to_uppercase())
+    } else {
+        format!("{t} N·m, sweep {d}")
+    }
+}
+
+/// The models swept, for plot titles.
+fn model_names(plan: &SweepPlan) -> String {
+    plan.models.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
+}
+
+/// A plot of each model output against mesh frequency, every branch on it.
+fn model_plots(dir: &Path, plan: &SweepPlan, report: &SweepReport) -> Result<Vec<PathBuf>, CliError> {
     let plots: [PlotSpec; 5] = [
         ("mesh_force_rms", "Dynamic mesh force", "RMS mesh force [N]", |p| p.force_rms, true),
         ("dte_rms", "Dynamic transmission error", "RMS DTE [m]", |p| p.dte_rms, true),
@@ -345,58 +399,61 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
         ("gear_bearing_rms", "Gear bearing force", "RMS gear bearing force [N]", |p| p.gear_bearing_rms, true),
         ("separated_fraction", "Tooth separation", "time separated [fraction]", |p| p.separated_fraction, false),
     ];
-    let mut files = vec![a.out.join("sweep.csv"), a.out.join("sweep.json")];
-    let groups: Vec<(ModelKind, f64)> = kinds.iter().flat_map(|&k| torques.iter().map(move |&t| (k, t))).collect();
+    let groups: Vec<(ModelKind, f64)> =
+        plan.models.iter().flat_map(|&k| plan.torques.iter().map(move |&t| (k, t))).collect();
+    let mut files = vec![];
     for (stem, title, ylab, f, log) in plots {
-        let data: Vec<(String, Vec<(f64, f64)>)> = results
+        let data: Vec<(String, Vec<(f64, f64)>)> = report
+            .branches
             .iter()
-            .map(|(k, t, d, pts)| {
-                let label = if several {
-                    format!("{} {t} N·m, sweep {d}", k.name().to_uppercase())
-                } else {
-                    format!("{t} N·m, sweep {d}")
-                };
-                (label, pts.iter().map(|p| (p.mesh_hz, f(p))).collect())
-            })
+            .map(|b| (branch_label(plan, &b.key), b.points.iter().map(|p| (p.mesh_hz, f(p))).collect()))
             .collect();
         // A colour per model and torque, a dash per model and direction: curves that
         // coincide (the two branches away from a jump, NLTI and LTI without separation)
         // show through each other's gaps.
         let series: Vec<Series> = data
             .iter()
-            .zip(&results)
-            .map(|((l, pts), (k, t, d, _))| {
-                let g = groups.iter().position(|x| x == &(*k, *t)).unwrap_or(0);
-                let m = kinds.iter().position(|x| x == k).unwrap_or(0);
-                let di = usize::from(*d == "down");
-                let dash = DASHES[(dirs.len() * (m + g / PALETTE.len()) + di) % DASHES.len()];
+            .zip(&report.branches)
+            .map(|((l, pts), b)| {
+                let BranchKey { model: k, torque: t, direction: d } = b.key;
+                let g = groups.iter().position(|x| x == &(k, t)).unwrap_or(0);
+                let m = plan.models.iter().position(|x| x == &k).unwrap_or(0);
+                let di = usize::from(d == Direction::Down);
+                let dash = DASHES[(plan.directions.len() * (m + g / PALETTE.len()) + di) % DASHES.len()];
                 Series { label: l, points: pts, color: PALETTE[g % PALETTE.len()], dash }
             })
             .collect();
-        let title = format!("{title} vs mesh frequency ({})", kind_name);
+        let title = format!("{title} vs mesh frequency ({})", model_names(plan));
         files.extend(
-            line_chart(&a.out.join(stem), &title, "mesh frequency [Hz]", ylab, &series, log)
+            line_chart(&dir.join(stem), &title, "mesh frequency [Hz]", ylab, &series, log)
                 .map_err(CliError::runtime)?,
         );
     }
-    for (idx, name, unit) in &chosen {
-        let data: Vec<(String, Vec<(f64, f64)>)> = results
+    Ok(files)
+}
+
+/// A plot of each chosen sensor's RMS against mesh frequency, every branch on it.
+fn sensor_plots(
+    dir: &Path,
+    plan: &SweepPlan,
+    report: &SweepReport,
+    chosen: &[SweptSensor],
+) -> Result<Vec<PathBuf>, CliError> {
+    let mut files = vec![];
+    for (idx, name, unit) in chosen {
+        let data: Vec<(String, Vec<(f64, f64)>)> = report
+            .branches
             .iter()
-            .zip(&sensor_rms)
-            .map(|((k, t, d, pts), rms)| {
-                let label = if several {
-                    format!("{} {t} N·m, sweep {d}", k.name().to_uppercase())
-                } else {
-                    format!("{t} N·m, sweep {d}")
-                };
-                (label, pts.iter().zip(&rms[*idx]).map(|(p, v)| (p.mesh_hz, *v)).collect())
+            .map(|b| {
+                let pts = b.points.iter().zip(&b.sensor_rms[*idx]).map(|(p, v)| (p.mesh_hz, *v)).collect();
+                (branch_label(plan, &b.key), pts)
             })
             .collect();
         let series: Vec<Series> = data.iter().enumerate().map(|(i, (l, pts))| Series::nth(l, pts, i)).collect();
         files.extend(
             line_chart(
-                &a.out.join(format!("sensor_{name}_rms")),
-                &format!("Sensor {name} vs mesh frequency ({kind_name})"),
+                &dir.join(format!("sensor_{name}_rms")),
+                &format!("Sensor {name} vs mesh frequency ({})", model_names(plan)),
                 "mesh frequency [Hz]",
                 &format!("RMS {name} [{unit}]"),
                 &series,
@@ -405,14 +462,7 @@ pub fn sweep_cmd(a: SweepArgs) -> CliResult {
             .map_err(CliError::runtime)?,
         );
     }
-    if a.json {
-        println!("{doc}");
-    } else {
-        for f in files {
-            eprintln!("wrote {}", f.display());
-        }
-    }
-    Ok(())
+    Ok(files)
 }
 
 #[derive(clap::Args, Debug)]

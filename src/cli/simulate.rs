@@ -9,7 +9,7 @@ use super::limits::{self, OperatingLimits};
 use super::{CliError, CliResult, ParamsArg};
 use hypoid_config as config;
 use hypoid_model::dynamics::GearPair;
-use hypoid_model::simulator::{SimConfig, Simulator};
+use hypoid_model::simulator::{Sample, SimConfig, Simulator};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -136,17 +136,17 @@ fn progress_bar(duration: f64) -> indicatif::ProgressBar {
     b
 }
 
-pub fn run(a: Args) -> CliResult {
-    let (map, p) = a.params.model()?;
-    let lim = OperatingLimits::of(&map, &p)?;
-    let kind = match &a.model {
-        Some(m) => config::parse_model_kind("--model", m)?,
-        None => config::model_kind(&map)?,
-    };
-    if let Some(out) = &a.out {
-        limits::out_extension("--out", out, &OUT_TYPES)?;
-        limits::not_an_input("--out", out, &a.params.inputs(&map))?;
-    }
+/// The operating point of a run, checked against the limits.
+struct OperatingPoint {
+    /// Pinion speed at the start, rad/s.
+    speed: f64,
+    sample_rate: f64,
+    /// The speed ramped to, rad/s, and the acceleration that takes, rad/s².
+    ramp: Option<f64>,
+    accel: Option<f64>,
+}
+
+fn operating_point(a: &Args, map: &config::ParamMap, lim: &OperatingLimits) -> Result<OperatingPoint, CliError> {
     lim.torque("--torque", a.torque, false)?;
     let speed = match (a.speed, a.speed_rpm) {
         (Some(s), _) => lim.speed("--speed", s)?,
@@ -159,7 +159,7 @@ pub fn run(a: Args) -> CliResult {
     limits::work("--duration", a.duration, "give a shorter --duration")?;
     let sample_rate = match a.sample_rate {
         Some(f) => limits::sample_rate("--sample-rate", f)?,
-        None => limits::sample_rate("sample_rate_hz", config::Reader::new(&map).positive("sample_rate_hz")?)?,
+        None => limits::sample_rate("sample_rate_hz", config::Reader::new(map).positive("sample_rate_hz")?)?,
     };
     let samples = (a.duration * sample_rate).floor() + 1.0;
     if samples > limits::MAX_OUTPUT_SAMPLES {
@@ -185,10 +185,18 @@ pub fn run(a: Args) -> CliResult {
         None => None,
     }
     .map(|acc| acc.max(1e-9));
-    let specs = super::nvh::sensors_of(&a.params, &map)?;
-    let mut chosen: Vec<(usize, String, &'static str)> = vec![];
-    for o in &a.outputs {
-        match super::nvh::choose(o, &specs, "sensor:<name>")? {
+    Ok(OperatingPoint { speed, sample_rate, ramp, accel })
+}
+
+/// A sensor column: its index in the params' sensors, name and unit.
+type SensorColumn = (usize, String, &'static str);
+
+/// The sensor columns `--output sensor:<name>` adds (a model output is refused: the CSV
+/// holds them all).
+fn sensor_columns(outputs: &[String], specs: &[hypoid_sensors::SensorSpec]) -> Result<Vec<SensorColumn>, CliError> {
+    let mut chosen = vec![];
+    for o in outputs {
+        match super::nvh::choose(o, specs, "sensor:<name>")? {
             super::nvh::Chosen::Sensor { index, name, unit } => chosen.push((index, name, unit)),
             super::nvh::Chosen::Model(m) => {
                 return Err(CliError::usage(format!(
@@ -198,6 +206,23 @@ pub fn run(a: Args) -> CliResult {
             }
         }
     }
+    Ok(chosen)
+}
+
+pub fn run(a: Args) -> CliResult {
+    let (map, p) = a.params.model()?;
+    let lim = OperatingLimits::of(&map, &p)?;
+    let kind = match &a.model {
+        Some(m) => config::parse_model_kind("--model", m)?,
+        None => config::model_kind(&map)?,
+    };
+    if let Some(out) = &a.out {
+        limits::out_extension("--out", out, &OUT_TYPES)?;
+        limits::not_an_input("--out", out, &a.params.inputs(&map))?;
+    }
+    let op = operating_point(&a, &map, &lim)?;
+    let specs = super::nvh::sensors_of(&a.params, &map)?;
+    let chosen = sensor_columns(&a.outputs, &specs)?;
     if a.out.as_ref().is_some_and(|o| o.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"))) {
         if !chosen.is_empty() {
             return Err(CliError::usage(
@@ -205,63 +230,115 @@ pub fn run(a: Args) -> CliResult {
                  publishing",
             ));
         }
-        return to_mcap(&a, &map, kind, speed, ramp, accel, sample_rate);
+        return to_mcap(&a, &map, kind, op.speed, op.ramp, op.accel, op.sample_rate);
     }
-    let mut bank = if chosen.is_empty() {
+    let bank = if chosen.is_empty() {
         None
     } else {
         Some(
-            hypoid_sensors::SensorBank::new(&specs, sample_rate, p.blank.pinion_teeth)
+            hypoid_sensors::SensorBank::new(&specs, op.sample_rate, p.blank.pinion_teeth)
                 .map_err(|e| CliError::usage(e.to_string()))?,
         )
     };
-    let delay = bank.as_ref().map(|b| b.delay_samples()).unwrap_or(0);
     let control = config::step_control(&map)?;
     let pair = GearPair::new(&p).map_err(CliError::usage)?;
-    let mut sim = Simulator::new(pair, SimConfig { kind, torque: a.torque, speed, sample_rate, control })
-        .map_err(CliError::usage)?;
-    if let (Some(r), Some(acc)) = (ramp, accel) {
+    let cfg = SimConfig { kind, torque: a.torque, speed: op.speed, sample_rate: op.sample_rate, control };
+    let mut sim = Simulator::new(pair, cfg).map_err(CliError::usage)?;
+    if let (Some(r), Some(acc)) = (op.ramp, op.accel) {
         sim.command_speed(r, acc).map_err(CliError::usage)?;
     }
-    let mut out: Box<dyn Write> = match &a.out {
+    let out: Box<dyn Write> = match &a.out {
         Some(path) => Box::new(std::io::BufWriter::new(
             std::fs::File::create(path).map_err(|e| CliError::runtime(format!("{}: {e}", path.display())))?,
         )),
         None => Box::new(std::io::BufWriter::new(std::io::stdout())),
     };
+    write_csv(&a, &mut sim, Rows::new(out, bank, &chosen), op.sample_rate)?;
+    let st = sim.stats();
+    eprintln!(
+        "simulated {:.4} s: {} steps ({} rejected), {} contact switches",
+        a.duration, st.accepted, st.rejected, st.events
+    );
+    Ok(())
+}
+
+/// Simulate the duration (and, with sensors, their delay beyond it) into the CSV.
+fn write_csv(a: &Args, sim: &mut Simulator, mut rows: Rows, sample_rate: f64) -> CliResult {
     let mut header: Vec<String> = COLUMNS.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
-    header.extend(chosen.iter().map(|(_, n, u)| format!("sensor_{n} [{u}]")));
-    // Rows wait `delay` samples for their sensor values.
-    let mut pending: std::collections::VecDeque<String> = std::collections::VecDeque::new();
-    let mut sensor_out = vec![0.0; bank.as_ref().map(|b| b.len()).unwrap_or(0)];
-    let mut stepped = 0usize;
-    let end = a.duration;
-    let mut io_err = writeln!(out, "{}", header.join(",")).err();
+    header.extend(rows.chosen.iter().map(|(_, n, u)| format!("sensor_{n} [{u}]")));
+    rows.err = writeln!(rows.out, "{}", header.join(",")).err();
     let bar = progress_bar(a.duration);
-    let mut rows = 0u64;
-    let mut last_t = 0.0;
+    let end = a.duration;
     // With sensors, `delay` samples past the end give the last rows their values.
-    let t_end = a.duration + delay as f64 / sample_rate;
+    let t_end = a.duration + rows.delay as f64 / sample_rate;
     let solved = sim.advance(t_end, |s| {
-        if io_err.is_some() {
+        if rows.err.is_some() {
             return;
         }
         if s.t > end + 0.5 / sample_rate {
-            // Past the end: only the sensors' delay line.
-            if let Some(b) = bank.as_mut() {
-                b.step(&s.bearing_forces(), s.mesh_phase, &mut sensor_out);
-                if let Some(row) = pending.pop_front() {
-                    let vals: Vec<String> = chosen.iter().map(|(i, _, _)| format!("{:.6e}", sensor_out[*i])).collect();
-                    io_err = writeln!(out, "{row},{}", vals.join(",")).err();
-                }
-            }
+            rows.past_end(s);
             return;
         }
-        rows += 1;
-        last_t = s.t;
-        if rows.is_multiple_of(4096) {
+        rows.row(s);
+        if rows.rows.is_multiple_of(4096) {
             bar.set_position((s.t * 1000.0) as u64);
         }
+    });
+    bar.finish_and_clear();
+    if let Err(e) = solved {
+        let _ = rows.out.flush();
+        let partial = match &a.out {
+            Some(path) => format!("; {} holds the {} rows up to t = {} s", path.display(), rows.rows, rows.last_t),
+            None => String::new(),
+        };
+        return Err(CliError::runtime(format!("solver: {e}{partial}")));
+    }
+    if let Some(e) = rows.err {
+        return Err(CliError::runtime(format!("writing output: {e}")));
+    }
+    rows.out.flush().map_err(CliError::runtime)
+}
+
+/// The CSV rows as the samples come: with sensors, each row waits `delay` samples for
+/// its sensors' values (the bank's fixed delay removed).
+struct Rows<'a> {
+    out: Box<dyn Write>,
+    bank: Option<hypoid_sensors::SensorBank>,
+    chosen: &'a [SensorColumn],
+    delay: usize,
+    pending: std::collections::VecDeque<String>,
+    sensor_out: Vec<f64>,
+    /// Samples the bank has taken within the duration.
+    stepped: usize,
+    /// The first write error (nothing more is written after it).
+    err: Option<std::io::Error>,
+    /// Rows within the duration and the time of the last.
+    rows: u64,
+    last_t: f64,
+}
+
+impl<'a> Rows<'a> {
+    fn new(out: Box<dyn Write>, bank: Option<hypoid_sensors::SensorBank>, chosen: &'a [SensorColumn]) -> Self {
+        let delay = bank.as_ref().map(|b| b.delay_samples()).unwrap_or(0);
+        let sensor_out = vec![0.0; bank.as_ref().map(|b| b.len()).unwrap_or(0)];
+        Rows {
+            out,
+            bank,
+            chosen,
+            delay,
+            pending: Default::default(),
+            sensor_out,
+            stepped: 0,
+            err: None,
+            rows: 0,
+            last_t: 0.0,
+        }
+    }
+
+    /// A sample within the duration: its row, written now or queued for its sensors.
+    fn row(&mut self, s: &Sample) {
+        self.rows += 1;
+        self.last_t = s.t;
         let row = format!(
             "{:.9},{:.6},{:.6},{:.6e},{:.6e},{:.6e},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{:.6}",
             s.t,
@@ -279,39 +356,33 @@ pub fn run(a: Args) -> CliResult {
             s.contact as u8,
             s.mesh_phase
         );
-        match bank.as_mut() {
-            None => io_err = writeln!(out, "{row}").err(),
+        match self.bank.as_mut() {
+            None => self.err = writeln!(self.out, "{row}").err(),
             Some(b) => {
-                b.step(&s.bearing_forces(), s.mesh_phase, &mut sensor_out);
-                pending.push_back(row);
-                stepped += 1;
-                if stepped > delay {
-                    if let Some(row) = pending.pop_front() {
-                        let vals: Vec<String> =
-                            chosen.iter().map(|(i, _, _)| format!("{:.6e}", sensor_out[*i])).collect();
-                        io_err = writeln!(out, "{row},{}", vals.join(",")).err();
-                    }
+                b.step(&s.bearing_forces(), s.mesh_phase, &mut self.sensor_out);
+                self.pending.push_back(row);
+                self.stepped += 1;
+                if self.stepped > self.delay {
+                    self.release();
                 }
             }
         }
-    });
-    bar.finish_and_clear();
-    if let Err(e) = solved {
-        let _ = out.flush();
-        let partial = match &a.out {
-            Some(path) => format!("; {} holds the {rows} rows up to t = {last_t} s", path.display()),
-            None => String::new(),
-        };
-        return Err(CliError::runtime(format!("solver: {e}{partial}")));
     }
-    if let Some(e) = io_err {
-        return Err(CliError::runtime(format!("writing output: {e}")));
+
+    /// A sample past the end: only the sensors' delay line.
+    fn past_end(&mut self, s: &Sample) {
+        if let Some(b) = self.bank.as_mut() {
+            b.step(&s.bearing_forces(), s.mesh_phase, &mut self.sensor_out);
+            self.release();
+        }
     }
-    out.flush().map_err(CliError::runtime)?;
-    let st = sim.stats();
-    eprintln!(
-        "simulated {:.4} s: {} steps ({} rejected), {} contact switches",
-        a.duration, st.accepted, st.rejected, st.events
-    );
-    Ok(())
+
+    /// The oldest queued row with the sensors' present values.
+    fn release(&mut self) {
+        if let Some(row) = self.pending.pop_front() {
+            let vals: Vec<String> =
+                self.chosen.iter().map(|(i, _, _)| format!("{:.6e}", self.sensor_out[*i])).collect();
+            self.err = writeln!(self.out, "{row},{}", vals.join(",")).err();
+        }
+    }
 }

@@ -10,7 +10,7 @@ use super::{CliError, CliResult, ParamsArg};
 use hypoid_config as config;
 use hypoid_model::geometry::mean_point_mesh;
 use hypoid_plot::{line_chart, shape_chart, Series, Shapes, PALETTE};
-use hypoid_tca::{self as tca, report::TcaResult, report::ARCSEC_PER_RAD, GearSet};
+use hypoid_tca::{self as tca, report::MeanPoint, report::TcaResult, report::ARCSEC_PER_RAD, GearSet};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -200,67 +200,87 @@ pub fn run(a: Args) -> CliResult {
         Some(dir) => plots(&set, &r, dir)?,
         None => vec![],
     };
-    let m = r.mean.as_ref();
-    let e = r.ellipse_at_mean.as_ref();
     if a.json {
-        let doc = serde_json::json!({
-            "pinion_variant": set.variant,
-            "flank": set.flank,
-            "synthesis": set.synthesis.as_deref().map(|y| serde_json::json!({
-                "derived": y.derived,
-                "settings": y.settings,
-                "table1_start": y.start,
-                "targets": y.targets,
-                "te2_target_rad_per_rad2": y.te2_target,
-                "local_mesh": y.local,
-                "scaled_residual": y.residual,
-                "iterations": y.iterations,
-            })),
-            "transmission_ratio": r.transmission_ratio,
-            "unloaded_te_pp_arcsec": r.unloaded_te_pp_arcsec,
-            "spiral_angle_deg": m.map(|m| deg(m.pinion_spiral_angle)),
-            "gear_spiral_angle_deg": m.map(|m| deg(m.gear_spiral_angle)),
-            "pressure_angle_deg": m.map(|m| deg(m.pressure_angle)),
-            "mean_point_m": m.map(|m| m.point),
-            "normal": m.map(|m| m.normal),
-            "lambda1_m": m.map(|m| m.lambda1),
-            "lambda2_m": m.map(|m| m.lambda2),
-            "pinion_hand": m.map(|m| m.pinion_hand),
-            "analysed_flank_is_forward_drive": m.map(|m| m.analysed_flank_is_forward_drive),
-            "today": m.map(|m| serde_json::json!({
-                "spiral_angle_deg": deg(m.today_pinion_spiral_angle),
-                "gear_spiral_angle_deg": deg(m.today_gear_spiral_angle),
-                "pressure_angle_deg": deg(m.today_pressure_angle),
-                "mean_point_m": m.today_point,
-                "normal": m.today_normal,
-                "lambda1_m": m.today_lambda1,
-                "lambda2_m": m.today_lambda2,
-            })),
-            "ellipse_at_mean_m": e.map(|e| serde_json::json!({"semi_major": e.semi_axes[0], "semi_minor": e.semi_axes[1], "relative_curvatures_per_m": e.curvatures})),
-            "path_length_m": r.path_length,
-            "working_path_length_m": r.working_path_length,
-            "working_extent_xi_eta_m": r.working_extent,
-            "path_angle_deg": r.path_angle_deg,
-            "transitions_rad": r.transitions,
-            "edge_contact_positions": r.edge_contacts.len(),
-            "roll_positions": r.cycle.len(),
-            "iterations_max": r.iterations_max,
-            "iterations_mean": r.iterations_mean,
-            "failures_inside": r.failures_inside,
-            "max_meshing_residual": r.max_meshing_residual,
-            "max_normal_error": r.max_normal_error,
-            "plots": files,
-            "csv": a.csv,
-        });
+        let doc = json_doc(&set, &r, &files, a.csv.as_ref());
         println!("{}", serde_json::to_string_pretty(&doc).map_err(CliError::runtime)?);
         return Ok(());
     }
+    print_report(&set, &r, tp.mesh_cycles);
+    if let Some(m) = r.mean.as_ref() {
+        print_mean_point(m);
+    }
+    for f in files {
+        eprintln!("wrote {}", f.display());
+    }
+    if let Some(out) = &a.csv {
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// The `--json` document.
+fn json_doc(set: &GearSet, r: &TcaResult, files: &[PathBuf], csv: Option<&PathBuf>) -> serde_json::Value {
+    let m = r.mean.as_ref();
+    let e = r.ellipse_at_mean.as_ref();
+    serde_json::json!({
+        "pinion_variant": set.variant,
+        "flank": set.flank,
+        "synthesis": set.synthesis.as_deref().map(|y| serde_json::json!({
+            "derived": y.derived,
+            "settings": y.settings,
+            "table1_start": y.start,
+            "targets": y.targets,
+            "te2_target_rad_per_rad2": y.te2_target,
+            "local_mesh": y.local,
+            "scaled_residual": y.residual,
+            "iterations": y.iterations,
+        })),
+        "transmission_ratio": r.transmission_ratio,
+        "unloaded_te_pp_arcsec": r.unloaded_te_pp_arcsec,
+        "spiral_angle_deg": m.map(|m| deg(m.pinion_spiral_angle)),
+        "gear_spiral_angle_deg": m.map(|m| deg(m.gear_spiral_angle)),
+        "pressure_angle_deg": m.map(|m| deg(m.pressure_angle)),
+        "mean_point_m": m.map(|m| m.point),
+        "normal": m.map(|m| m.normal),
+        "lambda1_m": m.map(|m| m.lambda1),
+        "lambda2_m": m.map(|m| m.lambda2),
+        "pinion_hand": m.map(|m| m.pinion_hand),
+        "analysed_flank_is_forward_drive": m.map(|m| m.analysed_flank_is_forward_drive),
+        "today": m.map(|m| serde_json::json!({
+            "spiral_angle_deg": deg(m.today_pinion_spiral_angle),
+            "gear_spiral_angle_deg": deg(m.today_gear_spiral_angle),
+            "pressure_angle_deg": deg(m.today_pressure_angle),
+            "mean_point_m": m.today_point,
+            "normal": m.today_normal,
+            "lambda1_m": m.today_lambda1,
+            "lambda2_m": m.today_lambda2,
+        })),
+        "ellipse_at_mean_m": e.map(|e| serde_json::json!({"semi_major": e.semi_axes[0], "semi_minor": e.semi_axes[1], "relative_curvatures_per_m": e.curvatures})),
+        "path_length_m": r.path_length,
+        "working_path_length_m": r.working_path_length,
+        "working_extent_xi_eta_m": r.working_extent,
+        "path_angle_deg": r.path_angle_deg,
+        "transitions_rad": r.transitions,
+        "edge_contact_positions": r.edge_contacts.len(),
+        "roll_positions": r.cycle.len(),
+        "iterations_max": r.iterations_max,
+        "iterations_mean": r.iterations_mean,
+        "failures_inside": r.failures_inside,
+        "max_meshing_residual": r.max_meshing_residual,
+        "max_normal_error": r.max_normal_error,
+        "plots": files,
+        "csv": csv,
+    })
+}
+
+/// The text report on stdout, but for the mean point.
+fn print_report(set: &GearSet, r: &TcaResult, mesh_cycles: usize) {
     println!(
         "tca: {:?} pinion, {:?} flank, {} roll positions over {} mesh cycle(s)",
         set.variant,
         set.flank,
         r.cycle.len() - 1,
-        tp.mesh_cycles
+        mesh_cycles
     );
     if let Some(y) = set.synthesis.as_deref() {
         println!(
@@ -312,55 +332,50 @@ pub fn run(a: Args) -> CliResult {
         "  solver: ≤ {} iterations (mean {:.2}), {} failures inside the blank; |f̂| ≤ {:.1e}, |‖n‖−1| ≤ {:.1e}",
         r.iterations_max, r.iterations_mean, r.failures_inside, r.max_meshing_residual, r.max_normal_error
     );
-    if let Some(e) = e {
+    if let Some(e) = r.ellipse_at_mean.as_ref() {
         println!(
             "  contact ellipse at the mean point: {:.2} × {:.3} mm (axes)",
             2e3 * e.semi_axes[0],
             2e3 * e.semi_axes[1]
         );
     }
-    if let Some(m) = m {
-        println!("  mean point                  surfaces          today (blank-based, geometry.rs)");
-        println!(
-            "  pinion spiral angle [deg]   {:>10.3}        {:>10.3}",
-            deg(m.pinion_spiral_angle),
-            deg(m.today_pinion_spiral_angle)
-        );
-        println!(
-            "  gear spiral angle [deg]     {:>10.3}        {:>10.3}",
-            deg(m.gear_spiral_angle),
-            deg(m.today_gear_spiral_angle)
-        );
-        println!(
-            "  pressure angle [deg]        {:>10.3}        {:>10.3}",
-            deg(m.pressure_angle),
-            deg(m.today_pressure_angle)
-        );
-        println!("  λ1 [mm]                     {:>10.3}        {:>10.3}", m.lambda1 * 1e3, m.today_lambda1 * 1e3);
-        println!("  λ2 [mm]                     {:>10.3}        {:>10.3}", m.lambda2 * 1e3, m.today_lambda2 * 1e3);
-        println!(
-            "  P [mm]        ({:.2}, {:.2}, {:.2})   ({:.2}, {:.2}, {:.2})",
-            m.point[0] * 1e3,
-            m.point[1] * 1e3,
-            m.point[2] * 1e3,
-            m.today_point[0] * 1e3,
-            m.today_point[1] * 1e3,
-            m.today_point[2] * 1e3
-        );
-        println!(
-            "  n             ({:.4}, {:.4}, {:.4})   ({:.4}, {:.4}, {:.4})",
-            m.normal[0], m.normal[1], m.normal[2], m.today_normal[0], m.today_normal[1], m.today_normal[2]
-        );
-        println!(
-            "  pinion hand {}; analysed flank is the forward-drive flank: {}",
-            m.pinion_hand, m.analysed_flank_is_forward_drive
-        );
-    }
-    for f in files {
-        eprintln!("wrote {}", f.display());
-    }
-    if let Some(out) = &a.csv {
-        eprintln!("wrote {}", out.display());
-    }
-    Ok(())
+}
+
+/// The mean-point quantities from the surfaces beside today's blank-based ones.
+fn print_mean_point(m: &MeanPoint) {
+    println!("  mean point                  surfaces          today (blank-based, geometry.rs)");
+    println!(
+        "  pinion spiral angle [deg]   {:>10.3}        {:>10.3}",
+        deg(m.pinion_spiral_angle),
+        deg(m.today_pinion_spiral_angle)
+    );
+    println!(
+        "  gear spiral angle [deg]     {:>10.3}        {:>10.3}",
+        deg(m.gear_spiral_angle),
+        deg(m.today_gear_spiral_angle)
+    );
+    println!(
+        "  pressure angle [deg]        {:>10.3}        {:>10.3}",
+        deg(m.pressure_angle),
+        deg(m.today_pressure_angle)
+    );
+    println!("  λ1 [mm]                     {:>10.3}        {:>10.3}", m.lambda1 * 1e3, m.today_lambda1 * 1e3);
+    println!("  λ2 [mm]                     {:>10.3}        {:>10.3}", m.lambda2 * 1e3, m.today_lambda2 * 1e3);
+    println!(
+        "  P [mm]        ({:.2}, {:.2}, {:.2})   ({:.2}, {:.2}, {:.2})",
+        m.point[0] * 1e3,
+        m.point[1] * 1e3,
+        m.point[2] * 1e3,
+        m.today_point[0] * 1e3,
+        m.today_point[1] * 1e3,
+        m.today_point[2] * 1e3
+    );
+    println!(
+        "  n             ({:.4}, {:.4}, {:.4})   ({:.4}, {:.4}, {:.4})",
+        m.normal[0], m.normal[1], m.normal[2], m.today_normal[0], m.today_normal[1], m.today_normal[2]
+    );
+    println!(
+        "  pinion hand {}; analysed flank is the forward-drive flank: {}",
+        m.pinion_hand, m.analysed_flank_is_forward_drive
+    );
 }

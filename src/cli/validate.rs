@@ -10,6 +10,8 @@ use hypoid_analysis::table2::compare;
 use hypoid_analysis::validation::*;
 use hypoid_config as config;
 use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::integrator::StepControl;
+use hypoid_model::params::ModelParams;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -40,9 +42,29 @@ pub fn run(a: Args) -> CliResult {
          `tests/validation.rs` holds the same checks to their thresholds in `cargo test --workspace --release`.\n",
         a.params.describe()
     );
+    table2(w, &pair, &p);
+    clearance(w)?;
+    chain(w)?;
+    forced(w, &pair, control)?;
+    statics_section(w, &pair, control)?;
+    separation(w, &pair, control)?;
+    let fig_dir = a.out.parent().map(|d| d.join("figures")).unwrap_or_else(|| "figures".into());
+    super::figures::figures(&pair, control, &fig_dir, &mut md)?;
+    super::figures_nltv::nltv_figures(&pair, control, &fig_dir, &mut md)?;
+    if let Some(dir) = a.out.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
+        }
+    }
+    std::fs::write(&a.out, md).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
+    eprintln!("wrote {} and its figures in {}", a.out.display(), fig_dir.display());
+    Ok(())
+}
 
+/// Table 2 beside our natural frequencies, and the calibration.
+fn table2(w: &mut String, pair: &GearPair, p: &ModelParams) {
     eprintln!("table 2 ...");
-    let cmp = compare(&pair);
+    let cmp = compare(pair);
     let worst = cmp.iter().map(|c| c.error_percent.abs()).fold(0.0, f64::max);
     let rms = (cmp.iter().map(|c| c.error_percent.powi(2)).sum::<f64>() / cmp.len() as f64).sqrt();
     let _ = writeln!(w, "## Table 2: natural frequencies of the LTI model\n");
@@ -73,7 +95,7 @@ pub fn run(a: Args) -> CliResult {
             c.paper_dominant.len()
         );
     }
-    if let Some(cal) = calibrate(&p) {
+    if let Some(cal) = calibrate(p) {
         let _ = writeln!(
             w,
             "\nCalibration (`hypoid_dynamics calibrate`): pinion bending lever {:.6} m, gear bending lever {:.6} m; km {}.\n",
@@ -82,7 +104,10 @@ pub fn run(a: Args) -> CliResult {
             cal.stiffness.iter().map(|(t, k)| format!("{k:.4e} N/m at {t} N·m")).collect::<Vec<_>>().join(", ")
         );
     }
+}
 
+/// The solver against the closed form of a clearance oscillator.
+fn clearance(w: &mut String) -> CliResult {
     eprintln!("solver: clearance oscillator ...");
     let cl = clearance_oscillator().map_err(solver_err)?;
     let _ = writeln!(w, "## Solver: 1-DOF oscillator with a clearance\n");
@@ -106,7 +131,11 @@ pub fn run(a: Args) -> CliResult {
         cl.fixed.iter().map(|(h, e)| format!("{h:.2e} s → {e:.2e}")).collect::<Vec<_>>().join(", "),
         cl.max_switch_time_error
     );
+    Ok(())
+}
 
+/// The solver against the exact modal solution of a linear chain.
+fn chain(w: &mut String) -> CliResult {
     eprintln!("solver: linear chain ...");
     let ch = linear_chain().map_err(solver_err)?;
     let _ = writeln!(w, "## Solver: linear 3-DOF chain (exact modal solution)\n");
@@ -120,10 +149,14 @@ pub fn run(a: Args) -> CliResult {
          mode at rtol 1e-13: {:.2e} relative (required < 1e-8).\n",
         ch.order_from_steps, ch.error_vs_tol_slope, ch.periods, ch.energy_drift
     );
+    Ok(())
+}
 
+/// Time integration against the frequency-domain forced response.
+fn forced(w: &mut String, pair: &GearPair, control: StepControl) -> CliResult {
     eprintln!("forced response ...");
     let freqs: Vec<f64> = (0..20).map(|i| 100.0 + 100.0 * i as f64).collect();
-    let fr = forced_response(&pair, 226.0, &freqs, control).map_err(solver_err)?;
+    let fr = forced_response(pair, 226.0, &freqs, control).map_err(solver_err)?;
     let worst_fr = fr.iter().map(|p| p.error_percent.abs()).fold(0.0, f64::max);
     let _ = writeln!(w, "## Linear forced response: time integration against (K − ω²M + iωC)⁻¹F\n");
     let _ = writeln!(
@@ -141,16 +174,24 @@ pub fn run(a: Args) -> CliResult {
             p.mesh_hz, p.time_domain, p.frequency_domain, p.error_percent
         );
     }
+    Ok(())
+}
 
+/// The mean mesh force against W0.
+fn statics_section(w: &mut String, pair: &GearPair, control: StepControl) -> CliResult {
     eprintln!("statics ...");
-    let st = statics(&pair, control).map_err(solver_err)?;
+    let st = statics(pair, control).map_err(solver_err)?;
     let _ = writeln!(w, "\n## Statics: mean mesh force against W0 = T1/(λy(1) − μ·τy(1))\n");
     let _ = writeln!(w, "NLTI model at 600 Hz mesh frequency, mean over 100 mesh cycles after 0.5 s.\n");
     let _ = writeln!(w, "| torque N·m | W0 N | mean force N | diff % |\n|---:|---:|---:|---:|");
     for s in &st {
         let _ = writeln!(w, "| {} | {:.2} | {:.2} | {:+.4} |", s.torque, s.w0, s.mean_force, s.error_percent);
     }
+    Ok(())
+}
 
+/// Stepped sweeps across the top mode: separation, jumps, hysteresis.
+fn separation(w: &mut String, pair: &GearPair, control: StepControl) -> CliResult {
     eprintln!("separation sweeps ...");
     let _ = writeln!(w, "\n## Tooth separation across the top mode (stepped sweeps 1000–1900 Hz, 10 Hz steps)\n");
     let _ = writeln!(
@@ -170,7 +211,7 @@ pub fn run(a: Args) -> CliResult {
         (ModelKind::Nlti, 790.0),
         (ModelKind::Nltv, 790.0),
     ] {
-        let r = separation_sweep(&pair, kind, torque, control).map_err(solver_err)?;
+        let r = separation_sweep(pair, kind, torque, control).map_err(solver_err)?;
         let (sep_up, sep_down) = (describe_bands(&r.separated_up), describe_bands(&r.separated_down));
         let peak = |v: &[hypoid_analysis::sweep::SweepPoint]| {
             v.iter()
@@ -191,15 +232,5 @@ pub fn run(a: Args) -> CliResult {
             r.jumps
         );
     }
-    let fig_dir = a.out.parent().map(|d| d.join("figures")).unwrap_or_else(|| "figures".into());
-    super::figures::figures(&pair, control, &fig_dir, &mut md)?;
-    super::figures_nltv::nltv_figures(&pair, control, &fig_dir, &mut md)?;
-    if let Some(dir) = a.out.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| CliError::runtime(format!("{}: {e}", dir.display())))?;
-        }
-    }
-    std::fs::write(&a.out, md).map_err(|e| CliError::runtime(format!("{}: {e}", a.out.display())))?;
-    eprintln!("wrote {} and its figures in {}", a.out.display(), fig_dir.display());
     Ok(())
 }

@@ -6,6 +6,8 @@ use hypoid_model::dynamics::{GearPair, ModelKind};
 use hypoid_model::integrator::{SolverError, Stats, StepControl};
 use hypoid_model::simulator::{SimConfig, Simulator};
 
+use crate::sweep::{frequencies, run_sweep, Direction, SweepError, SweepPlan};
+
 /// A benchmark case.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct Case {
@@ -77,4 +79,71 @@ pub fn run_case(
         steps: after.accepted - before.accepted,
         contact_switches: after.events - before.events,
     })
+}
+
+/// The timed sweep of `hypoid_dynamics bench --sweep`: one torque, both directions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepBench {
+    /// The band and step, Hz.
+    pub from_hz: f64,
+    pub to_hz: f64,
+    pub step_hz: f64,
+    /// Mesh cycles settled and recorded per step.
+    pub settle_cycles: f64,
+    pub record_cycles: f64,
+    /// Pinion torque, N·m.
+    pub torque: f64,
+}
+
+/// 100–2000 Hz in 5 Hz steps at 113 N·m, `sweep`'s default cycles.
+pub const SWEEP: SweepBench = SweepBench {
+    from_hz: 100.0,
+    to_hz: 2000.0,
+    step_hz: 5.0,
+    settle_cycles: 150.0,
+    record_cycles: 50.0,
+    torque: 113.0,
+};
+
+impl SweepBench {
+    /// Model time of one branch, s.
+    pub fn branch_model_seconds(&self) -> f64 {
+        frequencies(self.from_hz, self.to_hz, self.step_hz)
+            .iter()
+            .map(|f| (self.settle_cycles + self.record_cycles) / f)
+            .sum()
+    }
+
+    /// The study: the up and the down branch of one model.
+    pub fn plan(&self, kind: ModelKind, control: StepControl) -> SweepPlan {
+        SweepPlan {
+            models: vec![kind],
+            torques: vec![self.torque],
+            directions: vec![Direction::Up, Direction::Down],
+            from_hz: self.from_hz,
+            to_hz: self.to_hz,
+            step_hz: self.step_hz,
+            settle_cycles: self.settle_cycles,
+            record_cycles: self.record_cycles,
+            samples_per_cycle: 32.0,
+            lte_harmonics: None,
+            stiffness: None,
+            control,
+            sensors: None,
+        }
+    }
+}
+
+/// Wall seconds of the up-and-down sweep of one model, the branches in parallel as
+/// `sweep` runs them ([`run_sweep`]).
+pub fn time_sweep(
+    pair: &GearPair,
+    bench: &SweepBench,
+    kind: ModelKind,
+    control: StepControl,
+) -> Result<f64, SweepError> {
+    let plan = bench.plan(kind, control);
+    let start = Instant::now();
+    run_sweep(pair, &plan, |_| {})?;
+    Ok(start.elapsed().as_secs_f64())
 }

@@ -2,6 +2,7 @@
 //! order maps (Fig. 18): FFT (rustfft) over a whole number of mesh cycles, so the mesh
 //! harmonics fall exactly on bins and need no window.
 
+use rayon::prelude::*;
 use rustfft::{num_complex::Complex, FftPlanner};
 
 use hypoid_model::dynamics::GearPair;
@@ -204,6 +205,62 @@ pub fn sensor_samples(
         return Err(SpectrumError::ShortRecord { got: x.len(), want: n });
     }
     Ok(x)
+}
+
+/// The steady mesh load at one mesh frequency (Figs. 8–9): the samples, their mean, the
+/// RMS of their dynamic part, their peak-to-peak and the amplitudes of mesh orders 1–8.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshLoad {
+    /// [`steady_samples`]: whole mesh cycles, `per_cycle` samples each.
+    pub samples: Vec<Sample>,
+    pub mean: f64,
+    pub rms: f64,
+    pub peak_to_peak: f64,
+    /// Amplitude at mesh orders 1–8, N (0 above the Nyquist order).
+    pub orders: Vec<f64>,
+}
+
+/// [`MeshLoad`] of `cycles` whole mesh cycles at `per_cycle` samples per cycle after
+/// `settle_cycles`.
+pub fn steady_mesh_load(
+    pair: &GearPair,
+    sim: SimConfig,
+    mesh_hz: f64,
+    settle_cycles: f64,
+    cycles: usize,
+    per_cycle: usize,
+) -> Result<MeshLoad, SolverError> {
+    let samples = steady_samples(pair, sim, mesh_hz, settle_cycles, cycles, per_cycle)?;
+    let f: Vec<f64> = samples.iter().map(|s| s.mesh_force).collect();
+    let mean = f.iter().sum::<f64>() / f.len() as f64;
+    let rms = (f.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / f.len() as f64).sqrt();
+    let (lo, hi) = f.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let (_, amp) = amplitude_spectrum(&f, mesh_hz * per_cycle as f64);
+    let orders = (1..=8).map(|k| amp.get(k * cycles).copied().unwrap_or(0.0)).collect();
+    Ok(MeshLoad { samples, mean, rms, peak_to_peak: hi - lo, orders })
+}
+
+/// An order map (Fig. 18): at each of the mesh frequencies `mesh_hz`, in parallel, the
+/// amplitudes of `output` at the mesh `orders` in its [`steady_spectrum`];
+/// `[frequency][order]`.
+#[allow(clippy::too_many_arguments)] // the arguments of `steady_spectrum`, plus the orders
+pub fn order_map(
+    pair: &GearPair,
+    sim: SimConfig,
+    mesh_hz: &[f64],
+    output: Output,
+    settle_cycles: f64,
+    cycles: usize,
+    per_cycle: usize,
+    orders: &[f64],
+) -> Result<Vec<Vec<f64>>, SolverError> {
+    mesh_hz
+        .par_iter()
+        .map(|&f| {
+            let s = steady_spectrum(pair, sim, f, output, settle_cycles, cycles, per_cycle)?;
+            Ok(orders.iter().map(|&k| s.at_order(k)).collect())
+        })
+        .collect()
 }
 
 #[cfg(test)]

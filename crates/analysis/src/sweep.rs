@@ -1,9 +1,19 @@
 //! Stepped frequency sweeps: steady-state response against mesh frequency with the state
 //! carried from one step to the next (Kahraman & Singh 1990), so that jumps and the
 //! hysteresis of up and down sweeps appear as in Figs. 12–16 of the paper.
+//!
+//! One branch is [`sweep`] (or [`sweep_with_sensors`]); the studies made of them are
+//! [`run_sweep`] (every model × torque × direction of a [`SweepPlan`], in parallel, the
+//! up and down branches compared: `hypoid_dynamics sweep`) and [`sweep_cases`] (labelled
+//! branches of the paper's figures), read with [`jumps`], [`separation_bands`],
+//! [`peak_force`] and [`mean_force_rms`].
 
-use hypoid_model::dynamics::GearPair;
-use hypoid_model::integrator::SolverError;
+use std::ops::RangeBounds;
+
+use rayon::prelude::*;
+
+use hypoid_model::dynamics::{GearPair, ModelKind};
+use hypoid_model::integrator::{SolverError, StepControl};
 use hypoid_model::simulator::{SimConfig, Simulator};
 
 /// Sweep settings.
@@ -161,6 +171,319 @@ pub fn frequencies(from: f64, to: f64, step: f64) -> Vec<f64> {
     let n = (((to - from) / step).abs() + 1e-9).floor() as usize;
     let s = if to >= from { step.abs() } else { -step.abs() };
     (0..=n).map(|i| from + s * i as f64).collect()
+}
+
+/// Which way a branch is swept: up from the lowest frequency, or down from the highest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Up,
+    Down,
+}
+
+impl Direction {
+    /// `up` or `down`, as in `sweep --direction` and its CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+        }
+    }
+}
+
+impl std::fmt::Display for Direction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Virtual sensors swept beside the model: a bank of all of `specs` per branch, whose
+/// model is then sampled at `sample_rate` throughout ([`sweep_with_sensors`]).
+#[derive(Debug, Clone)]
+pub struct SweepSensors {
+    pub specs: Vec<hypoid_sensors::SensorSpec>,
+    /// The bank's sample rate, Hz.
+    pub sample_rate: f64,
+}
+
+/// A sweep study (`hypoid_dynamics sweep`): a stepped sweep branch for every model ×
+/// torque × direction, all on the same steps (a down branch is the up one reversed).
+#[derive(Debug, Clone)]
+pub struct SweepPlan {
+    pub models: Vec<ModelKind>,
+    /// Pinion torques, N·m (< 0: coast).
+    pub torques: Vec<f64>,
+    pub directions: Vec<Direction>,
+    /// The band, Hz: [`frequencies`]`(from_hz, to_hz, step_hz)`.
+    pub from_hz: f64,
+    pub to_hz: f64,
+    pub step_hz: f64,
+    /// As in [`SweepConfig`].
+    pub settle_cycles: f64,
+    pub record_cycles: f64,
+    pub samples_per_cycle: f64,
+    pub lte_harmonics: Option<usize>,
+    pub stiffness: Option<f64>,
+    pub control: StepControl,
+    /// Sensors to sweep too (None: the model's outputs only).
+    pub sensors: Option<SweepSensors>,
+}
+
+/// What one branch of a [`SweepPlan`] is.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct BranchKey {
+    pub model: ModelKind,
+    pub torque: f64,
+    pub direction: Direction,
+}
+
+impl SweepPlan {
+    /// The steps of an up branch, Hz.
+    pub fn frequencies(&self) -> Vec<f64> {
+        frequencies(self.from_hz, self.to_hz, self.step_hz)
+    }
+
+    /// The branches in the order [`run_sweep`] reports them: by model, then torque,
+    /// then direction, as given.
+    pub fn branches(&self) -> Vec<BranchKey> {
+        let mut out = Vec::with_capacity(self.models.len() * self.torques.len() * self.directions.len());
+        for &model in &self.models {
+            for &torque in &self.torques {
+                for &direction in &self.directions {
+                    out.push(BranchKey { model, torque, direction });
+                }
+            }
+        }
+        out
+    }
+
+    /// Model time the whole study simulates, s (settling and recording of every step of
+    /// every branch), for work limits.
+    pub fn model_seconds(&self) -> f64 {
+        let per_branch: f64 = self.frequencies().iter().map(|f| (self.settle_cycles + self.record_cycles) / f).sum();
+        per_branch * (self.models.len() * self.torques.len() * self.directions.len()) as f64
+    }
+
+    /// The sweep of one branch.
+    fn config(&self, key: &BranchKey) -> SweepConfig {
+        let mut mesh_hz = self.frequencies();
+        if key.direction == Direction::Down {
+            mesh_hz.reverse();
+        }
+        SweepConfig {
+            sim: SimConfig {
+                kind: key.model,
+                torque: key.torque,
+                speed: 100.0,
+                sample_rate: 1000.0,
+                control: self.control,
+            },
+            mesh_hz,
+            settle_cycles: self.settle_cycles,
+            record_cycles: self.record_cycles,
+            samples_per_cycle: self.samples_per_cycle,
+            lte_harmonics: self.lte_harmonics,
+            stiffness: self.stiffness,
+        }
+    }
+}
+
+/// One swept branch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepBranch {
+    pub key: BranchKey,
+    /// The steps in sweep order.
+    pub points: Vec<SweepPoint>,
+    /// RMS of each sensor of [`SweepPlan::sensors`] over each step, `[sensor][step]`
+    /// (empty without sensors).
+    pub sensor_rms: Vec<Vec<f64>>,
+}
+
+/// The up and down branches of one model and torque compared.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSummary {
+    pub model: ModelKind,
+    pub torque: f64,
+    /// Index in [`SweepReport::branches`] of the (first) up branch, if swept.
+    pub up: Option<usize>,
+    /// Index of the down branch.
+    pub down: Option<usize>,
+    /// [`jumps`] of the two branches at [`JUMP_TOLERANCE`] (none without both).
+    pub jumps: Jumps,
+    /// [`separation_bands`] of each branch (empty when it was not swept).
+    pub separated_up: Vec<(f64, f64)>,
+    pub separated_down: Vec<(f64, f64)>,
+    /// Largest back-side contact fraction of either branch.
+    pub max_back_fraction: f64,
+}
+
+/// What [`run_sweep`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepReport {
+    /// In the order of [`SweepPlan::branches`].
+    pub branches: Vec<SweepBranch>,
+    /// One per model × torque of the plan, models outer.
+    pub summaries: Vec<SweepSummary>,
+}
+
+impl SweepReport {
+    /// The points of a branch by index (empty for None).
+    pub fn points(&self, branch: Option<usize>) -> &[SweepPoint] {
+        branch.and_then(|i| self.branches.get(i)).map(|b| b.points.as_slice()).unwrap_or(&[])
+    }
+}
+
+/// Progress of [`run_sweep`], from the branches' threads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SweepProgress {
+    /// Branch `branch` (index in [`SweepPlan::branches`]) starts: `steps` of them.
+    Started { branch: usize, key: BranchKey, steps: usize },
+    /// A step of the branch is done.
+    Stepped { branch: usize },
+    /// The branch is done (not sent for a branch that failed).
+    Finished { branch: usize },
+}
+
+/// Why a sweep study stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepError {
+    /// The sensor bank cannot be built from the specs at the rate.
+    #[error(transparent)]
+    Sensors(#[from] hypoid_sensors::SensorError),
+    /// The solver failed in a branch at this torque.
+    #[error("solver at {torque} N·m: {source}")]
+    Solver { torque: f64, source: SolverError },
+}
+
+/// Run every branch of the plan, in parallel, and compare the up and down branches of
+/// each model and torque. Of several failing branches the first in plan order is
+/// reported.
+pub fn run_sweep<P: Fn(SweepProgress) + Sync>(
+    pair: &GearPair,
+    plan: &SweepPlan,
+    progress: P,
+) -> Result<SweepReport, SweepError> {
+    let keys = plan.branches();
+    let results: Vec<Result<SweepBranch, SweepError>> = keys
+        .par_iter()
+        .enumerate()
+        .map(|(branch, key)| {
+            let cfg = plan.config(key);
+            progress(SweepProgress::Started { branch, key: *key, steps: cfg.mesh_hz.len() });
+            let z1 = pair.params.blank.pinion_teeth;
+            let mut bank = plan
+                .sensors
+                .as_ref()
+                .map(|s| hypoid_sensors::SensorBank::new(&s.specs, s.sample_rate, z1))
+                .transpose()?;
+            let (points, sensor_rms) =
+                sweep_with_sensors(pair, &cfg, bank.as_mut(), |_| progress(SweepProgress::Stepped { branch }))
+                    .map_err(|source| SweepError::Solver { torque: key.torque, source })?;
+            progress(SweepProgress::Finished { branch });
+            Ok(SweepBranch { key: *key, points, sensor_rms })
+        })
+        .collect();
+    let branches: Vec<SweepBranch> = results.into_iter().collect::<Result<_, _>>()?;
+    let mut report = SweepReport { branches, summaries: vec![] };
+    for &model in &plan.models {
+        for &torque in &plan.torques {
+            let summary = summarise(&report, model, torque);
+            report.summaries.push(summary);
+        }
+    }
+    Ok(report)
+}
+
+/// The up and down branches of a model and torque compared.
+fn summarise(report: &SweepReport, model: ModelKind, torque: f64) -> SweepSummary {
+    let find = |d: Direction| {
+        report.branches.iter().position(|b| b.key.model == model && b.key.torque == torque && b.key.direction == d)
+    };
+    let (up, down) = (find(Direction::Up), find(Direction::Down));
+    let (u, d) = (report.points(up), report.points(down));
+    SweepSummary {
+        model,
+        torque,
+        up,
+        down,
+        jumps: jumps(u, d, JUMP_TOLERANCE),
+        separated_up: separation_bands(u),
+        separated_down: separation_bands(d),
+        max_back_fraction: u.iter().chain(d).map(|p| p.back_fraction).fold(0.0, f64::max),
+    }
+}
+
+/// One labelled sweep of a figure or report, at the settings `sweep` defaults to: 150
+/// mesh cycles settled and 50 recorded per step, 32 samples per cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepCase {
+    pub label: String,
+    pub model: ModelKind,
+    pub torque: f64,
+    /// As [`SweepConfig::lte_harmonics`].
+    pub lte_harmonics: Option<usize>,
+    /// As [`SweepConfig::stiffness`].
+    pub stiffness: Option<f64>,
+    pub direction: Direction,
+}
+
+/// The solver failed in a [`SweepCase`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("solver in {label}: {source}")]
+pub struct CaseError {
+    pub label: String,
+    pub source: SolverError,
+}
+
+/// Sweep each case over [`frequencies`]`(from, to, step)` (reversed for a down case), in
+/// parallel; each result in frequency order, whichever way it was swept.
+pub fn sweep_cases(
+    pair: &GearPair,
+    control: StepControl,
+    cases: &[SweepCase],
+    from: f64,
+    to: f64,
+    step: f64,
+) -> Result<Vec<Vec<SweepPoint>>, CaseError> {
+    cases
+        .par_iter()
+        .map(|c| {
+            let mut mesh_hz = frequencies(from, to, step);
+            if c.direction == Direction::Down {
+                mesh_hz.reverse();
+            }
+            let cfg = SweepConfig {
+                sim: SimConfig { kind: c.model, torque: c.torque, speed: 100.0, sample_rate: 1000.0, control },
+                mesh_hz,
+                settle_cycles: 150.0,
+                record_cycles: 50.0,
+                samples_per_cycle: 32.0,
+                lte_harmonics: c.lte_harmonics,
+                stiffness: c.stiffness,
+            };
+            let mut r = sweep(pair, &cfg, |_| {}).map_err(|source| CaseError { label: c.label.clone(), source })?;
+            r.sort_by(|a, b| a.mesh_hz.total_cmp(&b.mesh_hz));
+            Ok(r)
+        })
+        .collect()
+}
+
+/// The step of largest RMS mesh force within `band` (Hz): (frequency, RMS), the first
+/// of equal ones; (0, 0) when no step is in the band.
+pub fn peak_force(branch: &[SweepPoint], band: impl RangeBounds<f64>) -> (f64, f64) {
+    branch.iter().filter(|p| band.contains(&p.mesh_hz)).map(|p| (p.mesh_hz, p.force_rms)).fold((0.0, 0.0), |a, b| {
+        if b.1 > a.1 {
+            b
+        } else {
+            a
+        }
+    })
+}
+
+/// The mean RMS mesh force of the steps within `band` (Hz); 0 when none is.
+pub fn mean_force_rms(branch: &[SweepPoint], band: impl RangeBounds<f64>) -> f64 {
+    let v: Vec<f64> = branch.iter().filter(|p| band.contains(&p.mesh_hz)).map(|p| p.force_rms).collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
 /// A jump of a sweep branch: between two neighbouring steps, from the last on the old
@@ -379,5 +702,84 @@ mod tests {
         assert_eq!(frequencies(100.0, 2000.0, 400.0), vec![100.0, 500.0, 900.0, 1300.0, 1700.0]);
         assert_eq!(frequencies(2000.0, 1000.0, 500.0), vec![2000.0, 1500.0, 1000.0]);
         assert_eq!(frequencies(100.0, 100.3, 0.1).len(), 4);
+    }
+
+    fn plan(directions: Vec<Direction>) -> SweepPlan {
+        let map = hypoid_config::default_map();
+        SweepPlan {
+            models: vec![ModelKind::Nlti, ModelKind::Lti],
+            torques: vec![113.0, 509.0],
+            directions,
+            from_hz: 1300.0,
+            to_hz: 1400.0,
+            step_hz: 50.0,
+            settle_cycles: 20.0,
+            record_cycles: 5.0,
+            samples_per_cycle: 32.0,
+            lte_harmonics: None,
+            stiffness: None,
+            control: hypoid_config::step_control(&map).unwrap(),
+            sensors: None,
+        }
+    }
+
+    #[test]
+    fn a_plan_is_every_model_torque_and_direction() {
+        let p = plan(vec![Direction::Up, Direction::Down]);
+        let keys = p.branches();
+        assert_eq!(keys.len(), 8);
+        assert_eq!(keys[0], BranchKey { model: ModelKind::Nlti, torque: 113.0, direction: Direction::Up });
+        assert_eq!(keys[3], BranchKey { model: ModelKind::Nlti, torque: 509.0, direction: Direction::Down });
+        assert_eq!(keys[4].model, ModelKind::Lti);
+        let per_branch = 25.0 / 1300.0 + 25.0 / 1350.0 + 25.0 / 1400.0;
+        assert!((p.model_seconds() - 8.0 * per_branch).abs() < 1e-12);
+        assert_eq!(p.config(&keys[1]).mesh_hz, vec![1400.0, 1350.0, 1300.0]);
+    }
+
+    #[test]
+    fn run_sweep_is_the_branches_swept_and_compared() {
+        let map = hypoid_config::default_map();
+        let pair = GearPair::new(&hypoid_config::model_params(&map).unwrap()).unwrap();
+        let mut p = plan(vec![Direction::Up, Direction::Down]);
+        p.models.truncate(1);
+        p.torques.truncate(1);
+        let steps = std::sync::atomic::AtomicUsize::new(0);
+        let r = run_sweep(&pair, &p, |e| {
+            if let SweepProgress::Stepped { .. } = e {
+                steps.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        })
+        .unwrap();
+        assert_eq!(steps.into_inner(), 6);
+        assert_eq!(r.branches.len(), 2);
+        let keys = p.branches();
+        for (b, k) in r.branches.iter().zip(&keys) {
+            assert_eq!(b.key, *k);
+            assert_eq!(b.points, sweep(&pair, &p.config(k), |_| {}).unwrap());
+            assert!(b.sensor_rms.is_empty());
+        }
+        let s = &r.summaries[0];
+        assert_eq!((s.up, s.down), (Some(0), Some(1)));
+        assert_eq!(s.jumps, jumps(r.points(s.up), r.points(s.down), JUMP_TOLERANCE));
+        assert_eq!(s.separated_down, separation_bands(&r.branches[1].points));
+        assert!(r.points(None).is_empty());
+        // One direction: the other is absent, and so are the jumps.
+        let mut up = p.clone();
+        up.directions = vec![Direction::Up];
+        let r1 = run_sweep(&pair, &up, |_| {}).unwrap();
+        assert_eq!((r1.summaries[0].up, r1.summaries[0].down), (Some(0), None));
+        assert!(r1.summaries[0].jumps.up.is_none() && r1.summaries[0].separated_down.is_empty());
+    }
+
+    #[test]
+    fn peaks_and_means_within_a_band() {
+        let (up, _) = branches();
+        assert_eq!(peak_force(&up, 1000.0..=2000.0), (1380.0, 4000.0));
+        assert_eq!(peak_force(&up, 300.0..=400.0), (400.0, 1040.0));
+        assert_eq!(peak_force(&up, 5000.0..), (0.0, 0.0));
+        assert_eq!(mean_force_rms(&up, 350.0..=350.0), 500.0);
+        let all = up.iter().map(|p| p.force_rms).sum::<f64>() / up.len() as f64;
+        assert_eq!(mean_force_rms(&up, ..), all);
+        assert_eq!(mean_force_rms(&[], ..), 0.0);
     }
 }
