@@ -271,8 +271,20 @@ fn namespace_and_node_remaps_with_the_time_varying_model() {
     assert!((mean(&f) / mean(&w0) - 1.0).abs() < 0.05, "mean force {} vs mean W0 {}", mean(&f), mean(&w0));
 }
 
+/// `ros2 bag play --clock` and rclcpp's `ClockQoS` publish /clock best effort, keep
+/// last 1: the node must follow it (a reliable /clock reader matched nothing of it).
 #[test]
-fn follows_sim_time_from_clock() {
+fn follows_a_best_effort_sim_time_clock() {
+    follows_sim_time_from_clock("best_effort");
+}
+
+/// A reliable /clock (what some simulators offer) drives the node too.
+#[test]
+fn follows_a_reliable_sim_time_clock() {
+    follows_sim_time_from_clock("reliable");
+}
+
+fn follows_sim_time_from_clock(clock_qos: &str) {
     let domain = common::free_domain();
     let node = Node::start(domain, &["-p", "use_sim_time:=true", "-p", "record.enabled:=false"]);
     // /clock at 200 Hz running at half speed from t = 1000 s.
@@ -291,6 +303,8 @@ fn follows_sim_time_from_clock() {
             "1000",
             "--clock-scale",
             "0.5",
+            "--clock-qos",
+            clock_qos,
         ],
         Duration::from_secs(60),
     );

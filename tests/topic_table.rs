@@ -4,7 +4,7 @@
 
 use std::collections::BTreeSet;
 
-use hypoid_messages::topics::{topic_table, Qos};
+use hypoid_messages::topics::{topic_table, Qos, Reliability};
 
 /// (topic, type, QoS cell) of the README's table: the rows between `| topic | type |` and the
 /// first line that is not a table row; a cell may name several topics in backticks.
@@ -36,8 +36,11 @@ fn the_readme_topic_table_is_the_nodes() {
             let qos = if a.qos != t.qos {
                 format!("`scalar_qos` (default reliable), keep last {}", t.qos.depth)
             } else {
-                assert_eq!(t.qos, Qos::RELIABLE, "{}", t.topic);
-                format!("reliable, keep last {}", t.qos.depth)
+                let reliability = match t.qos.reliability {
+                    Reliability::Reliable => "reliable",
+                    Reliability::BestEffort => "best effort",
+                };
+                format!("{reliability}, keep last {}", t.qos.depth)
             };
             (t.topic.clone(), t.schema_name.clone(), qos)
         })

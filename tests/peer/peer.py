@@ -81,6 +81,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clock-hz", type=float, default=None, help="publish /clock at this rate")
     p.add_argument("--clock-start", type=float, default=1000.0, help="sim time at scenario start, s")
     p.add_argument("--clock-scale", type=float, default=1.0, help="sim seconds per wall second")
+    p.add_argument(
+        "--clock-qos",
+        choices=["best_effort", "reliable"],
+        default="best_effort",
+        help="QoS of the /clock writer: best_effort keep last 1 is rclcpp's ClockQoS and what "
+        "`ros2 bag play --clock` offers",
+    )
     # Parameters
     p.add_argument("--get-param", action="append", default=[], metavar="NAME")
     p.add_argument("--set-param", type=parse_set, action="append", default=[], metavar="NAME=VALUE",
@@ -319,7 +326,8 @@ def main(argv=None) -> int:
     if pub_torque:
         writers["torque"] = DataWriter(dp, Topic(dp, f"{base}/cmd/input_torque", rt.Float64), qos=du.qos_reliable(10))
     if args.clock_hz:
-        writers["clock"] = DataWriter(dp, Topic(dp, "rt/clock", rt.Clock), qos=du.qos_reliable(10))
+        clock_qos = du.qos_best_effort(1) if args.clock_qos == "best_effort" else du.qos_reliable(10)
+        writers["clock"] = DataWriter(dp, Topic(dp, "rt/clock", rt.Clock), qos=clock_qos)
 
     # ---------------------------------------------------------------- outputs
     recorders = {}

@@ -38,6 +38,10 @@ impl Qos {
     pub const RELIABLE: Qos = Qos { reliability: Reliability::Reliable, depth: HISTORY_DEPTH };
     /// Best effort, keep last [`HISTORY_DEPTH`] (`scalar_qos: best_effort`).
     pub const BEST_EFFORT: Qos = Qos { reliability: Reliability::BestEffort, depth: HISTORY_DEPTH };
+    /// rclcpp's `ClockQoS` (best effort, keep last 1), which `/clock` is subscribed with:
+    /// a best-effort reader matches both the best-effort `/clock` of `ros2 bag play
+    /// --clock` and a reliable one (DDS: a reader may ask less than a writer offers).
+    pub const CLOCK: Qos = Qos { reliability: Reliability::BestEffort, depth: 1 };
 
     /// rosbag2's `offered_qos_profiles` YAML for this QoS, with its enums as integers
     /// (rmw_qos_*_policy_e: history 1 keep last, reliability 1 reliable / 2 best effort,
@@ -136,7 +140,7 @@ pub fn topic_table(resolve: impl Fn(&str) -> String, sensors: &[String], scalar_
     }
     t.push(TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_speed")));
     t.push(TopicSpec::of::<std_msgs::Float64>(&resolve("~/cmd/input_torque")));
-    t.push(TopicSpec::of::<rosgraph_msgs::Clock>(&resolve("/clock")));
+    t.push(TopicSpec::of::<rosgraph_msgs::Clock>(&resolve("/clock")).with_qos(Qos::CLOCK));
     t
 }
 
