@@ -17,8 +17,17 @@ struct Node(Option<Child>);
 
 impl Node {
     fn start(domain: u32, ros_args: &[&str]) -> Node {
+        Node::spawn(domain, &["node", "--ros-args"], ros_args)
+    }
+
+    /// As `ros2 run` and launch_ros start it: `hypoid_dynamics --ros-args ...`.
+    fn start_as_ros2_run(domain: u32, ros_args: &[&str]) -> Node {
+        Node::spawn(domain, &["--ros-args"], ros_args)
+    }
+
+    fn spawn(domain: u32, head: &[&str], ros_args: &[&str]) -> Node {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
-        cmd.arg("node").arg("--ros-args").args(ros_args).envs(common::node_env(domain));
+        cmd.args(head).args(ros_args).envs(common::node_env(domain));
         cmd.stdout(Stdio::null()).stderr(Stdio::piped());
         Node(Some(cmd.spawn().expect("start node")))
     }
@@ -409,4 +418,73 @@ fn without_clock_the_node_says_it_waits() {
     let msgs = r["topics"]["diagnostics"]["messages_seen"].to_string();
     assert!(msgs.contains("use_sim_time: waiting for /clock"), "diagnostics: {msgs}");
     assert_eq!(r["topics"]["mesh_force"]["count"].as_u64(), Some(0), "no model time passes");
+}
+
+/// What rclcpp puts on /rosout, the node puts there: the start-up INFO and the WARN
+/// for a rejected NaN command reach a Cyclone /rosout reader as rcl_interfaces/msg/Log
+/// with rclcpp's logger name (`bench.axle` for /bench/axle), the source file and line,
+/// and a wall-clock stamp. Started as `ros2 run`/launch_ros start executables.
+#[test]
+fn logs_reach_rosout_as_rclcpp_sends_them() {
+    let domain = common::free_domain();
+    // `--log-level info`: the tests' RUST_LOG keeps INFO off otherwise.
+    let node = Node::start_as_ros2_run(
+        domain,
+        &["-r", "__ns:=/bench", "-r", "__node:=axle", "--log-level", "info", "-p", "record.enabled:=false"],
+    );
+    let mut peer = common::python_command("rosout.py", domain);
+    peer.args(["--domain", &domain.to_string(), "--node-fqn", "/bench/axle", "--duration", "3"]);
+    let r = common::PeerProcess::spawn(peer).wait_json(Duration::from_secs(60));
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let logs = r["logs"].as_array().cloned().unwrap_or_default();
+    let ours: Vec<&Value> = logs.iter().filter(|l| l["name"] == "bench.axle").collect();
+    let find = |level: u64, needle: &str| {
+        ours.iter().find(|l| l["level"] == level && l["msg"].as_str().is_some_and(|m| m.contains(needle))).copied()
+    };
+    let start = find(20, "node /bench/axle on ROS_DOMAIN_ID")
+        .unwrap_or_else(|| panic!("no start-up INFO on /rosout: {logs:?}"));
+    let nan = find(30, "rejected torque command NaN")
+        .unwrap_or_else(|| panic!("no WARN for the NaN command on /rosout: {logs:?}"));
+    for l in [start, nan] {
+        assert!(l["file"].as_str().is_some_and(|f| f.ends_with(".rs")), "file: {l}");
+        assert!(l["line"].as_u64().is_some_and(|n| n > 0), "line: {l}");
+        assert!(l["function"].as_str().is_some_and(|f| f.starts_with("hypoid_node")), "function: {l}");
+    }
+    // Wall-clock stamps, as rcutils logging stamps records: the WARN after the command.
+    let sent = r["nan_sent_wall"].as_f64().unwrap_or(f64::NAN);
+    let stamp = nan["stamp"].as_f64().unwrap_or(f64::NAN);
+    assert!(stamp >= sent - 0.01 && stamp < sent + 5.0, "WARN stamped {stamp}, NaN sent at {sent}");
+    // The same lines went to stderr.
+    assert!(log.contains("rejected torque command NaN"), "{log}");
+    // No DDS library chatter on /rosout (rclcpp leaves external libraries' logs off it).
+    assert!(ours.iter().all(|l| l["function"].as_str().is_some_and(|f| f.starts_with("hypoid"))), "{ours:?}");
+}
+
+/// `--disable-rosout-logs` keeps records off /rosout and `--disable-stdout-logs` off
+/// stderr, as rcl's switches do; `-e/--enclave` is accepted with a warning.
+#[test]
+fn rcl_logging_switches_and_enclave_are_taken() {
+    let domain = common::free_domain();
+    let node = Node::start_as_ros2_run(
+        domain,
+        &["--disable-rosout-logs", "-e", "/hypoid", "--log-level", "info", "-p", "record.enabled:=false"],
+    );
+    let mut peer = common::python_command("rosout.py", domain);
+    peer.args(["--domain", &domain.to_string(), "--duration", "2"]);
+    let r = common::PeerProcess::spawn(peer).wait_json(Duration::from_secs(60));
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let ours = r["logs"].as_array().map(|a| a.iter().filter(|l| l["name"] == "hypoid_dynamics").count());
+    assert_eq!(ours, Some(0), "records on /rosout despite --disable-rosout-logs: {r}");
+    assert!(log.contains("rejected torque command NaN") && log.contains("--enclave `/hypoid`"), "{log}");
+    assert!(log.contains("ROS_DOMAIN_ID"), "no start-up INFO on stderr: {log}");
+    let quiet = Node::start_as_ros2_run(
+        domain,
+        &["--disable-stdout-logs", "--log-level", "info", "-p", "record.enabled:=false"],
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+    let (code, log) = quiet.stop();
+    assert_eq!(code, Some(0), "{log}");
+    assert!(!log.contains("ROS_DOMAIN_ID"), "start-up INFO on stderr despite --disable-stdout-logs: {log}");
 }

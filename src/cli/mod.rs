@@ -209,6 +209,11 @@ pub fn parse_torques(s: &str) -> Result<Vec<f64>, String> {
 
 /// Entry point of the binary.
 pub fn run() -> ExitCode {
+    // `ros2 run` and launch_ros start an executable as `EXE [args] --ros-args ...`: with no
+    // subcommand before `--ros-args`, the executable is the node.
+    if std::env::args_os().nth(1).is_some_and(|a| a == "--ros-args") {
+        return finish(run_node(std::env::args_os().skip(1)));
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -218,9 +223,7 @@ pub fn run() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Node { args } => {
-            hypoid_node::node::run(&args).map_err(|e| CliError { code: e.exit_code(), message: e.to_string() })
-        }
+        Command::Node { args } => run_node(args.into_iter().map(Into::into)),
         Command::Modes(a) => modes::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Calibrate(a) => calibrate::run(a),
@@ -237,6 +240,21 @@ pub fn run() -> ExitCode {
         Command::Waterfall(a) => nvh::waterfall_cmd(a),
         Command::Hbm(a) => hbm::run(a),
     };
+    finish(result)
+}
+
+/// The node, with the arguments after `node` (or after the executable, from `ros2 run`).
+fn run_node(args: impl Iterator<Item = std::ffi::OsString>) -> Result<(), CliError> {
+    let args: Vec<String> = args
+        .map(|a| {
+            a.into_string().map_err(|a| CliError::usage(format!("--ros-args: `{}` is not UTF-8", a.to_string_lossy())))
+        })
+        .collect::<Result<_, _>>()?;
+    hypoid_node::node::run(&args).map_err(|e| CliError { code: e.exit_code(), message: e.to_string() })
+}
+
+/// The exit status of a command, its error on stderr.
+fn finish(result: Result<(), CliError>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -69,6 +69,23 @@ class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
     clock: Time = field(default_factory=Time)
 
 
+# --------------------------------------------------------------------------- rcl_interfaces
+
+
+@dataclass
+class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
+    """rcl_interfaces/msg/Log, what rclcpp publishes on /rosout (levels: DEBUG 10, INFO 20,
+    WARN 30, ERROR 40, FATAL 50)."""
+
+    stamp: Time = field(default_factory=Time)
+    level: uint8 = 0
+    name: str = ""
+    msg: str = ""
+    file: str = ""
+    function: str = ""
+    line: uint32 = 0
+
+
 # --------------------------------------------------------------------------- geometry_msgs
 
 

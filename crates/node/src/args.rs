@@ -1,13 +1,17 @@
 //! `--ros-args` as ROS 2 parses them, and ROS name resolution.
 //!
 //! Supported: `-p/--param name:=value`, `--params-file FILE`, `-r/--remap from:=to`
-//! (including `__ns:=/x` and `__node:=name`), `--log-level [logger:=]level`, `--` to end.
+//! (including `__ns:=/x` and `__node:=name`), `--log-level [logger:=]level`,
+//! `--enable/--disable-rosout-logs`, `--enable/--disable-stdout-logs`, `-e/--enclave NAME`
+//! (accepted, warned about: no DDS security here), `--` to end. rcl's
+//! `--enable/--disable-external-lib-logs`, `--log-config-file` and `--log-file-name` are
+//! accepted and change nothing.
 //! Names: `~/x` is private to the node, `x` relative to the namespace, `/x` absolute.
 
 use std::path::PathBuf;
 
 /// Parsed `--ros-args`.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RosArgs {
     /// Parameter overrides from `-p name:=value`, in order.
     pub params: Vec<(String, String)>,
@@ -21,6 +25,29 @@ pub struct RosArgs {
     pub node_name: Option<String>,
     /// The `--log-level` argument as given (`level` or `logger:=level`).
     pub log_level: Option<String>,
+    /// Log records to `/rosout` (cleared by `--disable-rosout-logs`).
+    pub rosout_logs: bool,
+    /// Log records to stderr (cleared by `--disable-stdout-logs`).
+    pub stdout_logs: bool,
+    /// The SROS2 security enclave from `-e/--enclave` (not used: the node has no DDS
+    /// security; a warning says so).
+    pub enclave: Option<String>,
+}
+
+impl Default for RosArgs {
+    fn default() -> Self {
+        RosArgs {
+            params: vec![],
+            params_files: vec![],
+            remaps: vec![],
+            namespace: None,
+            node_name: None,
+            log_level: None,
+            rosout_logs: true,
+            stdout_logs: true,
+            enclave: None,
+        }
+    }
 }
 
 /// ROS 2's logger severities (rcutils), as `--log-level` takes them.
@@ -83,8 +110,17 @@ impl RosArgs {
                     }
                     out.log_level = Some(v)
                 }
-                "--enable-rosout-logs" | "--disable-rosout-logs" | "--enable-stdout-logs" | "--disable-stdout-logs" => {
+                "--enable-rosout-logs" => out.rosout_logs = true,
+                "--disable-rosout-logs" => out.rosout_logs = false,
+                "--enable-stdout-logs" => out.stdout_logs = true,
+                "--disable-stdout-logs" => out.stdout_logs = false,
+                // rcl's other logging switches: accepted, nothing to change here (external
+                // libraries never log to /rosout; no log files are written).
+                "--enable-external-lib-logs" | "--disable-external-lib-logs" => {}
+                "--log-config-file" | "--log-file-name" => {
+                    value(a)?;
                 }
+                "-e" | "--enclave" => out.enclave = Some(value(a)?),
                 other => return Err(ArgsError(format!("unknown ROS argument `{other}`"))),
             }
             i += 1;

@@ -58,6 +58,7 @@ pub mod node_params;
 pub mod recorder;
 pub mod replay;
 pub mod resim;
+mod rosout;
 pub mod stats;
 pub mod watchdog;
 pub mod wire;

@@ -184,8 +184,15 @@ pub fn localhost_only() -> bool {
 }
 
 /// Set up logging at a ROS 2 `--log-level` (`level` or `logger:=level`; FATAL maps
-/// to error, UNSET or `None` to info).
+/// to error, UNSET or `None` to info), on stderr.
 pub fn init_logging(level: Option<&str>) {
+    init_node_logging(level, true)
+}
+
+/// [`init_logging`], printing to stderr only if `stdout` (`--disable-stdout-logs`
+/// clears it); the node's records also go to `/rosout` once it is attached
+/// ([`super::rosout`]).
+fn init_node_logging(level: Option<&str>, stdout: bool) {
     // ROS 2's severities onto the log crate's: FATAL is ERROR here, UNSET the default.
     let lvl = level.map(|l| match l.rsplit(":=").next().unwrap_or(l).to_ascii_lowercase().as_str() {
         "fatal" => "error".to_string(),
@@ -198,7 +205,7 @@ pub fn init_logging(level: Option<&str>) {
             "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error,ros2_client::service=error,rustdds::network::udp_listener=off".into()
         }),
     };
-    let _ = env_logger::Builder::new().parse_filters(&filter).format_timestamp_micros().try_init();
+    super::rosout::init(&filter, stdout);
 }
 
 /// The DDS QoS of a topic-table entry: keep last `depth`, volatile, reliable or best effort.
@@ -289,6 +296,7 @@ pub fn run(args: &[String]) -> Result<(), NodeError> {
         error!("exiting: {why}");
         return Err(NodeError::Dds(why));
     }
+    drop(ros.rosout);
     drop(ros.twin_watch);
     // Dropping the node stops its spinner and tells peers the node's entities are gone.
     drop(ros.node);
@@ -309,6 +317,8 @@ struct Setup {
     topics: Vec<TopicSpec>,
     /// Where the command topics and /clock are in the table.
     cmd: CommandTopics,
+    /// Log to /rosout (not `--disable-rosout-logs`).
+    rosout_logs: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -322,7 +332,10 @@ impl Setup {
     /// Parse the arguments, start logging, merge and check the parameters.
     fn from_args(args: &[String]) -> Result<Setup, NodeError> {
         let ros = RosArgs::parse(args)?;
-        init_logging(ros.log_level.as_deref());
+        init_node_logging(ros.log_level.as_deref(), ros.stdout_logs);
+        if let Some(e) = &ros.enclave {
+            warn!("--enclave `{e}`: DDS security (SROS2) is not supported; the node runs without it");
+        }
         let node_name = ros.node_name.clone().unwrap_or_else(|| "hypoid_dynamics".into());
         let names = Names::new(ros.namespace.as_deref().unwrap_or("/"), &node_name, &ros.remaps);
         let map = merged_map(&ros.params_files, &ros.params, &node_name)?;
@@ -337,7 +350,7 @@ impl Setup {
             topics.truncate(clock);
         }
         let cmd = CommandTopics { speed, torque, clock };
-        Ok(Setup { names, node_name, map, params, pair, domain, topics, cmd })
+        Ok(Setup { names, node_name, map, params, pair, domain, topics, cmd, rosout_logs: ros.rosout_logs })
     }
 }
 
@@ -372,6 +385,8 @@ fn start_recorder(s: &Setup) -> Result<Option<Arc<Recorder>>, NodeError> {
 /// The DDS participant's ROS 2 context, the node with its parameter services, and the
 /// graph watch. (Fields drop in this order.)
 struct RosNode {
+    /// Stops forwarding log records before the node (and its /rosout writer) goes.
+    rosout: Option<super::rosout::Rosout>,
     twin_watch: super::graph::TwinWatch,
     node: ros2_client::Node,
     /// The command limits, as the parameter service sets them.
@@ -386,14 +401,20 @@ impl RosNode {
         // Parameters are checked at start-up by `NodeParams`; the validator checks
         // run-time changes only.
         let starting = Arc::new(AtomicBool::new(true));
-        let options = node_options(&s.map, &limits, &starting);
+        let options = node_options(&s.map, &limits, &starting).enable_rosout(s.rosout_logs);
         let ns = &s.names.namespace;
         let node = context
             .new_node(NodeName::new(ns, &s.node_name).map_err(dds("node name"))?, options)
             .map_err(dds("node"))?;
         starting.store(false, Ordering::SeqCst);
+        let rosout = if s.rosout_logs {
+            let name = super::rosout::logger_name(&s.names.fqn());
+            Some(super::rosout::attach(node.logging_handle(), name).map_err(dds("rosout thread"))?)
+        } else {
+            None
+        };
         let twin_watch = super::graph::TwinWatch::start(&context.domain_participant(), ns, &s.node_name)?;
-        Ok(RosNode { twin_watch, node, limits, context })
+        Ok(RosNode { rosout, twin_watch, node, limits, context })
     }
 }
 
@@ -1050,6 +1071,7 @@ impl RealTime {
             kv("duplicate_node_name", self.shared.twin.load(Ordering::Relaxed)),
             kv("dropped_messages", c.dropped_out),
             kv("publish_errors", self.shared.publish_errors.load(Ordering::Relaxed)),
+            kv("rosout_dropped", super::rosout::dropped()),
             kv("batches_allocated", self.pool.allocated),
             kv("contact_drive_fraction", format!("{:.4}", d[Contact::DriveSide as usize] / total)),
             kv("contact_separated_fraction", format!("{:.4}", d[Contact::Separated as usize] / total)),
