@@ -341,89 +341,200 @@ fn tilted_cutter(blade: &Blade, p: &V3, n_out: &V3, trace: &V3, s_p: f64, gear_a
 }
 
 /// Builds the gear set for the parameters.
+///
+/// Both signs of the offset are tried; the one giving the pinion the larger spiral
+/// angle is the set (the usual hypoid, pinion enlarged: see the crate docs' frames).
 pub fn build(p: &TcaParams) -> Result<GearSet, TcaError> {
+    check_counts(p)?;
+    if p.variant == PinionVariant::Synthesized {
+        return build_synthesized(p);
+    }
+    let mean = MeanPoint::new(p)?;
+    let mut best: Option<(f64, GearSet)> = None;
+    for ysign in [1.0, -1.0] {
+        let Some((spiral_excess, set)) = mean.candidate(ysign) else { continue };
+        if best.as_ref().is_none_or(|(bb, _)| spiral_excess > *bb) {
+            best = Some((spiral_excess, set));
+        }
+    }
+    best.map(|b| b.1).ok_or_else(|| TcaError::NoSolution("the gear mean point never comes into mesh".into()))
+}
+
+/// The tooth and roll counts `build` needs before anything is solved.
+fn check_counts(p: &TcaParams) -> Result<(), TcaError> {
     if p.pinion_teeth == 0 || p.gear_teeth == 0 {
         return Err(TcaError::Params("tooth numbers must be positive".into()));
     }
     if p.roll_positions < 4 || p.mesh_cycles == 0 {
         return Err(TcaError::Params("need ≥ 4 roll positions and ≥ 1 mesh cycle".into()));
     }
-    if p.variant == PinionVariant::Synthesized {
-        return build_synthesized(p);
+    Ok(())
+}
+
+/// The gear flank and its mean point: what the candidates of both offset signs in
+/// [`build`] share (none of it depends on the sign).
+struct MeanPoint<'a> {
+    p: &'a TcaParams,
+    gear: GearFlank,
+    pinion_side: BladeSide,
+    /// Gear flank parameters (s₂, θ₂) of the mean point.
+    s2m: f64,
+    th2m: f64,
+    /// The mean point in the gear body frame.
+    pm: V3,
+    /// The gear flank's lengthwise tangent at the mean point (the tooth trace).
+    tt: V3,
+    /// The gear's outward normal at the mean point.
+    gear_out: V3,
+    /// Nominal ratio z₂/z₁.
+    ratio: f64,
+    gear_axis: Axis,
+    /// Distance of the mean point from the gear axis and its azimuth.
+    radius: f64,
+    az0: f64,
+}
+
+impl<'a> MeanPoint<'a> {
+    /// The gear flank of `p.flank` and its mean point: the mean section at pitch height
+    /// (dedendum above the root).
+    fn new(p: &'a TcaParams) -> Result<Self, TcaError> {
+        let (gear_side, pinion_side) = match p.flank {
+            TcaFlank::Drive => (BladeSide::Inside, BladeSide::Outside),
+            TcaFlank::Coast => (BladeSide::Outside, BladeSide::Inside),
+        };
+        let gear = GearFlank::new(&p.gear, gear_side);
+        let b = p.blank;
+        let c = gear.cutter.inverse();
+        let (l0, r0) = b.l_rho(b.mean_cone_distance, b.dedendum);
+        let target = c.point(&V3::new(r0, 0.0, l0));
+        let th0 = target.y.atan2(target.x);
+        let (s2m, th2m) = gear_point_at(&gear, &b, b.mean_cone_distance, b.dedendum, th0)
+            .ok_or_else(|| TcaError::NoSolution("gear mean point not found on the formate flank".into()))?;
+        let pm = gear.point(s2m, th2m);
+        let (_, tt) = gear.tangents(s2m, th2m);
+        Ok(MeanPoint {
+            p,
+            gear,
+            pinion_side,
+            s2m,
+            th2m,
+            pm,
+            tt,
+            gear_out: gear.normal(th2m),
+            ratio: p.gear_teeth as f64 / p.pinion_teeth as f64,
+            gear_axis: Axis::new(V3::zeros(), V3::z()),
+            radius: (pm.x * pm.x + pm.y * pm.y).sqrt(),
+            az0: pm.y.atan2(pm.x),
+        })
     }
-    let (gear_side, pinion_side) = match p.flank {
-        TcaFlank::Drive => (BladeSide::Inside, BladeSide::Outside),
-        TcaFlank::Coast => (BladeSide::Outside, BladeSide::Inside),
-    };
-    let gear = GearFlank::new(&p.gear, gear_side);
-    let b = p.blank;
-    // Mean point: mean section, pitch height (dedendum above the root).
-    let c = gear.cutter.inverse();
-    let (l0, r0) = b.l_rho(b.mean_cone_distance, b.dedendum);
-    let target = c.point(&V3::new(r0, 0.0, l0));
-    let th0 = target.y.atan2(target.x);
-    let (s2m, th2m) = gear_point_at(&gear, &b, b.mean_cone_distance, b.dedendum, th0)
-        .ok_or_else(|| TcaError::NoSolution("gear mean point not found on the formate flank".into()))?;
-    let pm = gear.point(s2m, th2m);
-    let ratio = p.gear_teeth as f64 / p.pinion_teeth as f64;
-    let gear_axis = Axis::new(V3::zeros(), V3::z());
-    // Gear angle putting the mean point nearest the pinion axis, for either offset sign.
-    let rho = (pm.x * pm.x + pm.y * pm.y).sqrt();
-    let az0 = pm.y.atan2(pm.x);
-    let mut best: Option<(f64, GearSet)> = None;
-    for ysign in [1.0, -1.0] {
+
+    /// The gear set with the pinion axis at y = `ysign`·E, the gear turned so that the
+    /// mean point is nearest the pinion axis, and how much the pinion's spiral angle
+    /// exceeds the gear's there (β₁ − β₂, which picks the sign); None when the mean
+    /// point never comes into mesh or no seed is found.
+    fn candidate(&self, ysign: f64) -> Option<(f64, GearSet)> {
+        let (p, gear) = (self.p, self.gear);
         let e = ysign * p.offset;
         let o1 = V3::new(0.0, e, 0.0);
-        let zone = (e / rho).clamp(-1.0, 1.0).asin() - az0;
-        let pz = gear_axis.motion(zone).point(&pm);
-        let mut a1 = Axis::new(o1, V3::x());
-        let v2 = gear_axis.velocity(&pz);
-        if (ratio * a1.velocity(&pz) - v2).norm() > (-ratio * a1.velocity(&pz) - v2).norm() {
-            a1 = Axis::new(o1, -V3::x());
+        let zone = (e / self.radius).clamp(-1.0, 1.0).asin() - self.az0;
+        let pz = self.gear_axis.motion(zone).point(&self.pm);
+        let a1 = self.pinion_axis(o1, &pz);
+        let spiral_excess = self.spiral_excess(e, zone, &pz);
+        let pinion_body = Frame::from_axes(o1, V3::z(), -V3::y(), V3::x());
+        let m = self.ratio * (1.0 + p.ratio_perturbation);
+        let (pinion, line) = self.pinion_generator(a1, pinion_body, m);
+        // Seed: the gear angle at which the mean point is in mesh (conjugate motion).
+        let conj = self.conjugate_generator(a1, pinion_body, self.ratio);
+        let psi = conj.solve_psi(self.s2m, self.th2m, zone)?;
+        let (seed, seed_phi1, seed_mismatch) = self.seed(&pinion, &pinion_body, &a1, psi, m)?;
+        let set = GearSet {
+            z1: p.pinion_teeth,
+            z2: p.gear_teeth,
+            offset_y: e,
+            gear,
+            pinion,
+            pinion_body,
+            pinion_axis: a1,
+            gear_axis: self.gear_axis,
+            blank: p.blank,
+            mean: (self.s2m, self.th2m),
+            seed_phi1,
+            seed,
+            line_contact: line,
+            variant: p.variant,
+            flank: p.flank,
+            approach: p.elastic_approach,
+            seed_mismatch,
+            synthesis: None,
+        };
+        Some((spiral_excess, set))
+    }
+
+    /// The pinion axis through `o1` along ±x, with the sense whose surface speed at the
+    /// zone point `pz` matches the gear's at the nominal ratio.
+    fn pinion_axis(&self, o1: V3, pz: &V3) -> Axis {
+        let a1 = Axis::new(o1, V3::x());
+        let v2 = self.gear_axis.velocity(pz);
+        if (self.ratio * a1.velocity(pz) - v2).norm() > (-self.ratio * a1.velocity(pz) - v2).norm() {
+            Axis::new(o1, -V3::x())
+        } else {
+            a1
         }
-        // Spiral angles at the zone point (trace = gear flank's lengthwise tangent).
-        let (_, tt) = gear.tangents(s2m, th2m);
-        let tau = gear_axis.motion(zone).vector(&tt).normalize();
+    }
+
+    /// β₁ − β₂: pinion minus gear spiral angle at the zone point `pz` (offset `e`, gear
+    /// turned by `zone`), both measured against the trace (the gear flank's lengthwise
+    /// tangent) projected on the pitch plane.
+    fn spiral_excess(&self, e: f64, zone: f64, pz: &V3) -> f64 {
+        let b = self.p.blank;
+        let tau = self.gear_axis.motion(zone).vector(&self.tt).normalize();
         let rh2 = V3::new(pz.x, pz.y, 0.0).normalize();
         let (d2s, d2c) = (b.machine_root_angle.sin(), b.machine_root_angle.cos());
         let g2 = d2s * rh2 + d2c * V3::z();
         let m2 = -d2c * rh2 + d2s * V3::z();
         let tau_p = (tau - m2 * tau.dot(&m2)).normalize();
         let rh1 = V3::new(0.0, pz.y - e, pz.z).normalize();
-        let sin_d1 = (d2c * (zone + az0).cos()).clamp(-1.0, 1.0);
+        let sin_d1 = (d2c * (zone + self.az0).cos()).clamp(-1.0, 1.0);
         let g1 = sin_d1 * rh1 + (1.0 - sin_d1 * sin_d1).sqrt() * V3::x();
         let beta1 = tau_p.dot(&g1).abs().acos();
         let beta2 = tau_p.dot(&g2).abs().acos();
-        let pinion_body = Frame::from_axes(o1, V3::z(), -V3::y(), V3::x());
-        let m = ratio * (1.0 + p.ratio_perturbation);
-        let gear_out = gear.normal(th2m);
-        let (pinion, line) = match p.variant {
-            PinionVariant::Conjugate => (
-                Generator {
-                    blade: gear.blade,
-                    tool: gear.cutter,
-                    cradle: gear_axis,
-                    work: a1,
-                    ratio: m,
-                    work_frame: pinion_body,
-                    out_sign: -gear.blade.out_of_material(),
-                },
-                true,
-            ),
+        beta1 - beta2
+    }
+
+    /// The gear's own generating motion carrying its cutter, the pinion turning about
+    /// `a1` at ratio `m`: the exact envelope of the gear flank.
+    fn conjugate_generator(&self, a1: Axis, pinion_body: Frame, m: f64) -> Generator {
+        Generator {
+            blade: self.gear.blade,
+            tool: self.gear.cutter,
+            cradle: self.gear_axis,
+            work: a1,
+            ratio: m,
+            work_frame: pinion_body,
+            out_sign: -self.gear.blade.out_of_material(),
+        }
+    }
+
+    /// The pinion flank's generator for `p.variant` (see the crate docs) and whether it
+    /// has line contact (the conjugate pinion only).
+    fn pinion_generator(&self, a1: Axis, pinion_body: Frame, m: f64) -> (Generator, bool) {
+        let (p, b, gear) = (self.p, self.p.blank, self.gear);
+        match p.variant {
+            PinionVariant::Conjugate => (self.conjugate_generator(a1, pinion_body, m), true),
             PinionVariant::TiltedFormate => {
                 let radius = match p.flank {
                     TcaFlank::Drive => p.pinion.point_radius,
                     TcaFlank::Coast => p.pinion.coast_point_radius,
                 };
-                let blade = Blade { point_radius: radius, blade_angle: p.pinion.blade_angle, side: pinion_side };
-                let depth = s2m * gear.blade.blade_angle.cos();
+                let blade = Blade { point_radius: radius, blade_angle: p.pinion.blade_angle, side: self.pinion_side };
+                let depth = self.s2m * gear.blade.blade_angle.cos();
                 let s_p = (b.whole_depth + b.clearance - depth) / blade.blade_angle.cos();
                 let kg = gear.cutter.vector(&V3::z());
-                let tool = tilted_cutter(&blade, &pm, &(-gear_out), &tt, s_p, &kg);
+                let tool = tilted_cutter(&blade, &self.pm, &(-self.gear_out), &self.tt, s_p, &kg);
                 let g = Generator {
                     blade,
                     tool,
-                    cradle: gear_axis,
+                    cradle: self.gear_axis,
                     work: a1,
                     ratio: m,
                     work_frame: pinion_body,
@@ -439,72 +550,41 @@ pub fn build(p: &TcaParams) -> Result<GearSet, TcaError> {
                 if p.flank == TcaFlank::Coast {
                     ps.point_radius = ps.coast_point_radius;
                 }
-                let mut g = machine_generator(&ps, pinion_side, b.whole_depth);
+                let mut g = machine_generator(&ps, self.pinion_side, b.whole_depth);
                 g.ratio = ps.ratio_of_roll * (1.0 + p.ratio_perturbation);
                 (g, false)
             }
-        };
-        // Seed: the gear angle at which the mean point is in mesh (conjugate motion).
-        let conj = Generator {
-            blade: gear.blade,
-            tool: gear.cutter,
-            cradle: gear_axis,
-            work: a1,
-            ratio,
-            work_frame: pinion_body,
-            out_sign: -gear.blade.out_of_material(),
-        };
-        let Some(psi) = conj.solve_psi(s2m, th2m, zone) else { continue };
-        let mut seed_mismatch = 0.0;
-        let (seed, seed_phi1) = match p.variant {
-            PinionVariant::Conjugate => ([s2m, th2m, psi, s2m, th2m, psi], m * psi),
+        }
+    }
+
+    /// Start of the contact solver at the mean point in mesh (gear angle `psi`): the
+    /// unknowns, the pinion roll and, for the machine pinions, how far the best generated
+    /// point is from it; None when no generated point is found.
+    fn seed(&self, pinion: &Generator, body: &Frame, a1: &Axis, psi: f64, m: f64) -> Option<(Unknowns, f64, f64)> {
+        let (s2m, th2m, b) = (self.s2m, self.th2m, self.p.blank);
+        match self.p.variant {
+            PinionVariant::Conjugate => Some(([s2m, th2m, psi, s2m, th2m, psi], m * psi, 0.0)),
             PinionVariant::TiltedFormate => {
                 // The tool touches the gear at P at its θ = 0 with the gear's normal, so P
                 // satisfies the meshing equation at the same ψ as in the conjugate motion.
-                let s_p =
-                    (b.whole_depth + b.clearance - s2m * gear.blade.blade_angle.cos()) / pinion.blade.blade_angle.cos();
-                ([s_p, 0.0, psi, s2m, th2m, psi], m * psi)
+                let s_p = (b.whole_depth + b.clearance - s2m * self.gear.blade.blade_angle.cos())
+                    / pinion.blade.blade_angle.cos();
+                Some(([s_p, 0.0, psi, s2m, th2m, psi], m * psi, 0.0))
             }
-            PinionVariant::Machine | PinionVariant::Synthesized => match machine_seed(
-                &pinion,
-                &pinion_body,
-                &a1,
-                &gear_axis.motion(psi).point(&pm),
-                &gear_axis.motion(psi).vector(&gear_out),
-                b.whole_depth,
-            ) {
-                Some((x1, phi1, cost)) => {
-                    seed_mismatch = cost.sqrt();
-                    ([x1[0], x1[1], x1[2], s2m, th2m, psi], phi1)
-                }
-                None => continue,
-            },
-        };
-        let set = GearSet {
-            z1: p.pinion_teeth,
-            z2: p.gear_teeth,
-            offset_y: e,
-            gear,
-            pinion,
-            pinion_body,
-            pinion_axis: a1,
-            gear_axis,
-            blank: b,
-            mean: (s2m, th2m),
-            seed_phi1,
-            seed,
-            line_contact: line,
-            variant: p.variant,
-            flank: p.flank,
-            approach: p.elastic_approach,
-            seed_mismatch,
-            synthesis: None,
-        };
-        if best.as_ref().is_none_or(|(bb, _)| beta1 - beta2 > *bb) {
-            best = Some((beta1 - beta2, set));
+            PinionVariant::Machine | PinionVariant::Synthesized => {
+                let motion = self.gear_axis.motion(psi);
+                let (x1, phi1, cost) = machine_seed(
+                    pinion,
+                    body,
+                    a1,
+                    &motion.point(&self.pm),
+                    &motion.vector(&self.gear_out),
+                    b.whole_depth,
+                )?;
+                Some(([x1[0], x1[1], x1[2], s2m, th2m, psi], phi1, cost.sqrt()))
+            }
         }
     }
-    best.map(|b| b.1).ok_or_else(|| TcaError::NoSolution("the gear mean point never comes into mesh".into()))
 }
 
 /// The `synthesized` pinion: the gear, axes and mean point of the set, the pinion from

@@ -276,62 +276,11 @@ impl GearSet {
         let n_tot = positions * cycles;
         let closes = base.first().map(|c| self.closes_forward(c)).unwrap_or(true);
         let mut cycle = Vec::with_capacity(n_tot + 1);
-        let (mut it_max, mut it_sum, mut it_n, mut failures) = (0usize, 0usize, 0usize, 0usize);
-        let (mut max_res, mut max_nerr) = (0.0f64, 0.0f64);
+        let mut stats = SolveStats::default();
         for j in 0..=n_tot {
             let phi1 = start + t * j as f64 / positions as f64;
-            let mut cands: Vec<(Contact, PathPoint)> = vec![];
-            for k in -3i32..=3 {
-                let Some(mut g) = self.guess_from(base, phi1 + k as f64 * t) else { continue };
-                g[5] -= k as f64 * self.gear_pitch();
-                match self.solve_contact(k, phi1, &g, self.fix()) {
-                    Some(c) => {
-                        it_max = it_max.max(c.iterations);
-                        it_sum += c.iterations;
-                        it_n += 1;
-                        let (_, n1, f) = self.pinion_fixed(k, phi1, c.x[0], c.x[1], c.x[2]);
-                        max_res = max_res.max(f.abs());
-                        max_nerr = max_nerr.max((n1.norm() - 1.0).abs()).max((c.normal.norm() - 1.0).abs());
-                        cands.push((c, self.path_point(&c)));
-                    }
-                    None => {
-                        // A failure counts only if the start lay inside the blank.
-                        let (p, _, _, _) = self.gear_fixed(0, 0.0, g[3], g[4]);
-                        let (l, r) = super::blank::BlankSection::axial(&p);
-                        let (xi, eta) = self.blank.xi_eta(l, r);
-                        if self.blank.edge(xi, eta).is_none() {
-                            failures += 1;
-                        }
-                    }
-                }
-            }
-            // A pair is ahead of another by more than TOL (rad), against round-off when
-            // two pairs touch at once (zero-TE sets).
-            const TOL: f64 = 1e-10;
-            let better = |a: f64, b: f64| if closes { a < b } else { a > b };
-            let ahead = |a: f64, b: f64| if closes { a < b - TOL } else { a > b + TOL };
-            let inside: Vec<&(Contact, PathPoint)> = cands.iter().filter(|c| c.1.edge.is_none()).collect();
-            let env = inside.iter().fold(None::<&(Contact, PathPoint)>, |acc, c| match acc {
-                Some(a) if !better(c.1.te, a.1.te) => Some(a),
-                _ => Some(c),
-            });
-            let edge_contact = cands
-                .iter()
-                .filter(|c| c.1.edge.is_some())
-                .filter(|c| env.is_none_or(|e| ahead(c.1.te, e.1.te)))
-                .map(|c| c.1.edge)
-                .next()
-                .flatten();
-            let ell = if ellipses { env.and_then(|e| self.ellipse_at(&e.0)) } else { None };
-            cycle.push(CyclePoint {
-                phi1,
-                te: env.map(|e| e.1.te),
-                contact: env.map(|e| e.1),
-                ellipse: ell,
-                pairs_inside: inside.len(),
-                edge_contact,
-                candidates: cands.iter().map(|c| (c.0.pair, c.1.te, c.1.edge)).collect(),
-            });
+            let cands = self.candidates(base, phi1, &mut stats);
+            cycle.push(self.cycle_point(phi1, cands, closes, ellipses));
         }
         let tes: Vec<f64> = cycle.iter().filter_map(|c| c.te).collect();
         let (lo, hi) = tes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
@@ -341,51 +290,11 @@ impl GearSet {
             (Some(a), Some(b)) => (b.phi1 - a.phi1) / (b.phi2 - a.phi2),
             _ => f64::NAN,
         };
-        // A transition: the pair in contact changes and the old one has left the blank
-        // or fallen behind by more than 1e-10 rad (not a round-off flip between two pairs
-        // touching at once).
-        let mut transitions = vec![];
-        let mut current: Option<i32> = None;
-        for c in &cycle {
-            let (Some(p), Some(te)) = (c.contact, c.te) else { continue };
-            match current {
-                Some(k) if k != p.pair => {
-                    let old = c.candidates.iter().find(|x| x.0 == k && x.2.is_none());
-                    if old.is_none_or(|o| (o.1 - te).abs() > 1e-10) {
-                        transitions.push(c.phi1);
-                        current = Some(p.pair);
-                    }
-                }
-                None => current = Some(p.pair),
-                _ => {}
-            }
-        }
+        let transitions = transitions(&cycle);
         let edge_contacts = cycle.iter().filter_map(|c| c.edge_contact.map(|e| (c.phi1, e))).collect();
         let path: Vec<PathPoint> = base.iter().map(|c| self.path_point(c)).collect();
-        let inside: Vec<&PathPoint> = path.iter().filter(|p| p.edge.is_none()).collect();
-        let path_length = inside.windows(2).map(|w| (V3::from(w[1].point) - V3::from(w[0].point)).norm()).sum();
-        let path_angle_deg = match (inside.first(), inside.last()) {
-            (Some(a), Some(b)) => {
-                let (dx, de) = if b.xi >= a.xi { (b.xi - a.xi, b.eta - a.eta) } else { (a.xi - b.xi, a.eta - b.eta) };
-                de.atan2(dx).to_degrees()
-            }
-            _ => f64::NAN,
-        };
-        let mut working_path_length = 0.0;
-        let mut working_extent = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
-        let mut last: Option<PathPoint> = None;
-        for p in cycle.iter().take(positions + 1).filter_map(|c| c.contact) {
-            if let Some(q) = last.filter(|q| q.pair == p.pair) {
-                working_path_length += (V3::from(p.point) - V3::from(q.point)).norm();
-            }
-            working_extent = [
-                working_extent[0].min(p.xi),
-                working_extent[1].max(p.xi),
-                working_extent[2].min(p.eta),
-                working_extent[3].max(p.eta),
-            ];
-            last = Some(p);
-        }
+        let (path_length, path_angle_deg) = base_path_extent(&path);
+        let (working_path_length, working_extent) = working_path(&cycle, positions);
         let first =
             base.iter().min_by(|a, b| (a.phi1 - self.seed_phi1).abs().total_cmp(&(b.phi1 - self.seed_phi1).abs()));
         let mean = first.zip(today).map(|(c, t)| self.mean_point(c, t));
@@ -397,18 +306,82 @@ impl GearSet {
             transmission_ratio: ratio,
             transitions,
             edge_contacts,
-            iterations_max: it_max,
-            iterations_mean: it_sum as f64 / it_n.max(1) as f64,
-            failures_inside: failures,
+            iterations_max: stats.it_max,
+            iterations_mean: stats.it_sum as f64 / stats.it_n.max(1) as f64,
+            failures_inside: stats.failures,
             path_length,
             path_angle_deg,
             working_path_length,
             working_extent,
             mean,
             ellipse_at_mean,
-            max_meshing_residual: max_res,
-            max_normal_error: max_nerr,
+            max_meshing_residual: stats.max_res,
+            max_normal_error: stats.max_nerr,
         })
+    }
+    /// The contacts of the pairs k = −3…3 at pinion roll `phi1`, each started from the
+    /// base pair's sweep shifted by k pitches; the solver's figures go into `stats`.
+    fn candidates(&self, base: &[Contact], phi1: f64, stats: &mut SolveStats) -> Vec<(Contact, PathPoint)> {
+        let t = self.pinion_pitch();
+        let mut cands: Vec<(Contact, PathPoint)> = vec![];
+        for k in -3i32..=3 {
+            let Some(mut g) = self.guess_from(base, phi1 + k as f64 * t) else { continue };
+            g[5] -= k as f64 * self.gear_pitch();
+            match self.solve_contact(k, phi1, &g, self.fix()) {
+                Some(c) => {
+                    stats.it_max = stats.it_max.max(c.iterations);
+                    stats.it_sum += c.iterations;
+                    stats.it_n += 1;
+                    let (_, n1, f) = self.pinion_fixed(k, phi1, c.x[0], c.x[1], c.x[2]);
+                    stats.max_res = stats.max_res.max(f.abs());
+                    stats.max_nerr = stats.max_nerr.max((n1.norm() - 1.0).abs()).max((c.normal.norm() - 1.0).abs());
+                    cands.push((c, self.path_point(&c)));
+                }
+                None => {
+                    // A failure counts only if the start lay inside the blank.
+                    let (p, _, _, _) = self.gear_fixed(0, 0.0, g[3], g[4]);
+                    let (l, r) = super::blank::BlankSection::axial(&p);
+                    let (xi, eta) = self.blank.xi_eta(l, r);
+                    if self.blank.edge(xi, eta).is_none() {
+                        stats.failures += 1;
+                    }
+                }
+            }
+        }
+        cands
+    }
+    /// The roll position `phi1` from its candidate contacts: the pair in contact is the
+    /// envelope of those inside the blank (least advanced gear when turning it forward
+    /// closes the gap, `closes`, else most advanced); an edge contact is a pair on an
+    /// edge ahead of it.
+    fn cycle_point(&self, phi1: f64, cands: Vec<(Contact, PathPoint)>, closes: bool, ellipses: bool) -> CyclePoint {
+        // A pair is ahead of another by more than TOL (rad), against round-off when
+        // two pairs touch at once (zero-TE sets).
+        const TOL: f64 = 1e-10;
+        let better = |a: f64, b: f64| if closes { a < b } else { a > b };
+        let ahead = |a: f64, b: f64| if closes { a < b - TOL } else { a > b + TOL };
+        let inside: Vec<&(Contact, PathPoint)> = cands.iter().filter(|c| c.1.edge.is_none()).collect();
+        let env = inside.iter().fold(None::<&(Contact, PathPoint)>, |acc, c| match acc {
+            Some(a) if !better(c.1.te, a.1.te) => Some(a),
+            _ => Some(c),
+        });
+        let edge_contact = cands
+            .iter()
+            .filter(|c| c.1.edge.is_some())
+            .filter(|c| env.is_none_or(|e| ahead(c.1.te, e.1.te)))
+            .map(|c| c.1.edge)
+            .next()
+            .flatten();
+        let ell = if ellipses { env.and_then(|e| self.ellipse_at(&e.0)) } else { None };
+        CyclePoint {
+            phi1,
+            te: env.map(|e| e.1.te),
+            contact: env.map(|e| e.1),
+            ellipse: ell,
+            pairs_inside: inside.len(),
+            edge_contact,
+            candidates: cands.iter().map(|c| (c.0.pair, c.1.te, c.1.edge)).collect(),
+        }
     }
     /// Mean-point quantities at the contact `c` (the mean-point contact of the base pair).
     pub fn mean_point(&self, c: &Contact, t: &MeanPointMesh) -> MeanPoint {
@@ -457,6 +430,80 @@ impl GearSet {
             pinion_hand: if tau_out.dot(&V3::x().cross(&r1)) < 0.0 { "left" } else { "right" },
         }
     }
+}
+
+/// The contact solver's figures over the roll positions of [`GearSet::run`].
+#[derive(Default)]
+struct SolveStats {
+    /// Most iterations of one contact, their sum and the contacts solved.
+    it_max: usize,
+    it_sum: usize,
+    it_n: usize,
+    /// Contacts not found from a start inside the blank.
+    failures: usize,
+    /// Largest meshing-equation residual and largest |‖n‖ − 1| of the normals.
+    max_res: f64,
+    max_nerr: f64,
+}
+
+/// The rolls at which the pair in contact changes and the old one has left the blank
+/// or fallen behind by more than 1e-10 rad (not a round-off flip between two pairs
+/// touching at once).
+fn transitions(cycle: &[CyclePoint]) -> Vec<f64> {
+    let mut transitions = vec![];
+    let mut current: Option<i32> = None;
+    for c in cycle {
+        let (Some(p), Some(te)) = (c.contact, c.te) else { continue };
+        match current {
+            Some(k) if k != p.pair => {
+                let old = c.candidates.iter().find(|x| x.0 == k && x.2.is_none());
+                if old.is_none_or(|o| (o.1 - te).abs() > 1e-10) {
+                    transitions.push(c.phi1);
+                    current = Some(p.pair);
+                }
+            }
+            None => current = Some(p.pair),
+            _ => {}
+        }
+    }
+    transitions
+}
+
+/// Length (m) and angle (degrees, in the (ξ, η) plane of the blank) of the base pair's
+/// path over its points inside the blank.
+fn base_path_extent(path: &[PathPoint]) -> (f64, f64) {
+    let inside: Vec<&PathPoint> = path.iter().filter(|p| p.edge.is_none()).collect();
+    let path_length = inside.windows(2).map(|w| (V3::from(w[1].point) - V3::from(w[0].point)).norm()).sum();
+    let path_angle_deg = match (inside.first(), inside.last()) {
+        (Some(a), Some(b)) => {
+            let (dx, de) = if b.xi >= a.xi { (b.xi - a.xi, b.eta - a.eta) } else { (a.xi - b.xi, a.eta - b.eta) };
+            de.atan2(dx).to_degrees()
+        }
+        _ => f64::NAN,
+    };
+    (path_length, path_angle_deg)
+}
+
+/// Over the first mesh cycle (`positions` + 1 rolls): the length of the path of the
+/// pairs in contact (summed while one pair stays in contact) and its extent
+/// [ξ min, ξ max, η min, η max].
+fn working_path(cycle: &[CyclePoint], positions: usize) -> (f64, [f64; 4]) {
+    let mut working_path_length = 0.0;
+    let mut working_extent = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    let mut last: Option<PathPoint> = None;
+    for p in cycle.iter().take(positions + 1).filter_map(|c| c.contact) {
+        if let Some(q) = last.filter(|q| q.pair == p.pair) {
+            working_path_length += (V3::from(p.point) - V3::from(q.point)).norm();
+        }
+        working_extent = [
+            working_extent[0].min(p.xi),
+            working_extent[1].max(p.xi),
+            working_extent[2].min(p.eta),
+            working_extent[3].max(p.eta),
+        ];
+        last = Some(p);
+    }
+    (working_path_length, working_extent)
 }
 
 impl GearSet {
