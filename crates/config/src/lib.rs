@@ -747,13 +747,23 @@ pub fn sensor_specs(
     map: &ParamMap,
     base_dir: Option<&std::path::Path>,
 ) -> Result<Vec<hypoid_sensors::SensorSpec>, ConfigError> {
-    use hypoid_sensors::{
-        chain::ChainSpec, frf, modal::ModalPath, orders::OrderSpec, FrfPath, SensorKind, SensorSpec, TransferPath,
-        INPUTS,
-    };
     let r = Reader::new(map);
+    let names = sensor_names(&r, map)?;
+    let mut specs = vec![];
+    for (idx, name) in names.iter().enumerate() {
+        specs.push(sensor_spec(&SensorKeys { r: &r, name }, idx, base_dir)?);
+    }
+    Ok(specs)
+}
+
+fn invalid(key: String, problem: String) -> ConfigError {
+    ConfigError::Invalid { key, problem }
+}
+
+/// `sensors.names`, checked: each a valid name (it names ROS topics), none twice, and
+/// no `sensors.<name>.*` key for a sensor not listed (a typo would be ignored silently).
+fn sensor_names(r: &Reader, map: &ParamMap) -> Result<Vec<String>, ConfigError> {
     let names = if r.has("sensors.names") { r.string_array("sensors.names")? } else { vec![] };
-    let invalid = |key: String, problem: String| ConfigError::Invalid { key, problem };
     for (i, n) in names.iter().enumerate() {
         let ok = n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
             && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
@@ -773,117 +783,169 @@ pub fn sensor_specs(
             return Err(invalid(format!("sensors.{k}"), format!("sensor `{n}` is not listed in sensors.names")));
         }
     }
-    let mut specs = vec![];
-    for (idx, name) in names.iter().enumerate() {
-        let key = |f: &str| format!("sensors.{name}.{f}");
-        let opt_f64 = |f: &str, d: f64| if r.has(&key(f)) { r.f64(&key(f)) } else { Ok(d) };
-        let opt_arr = |f: &str, d: &[f64]| if r.has(&key(f)) { r.f64_array(&key(f)) } else { Ok(d.to_vec()) };
-        let opt_int = |f: &str, d: i64, range: std::ops::RangeInclusive<i64>| {
-            if r.has(&key(f)) {
-                r.int_in(&key(f), range)
-            } else {
-                Ok(d)
-            }
-        };
-        let kind_s = r.string(&key("kind"))?;
-        let kind = SensorKind::parse(kind_s).ok_or_else(|| {
-            invalid(key("kind"), format!("`{kind_s}`: expected accelerometer (m/s²) or microphone (Pa)"))
-        })?;
-        let path = match r.string(&key("path"))? {
-            "modal" => {
-                let frequency_hz = r.f64_array(&key("modal.frequency_hz"))?;
-                let damping_ratio = r.f64_array(&key("modal.damping_ratio"))?;
-                let input = r.f64_array(&key("modal.input_participation"))?;
-                let output_participation = r.f64_array(&key("modal.output_participation"))?;
-                let n = frequency_hz.len();
-                if n == 0 {
-                    return Err(invalid(key("modal.frequency_hz"), "no modes".into()));
-                }
-                for (f, len, want) in [
-                    ("modal.damping_ratio", damping_ratio.len(), n),
-                    ("modal.input_participation", input.len(), INPUTS * n),
-                    ("modal.output_participation", output_participation.len(), n),
-                ] {
-                    if len != want {
-                        return Err(invalid(
-                            key(f),
-                            format!("has {len} values, expected {want} for {n} modes in modal.frequency_hz"),
-                        ));
-                    }
-                }
-                let m = ModalPath {
-                    frequency_hz,
-                    damping_ratio,
-                    input_participation: input.chunks(INPUTS).map(|c| std::array::from_fn(|j| c[j])).collect(),
-                    output_participation,
-                };
-                m.validate().map_err(|e| invalid(key("modal"), e.to_string()))?;
-                TransferPath::Modal(m)
-            }
-            "frf" => {
-                let file = r.string(&key("frf.file"))?;
-                let p = std::path::Path::new(file);
-                let p = match base_dir {
-                    Some(b) if p.is_relative() => b.join(p),
-                    _ => p.to_path_buf(),
-                };
-                let text = std::fs::read_to_string(&p)
-                    .map_err(|e| invalid(key("frf.file"), format!("{}: cannot read: {e}", p.display())))?;
-                let source = p.display().to_string();
-                let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-                let nodes = frf::UffNodes {
-                    pinion_node: opt_int("frf.pinion_node", 1, 0..=i64::from(i32::MAX))?,
-                    gear_node: opt_int("frf.gear_node", 2, 0..=i64::from(i32::MAX))?,
-                };
-                let data = match ext.as_str() {
-                    "uff" | "unv" | "uf" => frf::parse_uff58(&text, &source, nodes),
-                    "csv" => frf::parse_csv(&text, &source),
-                    _ => {
-                        return Err(invalid(
-                            key("frf.file"),
-                            format!("{source}: expected a .uff/.unv (UFF 58) or .csv file"),
-                        ))
-                    }
-                }
-                .map_err(|e| invalid(key("frf.file"), e.to_string()))?;
-                let max_residual = opt_f64("frf.max_residual", 0.02)?;
-                if !(max_residual > 0.0 && max_residual < 1.0) {
-                    return Err(invalid(key("frf.max_residual"), format!("must be in (0, 1), got {max_residual}")));
-                }
-                TransferPath::Frf(FrfPath { data, poles: opt_int("frf.poles", 16, 2..=100)? as usize, max_residual })
-            }
-            other => return Err(invalid(key("path"), format!("`{other}`: expected modal or frf"))),
-        };
-        let chain = ChainSpec {
-            sensitivity: opt_f64("sensitivity", 1.0)?,
-            noise_rms: opt_f64("noise_rms", 0.0)?,
-            noise_seed: opt_int("noise_seed", idx as i64 + 1, 0..=i64::MAX)? as u64,
-            adc_bits: opt_int("adc_bits", 0, 0..=32)? as u32,
-            adc_range: opt_f64("adc_range", 10.0)?,
-        };
-        chain.validate().map_err(|e| {
-            let e = e.to_string();
-            invalid(key(e.split(' ').next().unwrap_or("chain")), e)
-        })?;
-        let orders = OrderSpec {
-            mesh_orders: opt_arr("mesh_orders", &[1.0, 2.0, 3.0])?,
-            shaft_orders: opt_arr("shaft_orders", &[1.0])?,
-            window_revolutions: opt_int("window_revolutions", 1, 1..=1000)? as u32,
-        };
-        let z1 = r.count("gear_set.pinion_teeth").unwrap_or(1);
-        // Each list alone, to name the key that holds a bad order.
-        for (f, m, s) in
-            [("mesh_orders", orders.mesh_orders.clone(), vec![]), ("shaft_orders", vec![], orders.shaft_orders.clone())]
-        {
-            OrderSpec { mesh_orders: m, shaft_orders: s, ..orders.clone() }
-                .validate(z1)
-                .map_err(|e| invalid(key(f), e.to_string()))?;
-        }
-        orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", key("mesh_orders")), e.to_string()))?;
-        let a_weighting = if r.has(&key("a_weighting")) { Some(r.bool(&key("a_weighting"))?) } else { None };
-        specs.push(SensorSpec { name: name.clone(), kind, path, chain, orders, a_weighting });
+    Ok(names)
+}
+
+/// The keys of one sensor's group `sensors.<name>.*`, and reads of the optional ones
+/// with their defaults.
+struct SensorKeys<'r, 'a> {
+    r: &'r Reader<'a>,
+    name: &'r str,
+}
+
+impl SensorKeys<'_, '_> {
+    /// `sensors.<name>.<f>`.
+    fn key(&self, f: &str) -> String {
+        format!("sensors.{}.{f}", self.name)
     }
-    Ok(specs)
+    fn opt_f64(&self, f: &str, d: f64) -> Result<f64, ConfigError> {
+        if self.r.has(&self.key(f)) {
+            self.r.f64(&self.key(f))
+        } else {
+            Ok(d)
+        }
+    }
+    fn opt_arr(&self, f: &str, d: &[f64]) -> Result<Vec<f64>, ConfigError> {
+        if self.r.has(&self.key(f)) {
+            self.r.f64_array(&self.key(f))
+        } else {
+            Ok(d.to_vec())
+        }
+    }
+    fn opt_int(&self, f: &str, d: i64, range: std::ops::RangeInclusive<i64>) -> Result<i64, ConfigError> {
+        if self.r.has(&self.key(f)) {
+            self.r.int_in(&self.key(f), range)
+        } else {
+            Ok(d)
+        }
+    }
+}
+
+/// One sensor (the `idx`-th listed: its default noise seed is idx + 1).
+fn sensor_spec(
+    k: &SensorKeys,
+    idx: usize,
+    base_dir: Option<&std::path::Path>,
+) -> Result<hypoid_sensors::SensorSpec, ConfigError> {
+    use hypoid_sensors::{SensorKind, SensorSpec};
+    let kind_s = k.r.string(&k.key("kind"))?;
+    let kind = SensorKind::parse(kind_s).ok_or_else(|| {
+        invalid(k.key("kind"), format!("`{kind_s}`: expected accelerometer (m/s²) or microphone (Pa)"))
+    })?;
+    let path = match k.r.string(&k.key("path"))? {
+        "modal" => modal_path(k)?,
+        "frf" => frf_path(k, base_dir)?,
+        other => return Err(invalid(k.key("path"), format!("`{other}`: expected modal or frf"))),
+    };
+    let chain = chain_spec(k, idx)?;
+    let orders = order_spec(k)?;
+    let a_weighting = if k.r.has(&k.key("a_weighting")) { Some(k.r.bool(&k.key("a_weighting"))?) } else { None };
+    Ok(SensorSpec { name: k.name.to_string(), kind, path, chain, orders, a_weighting })
+}
+
+/// `sensors.<name>.modal.*`: the modal transfer path, the lengths of its arrays checked
+/// against the number of modes.
+fn modal_path(k: &SensorKeys) -> Result<hypoid_sensors::TransferPath, ConfigError> {
+    use hypoid_sensors::{modal::ModalPath, TransferPath, INPUTS};
+    let frequency_hz = k.r.f64_array(&k.key("modal.frequency_hz"))?;
+    let damping_ratio = k.r.f64_array(&k.key("modal.damping_ratio"))?;
+    let input = k.r.f64_array(&k.key("modal.input_participation"))?;
+    let output_participation = k.r.f64_array(&k.key("modal.output_participation"))?;
+    let n = frequency_hz.len();
+    if n == 0 {
+        return Err(invalid(k.key("modal.frequency_hz"), "no modes".into()));
+    }
+    for (f, len, want) in [
+        ("modal.damping_ratio", damping_ratio.len(), n),
+        ("modal.input_participation", input.len(), INPUTS * n),
+        ("modal.output_participation", output_participation.len(), n),
+    ] {
+        if len != want {
+            return Err(invalid(
+                k.key(f),
+                format!("has {len} values, expected {want} for {n} modes in modal.frequency_hz"),
+            ));
+        }
+    }
+    let m = ModalPath {
+        frequency_hz,
+        damping_ratio,
+        input_participation: input.chunks(INPUTS).map(|c| std::array::from_fn(|j| c[j])).collect(),
+        output_participation,
+    };
+    m.validate().map_err(|e| invalid(k.key("modal"), e.to_string()))?;
+    Ok(TransferPath::Modal(m))
+}
+
+/// `sensors.<name>.frf.*`: a measured FRF file (UFF 58 or CSV by its extension), read
+/// relative to `base_dir` unless absolute, to be fitted with `frf.poles` poles.
+fn frf_path(k: &SensorKeys, base_dir: Option<&std::path::Path>) -> Result<hypoid_sensors::TransferPath, ConfigError> {
+    use hypoid_sensors::{frf, FrfPath, TransferPath};
+    let file = k.r.string(&k.key("frf.file"))?;
+    let p = std::path::Path::new(file);
+    let p = match base_dir {
+        Some(b) if p.is_relative() => b.join(p),
+        _ => p.to_path_buf(),
+    };
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| invalid(k.key("frf.file"), format!("{}: cannot read: {e}", p.display())))?;
+    let source = p.display().to_string();
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let nodes = frf::UffNodes {
+        pinion_node: k.opt_int("frf.pinion_node", 1, 0..=i64::from(i32::MAX))?,
+        gear_node: k.opt_int("frf.gear_node", 2, 0..=i64::from(i32::MAX))?,
+    };
+    let data = match ext.as_str() {
+        "uff" | "unv" | "uf" => frf::parse_uff58(&text, &source, nodes),
+        "csv" => frf::parse_csv(&text, &source),
+        _ => return Err(invalid(k.key("frf.file"), format!("{source}: expected a .uff/.unv (UFF 58) or .csv file"))),
+    }
+    .map_err(|e| invalid(k.key("frf.file"), e.to_string()))?;
+    let max_residual = k.opt_f64("frf.max_residual", 0.02)?;
+    if !(max_residual > 0.0 && max_residual < 1.0) {
+        return Err(invalid(k.key("frf.max_residual"), format!("must be in (0, 1), got {max_residual}")));
+    }
+    Ok(TransferPath::Frf(FrfPath { data, poles: k.opt_int("frf.poles", 16, 2..=100)? as usize, max_residual }))
+}
+
+/// The measurement chain (sensitivity, noise, ADC); the `idx`-th sensor's default noise
+/// seed is idx + 1, so that sensors do not share their noise.
+fn chain_spec(k: &SensorKeys, idx: usize) -> Result<hypoid_sensors::chain::ChainSpec, ConfigError> {
+    let chain = hypoid_sensors::chain::ChainSpec {
+        sensitivity: k.opt_f64("sensitivity", 1.0)?,
+        noise_rms: k.opt_f64("noise_rms", 0.0)?,
+        noise_seed: k.opt_int("noise_seed", idx as i64 + 1, 0..=i64::MAX)? as u64,
+        adc_bits: k.opt_int("adc_bits", 0, 0..=32)? as u32,
+        adc_range: k.opt_f64("adc_range", 10.0)?,
+    };
+    // The chain's error starts with the name of the field at fault: that is the key.
+    chain.validate().map_err(|e| {
+        let e = e.to_string();
+        invalid(k.key(e.split(' ').next().unwrap_or("chain")), e)
+    })?;
+    Ok(chain)
+}
+
+/// The orders tracked (`mesh_orders`, `shaft_orders`, `window_revolutions`), checked
+/// against the pinion's tooth count.
+fn order_spec(k: &SensorKeys) -> Result<hypoid_sensors::orders::OrderSpec, ConfigError> {
+    use hypoid_sensors::orders::OrderSpec;
+    let orders = OrderSpec {
+        mesh_orders: k.opt_arr("mesh_orders", &[1.0, 2.0, 3.0])?,
+        shaft_orders: k.opt_arr("shaft_orders", &[1.0])?,
+        window_revolutions: k.opt_int("window_revolutions", 1, 1..=1000)? as u32,
+    };
+    let z1 = k.r.count("gear_set.pinion_teeth").unwrap_or(1);
+    // Each list alone, to name the key that holds a bad order.
+    for (f, m, s) in
+        [("mesh_orders", orders.mesh_orders.clone(), vec![]), ("shaft_orders", vec![], orders.shaft_orders.clone())]
+    {
+        OrderSpec { mesh_orders: m, shaft_orders: s, ..orders.clone() }
+            .validate(z1)
+            .map_err(|e| invalid(k.key(f), e.to_string()))?;
+    }
+    orders.validate(z1).map_err(|e| invalid(format!("{} and shaft_orders", k.key("mesh_orders")), e.to_string()))?;
+    Ok(orders)
 }
 
 /// Model kind from the `model` parameter.
