@@ -193,22 +193,67 @@ impl BagWriter {
     }
 }
 
+/// Why a CDR payload does not decode as the message type asked for.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// Fewer than the 4 bytes of the encapsulation header.
+    #[error("payload shorter than the CDR encapsulation header")]
+    Short,
+    /// The header's encapsulation kind is neither plain CDR big-endian (0) nor
+    /// little-endian (1).
+    #[error("unsupported CDR encapsulation kind {0}")]
+    Encapsulation(u8),
+    /// The CDR deserializer's error, as its text (so that the error stays `Clone` and
+    /// `PartialEq`, and the cdr-encoding crate's type out of this crate's API).
+    #[error("{0}")]
+    Cdr(String),
+}
+
 /// Decode a CDR payload (with its 4-byte encapsulation header) as a message.
-pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, String> {
+pub fn decode_cdr<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, DecodeError> {
     if data.len() < 4 {
-        return Err("payload shorter than the CDR encapsulation header".into());
+        return Err(DecodeError::Short);
     }
     let r = match data[1] {
         1 => cdr_encoding::from_bytes::<M, byteorder::LittleEndian>(&data[4..]),
         0 => cdr_encoding::from_bytes::<M, byteorder::BigEndian>(&data[4..]),
-        k => return Err(format!("unsupported CDR encapsulation kind {k}")),
+        k => return Err(DecodeError::Encapsulation(k)),
     };
-    r.map(|(m, _)| m).map_err(|e| e.to_string())
+    r.map(|(m, _)| m).map_err(|e| DecodeError::Cdr(e.to_string()))
+}
+
+/// [`decode_cdr`] with the error as its text (the same text as [`DecodeError`]'s
+/// `Display`). Kept with its `String` error for the callers in `hypoid_node` (`resim`,
+/// `replay`) that store the text; new code should use [`decode_cdr`].
+pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, String> {
+    decode_cdr(data).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The decoder's errors keep the texts they had as `String`s, and [`decode`] gives
+    /// exactly those texts.
+    #[test]
+    fn decode_errors_keep_their_texts() {
+        use hypoid_messages::std_msgs::Float64;
+        let short = decode_cdr::<Float64>(&[0, 1]).err();
+        assert_eq!(short, Some(DecodeError::Short));
+        assert_eq!(short.map(|e| e.to_string()).as_deref(), Some("payload shorter than the CDR encapsulation header"));
+        let kind = decode_cdr::<Float64>(&[0, 7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]).err();
+        assert_eq!(kind, Some(DecodeError::Encapsulation(7)));
+        assert_eq!(kind.map(|e| e.to_string()).as_deref(), Some("unsupported CDR encapsulation kind 7"));
+        // A payload too short for the float64: the deserializer's own error.
+        for data in [&[0u8, 1][..], &[0, 7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0], &[0, 1, 0, 0, 1, 2]] {
+            let typed = decode_cdr::<Float64>(data).err().map(|e| e.to_string());
+            assert!(typed.is_some());
+            assert_eq!(decode::<Float64>(data).err(), typed);
+        }
+        assert!(matches!(decode_cdr::<Float64>(&[0, 1, 0, 0, 1, 2]), Err(DecodeError::Cdr(_))));
+        let ok: Float64 = decode_cdr(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]).expect("1.0");
+        assert_eq!(ok.data, 1.0);
+    }
 
     /// The same messages (float64 waveforms, as the node records them) written at each
     /// compression: every file reads back to the same messages, and the level reaches
