@@ -657,164 +657,252 @@ pub fn continue_from<P: Problem>(
 /// solution y (scaled) with tangent t.
 fn follow<P: Problem>(
     mut sc: Scaled<P>,
-    mut y: DVector<f64>,
-    mut t: DVector<f64>,
-    mut det_aug: f64,
+    y: DVector<f64>,
+    t: DVector<f64>,
+    det_aug: f64,
     it0: usize,
     s: &ContinuationSettings,
     stop: &mut dyn FnMut(&[BranchPoint]) -> bool,
 ) -> Result<Branch, HbError> {
-    let tol = sc.solver.tol();
-    let max_corr = s.max_corrector_iter;
-    let plain = sc.plain;
     let d = y.len() - 1;
     let dir = (s.omega_end - s.omega_start).signum();
-    let mut points = vec![BranchPoint {
-        z: y.rows(0, d) * sc.zs,
-        omega: s.omega_start,
-        tangent_omega: t[d],
-        iterations: it0,
-        det_augmented_sign: det_aug,
-    }];
-    let mut folds: Vec<Fold> = vec![];
-    let mut branch_points = vec![];
-    let mut ds = s.ds;
-    // Failed correctors since the last accepted point, and jumps tried (the Err arm).
-    let (mut failures, mut jumps) = (0, 0);
+    let mut w = Walk::start(&sc, y, t, det_aug, it0, s);
     let end = s.omega_end / sc.ws;
-    // (y, tangent, step taken from it) of each accepted point, for fold refinement.
-    let mut hist: Vec<(DVector<f64>, DVector<f64>, f64)> = vec![];
     for _ in 0..s.max_steps {
         // Cap the Ω advance per step.
-        let step = ds.min(s.max_step_omega / t[d].abs().max(1e-12));
-        let pred = &y + &t * step;
-        let corrected = match sc.correct(&y, &pred, &t, tol, max_corr, failures >= FALLBACK_AFTER) {
-            // The plain corrector returns the tangent at the new point, not the secant,
-            // so the turn test below does not see a landing on a parallel branch (1330 Hz
-            // NLTV in torque: from 85.19 N·m on the lower branch, force RMS 2176 N, to
-            // 87.54 N·m on the upper one, 3132 N). A point that far from its predictor
-            // is such a landing: halve the step. Below 4·ds_min it counts as a failed
-            // corrector, so that the halving ends (before the contact layer of
-            // continuation in torque there was no point near the predictor at the gaps
-            // of the sampled balance, and this check then shrank and grew the step
-            // without end).
-            Ok(c) if plain && c.distance > LANDING_DISTANCE * step => {
-                if step > 4.0 * s.ds_min {
-                    ds = step * 0.5;
-                    continue;
-                }
-                Err(HbError::NoConvergence { omega: c.y[d] * sc.ws, residual: f64::NAN, iterations: c.iterations })
-            }
-            other => other,
+        let step = w.ds.min(s.max_step_omega / w.t[d].abs().max(1e-12));
+        let Some(corrected) = w.correct(&mut sc, step, s) else {
+            w.ds = step * 0.5;
+            continue;
         };
         match corrected {
             // A turn sharper than ~25° in one step may have jumped between parts of
             // the curve (or reversed along it): retry with half the step.
-            Ok(c) if c.t.dot(&t) < 0.9 && step > 4.0 * s.ds_min => {
-                ds = step * 0.5;
+            Ok(c) if c.t.dot(&w.t) < 0.9 && step > 4.0 * s.ds_min => {
+                w.ds = step * 0.5;
             }
             Ok(c) => {
-                failures = 0;
-                jumps = 0;
-                hist.push((y.clone(), t.clone(), step));
-                let fac = if plain {
-                    // The iteration-count control of the plain corrector.
-                    ((s.target_iter as f64) / (c.iterations.max(1) as f64)).sqrt().clamp(0.5, 2.0)
-                } else {
-                    step_factor(step, &c, s.target_iter)
-                };
-                if c.det_aug != det_aug {
-                    branch_points.push(points.len());
-                }
-                det_aug = c.det_aug;
-                y = c.y;
-                t = c.t;
-                let (z, w) = sc.split(&y);
-                points.push(BranchPoint {
-                    z,
-                    omega: w,
-                    tangent_omega: t[d],
-                    iterations: c.iterations,
-                    det_augmented_sign: c.det_aug,
-                });
-                // A fold: Ω turns between the last three solutions (the solutions, not the
-                // tangents, decide: the mesh force jumps at re-contact, so the AFT
-                // Jacobian and with it the tangent are only approximate near separation).
-                let n = points.len();
-                if n >= 3 {
-                    let (w0, w1, w2) = (points[n - 3].omega, points[n - 2].omega, points[n - 1].omega);
-                    if (w1 - w0) * (w2 - w1) < 0.0 {
-                        let (ya, ta, sa) = &hist[hist.len() - 2];
-                        let span = sa + step;
-                        let f = locate_fold(&mut sc, ya, ta, span, (w1 - w0).signum(), tol, max_corr, n - 2);
-                        // Two successive turns within FOLD_ZIGZAG of each other in Ω are
-                        // a zigzag of the sampled balance, not two folds: drop both.
-                        match folds.last() {
-                            Some(g) if (f.omega - g.omega).abs() <= FOLD_ZIGZAG * f.omega.abs() => {
-                                folds.pop();
-                            }
-                            _ => folds.push(f),
-                        }
-                    }
-                }
-
-                ds = (step * fac).min(s.ds_max).max(s.ds_min);
-                if (y[d] - end) * dir >= 0.0 || stop(&points) {
+                w.accept(&mut sc, c, step, s);
+                if (w.y[d] - end) * dir >= 0.0 || stop(&w.points) {
                     break;
                 }
                 // Back well below the start: the branch does not reach the end.
-                if (y[d] - s.omega_start / sc.ws) * dir < -0.5 * (end - s.omega_start / sc.ws).abs() {
+                if (w.y[d] - s.omega_start / sc.ws) * dir < -0.5 * (end - s.omega_start / sc.ws).abs() {
                     break;
                 }
             }
-            Err(e) => {
-                failures += 1;
-                ds = step * 0.5;
-                if ds < s.ds_min {
-                    // No solution near the last point at any step: the sampled balance
-                    // jumps there (a sample changes contact state, and the damping force
-                    // cm·ṡ appears at once, eq. (9)), so its branch has a gap, which the
-                    // shrinking steps approach without end. Jump it: steps of 2, 4, 8…
-                    // times the initial one, up to `ds_max`.
-                    jumps += 1;
-                    ds = (s.ds * f64::powi(2.0, jumps)).min(s.ds_max);
-                    if jumps > MAX_JUMPS {
-                        return Err(HbError::StepTooSmall { omega: y[d] * sc.ws, reason: e.to_string() });
-                    }
-                }
-            }
+            Err(e) => w.fail(e, step, s, sc.ws)?,
         }
     }
-    // Land the last point exactly on the end frequency (when the branch got there).
-    if let [.., a, b] = points.as_slice() {
-        if (b.omega - s.omega_end) * dir > 0.0 && (a.omega - s.omega_end) * dir < 0.0 {
-            let w = (s.omega_end - a.omega) / (b.omega - a.omega);
-            let guess = &a.z + (&b.z - &a.z) * w;
-            let it_before = b.iterations;
-            // Next to a fold at fixed Ω, ∂R/∂Z is nearly singular and Newton from the
-            // interpolation can fail (NLTV, 150.92 N·m, an end at 1450 Hz 0.1 Hz below
-            // the upper branch's fold); then from either neighbour, and if none
-            // converges the branch keeps its last point, a solution less than one step
-            // past the end.
-            let mut landed = None;
-            for g in [guess, a.z.clone(), b.z.clone()] {
-                match sc.solver.solve(&g, s.omega_end) {
-                    Ok(v) => {
-                        landed = Some(v);
-                        break;
-                    }
-                    Err(HbError::NoConvergence { .. }) => {}
-                    Err(e) => return Err(e),
-                }
-            }
-            if let (Some((z, it)), Some(last)) = (landed, points.last_mut()) {
-                last.z = z;
-                last.omega = s.omega_end;
-                last.iterations = it.max(it_before);
-            }
+    land_on_end(&mut sc, &mut w.points, s, dir)?;
+    Ok(Branch { points: w.points, folds: w.folds, branch_points: w.branch_points, factorisations: sc.factorisations })
+}
+
+/// The state of [`follow`]: the branch so far and the step control.
+struct Walk {
+    /// The last accepted solution (scaled), its tangent (or secant) and the sign of the
+    /// augmented determinant there.
+    y: DVector<f64>,
+    t: DVector<f64>,
+    det_aug: f64,
+    points: Vec<BranchPoint>,
+    folds: Vec<Fold>,
+    branch_points: Vec<usize>,
+    /// (y, tangent, step taken from it) of each accepted point, for fold refinement.
+    hist: Vec<(DVector<f64>, DVector<f64>, f64)>,
+    /// The next step (arc length, scaled).
+    ds: f64,
+    /// Failed correctors since the last accepted point, and jumps tried (see `fail`).
+    failures: usize,
+    jumps: i32,
+    /// The solver's residual tolerance and the corrector's bound (fixed for the walk).
+    tol: f64,
+    max_corr: usize,
+}
+
+impl Walk {
+    /// At the first point y (scaled, at `s.omega_start`, reached in `it0` solves).
+    fn start<P: Problem>(
+        sc: &Scaled<P>,
+        y: DVector<f64>,
+        t: DVector<f64>,
+        det_aug: f64,
+        it0: usize,
+        s: &ContinuationSettings,
+    ) -> Walk {
+        let d = y.len() - 1;
+        let points = vec![BranchPoint {
+            z: y.rows(0, d) * sc.zs,
+            omega: s.omega_start,
+            tangent_omega: t[d],
+            iterations: it0,
+            det_augmented_sign: det_aug,
+        }];
+        Walk {
+            y,
+            t,
+            det_aug,
+            points,
+            folds: vec![],
+            branch_points: vec![],
+            hist: vec![],
+            ds: s.ds,
+            failures: 0,
+            jumps: 0,
+            tol: sc.solver.tol(),
+            max_corr: s.max_corrector_iter,
         }
     }
-    Ok(Branch { points, folds, branch_points, factorisations: sc.factorisations })
+
+    /// The corrector from the predictor `step` along the tangent; None when the plain
+    /// corrector landed so far from its predictor that the step is to be halved.
+    fn correct<P: Problem>(
+        &self,
+        sc: &mut Scaled<P>,
+        step: f64,
+        s: &ContinuationSettings,
+    ) -> Option<Result<Corrected, HbError>> {
+        let d = self.y.len() - 1;
+        let pred = &self.y + &self.t * step;
+        match sc.correct(&self.y, &pred, &self.t, self.tol, self.max_corr, self.failures >= FALLBACK_AFTER) {
+            // The plain corrector returns the tangent at the new point, not the secant,
+            // so the turn test of `follow` does not see a landing on a parallel branch
+            // (1330 Hz NLTV in torque: from 85.19 N·m on the lower branch, force RMS
+            // 2176 N, to 87.54 N·m on the upper one, 3132 N). A point that far from its
+            // predictor is such a landing: halve the step. Below 4·ds_min it counts as a
+            // failed corrector, so that the halving ends (before the contact layer of
+            // continuation in torque there was no point near the predictor at the gaps
+            // of the sampled balance, and this check then shrank and grew the step
+            // without end).
+            Ok(c) if sc.plain && c.distance > LANDING_DISTANCE * step => {
+                if step > 4.0 * s.ds_min {
+                    return None;
+                }
+                Some(Err(HbError::NoConvergence {
+                    omega: c.y[d] * sc.ws,
+                    residual: f64::NAN,
+                    iterations: c.iterations,
+                }))
+            }
+            other => Some(other),
+        }
+    }
+
+    /// Takes the corrected point `c`, reached by `step`: records it (a branch point
+    /// where the augmented determinant changes sign, a fold where Ω turns) and sets
+    /// the next step.
+    fn accept<P: Problem>(&mut self, sc: &mut Scaled<P>, c: Corrected, step: f64, s: &ContinuationSettings) {
+        let d = self.y.len() - 1;
+        self.failures = 0;
+        self.jumps = 0;
+        self.hist.push((self.y.clone(), self.t.clone(), step));
+        let fac = if sc.plain {
+            // The iteration-count control of the plain corrector.
+            ((s.target_iter as f64) / (c.iterations.max(1) as f64)).sqrt().clamp(0.5, 2.0)
+        } else {
+            step_factor(step, &c, s.target_iter)
+        };
+        if c.det_aug != self.det_aug {
+            self.branch_points.push(self.points.len());
+        }
+        self.det_aug = c.det_aug;
+        self.y = c.y;
+        self.t = c.t;
+        let (z, w) = sc.split(&self.y);
+        self.points.push(BranchPoint {
+            z,
+            omega: w,
+            tangent_omega: self.t[d],
+            iterations: c.iterations,
+            det_augmented_sign: c.det_aug,
+        });
+        self.check_fold(sc, step);
+        self.ds = (step * fac).min(s.ds_max).max(s.ds_min);
+    }
+
+    /// A fold: Ω turns between the last three solutions (the solutions, not the
+    /// tangents, decide: the mesh force jumps at re-contact, so the AFT Jacobian and
+    /// with it the tangent are only approximate near separation). `step` led to the last.
+    fn check_fold<P: Problem>(&mut self, sc: &mut Scaled<P>, step: f64) {
+        let n = self.points.len();
+        if n < 3 {
+            return;
+        }
+        let (w0, w1, w2) = (self.points[n - 3].omega, self.points[n - 2].omega, self.points[n - 1].omega);
+        if (w1 - w0) * (w2 - w1) >= 0.0 {
+            return;
+        }
+        let (ya, ta, sa) = &self.hist[self.hist.len() - 2];
+        let span = sa + step;
+        let f = locate_fold(sc, ya, ta, span, (w1 - w0).signum(), self.tol, self.max_corr, n - 2);
+        // Two successive turns within FOLD_ZIGZAG of each other in Ω are a zigzag of
+        // the sampled balance, not two folds: drop both.
+        match self.folds.last() {
+            Some(g) if (f.omega - g.omega).abs() <= FOLD_ZIGZAG * f.omega.abs() => {
+                self.folds.pop();
+            }
+            _ => self.folds.push(f),
+        }
+    }
+
+    /// A failed corrector (error `e`) at `step`: halve the step, or jump a gap of the
+    /// sampled balance; an error after `MAX_JUMPS` jumps.
+    fn fail(&mut self, e: HbError, step: f64, s: &ContinuationSettings, ws: f64) -> Result<(), HbError> {
+        let d = self.y.len() - 1;
+        self.failures += 1;
+        self.ds = step * 0.5;
+        if self.ds < s.ds_min {
+            // No solution near the last point at any step: the sampled balance
+            // jumps there (a sample changes contact state, and the damping force
+            // cm·ṡ appears at once, eq. (9)), so its branch has a gap, which the
+            // shrinking steps approach without end. Jump it: steps of 2, 4, 8…
+            // times the initial one, up to `ds_max`.
+            self.jumps += 1;
+            self.ds = (s.ds * f64::powi(2.0, self.jumps)).min(s.ds_max);
+            if self.jumps > MAX_JUMPS {
+                return Err(HbError::StepTooSmall { omega: self.y[d] * ws, reason: e.to_string() });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Lands the last point exactly on the end frequency when the branch got past it
+/// (`dir`: the sense of the branch in Ω).
+fn land_on_end<P: Problem>(
+    sc: &mut Scaled<P>,
+    points: &mut [BranchPoint],
+    s: &ContinuationSettings,
+    dir: f64,
+) -> Result<(), HbError> {
+    let [.., a, b] = &*points else { return Ok(()) };
+    if !((b.omega - s.omega_end) * dir > 0.0 && (a.omega - s.omega_end) * dir < 0.0) {
+        return Ok(());
+    }
+    let w = (s.omega_end - a.omega) / (b.omega - a.omega);
+    let guess = &a.z + (&b.z - &a.z) * w;
+    let it_before = b.iterations;
+    // Next to a fold at fixed Ω, ∂R/∂Z is nearly singular and Newton from the
+    // interpolation can fail (NLTV, 150.92 N·m, an end at 1450 Hz 0.1 Hz below the upper
+    // branch's fold); then from either neighbour, and if none converges the branch
+    // keeps its last point, a solution less than one step past the end.
+    let mut landed = None;
+    for g in [guess, a.z.clone(), b.z.clone()] {
+        match sc.solver.solve(&g, s.omega_end) {
+            Ok(v) => {
+                landed = Some(v);
+                break;
+            }
+            Err(HbError::NoConvergence { .. }) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    if let (Some((z, it)), Some(last)) = (landed, points.last_mut()) {
+        last.z = z;
+        last.omega = s.omega_end;
+        last.iterations = it.max(it_before);
+    }
+    Ok(())
 }
 
 /// The fold after y0 (tangent t0), within arc length `span` of it, where Ω, moving in
