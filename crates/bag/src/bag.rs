@@ -210,7 +210,7 @@ pub enum DecodeError {
 }
 
 /// Decode a CDR payload (with its 4-byte encapsulation header) as a message.
-pub fn decode_cdr<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, DecodeError> {
+pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, DecodeError> {
     if data.len() < 4 {
         return Err(DecodeError::Short);
     }
@@ -222,36 +222,23 @@ pub fn decode_cdr<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, Deco
     r.map(|(m, _)| m).map_err(|e| DecodeError::Cdr(e.to_string()))
 }
 
-/// [`decode_cdr`] with the error as its text (the same text as [`DecodeError`]'s
-/// `Display`). Kept with its `String` error for the callers in `hypoid_node` (`resim`,
-/// `replay`) that store the text; new code should use [`decode_cdr`].
-pub fn decode<M: serde::de::DeserializeOwned>(data: &[u8]) -> Result<M, String> {
-    decode_cdr(data).map_err(|e| e.to_string())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The decoder's errors keep the texts they had as `String`s, and [`decode`] gives
-    /// exactly those texts.
+    /// The decoder's errors keep the texts they had as `String`s.
     #[test]
     fn decode_errors_keep_their_texts() {
         use hypoid_messages::std_msgs::Float64;
-        let short = decode_cdr::<Float64>(&[0, 1]).err();
+        let short = decode::<Float64>(&[0, 1]).err();
         assert_eq!(short, Some(DecodeError::Short));
         assert_eq!(short.map(|e| e.to_string()).as_deref(), Some("payload shorter than the CDR encapsulation header"));
-        let kind = decode_cdr::<Float64>(&[0, 7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]).err();
+        let kind = decode::<Float64>(&[0, 7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]).err();
         assert_eq!(kind, Some(DecodeError::Encapsulation(7)));
         assert_eq!(kind.map(|e| e.to_string()).as_deref(), Some("unsupported CDR encapsulation kind 7"));
         // A payload too short for the float64: the deserializer's own error.
-        for data in [&[0u8, 1][..], &[0, 7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0], &[0, 1, 0, 0, 1, 2]] {
-            let typed = decode_cdr::<Float64>(data).err().map(|e| e.to_string());
-            assert!(typed.is_some());
-            assert_eq!(decode::<Float64>(data).err(), typed);
-        }
-        assert!(matches!(decode_cdr::<Float64>(&[0, 1, 0, 0, 1, 2]), Err(DecodeError::Cdr(_))));
-        let ok: Float64 = decode_cdr(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]).expect("1.0");
+        assert!(matches!(decode::<Float64>(&[0, 1, 0, 0, 1, 2]), Err(DecodeError::Cdr(_))));
+        let ok: Float64 = decode(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]).expect("1.0");
         assert_eq!(ok.data, 1.0);
     }
 

@@ -3,12 +3,12 @@
 //! `metadata.yaml` version 9 ([`metadata_yaml`]), the bag directory layout
 //! ([`bag_dir`]) and `info` summaries ([`bag_info`]).
 //!
-//! Payloads are CDR with the 4-byte encapsulation header ([`bag::decode_cdr`] reads one);
+//! Payloads are CDR with the 4-byte encapsulation header ([`bag::decode`] reads one);
 //! topics are declared by [`hypoid_messages::topics::TopicSpec`]s, which carry the
 //! schema, type hash and QoS that rosbag2 records.
 //!
 //! ```
-//! use hypoid_bag::bag::{decode_cdr, read, BagWriter};
+//! use hypoid_bag::bag::{decode, read, BagWriter};
 //! use hypoid_bag::Compression;
 //! use hypoid_messages::std_msgs::Float64;
 //! use hypoid_messages::topics::TopicSpec;
@@ -27,7 +27,7 @@
 //! w.finish()?;
 //!
 //! let (messages, channels, damage) = read(&file, true)?; // strict: the whole file intact
-//! let last: Float64 = decode_cdr(&messages[9].data)?;
+//! let last: Float64 = decode(&messages[9].data)?;
 //! println!(
 //!     "{} messages on {:?}, last {} rad/s",
 //!     messages.len(),

@@ -75,7 +75,7 @@ pub enum ReplayError {
 /// A payload that does not decode as the type its channel names.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{0}")]
-struct Undecodable(String);
+struct Undecodable(hypoid_bag::bag::DecodeError);
 
 fn dds<E: std::fmt::Debug>(what: impl Into<String>) -> impl FnOnce(E) -> ReplayError {
     move |e| ReplayError::Dds { what: what.into(), detail: format!("{e:?}") }

@@ -136,7 +136,7 @@ impl Commands {
         };
         self.fqn.get_or_insert_with(|| prefix.to_string());
         let v: std_msgs::Float64 =
-            decode(&m.data).map_err(|detail| ResimError::BadCommand { topic: m.topic.clone(), detail })?;
+            decode(&m.data).map_err(|e| ResimError::BadCommand { topic: m.topic.clone(), detail: e.to_string() })?;
         self.raw.push((m.log_time, speed, v.data));
         Ok(())
     }
