@@ -488,3 +488,36 @@ fn rcl_logging_switches_and_enclave_are_taken() {
     assert_eq!(code, Some(0), "{log}");
     assert!(!log.contains("ROS_DOMAIN_ID"), "start-up INFO on stderr despite --disable-stdout-logs: {log}");
 }
+
+/// A params file shared by a whole launch: keys of other nodes under `/**` are ignored
+/// with one warning listing them (rclcpp ignores overrides of undeclared parameters);
+/// under the node's own name an unknown key still stops it (exit 2), naming the key.
+#[test]
+fn a_shared_params_file_warns_where_the_nodes_own_section_refuses() {
+    let shared = common::write_tmp(
+        "shared_launch.yaml",
+        "/**:\n  ros__parameters:\n    camera_fps: 30\n    lidar.rate: 10\n/*/hypoid_dynamics:\n  ros__parameters:\n    publish_rate_hz: 500.0\n",
+    );
+    let domain = common::free_domain();
+    let file = shared.to_string_lossy().into_owned();
+    let node = Node::start_as_ros2_run(domain, &["-r", "__ns:=/bench", "--params-file", &file, "--log-level", "info"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let warn: Vec<&str> = log.lines().filter(|l| l.contains("ignoring 2 parameter(s)")).collect();
+    assert_eq!(warn.len(), 1, "one warning: {log}");
+    assert!(warn[0].contains("camera_fps") && warn[0].contains("lidar.rate"), "{}", warn[0]);
+    // `/*/hypoid_dynamics` matched /bench/hypoid_dynamics.
+    assert!(log.contains("500 Hz topics"), "{log}");
+    let own =
+        common::write_tmp("own_section.yaml", "/bench/hypoid_dynamics:\n  ros__parameters:\n    camera_fps: 30\n");
+    let out = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
+        .args(["--ros-args", "-r", "__ns:=/bench", "--params-file"])
+        .arg(&own)
+        .envs(common::node_env(domain))
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("camera_fps") && err.contains("unknown parameter"), "{err}");
+}

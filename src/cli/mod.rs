@@ -124,7 +124,13 @@ impl ParamsArg {
                 _ => Err(CliError::usage(format!("-p `{s}`: expected NAME:=VALUE, e.g. limits.max_speed:=1500"))),
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(hypoid_node::node_params::merged_map(&files, &overrides, "hypoid_dynamics")?)
+        let merged = hypoid_node::node_params::merged_map(&files, &overrides, "/hypoid_dynamics")?;
+        // A params file given to one offline command is that command's: a key it does not
+        // have is a typo, not another node's (the node ignores those, as rclcpp does).
+        if let Some((key, _)) = merged.ignored.first() {
+            return Err(hypoid_config::ConfigError::Unknown { key: key.clone() }.into());
+        }
+        Ok(merged.map)
     }
     /// Files the parameters are read from (name, path): the params file and `mesh.tables`.
     pub fn inputs(&self, map: &ParamMap) -> Vec<(String, PathBuf)> {

@@ -305,39 +305,124 @@ fn flatten(prefix: &str, v: &serde_norway::Value, out: &mut ParamMap) -> Result<
 }
 
 /// Parse a ROS 2 params YAML text. Sections `/**` and the node's name (with or without
-/// leading slash or namespace) apply, `/**` first, the node's own overriding it.
+/// leading slash or namespace) apply, `/**` first, the node's own overriding it. For the
+/// offline commands, which run outside any namespace; the node reads its files with
+/// [`params_sections`], which matches its full name as rcl does.
 pub fn parse_params_yaml(text: &str, source_name: &str, node_name: &str) -> Result<ParamMap, ConfigError> {
+    let applies = |name: &str| {
+        let last = name.trim_start_matches('/').rsplit('/').next().unwrap_or("");
+        if name == "/**" || name == "**" {
+            Some(Section::Wildcard)
+        } else if last == node_name || name == node_name {
+            Some(Section::Named)
+        } else {
+            None
+        }
+    };
+    let s = sections(text, source_name, node_name, applies)?;
+    let mut out = s.wildcard;
+    out.extend(s.named);
+    Ok(out)
+}
+
+/// The sections of a params file that apply to one node, flattened (`a: {b: 1}` is `a.b`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ParamsSections {
+    /// From the sections whose key is a wildcard pattern (`/**`, `/*`, `/**/name`, `/ns/*`):
+    /// shared by many nodes, so keys the node does not have are ignored (with a warning),
+    /// as rclcpp ignores overrides of undeclared parameters.
+    pub wildcard: ParamMap,
+    /// From the sections that name the node exactly: every key must be the node's.
+    pub named: ParamMap,
+}
+
+/// Which kind of section applies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Section {
+    Wildcard,
+    Named,
+}
+
+/// The sections of a ROS 2 params file that apply to the node `fqn` (`/ns/name`), matched
+/// as rcl matches them: a key without a leading `/` is taken as absolute, `*` stands
+/// for one name token and `**` for any number (`/**` applies to every node). Within each
+/// kind, sections apply in file order.
+pub fn params_sections(text: &str, source_name: &str, fqn: &str) -> Result<ParamsSections, ConfigError> {
+    let applies = |key: &str| {
+        let key = if key.starts_with('/') { key.to_string() } else { format!("/{key}") };
+        if !node_pattern_matches(&key, fqn) {
+            None
+        } else if key.contains('*') {
+            Some(Section::Wildcard)
+        } else {
+            Some(Section::Named)
+        }
+    };
+    sections(text, source_name, fqn, applies)
+}
+
+/// rcl's node-name wildcards: `*` one token, `**` zero or more tokens.
+fn node_pattern_matches(pattern: &str, fqn: &str) -> bool {
+    fn go(p: &[&str], n: &[&str]) -> bool {
+        match (p.first(), n.first()) {
+            (None, None) => true,
+            (Some(&"**"), _) => go(&p[1..], n) || (!n.is_empty() && go(p, &n[1..])),
+            (Some(&"*"), Some(_)) => go(&p[1..], &n[1..]),
+            (Some(a), Some(b)) if a == b => go(&p[1..], &n[1..]),
+            _ => false,
+        }
+    }
+    let tokens = |s: &str| -> Vec<String> { s.split('/').filter(|t| !t.is_empty()).map(str::to_string).collect() };
+    let (p, n) = (tokens(pattern), tokens(fqn));
+    go(&p.iter().map(String::as_str).collect::<Vec<_>>(), &n.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// The applying sections of a params file, by kind, each flattened in file order.
+fn sections(
+    text: &str,
+    source_name: &str,
+    node: &str,
+    applies: impl Fn(&str) -> Option<Section>,
+) -> Result<ParamsSections, ConfigError> {
     let doc: serde_norway::Value = serde_norway::from_str(text)
         .map_err(|e| ConfigError::Yaml { source_name: source_name.into(), message: e.to_string() })?;
     let layout = |m: &str| ConfigError::Layout { source_name: source_name.into(), message: m.into() };
     let top =
         doc.as_mapping().ok_or_else(|| layout("expected `<node name or /**>: ros__parameters: ...` at the top"))?;
-    let mut out = ParamMap::new();
-    let mut sections: Vec<(u8, &serde_norway::Value)> = vec![];
+    let mut out = ParamsSections::default();
+    let mut found = false;
     for (k, v) in top {
         let name = k.as_str().unwrap_or("");
-        let last = name.trim_start_matches('/').rsplit('/').next().unwrap_or("");
-        let rank = if name == "/**" || name == "**" {
-            0
-        } else if last == node_name || name == node_name {
-            1
-        } else {
-            continue;
-        };
+        let Some(kind) = applies(name) else { continue };
         let params = v
             .as_mapping()
             .and_then(|m| m.get("ros__parameters"))
             .ok_or_else(|| layout(&format!("section `{name}` has no `ros__parameters`")))?;
-        sections.push((rank, params));
+        found = true;
+        let into = match kind {
+            Section::Wildcard => &mut out.wildcard,
+            Section::Named => &mut out.named,
+        };
+        flatten("", params, into)?;
     }
-    if sections.is_empty() {
-        return Err(layout(&format!("no `/**` or `{node_name}` section with ros__parameters")));
-    }
-    sections.sort_by_key(|s| s.0);
-    for (_, p) in sections {
-        flatten("", p, &mut out)?;
+    if !found {
+        return Err(layout(&format!("no `/**` or `{node}` section with ros__parameters")));
     }
     Ok(out)
+}
+
+/// Keys of `given` that `map` does not have (and that are not free: `mesh.levels.*`,
+/// `sensors.*`), removed from `given`: a shared `/**` section's keys for other nodes.
+pub fn take_unknown(map: &ParamMap, given: &mut ParamMap) -> Vec<String> {
+    let unknown: Vec<String> = given.keys().filter(|k| !is_known(map, k)).cloned().collect();
+    for k in &unknown {
+        given.remove(k);
+    }
+    unknown
+}
+
+fn is_known(map: &ParamMap, k: &str) -> bool {
+    map.contains_key(k) || k.starts_with("mesh.levels.") || k.starts_with("sensors.")
 }
 
 /// Parse a `-p name:=value` value as ROS 2 does (YAML scalar rules).
@@ -356,10 +441,8 @@ pub fn default_map() -> ParamMap {
 /// free (one group per sensor); a file that gives `sensors.names` replaces the
 /// sensors of `map` as a whole.
 pub fn merge_into(map: &mut ParamMap, given: ParamMap) -> Result<(), ConfigError> {
-    for k in given.keys() {
-        if !map.contains_key(k) && !k.starts_with("mesh.levels.") && !k.starts_with("sensors.") {
-            return Err(ConfigError::Unknown { key: k.clone() });
-        }
+    if let Some(k) = given.keys().find(|k| !is_known(map, k)) {
+        return Err(ConfigError::Unknown { key: k.clone() });
     }
     if given.keys().any(|k| k.starts_with("mesh.levels.")) {
         map.retain(|k, _| !k.starts_with("mesh.levels."));

@@ -338,7 +338,16 @@ impl Setup {
         }
         let node_name = ros.node_name.clone().unwrap_or_else(|| "hypoid_dynamics".into());
         let names = Names::new(ros.namespace.as_deref().unwrap_or("/"), &node_name, &ros.remaps);
-        let map = merged_map(&ros.params_files, &ros.params, &node_name)?;
+        let fqn = Names::new(ros.namespace.as_deref().unwrap_or("/"), &node_name, &[]).fqn();
+        let merged = merged_map(&ros.params_files, &ros.params, &fqn)?;
+        if !merged.ignored.is_empty() {
+            warn!(
+                "ignoring {} parameter(s) of a shared section that this node does not have: {}",
+                merged.ignored.len(),
+                merged.ignored.iter().map(|(k, f)| format!("{k} ({f})")).collect::<Vec<_>>().join(", ")
+            );
+        }
+        let map = merged.map;
         let params = NodeParams::from_map(&map)?;
         let pair = GearPair::new(&params.model)
             .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;

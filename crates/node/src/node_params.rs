@@ -166,19 +166,37 @@ impl NodeParams {
     }
 }
 
-/// Defaults, then each params file (its `/**` and node sections), then `-p` overrides.
+/// The parameters after the merge, and what a shared section gave that the node does not
+/// have.
+#[derive(Debug, Clone)]
+pub struct MergedParams {
+    /// Defaults, params files, overrides.
+    pub map: ParamMap,
+    /// (key, file) for each key of a wildcard section (`/**`, `/*`, ...) that is not a
+    /// parameter of the node: ignored, as rclcpp ignores overrides of undeclared
+    /// parameters, so one params file can serve several nodes.
+    pub ignored: Vec<(String, String)>,
+}
+
+/// Defaults, then each params file (its sections that apply to the node `fqn`, wildcard
+/// ones first: [`config::params_sections`]), then `-p` overrides. Unknown keys are an
+/// error in the node's own sections and in `-p`, and ignored in wildcard sections.
 pub fn merged_map(
     files: &[std::path::PathBuf],
     overrides: &[(String, String)],
-    node_name: &str,
-) -> Result<ParamMap, ConfigError> {
+    fqn: &str,
+) -> Result<MergedParams, ConfigError> {
     let mut map = config::default_map();
+    let mut ignored = vec![];
     for f in files {
         let name = f.display().to_string();
         let text = std::fs::read_to_string(f)
             .map_err(|e| ConfigError::Layout { source_name: name.clone(), message: format!("cannot read: {e}") })?;
-        let given = config::parse_params_yaml(&text, &name, node_name)?;
-        config::merge_into(&mut map, given)?;
+        let mut sections = config::params_sections(&text, &name, fqn)?;
+        let unknown = config::take_unknown(&map, &mut sections.wildcard);
+        ignored.extend(unknown.into_iter().map(|k| (k, name.clone())));
+        config::merge_into(&mut map, sections.wildcard)?;
+        config::merge_into(&mut map, sections.named)?;
     }
     for (k, v) in overrides {
         if !map.contains_key(k) {
@@ -187,13 +205,45 @@ pub fn merged_map(
         let value = config::parse_override_value(k, v)?;
         map.insert(k.clone(), value);
     }
-    Ok(map)
+    Ok(MergedParams { map, ignored })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use hypoid_config::ParamValue;
+
+    fn file(name: &str, text: &str) -> std::path::PathBuf {
+        let p = std::env::temp_dir().join(format!("hypoid_node_params_{}_{name}", std::process::id()));
+        std::fs::write(&p, text).expect("write tmp params file");
+        p
+    }
+
+    /// One params file for a whole launch: `/**` keys of other nodes are ignored and
+    /// listed; the node's own section stays strict; rcl's wildcards match by token.
+    #[test]
+    fn a_shared_params_file_serves_several_nodes() {
+        let shared = file(
+            "shared.yaml",
+            "/**:\n  ros__parameters:\n    camera_fps: 30\n    publish_rate_hz: 500.0\n\
+             /*/hypoid_dynamics:\n  ros__parameters:\n    sample_rate_hz: 12800.0\n\
+             /other/*:\n  ros__parameters:\n    publish_rate_hz: 1.0\n",
+        );
+        let m = merged_map(std::slice::from_ref(&shared), &[], "/bench/hypoid_dynamics").expect("merges");
+        assert_eq!(m.map.get("publish_rate_hz"), Some(&ParamValue::Double(500.0)));
+        assert_eq!(m.map.get("sample_rate_hz"), Some(&ParamValue::Double(12800.0)), "/*/name matches /bench/name");
+        assert_eq!(m.ignored, vec![("camera_fps".to_string(), shared.display().to_string())]);
+        // `/*/hypoid_dynamics` needs one namespace token: not the root-namespace node.
+        let root = merged_map(std::slice::from_ref(&shared), &[], "/hypoid_dynamics").expect("merges");
+        assert_eq!(root.map.get("sample_rate_hz"), Some(&ParamValue::Double(25600.0)));
+        let own = file("own.yaml", "/bench/hypoid_dynamics:\n  ros__parameters:\n    camera_fps: 30\n");
+        let e = merged_map(&[own], &[], "/bench/hypoid_dynamics").err().map(|e| e.to_string());
+        assert!(e.as_deref().is_some_and(|e| e.contains("camera_fps")), "the node's own section is strict: {e:?}");
+        // A known key of the wrong type is an error wherever it is.
+        let typed = file("typed.yaml", "/**:\n  ros__parameters:\n    publish_rate_hz: [1, 2]\n");
+        let m = merged_map(&[typed], &[], "/hypoid_dynamics").expect("merges");
+        assert!(NodeParams::from_map(&m.map).is_err());
+    }
 
     fn with(key: &str, v: ParamValue) -> Result<NodeParams, ConfigError> {
         let mut m = config::default_map();
