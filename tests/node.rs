@@ -521,3 +521,45 @@ fn a_shared_params_file_warns_where_the_nodes_own_section_refuses() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("camera_fps") && err.contains("unknown parameter"), "{err}");
 }
+
+/// Outputs are stamped after their cause, also when a sensor bank takes long to build:
+/// the first mesh_force that carries a commanded torque is stamped no earlier than the
+/// command was written (it was 50–313 ms earlier with benches/sensors_8x20.yaml, whose
+/// bank took that long to build after the model clock had started).
+#[test]
+fn a_command_is_stamped_after_it_was_written_with_sensors() {
+    let domain = common::free_domain();
+    let params = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/sensors_8x20.yaml");
+    let node = Node::start(domain, &["--params-file", params, "-p", "record.enabled:=false"]);
+    let r = common::run_peer(
+        domain,
+        [
+            "--wait-discovery",
+            "20",
+            "--duration",
+            "3.5",
+            "--torque",
+            "226",
+            "--torque-step-at",
+            "1.0",
+            "--torque-step-to",
+            "300",
+            "--torque-step-count",
+            "4",
+            "--torque-step-period",
+            "0.5",
+        ],
+        Duration::from_secs(90),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let t0_wall = r["t0_wall"].as_f64().expect("t0_wall");
+    let events = r["latency"]["events"].as_array().cloned().unwrap_or_default();
+    let leads: Vec<f64> =
+        events.iter().filter_map(|e| Some(e["stamp"].as_f64()? - (t0_wall + e["cmd_t"].as_f64()?))).collect();
+    eprintln!("measured: stamp of the first output − command write time: {leads:?} s");
+    assert!(leads.len() >= 3, "the node echoed {} of 4 torque steps: {events:?}", leads.len());
+    // 2 ms for relating the peer's monotonic clock to the wall clock.
+    let earliest = leads.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(earliest >= -0.002, "an output stamped {:.1} ms before the command that caused it", -earliest * 1e3);
+}

@@ -1268,6 +1268,12 @@ impl RealTime {
         let mut clock: Option<f64> = None;
         let mut clock0: Option<f64> = None;
         let mut anchor = Instant::now();
+        if !self.use_sim_time {
+            // Model time 0 is stamped now, when tick 0 is due: not when the engine (and a
+            // sensor bank that takes up to 0.3 s to build) was made, which stamped every
+            // output that much before the command that caused it.
+            self.engine.stamp0 = now_epoch();
+        }
         let mut anchor_k: u64 = 0;
         self.window.wall_start = Instant::now();
         let mut next_check = Instant::now() + Duration::from_secs(1);
