@@ -17,7 +17,7 @@
     realtime_priority: 0             # 1..99: run the tick loop SCHED_FIFO at this priority (needs CAP_SYS_NICE); 0: normal
     scalar_qos: reliable             # reliable | best_effort for the 1 kHz scalar topics (waveform, diagnostics stay reliable)
     publish_batch_period: 0.010      # s, 0..0.1: the tick loop wakes this often, computes the ticks due and hands them over as one batch (0: every tick, lowest latency); 10 ms, the waveform's block period: about -55 % node CPU against 0 for up to +10 ms latency
-    use_sim_time: false
+    use_sim_time: false              # follow /clock (rosgraph_msgs/Clock) instead of the system clock; read at start-up
     model: nlti                      # nltv (time-varying mesh tables) | nlti (mean-point mesh, backlash) | lti (linear)
     initial_speed: 209.4395          # rad/s of the pinion (2000 rpm) until commanded
     initial_torque: 226.0            # N·m on the pinion until commanded (< 0: coast)

@@ -563,3 +563,47 @@ fn a_command_is_stamped_after_it_was_written_with_sensors() {
     let earliest = leads.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!(earliest >= -0.002, "an output stamped {:.1} ms before the command that caused it", -earliest * 1e3);
 }
+
+/// Run-time limits are bounded by the model's range: `set_parameters` refuses
+/// `limits.max_speed` = 1e300 (it was accepted, and a speed command of 1e300 then failed
+/// the solver every tick) and `use_sim_time` (read at start-up; it answered success and
+/// changed nothing), saying why; a 1e300 command is rejected and printed in short form.
+#[test]
+fn run_time_limits_and_start_up_parameters_are_refused_with_reasons() {
+    let domain = common::free_domain();
+    let node = Node::start(domain, &["-p", "record.enabled:=false"]);
+    let r = common::run_peer(
+        domain,
+        [
+            "--wait-discovery",
+            "15",
+            "--duration",
+            "2.5",
+            "--speed-at",
+            "1.5=1e300",
+            "--param-at",
+            "0.5",
+            "--set-param",
+            "limits.max_speed=1e300",
+            "--set-param",
+            "use_sim_time=bool:true",
+            "--set-param",
+            "limits.max_torque=800",
+        ],
+        Duration::from_secs(60),
+    );
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let set = &r["params"]["set"];
+    let speed = &set["limits.max_speed"];
+    assert_eq!(speed["successful"], false, "{set}");
+    let reason = speed["reason"].as_str().unwrap_or("");
+    assert!(reason.contains("at most 4021.2") && reason.contains("got 1.0000e300"), "{reason}");
+    assert_eq!(set["use_sim_time"]["successful"], false, "{set}");
+    assert!(set["use_sim_time"]["reason"].as_str().unwrap_or("").contains("read-only"), "{set}");
+    assert_eq!(set["limits.max_torque"]["successful"], true, "within the range: {set}");
+    assert!(log.contains("rejected speed command 1.0000e300 rad/s"), "{log}");
+    assert!(!log.contains("0000000000000000"), "a number printed in full: {log}");
+    assert!(!log.contains("solver failed"), "{log}");
+    assert!(col(&r, "mesh_force", "pinion_speed").iter().all(|s| s.is_finite() && s.abs() < 1000.0));
+}

@@ -425,6 +425,41 @@ fn is_known(map: &ParamMap, k: &str) -> bool {
     map.contains_key(k) || k.starts_with("mesh.levels.") || k.starts_with("sensors.")
 }
 
+/// Each parameter's description: the comment after its value in the built-in params
+/// file (`publish_rate_hz: 1000.0   # scalar topics, Hz` gives `scalar topics, Hz`), so
+/// the file that documents the defaults is also what `ros2 param describe` shows.
+/// Keys without such a comment are absent.
+pub fn default_descriptions() -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    // (indent, key) of the mappings that enclose the current line, below ros__parameters.
+    let mut path: Vec<(usize, String)> = vec![];
+    for line in DEFAULT_PARAMS_YAML.lines() {
+        let body = line.trim_start();
+        if body.is_empty() || body.starts_with('#') || body.starts_with('-') {
+            continue;
+        }
+        let indent = line.len() - body.len();
+        let Some((key, rest)) = body.split_once(':') else { continue };
+        while path.last().is_some_and(|(i, _)| *i >= indent) {
+            path.pop();
+        }
+        let (value, comment) = match rest.split_once(" #") {
+            Some((v, c)) => (v.trim(), c.trim()),
+            None => (rest.trim(), ""),
+        };
+        if value.is_empty() {
+            path.push((indent, key.trim().to_string()));
+            continue;
+        }
+        // Below `/**: ros__parameters:` (the first two levels).
+        let full: Vec<&str> = path.iter().skip(2).map(|(_, k)| k.as_str()).chain([key.trim()]).collect();
+        if !comment.is_empty() && path.len() >= 2 {
+            out.insert(full.join("."), comment.to_string());
+        }
+    }
+    out
+}
+
 /// Parse a `-p name:=value` value as ROS 2 does (YAML scalar rules).
 pub fn parse_override_value(key: &str, text: &str) -> Result<ParamValue, ConfigError> {
     let v: serde_norway::Value = serde_norway::from_str(text).unwrap_or(serde_norway::Value::String(text.to_string()));
@@ -1104,6 +1139,19 @@ mod tests {
 
     /// One default per parameter: the built-in params file and the `Default` impls of
     /// the typed parameters say the same (a value changed in one only fails here).
+    #[test]
+    fn every_node_setting_is_described_by_its_comment() {
+        let d = default_descriptions();
+        assert_eq!(d.get("publish_rate_hz").map(String::as_str), Some("scalar topics, Hz"));
+        assert_eq!(d.get("limits.max_speed").map(String::as_str), Some("rad/s (9549 rpm)"));
+        assert_eq!(d.get("gear_set.pinion_teeth").map(String::as_str), Some("[T1]"));
+        let map = default_map();
+        assert!(d.keys().all(|k| map.contains_key(k)), "a description for a key that is not a parameter");
+        for k in ["publish_rate_hz", "sample_rate_hz", "use_sim_time", "model", "record.enabled", "scalar_qos"] {
+            assert!(d.contains_key(k), "{k} has no description");
+        }
+    }
+
     #[test]
     fn the_defaults_are_the_params_file() {
         let map = default_map();

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use log::{error, warn};
 
-use super::node_params::Limits;
+use super::node_params::{short, Limits};
 use super::stats::RateLimit;
 use hypoid_messages::{builtin_interfaces, geometry_msgs, hypoid_msgs, std_msgs};
 use hypoid_model::simulator::{Sample, Simulator};
@@ -384,7 +384,8 @@ pub struct Engine {
     pub stamp0: f64,
     /// Counters of commands and failures.
     pub counters: EngineCounters,
-    warn_limit: [RateLimit; 2],
+    /// Rate limits of the repeated lines: rejected speed, rejected torque, solver failure.
+    warn_limit: [RateLimit; 3],
     /// Storage of sent messages, given back by [`Engine::recycle`] for reuse.
     spare: Spare,
     /// The virtual sensors, if any are configured.
@@ -501,8 +502,9 @@ impl Engine {
                     self.counters.rejected_speed += 1;
                     if let Some(n) = self.warn_limit[0].pass(Duration::from_secs(1)) {
                         warn!(
-                            "rejected speed command {v} rad/s (limit ±{} rad/s; {n} more rejected since last warning)",
-                            l.max_speed
+                            "rejected speed command {} rad/s (limit ±{} rad/s; {n} more rejected since last warning)",
+                            short(v),
+                            short(l.max_speed)
                         );
                     }
                 }
@@ -514,8 +516,9 @@ impl Engine {
                     self.counters.rejected_torque += 1;
                     if let Some(n) = self.warn_limit[1].pass(Duration::from_secs(1)) {
                         warn!(
-                            "rejected torque command {v} N·m (limit ±{} N·m, negative = coast; {n} more rejected since last warning)",
-                            l.max_torque
+                            "rejected torque command {} N·m (limit ±{} N·m, negative = coast; {n} more rejected since last warning)",
+                            short(v),
+                            short(l.max_torque)
                         );
                     }
                 }
@@ -531,6 +534,9 @@ impl Engine {
             if let Some(n) = self.warn_limit[i].close(Duration::from_secs(1)) {
                 warn!("{n} more {what} commands rejected since the last warning");
             }
+        }
+        if let Some(n) = self.warn_limit[2].close(Duration::from_secs(1)) {
+            error!("{n} more solver failures since the last error");
         }
     }
 
@@ -617,13 +623,21 @@ impl Engine {
             Err(e) => {
                 self.counters.solver_failures += 1;
                 self.counters.last_solver_error = Some(e.to_string());
-                error!("solver failed ({e}); model reset to static equilibrium, samples of this tick discarded");
+                if let Some(n) = self.warn_limit[2].pass(Duration::from_secs(1)) {
+                    error!(
+                        "solver failed ({e}); model reset to static equilibrium, samples of this tick discarded \
+                         ({n} more since the last error)"
+                    );
+                }
                 self.block = WaveBlock::new(self.block.capacity, rate);
                 self.done.clear();
                 if let Some(z) = &mut self.sensors {
                     z.restart();
                 }
                 self.sim.reset_to_equilibrium();
+                // The scalar topics keep their rate: the state they carry is the
+                // equilibrium the model was reset to (what it will go on from).
+                self.scalars(&mut emit);
             }
         }
     }

@@ -53,7 +53,7 @@ use ros2_client::{Context, Name, NodeName, NodeOptions, ParameterValue, QosProfi
 use super::args::{Names, RosArgs};
 use super::commands::{CommandQueue, Next};
 use super::engine::{Engine, Input, Out};
-use super::node_params::{merged_map, Limits, NodeParams, RUNTIME_SETTABLE};
+use super::node_params::{merged_map, short, Limits, NodeParams, LIMIT_BASIS, RUNTIME_SETTABLE};
 use super::recorder::{default_dir, now_ns, topic_table, RecordItem, Recorder, RecorderConfig, RecorderStatus};
 use super::stats::{RateLimit, TickTimes};
 use super::wire::cdr_payload;
@@ -127,8 +127,11 @@ impl SharedLimits {
     }
 }
 
-fn to_ros_value(v: &ParamValue) -> ParameterValue {
+/// The ROS value of parameter `key`. An empty YAML list has no element type; the node's
+/// list of names (`sensors.names`) is a string array even when empty.
+fn to_ros_value(key: &str, v: &ParamValue) -> ParameterValue {
     match v {
+        ParamValue::DoubleArray(a) if a.is_empty() && key.ends_with(".names") => ParameterValue::StringArray(vec![]),
         ParamValue::Bool(b) => ParameterValue::Boolean(*b),
         ParamValue::Integer(i) => ParameterValue::Integer(*i),
         ParamValue::Double(d) => ParameterValue::Double(*d),
@@ -148,22 +151,32 @@ enum RuntimeParamError {
     #[error("`{name}` must be a double, got {got}")]
     NotADouble { name: String, got: String },
     #[error("`{name}` must be a finite number > 0, got {value}")]
-    NotPositive { name: String, value: f64 },
+    NotPositive { name: String, value: String },
+    #[error("`{name}` must be at most {bound} (the model's range: {basis}), got {value}")]
+    AboveValidity { name: String, bound: String, basis: &'static str, value: String },
 }
 
-/// Validate a parameter change requested at run time.
-fn validate_runtime(name: &str, value: &ParameterValue, limits: &Limits) -> Result<(), RuntimeParamError> {
-    if !RUNTIME_SETTABLE.contains(&name) {
+/// Validate a parameter change requested at run time: only the limits may change, each
+/// to a double in (0, its bound of validity].
+fn validate_runtime(name: &str, value: &ParameterValue, bounds: &Limits) -> Result<(), RuntimeParamError> {
+    let Some(bound) = bounds.get(name).filter(|_| RUNTIME_SETTABLE.contains(&name)) else {
         return Err(RuntimeParamError::StartUpOnly(name.to_string()));
-    }
+    };
     let v = match value {
         ParameterValue::Double(d) => *d,
         other => return Err(RuntimeParamError::NotADouble { name: name.to_string(), got: format!("{other:?}") }),
     };
     if !v.is_finite() || v <= 0.0 {
-        return Err(RuntimeParamError::NotPositive { name: name.to_string(), value: v });
+        return Err(RuntimeParamError::NotPositive { name: name.to_string(), value: short(v) });
     }
-    let _ = limits;
+    if v > bound {
+        return Err(RuntimeParamError::AboveValidity {
+            name: name.to_string(),
+            bound: short(bound),
+            basis: LIMIT_BASIS,
+            value: short(v),
+        });
+    }
     Ok(())
 }
 
@@ -410,7 +423,7 @@ impl RosNode {
         // Parameters are checked at start-up by `NodeParams`; the validator checks
         // run-time changes only.
         let starting = Arc::new(AtomicBool::new(true));
-        let options = node_options(&s.map, &limits, &starting).enable_rosout(s.rosout_logs);
+        let options = node_options(&s.map, &s.params, &limits, &starting).enable_rosout(s.rosout_logs);
         let ns = &s.names.namespace;
         let node = context
             .new_node(NodeName::new(ns, &s.node_name).map_err(dds("node name"))?, options)
@@ -440,20 +453,29 @@ fn participant(domain: u16) -> Result<Context, NodeError> {
     Context::from_domain_participant(participant).map_err(dds("context"))
 }
 
-/// /rosout, the parameter services with every parameter of `map` declared, run-time
-/// changes checked ([`validate_runtime`], not while `starting`) and applied to `limits`.
-fn node_options(map: &hypoid_config::ParamMap, limits: &Arc<SharedLimits>, starting: &Arc<AtomicBool>) -> NodeOptions {
+/// /rosout, the parameter services with every parameter of `map` declared and described
+/// ([`descriptions`]), run-time changes checked ([`validate_runtime`], not while
+/// `starting`) and applied to `limits`.
+fn node_options(
+    map: &hypoid_config::ParamMap,
+    params: &NodeParams,
+    limits: &Arc<SharedLimits>,
+    starting: &Arc<AtomicBool>,
+) -> NodeOptions {
     let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
     for (k, v) in map {
-        options = options.declare_parameter(k, to_ros_value(v));
+        options = options.declare_parameter(k, to_ros_value(k, v));
     }
-    let (lv, ls, st) = (limits.clone(), limits.clone(), starting.clone());
+    for (k, d) in descriptions(map, params) {
+        options = options.describe_parameter(&k, d);
+    }
+    let (ls, st, bounds) = (limits.clone(), starting.clone(), params.limit_bounds);
     options
         .parameter_validator(Box::new(move |name, value| {
             if st.load(Ordering::SeqCst) {
                 return Ok(());
             }
-            validate_runtime(name, value, &lv.get()).map_err(|e| e.to_string())
+            validate_runtime(name, value, &bounds).map_err(|e| e.to_string())
         }))
         .parameter_set_action(Box::new(move |name, value| {
             if let ParameterValue::Double(v) = value {
@@ -461,6 +483,34 @@ fn node_options(map: &hypoid_config::ParamMap, limits: &Arc<SharedLimits>, start
             }
             Ok(())
         }))
+}
+
+/// What `ros2 param describe` shows of each parameter: the built-in params file's comment
+/// on it, read-only unless it is one of [`RUNTIME_SETTABLE`] (`use_sim_time` included:
+/// the model's clock is chosen at start-up), and the limits' ranges of validity.
+fn descriptions(
+    map: &hypoid_config::ParamMap,
+    params: &NodeParams,
+) -> Vec<(String, ros2_client::ParameterDescription)> {
+    let text = hypoid_config::default_descriptions();
+    map.keys()
+        .map(String::as_str)
+        .chain(["use_sim_time"])
+        .map(|k| {
+            let bound = params.limit_bounds.get(k).filter(|_| RUNTIME_SETTABLE.contains(&k));
+            let d = ros2_client::ParameterDescription {
+                description: text.get(k).cloned().unwrap_or_default(),
+                additional_constraints: match bound {
+                    Some(_) => format!("> 0; settable at run time; bounded by the model's range ({LIMIT_BASIS})"),
+                    None => "read at start-up: restart the node with -p NAME:=VALUE to change it".into(),
+                },
+                read_only: bound.is_none(),
+                floating_point_range: bound.map(|b| (0.0, b)),
+                integer_range: None,
+            };
+            (k.to_string(), d)
+        })
+        .collect()
 }
 
 /// The node's endpoints: every one from the topic table, with the QoS it lists (the
@@ -1341,7 +1391,7 @@ mod tests {
     /// The parameter service answers a refused change with these texts, word for word.
     #[test]
     fn runtime_parameter_refusals_keep_their_texts() {
-        let l = Limits { max_speed: 1.0, max_torque: 1.0, max_acceleration: 1.0 };
+        let l = Limits { max_speed: 4000.0, max_torque: 1580.0, max_acceleration: 4e6 };
         let refusal = |name: &str, v: ParameterValue| validate_runtime(name, &v, &l).unwrap_err().to_string();
         assert_eq!(
             refusal("publish_rate_hz", ParameterValue::Double(500.0)),
@@ -1356,5 +1406,42 @@ mod tests {
             "`limits.max_torque` must be a finite number > 0, got -1.5"
         );
         assert!(validate_runtime("limits.max_acceleration", &ParameterValue::Double(2.0), &l).is_ok());
+        // Above the model's range: refused, the numbers in short form (1e300 was printed
+        // with all its 301 digits).
+        let e = refusal("limits.max_speed", ParameterValue::Double(1e300));
+        assert!(e.starts_with("`limits.max_speed` must be at most 4000 (the model's range: "), "{e}");
+        assert!(e.ends_with("got 1.0000e300"), "{e}");
+    }
+
+    /// The limits' bounds of validity with the built-in parameters, and a start-up
+    /// value above one is refused naming it.
+    #[test]
+    fn the_limits_are_bounded_by_the_models_range() {
+        let p = NodeParams::from_map(&hypoid_config::default_map()).expect("defaults");
+        let b = p.limit_bounds;
+        // 10 pinion teeth, 25.6 kHz: mesh ≤ 6400 Hz ⇒ 2π·640 rad/s; mesh levels up to 790 N·m.
+        assert!((b.max_speed - std::f64::consts::TAU * 640.0).abs() < 1e-9, "{b:?}");
+        assert_eq!(b.max_torque, 1580.0);
+        assert!((b.max_acceleration - b.max_speed * 1000.0).abs() < 1e-6);
+        let mut m = hypoid_config::default_map();
+        m.insert("limits.max_torque".into(), hypoid_config::ParamValue::Double(1e300));
+        let e = NodeParams::from_map(&m).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("limits.max_torque") && e.contains("at most 1580") && e.contains("1.0000e300"), "{e}");
+    }
+
+    /// `ros2 param describe`: the params file's comments, read-only except the limits,
+    /// whose range is their bound; an empty `sensors.names` is a string array.
+    #[test]
+    fn parameters_are_described_as_the_params_file_says() {
+        let map = hypoid_config::default_map();
+        let p = NodeParams::from_map(&map).expect("defaults");
+        let d: std::collections::BTreeMap<_, _> = descriptions(&map, &p).into_iter().collect();
+        assert_eq!(d["publish_rate_hz"].description, "scalar topics, Hz");
+        assert!(d["publish_rate_hz"].read_only && d["use_sim_time"].read_only && d["model"].read_only);
+        let s = &d["limits.max_speed"];
+        assert!(!s.read_only && s.floating_point_range == Some((0.0, p.limit_bounds.max_speed)), "{s:?}");
+        assert_eq!(s.description, "rad/s (9549 rpm)");
+        let names = map.get("sensors.names").expect("sensors.names");
+        assert_eq!(to_ros_value("sensors.names", names), ParameterValue::StringArray(vec![]));
     }
 }

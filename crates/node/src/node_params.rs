@@ -36,6 +36,8 @@ pub struct NodeParams {
     pub initial_torque: f64,
     /// Limits on speed and torque commands.
     pub limits: Limits,
+    /// The highest limits the model is valid for ([`Limits::validity`]).
+    pub limit_bounds: Limits,
     /// Record to a bag from the start (`record.enabled`).
     pub record_enabled: bool,
     /// Bag directory for recordings (`record.path`).
@@ -65,8 +67,49 @@ pub struct NodeParams {
     pub sensors: Vec<hypoid_sensors::SensorSpec>,
 }
 
+impl Limits {
+    /// The highest command limits the model is valid for, with these rates and gear set
+    /// (what `describe_parameters` reports as each limit's range):
+    /// - speed: the mesh fundamental (pinion teeth × speed / 2π) at most a quarter of
+    ///   `sample_rate_hz`, so the waveform holds at least 4 samples a mesh cycle and its
+    ///   second harmonic stays below Nyquist;
+    /// - torque: twice the highest tabulated mesh level (km and the LTE are extrapolated
+    ///   beyond the table; further than that they are a guess);
+    /// - acceleration: the whole speed range within one tick, no faster.
+    pub fn validity(sample_rate_hz: f64, publish_rate_hz: f64, model: &ModelParams) -> Limits {
+        let teeth = model.blank.pinion_teeth.max(1) as f64;
+        let max_speed = std::f64::consts::TAU * sample_rate_hz / 4.0 / teeth;
+        let top = model.mesh.levels.iter().map(|l| l.torque.abs()).fold(0.0, f64::max);
+        Limits { max_speed, max_torque: 2.0 * top, max_acceleration: max_speed * publish_rate_hz }
+    }
+
+    /// The limit `name` (`limits.max_speed`, ...) of these limits.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "limits.max_speed" => Some(self.max_speed),
+            "limits.max_torque" => Some(self.max_torque),
+            "limits.max_acceleration" => Some(self.max_acceleration),
+            _ => None,
+        }
+    }
+}
+
 /// Parameters that may change while the node runs; the others need a restart.
 pub const RUNTIME_SETTABLE: [&str; 3] = ["limits.max_speed", "limits.max_torque", "limits.max_acceleration"];
+
+/// Where the limits' bounds come from, in words ([`Limits::validity`]).
+pub const LIMIT_BASIS: &str = "speed: mesh frequency ≤ sample_rate_hz/4; torque: ≤ 2 × the highest mesh level; \
+                               acceleration: the speed range in one tick";
+
+/// A number for a message: as written when ordinary, in short scientific form when huge
+/// or tiny (1e300 would otherwise print as 301 digits).
+pub fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:.4e}")
+    }
+}
 
 fn invalid(key: &str, problem: String) -> ConfigError {
     ConfigError::Invalid { key: key.into(), problem }
@@ -89,6 +132,17 @@ impl NodeParams {
             max_torque: r.positive("limits.max_torque")?,
             max_acceleration: r.positive("limits.max_acceleration")?,
         };
+        let model = config::model_params(map)?;
+        let limit_bounds = Limits::validity(sample_rate_hz, publish_rate_hz, &model);
+        for name in RUNTIME_SETTABLE {
+            let (v, bound) = (limits.get(name).unwrap_or(0.0), limit_bounds.get(name).unwrap_or(0.0));
+            if v > bound {
+                return Err(invalid(
+                    name,
+                    format!("at most {} (the model's range: {}), got {}", short(bound), LIMIT_BASIS, short(v)),
+                ));
+            }
+        }
         let initial_speed = r.f64("initial_speed")?;
         if initial_speed.abs() > limits.max_speed {
             return Err(invalid(
@@ -141,7 +195,8 @@ impl NodeParams {
             record_max_duration: r.non_negative("record.max_duration")?,
             waveform_block,
             control: config::step_control(map)?,
-            model: config::model_params(map)?,
+            model,
+            limit_bounds,
             sensors: config::sensor_specs(map, None)?,
         })
     }
