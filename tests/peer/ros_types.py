@@ -332,3 +332,57 @@ def parse_parameter_value(text: str) -> ParameterValue:
         vals = [float(x) for x in rest.split(",") if x.strip()]
         return ParameterValue(type=PARAMETER_DOUBLE_ARRAY, double_array_value=vals)
     return ParameterValue(type=PARAMETER_DOUBLE, double_value=float(text))
+
+
+# ------------------------------------------- rmw_cyclonedds_cpp's service wire format
+#
+# rmw_cyclonedds_cpp puts `cdds_request_header_t { uint64_t guid; int64_t seq; }`
+# (rmw_cyclonedds_cpp/src/serdata.hpp) at the start of the CDR body of every request
+# and reply (Serialization.cpp, serialize_top_level for cdds_request_wrapper_t), then
+# the Request/Response fields. The type names are the plain ROS ones: on the wire the
+# header is just two leading fields. A client takes only replies whose guid is its
+# own and matches seq (rmw_node.cpp, rmw_take_response_request). Used by
+# param_services.py.
+
+
+@dataclass
+class CddsGetParametersRequest(IdlStruct, typename="rcl_interfaces::srv::dds_::GetParameters_Request_"):
+    guid: uint64 = 0
+    seq: int64 = 0
+    names: sequence[str] = field(default_factory=list)
+
+
+@dataclass
+class CddsGetParametersResponse(IdlStruct, typename="rcl_interfaces::srv::dds_::GetParameters_Response_"):
+    guid: uint64 = 0
+    seq: int64 = 0
+    values: sequence[ParameterValue] = field(default_factory=list)
+
+
+@dataclass
+class CddsSetParametersRequest(IdlStruct, typename="rcl_interfaces::srv::dds_::SetParameters_Request_"):
+    guid: uint64 = 0
+    seq: int64 = 0
+    parameters: sequence[Parameter] = field(default_factory=list)
+
+
+@dataclass
+class CddsSetParametersResponse(IdlStruct, typename="rcl_interfaces::srv::dds_::SetParameters_Response_"):
+    guid: uint64 = 0
+    seq: int64 = 0
+    results: sequence[SetParametersResult] = field(default_factory=list)
+
+
+@dataclass
+class CddsListParametersRequest(IdlStruct, typename="rcl_interfaces::srv::dds_::ListParameters_Request_"):
+    guid: uint64 = 0
+    seq: int64 = 0
+    prefixes: sequence[str] = field(default_factory=list)
+    depth: uint64 = 0
+
+
+@dataclass
+class CddsListParametersResponse(IdlStruct, typename="rcl_interfaces::srv::dds_::ListParameters_Response_"):
+    guid: uint64 = 0
+    seq: int64 = 0
+    result: ListParametersResult = field(default_factory=ListParametersResult)
