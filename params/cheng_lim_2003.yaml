@@ -25,6 +25,11 @@
       max_speed: 1000.0              # rad/s (9549 rpm)
       max_torque: 1000.0             # N·m; commands in [−max, max] (< 0: coast driving)
       max_acceleration: 1000.0       # rad/s²
+    frames:                          # REP-105 frame ids and /tf_static (docs/node.md: Frames)
+      prefix: ""                     # frames <prefix>/gear_set, /pinion_bearing, /gear_bearing, /mesh; "" = the node's full name without its leading /
+      base: ""                       # parent frame of <prefix>/gear_set in /tf_static (e.g. base_link); "" = none, gear_set is the root
+      base_xyz: [0.0, 0.0, 0.0]      # m: origin of the gear-set frame in the base frame
+      base_rpy: [0.0, 0.0, 0.0]      # rad: roll, pitch, yaw of the gear-set frame in the base frame (fixed axes x, y, z)
     record:
       enabled: false                 # off: a node writes no files unless asked (about 5 GB an hour, zstd, when on)
       path: ""                       # bag directory; "" = hypoid_dynamics_<UTC time> in the working directory

@@ -607,3 +607,54 @@ fn run_time_limits_and_start_up_parameters_are_refused_with_reasons() {
     assert!(!log.contains("solver failed"), "{log}");
     assert!(col(&r, "mesh_force", "pinion_speed").iter().all(|s| s.is_finite() && s.abs() < 1000.0));
 }
+
+/// RViz and Foxglove can place the outputs: /tf_static (read late, transient local, as
+/// tf2_ros' listener reads it) holds the gear-set, bearing and mesh frames under the
+/// node's name, placed in a configured base, and every output names its frame.
+#[test]
+fn frames_are_named_and_placed_on_tf_static() {
+    let domain = common::free_domain();
+    let node = Node::start_as_ros2_run(
+        domain,
+        &[
+            "-r",
+            "__ns:=/bench",
+            "-p",
+            "frames.base:=base_link",
+            "-p",
+            "frames.base_xyz:=[0.5, 0.0, 0.2]",
+            "-p",
+            "record.enabled:=false",
+        ],
+    );
+    // Join late: the one TFMessage must still arrive (transient local).
+    std::thread::sleep(Duration::from_millis(1500));
+    let mut peer = common::python_command("tf_static.py", domain);
+    peer.args(["--domain", &domain.to_string(), "--node-fqn", "/bench/hypoid_dynamics"]);
+    let r = common::PeerProcess::spawn(peer).wait_json(Duration::from_secs(60));
+    let (code, log) = node.stop();
+    assert_eq!(code, Some(0), "{log}");
+    let f = &r["frames"];
+    assert_eq!(f["mesh_force"], "bench/hypoid_dynamics/mesh", "{f}");
+    assert_eq!(f["transmission_error"], "bench/hypoid_dynamics/mesh", "{f}");
+    assert_eq!(f["waveform"], "bench/hypoid_dynamics/mesh", "{f}");
+    assert_eq!(f["pinion_bearing_force"], "bench/hypoid_dynamics/pinion_bearing", "{f}");
+    assert_eq!(f["gear_bearing_force"], "bench/hypoid_dynamics/gear_bearing", "{f}");
+    let t = r["transforms"].as_array().cloned().unwrap_or_default();
+    let pairs: Vec<(String, String)> = t
+        .iter()
+        .map(|x| (x["parent"].as_str().unwrap_or("").into(), x["child"].as_str().unwrap_or("").into()))
+        .collect();
+    let g = "bench/hypoid_dynamics/gear_set".to_string();
+    assert!(pairs.contains(&("base_link".into(), g.clone())), "{pairs:?}");
+    for child in ["pinion_bearing", "gear_bearing", "mesh"] {
+        assert!(pairs.contains(&(g.clone(), format!("bench/hypoid_dynamics/{child}"))), "{child}: {pairs:?}");
+    }
+    let base = &t[pairs.iter().position(|p| p.0 == "base_link").unwrap_or(0)];
+    assert_eq!(common::f64s(&base["xyz"]), vec![0.5, 0.0, 0.2]);
+    // The mesh point of the paper's gear set sits about 0.15 m from the gear axis.
+    let mesh = &t[pairs.iter().position(|p| p.1.ends_with("/mesh")).unwrap_or(0)];
+    let p = common::f64s(&mesh["xyz"]);
+    let r_gear = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    assert!((0.12..0.16).contains(&r_gear), "mesh point {p:?}: {r_gear} m from the gear axis");
+}

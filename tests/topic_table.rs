@@ -4,7 +4,7 @@
 
 use std::collections::BTreeSet;
 
-use hypoid_messages::topics::{topic_table, Qos, Reliability};
+use hypoid_messages::topics::{topic_table, Durability, Qos, Reliability};
 
 /// (topic, type, QoS cell) of the README's table: the rows between `| topic | type |` and the
 /// first line that is not a table row; a cell may name several topics in backticks.
@@ -40,7 +40,11 @@ fn the_readme_topic_table_is_the_nodes() {
                     Reliability::Reliable => "reliable",
                     Reliability::BestEffort => "best effort",
                 };
-                format!("{reliability}, keep last {}", t.qos.depth)
+                let durability = match t.qos.durability {
+                    Durability::Volatile => "",
+                    Durability::TransientLocal => ", transient local",
+                };
+                format!("{reliability}{durability}, keep last {}", t.qos.depth)
             };
             (t.topic.clone(), t.schema_name.clone(), qos)
         })

@@ -124,6 +124,11 @@ fn ours() -> BTreeMap<&'static str, &'static str> {
     m.insert("hypoid_msgs/msg/DynamicsWaveform", hypoid_msgs::DynamicsWaveform::TYPE_HASH);
     m.insert("hypoid_msgs/msg/SensorWaveform", hypoid_msgs::SensorWaveform::TYPE_HASH);
     m.insert("hypoid_msgs/msg/SensorLevels", hypoid_msgs::SensorLevels::TYPE_HASH);
+    // /tf_static's types (not in published(): checked against rosbags' Jazzy store only).
+    m.insert("tf2_msgs/msg/TFMessage", hypoid_messages::tf2_msgs::TFMessage::TYPE_HASH);
+    m.insert("geometry_msgs/msg/TransformStamped", hypoid_messages::geometry_msgs::TransformStamped::TYPE_HASH);
+    m.insert("geometry_msgs/msg/Transform", hypoid_messages::geometry_msgs::Transform::TYPE_HASH);
+    m.insert("geometry_msgs/msg/Quaternion", hypoid_messages::geometry_msgs::Quaternion::TYPE_HASH);
     m
 }
 

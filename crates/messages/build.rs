@@ -34,6 +34,8 @@ struct Field {
     /// The .msg comment that documents it: its trailing comment, else the comment lines
     /// just above it.
     doc: String,
+    /// Its default value (`float64 w 1`): numeric scalars only. Not part of the type hash.
+    default: Option<String>,
 }
 
 struct Msg {
@@ -80,10 +82,11 @@ fn parse(package: &str, name: &str, text: &str) -> Msg {
         }
         let mut words = rest.split_whitespace();
         let fname = words.next().unwrap_or_else(|| panic!("{file}: field without a name: {line:?}")).to_string();
-        if words.next().is_some() {
-            // rosidl keeps a default value out of the hash, but the generated Rust
-            // Default would silently disagree with it: refuse rather than mislead.
-            panic!("{file}: field default values are not supported by build.rs: {line:?}");
+        // rosidl keeps a default value out of the hash; the generated Rust Default
+        // carries it (numeric scalars only: refuse the rest rather than mislead).
+        let default = words.next().map(str::to_string);
+        if words.next().is_some() || default.as_ref().is_some_and(|d| d.parse::<f64>().is_err()) {
+            panic!("{file}: only numeric default values are supported by build.rs: {line:?}");
         }
         let (base, kind) = match spec.find('[') {
             None => (spec.clone(), Kind::Single),
@@ -110,7 +113,10 @@ fn parse(package: &str, name: &str, text: &str) -> Msg {
         } else {
             format!("{package}/{base}")
         };
-        fields.push(Field { ty, string_bound, kind, array: kind == Kind::Unbounded, name: fname, doc });
+        if default.is_some() && (kind != Kind::Single || !is_primitive(&ty) || ty == "string" || ty == "bool") {
+            panic!("{file}: only numeric scalar fields take a default value in build.rs: {line:?}");
+        }
+        fields.push(Field { ty, string_bound, kind, array: kind == Kind::Unbounded, name: fname, doc, default });
     }
     Msg { package: package.into(), name: name.into(), text: text.into(), fields, constants }
 }
@@ -340,7 +346,9 @@ fn main() {
         for m in msgs {
             let key = format!("{}/{}", m.package, m.name);
             let _ = writeln!(out, "    /// `{key}`, generated from its .msg file.");
-            let _ = writeln!(out, "    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]");
+            let defaults = m.fields.iter().any(|f| f.default.is_some());
+            let derive = if defaults { "Debug, Clone, PartialEq" } else { "Debug, Clone, Default, PartialEq" };
+            let _ = writeln!(out, "    #[derive({derive}, Serialize, Deserialize)]");
             let _ = writeln!(out, "    pub struct {} {{", m.name);
             for f in &m.fields {
                 let t = rust_type(&f.ty);
@@ -354,6 +362,22 @@ fn main() {
                 let _ = writeln!(out, "        /// {doc}\n        pub {}: {t},", f.name);
             }
             let _ = writeln!(out, "    }}");
+            if defaults {
+                let init: Vec<String> = m
+                    .fields
+                    .iter()
+                    .map(|f| match &f.default {
+                        Some(v) => format!("{}: {v}_{}", f.name, rust_type(&f.ty)),
+                        None => format!("{}: Default::default()", f.name),
+                    })
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "    impl Default for {name} {{\n        /// The .msg file's default values.\n        fn default() -> Self {{\n            {name} {{ {init} }}\n        }}\n    }}",
+                    name = m.name,
+                    init = init.join(", ")
+                );
+            }
             let _ = writeln!(out, "    impl {} {{", m.name);
             for (ty, n, v) in &m.constants {
                 let _ = writeln!(

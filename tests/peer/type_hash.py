@@ -24,6 +24,10 @@ STANDARD = [
     "diagnostic_msgs/msg/DiagnosticStatus",
     "diagnostic_msgs/msg/KeyValue",
     "rosgraph_msgs/msg/Clock",
+    "tf2_msgs/msg/TFMessage",
+    "geometry_msgs/msg/TransformStamped",
+    "geometry_msgs/msg/Transform",
+    "geometry_msgs/msg/Quaternion",
 ]
 
 

@@ -592,7 +592,7 @@ impl<'a> Reader<'a> {
         self.map.contains_key(key)
     }
     /// An array of finite doubles (an integer array is accepted).
-    pub(crate) fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
+    pub fn f64_array(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
         let v = match self.get(key)? {
             ParamValue::DoubleArray(d) => d.clone(),
             ParamValue::IntegerArray(i) => i.iter().map(|x| *x as f64).collect(),

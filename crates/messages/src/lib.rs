@@ -21,7 +21,7 @@
 //!     println!("{:<42} {:<36} {:?}", t.topic, t.schema_name, t.qos.reliability);
 //! }
 //! assert_eq!(table[0].topic, "/hypoid_dynamics/mesh_force");
-//! assert_eq!(table.len(), 6 + 2 + 3); // outputs, the sensor's two, commands and /clock
+//! assert_eq!(table.len(), 7 + 2 + 3); // outputs (with /tf_static), the sensor's two, commands and /clock
 //!
 //! // CDR round trip (the payload body, after the 4-byte encapsulation header).
 //! let m = MeshForce { force: 4301.2, contact: MeshForce::DRIVE_SIDE, ..Default::default() };

@@ -23,37 +23,59 @@ pub enum Reliability {
     BestEffort,
 }
 
-/// The QoS a topic is offered with: keep last `depth`, volatile, automatic liveliness,
-/// no deadline or lifespan (rclcpp's defaults but for the reliability and depth).
+/// DDS durability of a topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Durability {
+    /// VOLATILE: a reader gets what is written after it matched.
+    Volatile,
+    /// TRANSIENT_LOCAL: a reader that matches late also gets the writer's history
+    /// (`/tf_static`, latched topics).
+    TransientLocal,
+}
+
+/// The QoS a topic is offered with: keep last `depth`, automatic liveliness, no deadline
+/// or lifespan (rclcpp's defaults but for the reliability, durability and depth).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Qos {
     /// Reliable or best effort.
     pub reliability: Reliability,
     /// KEEP_LAST history depth, samples.
     pub depth: u32,
+    /// Volatile (all the node's topics but `/tf_static`) or transient local.
+    pub durability: Durability,
 }
 
 impl Qos {
     /// Reliable, keep last [`HISTORY_DEPTH`]: the node's default.
-    pub const RELIABLE: Qos = Qos { reliability: Reliability::Reliable, depth: HISTORY_DEPTH };
+    pub const RELIABLE: Qos =
+        Qos { reliability: Reliability::Reliable, depth: HISTORY_DEPTH, durability: Durability::Volatile };
     /// Best effort, keep last [`HISTORY_DEPTH`] (`scalar_qos: best_effort`).
-    pub const BEST_EFFORT: Qos = Qos { reliability: Reliability::BestEffort, depth: HISTORY_DEPTH };
+    pub const BEST_EFFORT: Qos =
+        Qos { reliability: Reliability::BestEffort, depth: HISTORY_DEPTH, durability: Durability::Volatile };
     /// rclcpp's `ClockQoS` (best effort, keep last 1), which `/clock` is subscribed with:
     /// a best-effort reader matches both the best-effort `/clock` of `ros2 bag play
     /// --clock` and a reliable one (DDS: a reader may ask less than a writer offers).
-    pub const CLOCK: Qos = Qos { reliability: Reliability::BestEffort, depth: 1 };
+    pub const CLOCK: Qos = Qos { reliability: Reliability::BestEffort, depth: 1, durability: Durability::Volatile };
+    /// tf2_ros' static-transform QoS (`StaticBroadcasterQoS`): reliable, transient
+    /// local, keep last 1 — one message holds every static transform of a publisher.
+    pub const TF_STATIC: Qos =
+        Qos { reliability: Reliability::Reliable, depth: 1, durability: Durability::TransientLocal };
 
     /// rosbag2's `offered_qos_profiles` YAML for this QoS, with its enums as integers
     /// (rmw_qos_*_policy_e: history 1 keep last, reliability 1 reliable / 2 best effort,
-    /// durability 2 volatile, liveliness 1 automatic), as rosbag2 writes it into MCAP
-    /// channel metadata.
+    /// durability 1 transient local / 2 volatile, liveliness 1 automatic), as rosbag2
+    /// writes it into MCAP channel metadata.
     pub fn offered_qos_profiles(&self) -> String {
         let reliability = match self.reliability {
             Reliability::Reliable => 1,
             Reliability::BestEffort => 2,
         };
+        let durability = match self.durability {
+            Durability::TransientLocal => 1,
+            Durability::Volatile => 2,
+        };
         format!(
-            "- history: 1\n  depth: {}\n  reliability: {reliability}\n  durability: 2\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n",
+            "- history: 1\n  depth: {}\n  reliability: {reliability}\n  durability: {durability}\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n",
             self.depth
         )
     }
@@ -72,7 +94,11 @@ impl Qos {
             2 => Reliability::BestEffort,
             _ => return None,
         };
-        Some(Qos { reliability, depth: field("depth:")? })
+        let durability = match field("durability:") {
+            Some(1) => Durability::TransientLocal,
+            _ => Durability::Volatile,
+        };
+        Some(Qos { reliability, depth: field("depth:")?, durability })
     }
 }
 
@@ -118,13 +144,14 @@ impl TopicSpec {
     }
 }
 
-/// The node's topic table, in the engine's output order: the six outputs (mesh force,
-/// pinion and gear bearing forces, transmission error, waveform, /diagnostics), then
+/// The node's topic table, in the engine's output order: the seven outputs (mesh force,
+/// pinion and gear bearing forces, transmission error, waveform, /diagnostics,
+/// /tf_static), then
 /// each sensor's waveform and levels, then the command topics and /clock
 /// ([`command_topics`]). `resolve` turns `~/x` and `/x` names into the recorded ones;
 /// `scalar_qos` is the QoS of the four 1 kHz scalar topics.
 pub fn topic_table(resolve: impl Fn(&str) -> String, sensors: &[String], scalar_qos: Qos) -> Vec<TopicSpec> {
-    use crate::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs};
+    use crate::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, tf2_msgs};
     let scalar = |t: TopicSpec| t.with_qos(scalar_qos);
     let mut t = vec![
         scalar(TopicSpec::of::<hypoid_msgs::MeshForce>(&resolve("~/mesh_force"))),
@@ -133,6 +160,7 @@ pub fn topic_table(resolve: impl Fn(&str) -> String, sensors: &[String], scalar_
         scalar(TopicSpec::of::<hypoid_msgs::TransmissionError>(&resolve("~/transmission_error"))),
         TopicSpec::of::<hypoid_msgs::DynamicsWaveform>(&resolve("~/waveform")),
         TopicSpec::of::<diagnostic_msgs::DiagnosticArray>(&resolve("/diagnostics")),
+        TopicSpec::of::<tf2_msgs::TFMessage>(&resolve("/tf_static")).with_qos(Qos::TF_STATIC),
     ];
     for name in sensors {
         t.push(TopicSpec::of::<hypoid_msgs::SensorWaveform>(&resolve(&format!("~/sensors/{name}/waveform"))));
@@ -145,7 +173,7 @@ pub fn topic_table(resolve: impl Fn(&str) -> String, sensors: &[String], scalar_
 }
 
 /// Number of output topics before the sensors' in [`topic_table`].
-pub const MODEL_OUTPUTS: usize = 6;
+pub const MODEL_OUTPUTS: usize = 7;
 
 /// Topic-table index of sensor `i`'s waveform; its levels follow it.
 pub const fn sensor_topic(i: usize) -> usize {
@@ -164,17 +192,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn scalar_topics_carry_the_asked_qos_and_the_rest_reliable() {
+    fn scalar_topics_carry_the_asked_qos_and_the_rest_their_own() {
         let t = topic_table(|n| n.replace("~/", "/n/"), &["acc".into()], Qos::BEST_EFFORT);
         assert_eq!(t.len(), MODEL_OUTPUTS + 2 + 3);
         assert!(t[..4].iter().all(|s| s.qos == Qos::BEST_EFFORT));
-        assert!(t[4..].iter().all(|s| s.qos == Qos::RELIABLE));
+        let own = |s: &TopicSpec| match s.topic.as_str() {
+            "/clock" => Qos::CLOCK,
+            "/tf_static" => Qos::TF_STATIC,
+            _ => Qos::RELIABLE,
+        };
+        assert!(t[4..].iter().all(|s| s.qos == own(s)));
+        assert!(Qos::TF_STATIC.offered_qos_profiles().contains("durability: 1\n"));
         assert_eq!(t[sensor_topic(0)].topic, "/n/sensors/acc/waveform");
         assert_eq!(t[command_topics(1).2].topic, "/clock");
         assert_eq!(t[0].type_parts(), ("hypoid_msgs", "MeshForce"));
         assert!(Qos::BEST_EFFORT.offered_qos_profiles().contains("reliability: 2\n"));
         assert!(Qos::RELIABLE.offered_qos_profiles().contains("  depth: 1000\n"));
-        for q in [Qos::RELIABLE, Qos::BEST_EFFORT, Qos { reliability: Reliability::BestEffort, depth: 7 }] {
+        for q in [Qos::RELIABLE, Qos::BEST_EFFORT, Qos::TF_STATIC, Qos { depth: 7, ..Qos::CLOCK }] {
             assert_eq!(Qos::from_offered_qos_profiles(&q.offered_qos_profiles()), Some(q));
         }
         assert_eq!(Qos::from_offered_qos_profiles("- history: keep_last\n  reliability: reliable\n"), None);

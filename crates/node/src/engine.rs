@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use log::{error, warn};
 
+use super::frames::Frames;
 use super::node_params::{short, Limits};
 use super::stats::RateLimit;
 use hypoid_messages::{builtin_interfaces, geometry_msgs, hypoid_msgs, std_msgs};
@@ -44,7 +45,12 @@ pub enum Out {
     SensorWave(usize, hypoid_msgs::SensorWaveform),
     /// Sensor i's levels.
     SensorLevels(usize, hypoid_msgs::SensorLevels),
+    /// The static transforms of the node's frames (`/tf_static`, once, at the first tick).
+    TfStatic(hypoid_messages::tf2_msgs::TFMessage),
 }
+
+/// The stamp of a message without a header of its own.
+const NO_STAMP: builtin_interfaces::Time = builtin_interfaces::Time { sec: 0, nanosec: 0 };
 
 pub use hypoid_messages::topics::sensor_topic;
 
@@ -58,6 +64,7 @@ impl Out {
             Out::Te(_) => 3,
             Out::Wave(_) => 4,
             Out::Diag(_) => 5,
+            Out::TfStatic(_) => 6,
             Out::SensorWave(i, _) => sensor_topic(*i),
             Out::SensorLevels(i, _) => sensor_topic(*i) + 1,
         }
@@ -74,6 +81,7 @@ impl Out {
             Out::Diag(x) => &x.header.stamp,
             Out::SensorWave(_, x) => &x.header.stamp,
             Out::SensorLevels(_, x) => &x.header.stamp,
+            Out::TfStatic(x) => x.transforms.first().map(|t| &t.header.stamp).unwrap_or(&NO_STAMP),
         }
     }
 
@@ -88,6 +96,7 @@ impl Out {
             Out::Diag(x) => cdr_payload_into(x, buf),
             Out::SensorWave(_, x) => cdr_payload_into(x, buf),
             Out::SensorLevels(_, x) => cdr_payload_into(x, buf),
+            Out::TfStatic(x) => cdr_payload_into(x, buf),
         }
         self.topic()
     }
@@ -105,6 +114,7 @@ impl Out {
             Out::Diag(x) => (5, &x.header.stamp, cdr_payload(x)),
             Out::SensorWave(_, x) => (self.topic(), &x.header.stamp, cdr_payload(x)),
             Out::SensorLevels(_, x) => (self.topic(), &x.header.stamp, cdr_payload(x)),
+            Out::TfStatic(x) => (6, self.stamp(), cdr_payload(x)),
         }
     }
 }
@@ -390,12 +400,18 @@ pub struct Engine {
     spare: Spare,
     /// The virtual sensors, if any are configured.
     sensors: Option<Sensors>,
+    /// Frame ids of the outputs.
+    frames: Frames,
+    /// The static transforms, sent at the next tick.
+    tf_static: Option<hypoid_messages::tf2_msgs::TFMessage>,
 }
 
 /// Sent messages kept for their storage (bounded: what does not fit is dropped).
 struct Spare {
     waves: Vec<hypoid_msgs::DynamicsWaveform>,
     wrenches: Vec<geometry_msgs::WrenchStamped>,
+    /// Frame-id strings of sent mesh-force and TE messages.
+    frame_ids: Vec<String>,
 }
 
 const SPARE: usize = 8;
@@ -435,9 +451,23 @@ impl Engine {
             stamp0,
             counters: EngineCounters::default(),
             warn_limit: Default::default(),
-            spare: Spare { waves: Vec::with_capacity(SPARE), wrenches: Vec::with_capacity(SPARE) },
+            spare: Spare {
+                waves: Vec::with_capacity(SPARE),
+                wrenches: Vec::with_capacity(SPARE),
+                frame_ids: Vec::with_capacity(2 * SPARE),
+            },
             sensors: None,
+            frames: Frames::new("hypoid_dynamics", None),
+            tf_static: None,
         }
+    }
+
+    /// Stamp outputs with these frame ids and send their static transforms (placed by
+    /// the model's mean-point geometry) on `/tf_static` at the first tick.
+    pub fn with_frames(mut self, frames: Frames, mesh: &hypoid_model::geometry::MeanPointMesh) -> Engine {
+        self.tf_static = Some(frames.tf_static(mesh, builtin_interfaces::Time::from_secs(self.stamp0)));
+        self.frames = frames;
+        self
     }
 
     /// Run these sensors on the waveform samples from now on (none: `specs` empty).
@@ -467,6 +497,8 @@ impl Engine {
                 Out::PinionBearing(w) | Out::GearBearing(w) if self.spare.wrenches.len() < SPARE => {
                     self.spare.wrenches.push(w)
                 }
+                Out::Mesh(m) if self.spare.frame_ids.len() < 2 * SPARE => self.spare.frame_ids.push(m.header.frame_id),
+                Out::Te(m) if self.spare.frame_ids.len() < 2 * SPARE => self.spare.frame_ids.push(m.header.frame_id),
                 Out::SensorWave(_, w) => {
                     if let Some(s) = &mut self.sensors {
                         if s.spare_waves.len() < s.spare_waves.capacity() {
@@ -579,6 +611,13 @@ impl Engine {
     /// emitted: the block being filled is dropped and the model restarts from static
     /// equilibrium.
     pub fn tick<F: FnMut(Out)>(&mut self, t: f64, mut emit: F) {
+        if let Some(mut tf) = self.tf_static.take() {
+            // Stamped at model time 0 (the node sets stamp0 when its loop starts).
+            for x in &mut tf.transforms {
+                x.header.stamp = builtin_interfaces::Time::from_secs(self.stamp0);
+            }
+            emit(Out::TfStatic(tf));
+        }
         let stamp0 = self.stamp0;
         let rate = self.sample_rate;
         let block = &mut self.block;
@@ -587,9 +626,11 @@ impl Engine {
         let spare = &mut self.spare.waves;
         let mut sensors = self.sensors.as_mut();
         let capacity = block.capacity;
+        let frame = self.frames.mesh.as_str();
         let result = self.sim.advance(t, |s| {
             if block.len() == 0 {
                 block.msg.first_index = *next_index;
+                set_string(&mut block.msg.header.frame_id, frame);
                 block.msg.header.stamp = builtin_interfaces::Time::from_secs(stamp0 + *next_index as f64 / rate);
             }
             block.push(s);
@@ -645,9 +686,15 @@ impl Engine {
     fn scalars<F: FnMut(Out)>(&mut self, emit: &mut F) {
         let s = self.sim.sample_now();
         let stamp = self.stamp(s.t);
-        let header = std_msgs::Header { stamp: stamp.clone(), frame_id: String::new() };
+        // Frame-id strings from sent messages: the tick path allocates nothing.
+        let mut frame_id = || {
+            let mut id = self.spare.frame_ids.pop().unwrap_or_default();
+            set_string(&mut id, &self.frames.mesh);
+            id
+        };
+        let (mesh_frame, te_frame) = (frame_id(), frame_id());
         emit(Out::Mesh(hypoid_msgs::MeshForce {
-            header: header.clone(),
+            header: std_msgs::Header { stamp: stamp.clone(), frame_id: mesh_frame },
             force: s.mesh_force,
             static_force: s.static_force,
             stiffness: s.stiffness,
@@ -656,10 +703,11 @@ impl Engine {
             pinion_speed: s.speed,
             pinion_torque: s.torque,
         }));
-        emit(Out::PinionBearing(wrench(self.spare.wrenches.pop(), stamp.clone(), "pinion_bearing", s.pinion_bearing)));
-        emit(Out::GearBearing(wrench(self.spare.wrenches.pop(), stamp, "gear_bearing", s.gear_bearing)));
+        let f = &self.frames;
+        emit(Out::PinionBearing(wrench(self.spare.wrenches.pop(), stamp.clone(), &f.pinion_bearing, s.pinion_bearing)));
+        emit(Out::GearBearing(wrench(self.spare.wrenches.pop(), stamp.clone(), &f.gear_bearing, s.gear_bearing)));
         emit(Out::Te(hypoid_msgs::TransmissionError {
-            header,
+            header: std_msgs::Header { stamp, frame_id: te_frame },
             dynamic: s.dte,
             loaded_static: s.lte,
             relative: s.dte - s.lte,

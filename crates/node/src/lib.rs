@@ -52,6 +52,7 @@ pub mod args;
 pub mod batch;
 pub mod commands;
 pub mod engine;
+pub mod frames;
 pub mod graph;
 pub mod node;
 pub mod node_params;

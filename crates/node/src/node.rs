@@ -58,8 +58,8 @@ use super::recorder::{default_dir, now_ns, topic_table, RecordItem, Recorder, Re
 use super::stats::{RateLimit, TickTimes};
 use super::wire::cdr_payload;
 use hypoid_config::{ConfigError, ParamValue};
-use hypoid_messages::topics::{Qos, Reliability, TopicSpec};
-use hypoid_messages::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs};
+use hypoid_messages::topics::{Durability, Qos, Reliability, TopicSpec};
+use hypoid_messages::{diagnostic_msgs, geometry_msgs, hypoid_msgs, rosgraph_msgs, std_msgs, tf2_msgs};
 use hypoid_model::backlash::Contact;
 use hypoid_model::dynamics::GearPair;
 use hypoid_model::simulator::Simulator;
@@ -221,9 +221,15 @@ fn init_node_logging(level: Option<&str>, stdout: bool) {
     super::rosout::init(&filter, stdout);
 }
 
-/// The DDS QoS of a topic-table entry: keep last `depth`, volatile, reliable or best effort.
+/// The DDS QoS of a topic-table entry: keep last `depth`, volatile or transient local,
+/// reliable or best effort.
 fn dds_qos(q: Qos) -> QosProfile {
-    let p = QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: q.depth as usize });
+    let p = QosProfile::publisher_default()
+        .history(ros2_client::qos::History::KeepLast { depth: q.depth as usize })
+        .durability(match q.durability {
+            Durability::Volatile => ros2_client::qos::Durability::Volatile,
+            Durability::TransientLocal => ros2_client::qos::Durability::TransientLocal,
+        });
     match q.reliability {
         Reliability::Reliable => p,
         Reliability::BestEffort => p.reliability_best_effort(),
@@ -250,6 +256,7 @@ fn announce_type_hashes(p: &rustdds::DomainParticipant) {
         type_hash_user_data::<hypoid_msgs::SensorWaveform>(),
         type_hash_user_data::<hypoid_msgs::SensorLevels>(),
         type_hash_user_data::<diagnostic_msgs::DiagnosticArray>(),
+        type_hash_user_data::<tf2_msgs::TFMessage>(),
     ] {
         p.set_endpoint_user_data(&ty, ud);
     }
@@ -881,6 +888,7 @@ impl serde::Serialize for InBatch {
             Some(Out::Diag(m)) => m.serialize(s),
             Some(Out::SensorWave(_, m)) => m.serialize(s),
             Some(Out::SensorLevels(_, m)) => m.serialize(s),
+            Some(Out::TfStatic(m)) => m.serialize(s),
             None => Err(serde::ser::Error::custom("no such message in the batch")),
         }
     }
@@ -1007,11 +1015,16 @@ impl RealTime {
         fqn: String,
     ) -> Result<Self, NodeError> {
         let record = shared.recorder.as_ref().map(|r| r.status.clone());
+        let mesh = hypoid_model::geometry::mean_point_mesh(&p.model.blank)
+            .map_err(|e| ConfigError::Invalid { key: "gear_set".into(), problem: e.to_string() })?;
+        let prefix = if p.frames_prefix.is_empty() { fqn.as_str() } else { p.frames_prefix.as_str() };
+        let frames = super::frames::Frames::new(prefix, Some(p.frames_base.clone()));
         let sim = Simulator::new(pair, p.sim_config())
             .map_err(|e| ConfigError::Invalid { key: "initial_torque".into(), problem: e.to_string() })?;
         let window = (p.publish_rate_hz.ceil() as usize).clamp(16, 20_000);
         Ok(RealTime {
             engine: Engine::new(sim, p.sample_rate_hz, p.waveform_block, now_epoch())
+                .with_frames(frames, &mesh)
                 .with_sensors(&p.sensors)
                 .map_err(|e| ConfigError::Invalid { key: "sensors".into(), problem: e.to_string() })?,
             limits,

@@ -62,6 +62,11 @@ pub struct NodeParams {
     pub control: StepControl,
     /// The gear pair's model parameters.
     pub model: ModelParams,
+    /// Frame-id prefix (`frames.prefix`; "" = the node's full name).
+    pub frames_prefix: String,
+    /// Parent frame of the gear set with its origin (m) and roll-pitch-yaw (rad) in it
+    /// (`frames.base`, `frames.base_xyz`, `frames.base_rpy`; "" = none).
+    pub frames_base: (String, [f64; 3], [f64; 3]),
     /// Virtual sensors (`sensors.*`; FRF files relative to the working directory, as
     /// `mesh.tables`), none by default.
     pub sensors: Vec<hypoid_sensors::SensorSpec>,
@@ -177,7 +182,15 @@ impl NodeParams {
                 format!("at most 0.1 s (it delays every message by up to that), got {publish_batch_period}"),
             ));
         }
+        let three = |key: &str| -> Result<[f64; 3], ConfigError> {
+            let v = r.f64_array(key)?;
+            <[f64; 3]>::try_from(v.as_slice())
+                .map_err(|_| invalid(key, format!("must be 3 numbers [x, y, z], got {}", v.len())))
+        };
+        let frames_base = (r.string("frames.base")?.to_string(), three("frames.base_xyz")?, three("frames.base_rpy")?);
         Ok(NodeParams {
+            frames_prefix: r.string("frames.prefix")?.to_string(),
+            frames_base,
             publish_batch_period,
             realtime_priority,
             scalar_qos,

@@ -184,7 +184,12 @@ pub fn run(
     let pair = GearPair::new(&p.model).map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
     let sim = Simulator::new(pair, p.sim_config())
         .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
+    let mesh = hypoid_model::geometry::mean_point_mesh(&p.model.blank)
+        .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
+    let prefix = if p.frames_prefix.is_empty() { fqn } else { p.frames_prefix.as_str() };
+    let frames = super::frames::Frames::new(prefix, Some(p.frames_base.clone()));
     let mut engine = Engine::new(sim, p.sample_rate_hz, p.waveform_block, stamp0_ns as f64 * 1e-9)
+        .with_frames(frames, &mesh)
         .with_sensors(&p.sensors)
         .map_err(|e| BagError::Write { path: out.into(), detail: e.to_string() })?;
     let table = topics(fqn, &p.sensor_names(), p.scalar_qos);
