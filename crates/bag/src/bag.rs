@@ -86,6 +86,9 @@ pub struct BagWriter {
     path: PathBuf,
     writer: mcap::Writer<BufWriter<File>>,
     channels: Vec<u16>,
+    /// Length of the file after the last successful [`Self::flush`]: every chunk up to
+    /// there is complete on disk ([`Self::abandon`] keeps exactly that).
+    committed: u64,
 }
 
 /// An error with its causes: the mcap crate's I/O error says only "I/O error from
@@ -134,7 +137,7 @@ impl BagWriter {
             Compression::None => options.compression(None),
         };
         let writer = options.create(BufWriter::new(file)).map_err(|e| werr(error_chain(&e)))?;
-        let mut w = BagWriter { path: path.into(), writer, channels: vec![] };
+        let mut w = BagWriter { path: path.into(), writer, channels: vec![], committed: 0 };
         for t in topics {
             w.add_topic(t)?;
         }
@@ -181,15 +184,53 @@ impl BagWriter {
 
     /// Finish the current chunk and flush it to the file.
     pub fn flush(&mut self) -> Result<(), BagError> {
-        self.writer.flush().map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+        self.writer.flush().map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })?;
+        self.committed = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(self.committed);
+        Ok(())
+    }
+
+    /// Close a file whose write or finish failed (a full disk): cut it back to its last
+    /// complete chunk ([`Self::flush`]) and end it there with a Data End record, a footer
+    /// without summary and the closing magic (MCAP spec: a summary is optional; readers
+    /// then read the data section linearly). The bytes of the broken chunk are freed
+    /// first, so the 50 bytes this adds fit even on a disk that was full. Returns the
+    /// new length of the file.
+    pub fn abandon(self) -> Result<u64, BagError> {
+        let BagWriter { path, writer, committed, .. } = self;
+        // The writer's own finish (in its drop) fails or writes a torn summary: cut after it.
+        drop(writer);
+        let werr = |e: std::io::Error| BagError::Write { path: path.clone(), detail: e.to_string() };
+        let mut f = std::fs::OpenOptions::new().write(true).open(&path).map_err(werr)?;
+        f.set_len(committed).map_err(werr)?;
+        use std::io::{Seek, Write};
+        f.seek(std::io::SeekFrom::End(0)).map_err(werr)?;
+        let mut tail = Vec::with_capacity(50);
+        // Data End (op 0x0F): data_section_crc 0 = not computed.
+        tail.push(0x0F);
+        tail.extend_from_slice(&4u64.to_le_bytes());
+        tail.extend_from_slice(&0u32.to_le_bytes());
+        // Footer (op 0x02): summary_start 0, summary_offset_start 0 (no summary), crc 0.
+        tail.push(0x02);
+        tail.extend_from_slice(&20u64.to_le_bytes());
+        tail.extend_from_slice(&[0u8; 20]);
+        tail.extend_from_slice(b"\x89MCAP0\r\n");
+        f.write_all(&tail).map_err(werr)?;
+        f.sync_all().map_err(werr)?;
+        Ok(committed + tail.len() as u64)
     }
 
     /// Write the summary and indexes and close.
+    /// On failure (a full disk) the file is cut back to its last complete chunk and
+    /// closed there ([`Self::abandon`]), so it stays a readable MCAP file.
     pub fn finish(mut self) -> Result<(), BagError> {
-        self.writer
-            .finish()
-            .map(|_| ())
-            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+        match self.writer.finish() {
+            Ok(_) => Ok(()),
+            Err(e) => {
+                let err = BagError::Write { path: self.path.clone(), detail: error_chain(&e) };
+                let _ = self.abandon();
+                Err(err)
+            }
+        }
     }
 }
 
@@ -240,6 +281,48 @@ mod tests {
         assert!(matches!(decode::<Float64>(&[0, 1, 0, 0, 1, 2]), Err(DecodeError::Cdr(_))));
         let ok: Float64 = decode(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]).expect("1.0");
         assert_eq!(ok.data, 1.0);
+    }
+
+    /// A file whose writing failed is cut back to its last complete chunk and closed
+    /// there: a strict read (which checks the footer and its magic) gets exactly the
+    /// messages flushed before, none of the broken chunk's.
+    #[test]
+    fn an_abandoned_file_is_a_valid_mcap_of_its_complete_chunks() {
+        let dir = std::env::temp_dir().join(format!("hypoid_bag_abandon_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("a.mcap");
+        let topic = TopicSpec::of::<hypoid_messages::std_msgs::Float64>("/x");
+        let mut w = BagWriter::create_new(&path, Compression::None, std::slice::from_ref(&topic)).expect("writer");
+        let payload = |v: f64| {
+            let mut p = vec![0, 1, 0, 0];
+            p.extend_from_slice(&v.to_le_bytes());
+            p
+        };
+        for k in 0..10u32 {
+            w.write(0, k, k as u64, k as u64, &payload(k as f64)).expect("write");
+        }
+        w.flush().expect("flush");
+        // These stay in the open chunk, as when the disk filled during the next write.
+        for k in 10..20u32 {
+            w.write(0, k, k as u64, k as u64, &payload(k as f64)).expect("write");
+        }
+        let len = w.abandon().expect("abandon");
+        assert_eq!(std::fs::metadata(&path).map(|m| m.len()).ok(), Some(len));
+        let (msgs, _, damage) = read(&path, true).expect("a strict read of the abandoned file");
+        assert!(damage.is_none(), "{damage:?}");
+        let values: Vec<f64> = msgs
+            .iter()
+            .filter_map(|m| decode::<hypoid_messages::std_msgs::Float64>(&m.data).ok())
+            .map(|f| f.data)
+            .collect();
+        assert_eq!(values, (0..10).map(f64::from).collect::<Vec<_>>());
+        // Without the closing records the same bytes are a torn file to a strict read.
+        let f = std::fs::OpenOptions::new().write(true).open(&path).expect("open");
+        f.set_len(len - 50).expect("cut");
+        let torn = read(&path, true);
+        assert!(torn.as_ref().map(|r| r.2.is_some()).unwrap_or(true), "a torn file read as whole");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// The same messages (float64 waveforms, as the node records them) written at each

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use hypoid_messages::topics::{Qos as OfferedQos, Reliability, TopicSpec};
+use hypoid_messages::topics::{Durability, Qos as OfferedQos, Reliability, TopicSpec};
 
 /// The name rosbag2 gives the file inside a bag directory.
 pub const FILE_NAME: &str = "metadata.yaml";
@@ -132,7 +132,10 @@ pub fn offered_qos(offered: OfferedQos) -> serde_norway::Value {
             Reliability::Reliable => "reliable",
             Reliability::BestEffort => "best_effort",
         },
-        durability: "volatile",
+        durability: match offered.durability {
+            Durability::Volatile => "volatile",
+            Durability::TransientLocal => "transient_local",
+        },
         deadline: zero(),
         lifespan: zero(),
         liveliness: "automatic",
@@ -294,12 +297,19 @@ pub fn write(dir: &Path, m: &MetadataFile) -> Result<(), MetadataError> {
     };
     let text =
         serde_norway::to_string(m).map_err(|e| MetadataError::Parse { path: path.clone(), detail: e.to_string() })?;
-    let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-    f.write_all(text.as_bytes()).map_err(io(&tmp))?;
-    // Durable before it replaces the old one: a power cut must not leave an empty file.
-    f.sync_all().map_err(io(&tmp))?;
-    drop(f);
-    std::fs::rename(&tmp, &path).map_err(io(&path))
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        f.write_all(text.as_bytes()).map_err(io(&tmp))?;
+        // Durable before it replaces the old one: a power cut must not leave an empty file.
+        f.sync_all().map_err(io(&tmp))?;
+        drop(f);
+        std::fs::rename(&tmp, &path).map_err(io(&path))
+    })();
+    if written.is_err() {
+        // A full disk: the old metadata.yaml stays as it was, and no temporary is left.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 /// Reads `dir/metadata.yaml`; `Ok(None)` when there is none.

@@ -32,7 +32,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use log::{error, info};
+use log::{error, info, warn};
 
 use super::engine::Out;
 use super::node_params::Compression;
@@ -328,9 +328,14 @@ impl Writer<'_> {
         if let Ok(mut g) = self.st.error.lock() {
             g.get_or_insert(e);
         }
-        // What was in the open chunk never reached the file.
+        // What was in the open chunk never reached the file; the file is closed at its
+        // last complete chunk, so it stays readable (summary-less: read linearly).
         if let Some(o) = self.cur.take() {
             self.st.dropped.fetch_add(o.pending.0, Ordering::Relaxed);
+            match o.writer.abandon() {
+                Ok(len) => warn!("recording closed at its last complete chunk ({len} bytes on disk)"),
+                Err(e) => error!("cannot close the recording's file: {e}"),
+            }
         }
         // Best effort: metadata.yaml then says what the files hold.
         self.write_metadata();
