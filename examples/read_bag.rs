@@ -9,12 +9,11 @@
 //! Run: `cargo run --release --example read_bag [-- path/to/file.mcap]`
 //! (default: bags/sweep_1350_1550Hz_113Nm.mcap)
 //!
-//! Output (this build). The sample bags were recorded before the mean-point angles of
-//! issue 13 (their params say `gear_set.pressure_angle` 0.3709, `pinion_spiral_angle`
-//! 0.8727), hence a static load of 4545 N at 113 N·m where today's parameters give 4301 N:
+//! Output (this build; the sample bags were made by the commands in docs/recording.md
+//! with today's parameters, so the static load at 113 N·m is today's 4301 N):
 //!
 //! ```text
-//! bags/sweep_1350_1550Hz_113Nm.mcap: 12752 messages in 3 chunks (zstd)
+//! bags/sweep_1350_1550Hz_113Nm.mcap: 12753 messages in 3 chunks (zstd)
 //!     2501  /hypoid_dynamics/cmd/input_speed  [std_msgs/msg/Float64]
 //!        1  /hypoid_dynamics/cmd/input_torque  [std_msgs/msg/Float64]
 //!     2500  /hypoid_dynamics/gear_bearing_force  [geometry_msgs/msg/WrenchStamped]
@@ -22,9 +21,10 @@
 //!     2500  /hypoid_dynamics/pinion_bearing_force  [geometry_msgs/msg/WrenchStamped]
 //!     2500  /hypoid_dynamics/transmission_error  [hypoid_msgs/msg/TransmissionError]
 //!      250  /hypoid_dynamics/waveform  [hypoid_msgs/msg/DynamicsWaveform]
+//!        1  /tf_static  [tf2_msgs/msg/TFMessage]
 //! recorded by hypoid_dynamics 0.3.0 with model "nlti", sample_rate_hz 25600.0
-//! first mesh_force at 0.001 s: 6014.4 N (static 4545.4 N), mesh 1350.0 Hz, 113.0 N·m
-//! last mesh_force at 2.500 s: 133.5 N (static 4545.4 N), mesh 1550.0 Hz, 113.0 N·m
+//! first mesh_force at 0.001 s: 5680.0 N (static 4301.2 N), mesh 1350.0 Hz, 113.0 N·m
+//! last mesh_force at 2.500 s: 150.8 N (static 4301.2 N), mesh 1550.0 Hz, 113.0 N·m
 //! ```
 
 use std::collections::BTreeMap;

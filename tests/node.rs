@@ -189,8 +189,8 @@ fn interoperates_with_cyclone_dds() {
     }
 
     // Bearing forces as WrenchStamped with their frames; TE relative = dynamic − static.
-    assert_eq!(r["topics"]["pinion_bearing_force"]["frame_id"][0], "pinion_bearing");
-    assert_eq!(r["topics"]["gear_bearing_force"]["frame_id"][0], "gear_bearing");
+    assert_eq!(r["topics"]["pinion_bearing_force"]["frame_id"][0], "hypoid_dynamics/pinion_bearing");
+    assert_eq!(r["topics"]["gear_bearing_force"]["frame_id"][0], "hypoid_dynamics/gear_bearing");
     assert!(col(&r, "pinion_bearing_force", "fy").iter().any(|v| v.abs() > 100.0));
     let (d, l, rel) = (
         col(&r, "transmission_error", "dynamic"),

@@ -94,14 +94,26 @@ fn node_recording_decodes_with_an_independent_reader() {
         ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
         ("/hypoid_dynamics/cmd/input_speed", "std_msgs/msg/Float64"),
         ("/hypoid_dynamics/cmd/input_torque", "std_msgs/msg/Float64"),
+        ("/tf_static", "tf2_msgs/msg/TFMessage"),
     ];
     for (topic, ty) in expect_types {
         let t = &d["topics"][topic];
         assert_eq!(t["type"], ty, "{topic}: {t}");
         assert_eq!(t["schema_encoding"], "ros2msg");
         assert_eq!(t["encoding"], "cdr");
-        assert!(t["qos"].as_str().unwrap_or("").contains("reliability: 1"), "{topic} QoS metadata");
+        // Version 9's form, as Jazzy's recorder writes channel QoS (enums by name).
+        let qos = t["qos"].as_str().unwrap_or("");
+        assert!(qos.contains("reliability: reliable") && qos.contains("history: keep_last"), "{topic} QoS: {qos}");
+        let durable = if topic == "/tf_static" { "transient_local" } else { "volatile" };
+        assert!(qos.contains(&format!("durability: {durable}")), "{topic} QoS: {qos}");
     }
+    // The `rosbag2` record Jazzy's MCAP plugin writes at close: the version that tells
+    // rosbag2 how to read the channel QoS, and the distro.
+    let rec = &d["metadata"]["rosbag2"];
+    assert_eq!(rec["ROS_DISTRO"], "jazzy", "{}", d["metadata"]);
+    let meta = rec["serialized_metadata"].as_str().unwrap_or("");
+    assert!(meta.contains("rosbag2_bagfile_information:") && meta.contains("version: 9"), "{meta}");
+    assert!(meta.contains("node_0.mcap") && meta.contains("/hypoid_dynamics/mesh_force"), "{meta}");
     // rosbag2 (Jazzy) records each channel's REP-2016 type hash.
     use hypoid_messages::RosMessage;
     assert_eq!(

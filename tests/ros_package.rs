@@ -168,3 +168,47 @@ fn the_launch_check_refuses_what_launch_would_refuse() {
         assert!(!out.status.success() && text.contains(needle), "{bad}: {text}");
     }
 }
+
+/// config/foxglove_layout.json (installed with config/) plots and shows only what the
+/// node publishes: every topic it names is in the node's topic table (or is /rosout),
+/// and its 3D panel follows one of the node's frames.
+#[test]
+fn the_foxglove_layout_names_the_nodes_topics_and_frames() {
+    let text = std::fs::read_to_string(root().join("config/foxglove_layout.json")).expect("layout");
+    let v: Value = serde_json::from_str(&text).expect("the layout is JSON");
+    let table = hypoid_messages::topics::topic_table(
+        |n| n.replace("~/", "/hypoid_dynamics/"),
+        &[],
+        hypoid_messages::topics::Qos::RELIABLE,
+    );
+    let topics: BTreeSet<String> = table.iter().map(|t| t.topic.clone()).chain(["/rosout".to_string()]).collect();
+    let mut named = vec![];
+    fn walk(v: &Value, key: &str, out: &mut Vec<(String, String)>) {
+        match v {
+            Value::Object(m) => m.iter().for_each(|(k, x)| {
+                if k.starts_with('/') {
+                    out.push(("topic".into(), k.clone()));
+                }
+                walk(x, k, out)
+            }),
+            Value::Array(a) => a.iter().for_each(|x| walk(x, key, out)),
+            Value::String(s) if key == "value" || key == "topicToRender" => out.push(("topic".into(), s.clone())),
+            Value::String(s) if key == "followTf" => out.push(("frame".into(), s.clone())),
+            _ => {}
+        }
+    }
+    walk(&v, "", &mut named);
+    assert!(named.len() >= 8, "{named:?}");
+    let frames = hypoid_node::frames::Frames::new("/hypoid_dynamics", None);
+    for (kind, name) in named {
+        if kind == "frame" {
+            assert!([&frames.gear_set, &frames.mesh, &frames.pinion_bearing].contains(&&name), "frame {name}");
+        } else {
+            let topic = name.split('.').next().unwrap_or("");
+            assert!(topics.contains(topic), "the layout names {topic}, which the node does not publish");
+        }
+    }
+    for panel in ["Plot!meshforce", "3D!gearset", "DiagnosticSummary!diag", "RosOut!log"] {
+        assert!(v["configById"].get(panel).is_some(), "{panel}");
+    }
+}

@@ -214,3 +214,25 @@ fn description_is_rosidl_canonical_form() {
         (Some(145), Some("diagnostic_msgs/msg/DiagnosticStatus"))
     );
 }
+
+/// docs/node.md's RIHS01 table lists every type on the node's topics with its hash, and
+/// no other.
+#[test]
+fn the_docs_hash_table_is_the_topic_tables() {
+    use hypoid_messages::topics::{topic_table, Qos};
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/node.md")).expect("docs");
+    let docs: BTreeMap<String, String> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("| ") && l.contains("`RIHS01_"))
+        .filter_map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            Some((cells.get(1)?.to_string(), cells.get(2)?.trim_matches('`').to_string()))
+        })
+        .collect();
+    let node: BTreeMap<String, String> = topic_table(|n| n.to_string(), &["s".into()], Qos::RELIABLE)
+        .into_iter()
+        .map(|t| (t.schema_name, t.type_hash))
+        .collect();
+    assert_eq!(docs, node, "docs/node.md's RIHS01 table vs the node's topic types");
+}

@@ -235,6 +235,8 @@ fn recover_file(input: &Path, out: &Path, create_new: bool, stats: &mut BagStats
     let opts = ScanOptions { strict: false, messages: true };
     let end = scan_file(input, opts, |e| {
         let r = match e {
+            // The recovered file gets its own `rosbag2` record (its counts) when it closes.
+            Event::Metadata { name, .. } if name == hypoid_bag::bag::ROSBAG2_METADATA => Ok(()),
             Event::Metadata { name, values } => w.write_metadata(name, values.clone()),
             Event::Message { msg, channel } => (|| {
                 let slot = match index.get_mut(&msg.topic) {

@@ -39,6 +39,7 @@ def main(path):
                     rows.append([stamp, ros.rms, ros.level_db, ros.window_duration])
             elif channel.topic.endswith("/waveform"):
                 out["waveform"].append([ros.first_index, len(ros.mesh_force), ros.header.stamp.sec * 1_000_000_000 + ros.header.stamp.nanosec])
+        out["metadata"] = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     print(json.dumps(out))
 
 

@@ -89,7 +89,13 @@ pub struct BagWriter {
     /// Length of the file after the last successful [`Self::flush`]: every chunk up to
     /// there is complete on disk ([`Self::abandon`] keeps exactly that).
     committed: u64,
+    /// The topics declared and what was written on them, for the `rosbag2` record.
+    topics: Vec<TopicSpec>,
+    stats: crate::metadata_yaml::FileStats,
 }
+
+/// Name of the metadata record rosbag2 (Jazzy) writes into every MCAP file it closes.
+pub const ROSBAG2_METADATA: &str = "rosbag2";
 
 /// An error with its causes: the mcap crate's I/O error says only "I/O error from
 /// writing", the OS text ("No space left on device") is in its source.
@@ -137,7 +143,14 @@ impl BagWriter {
             Compression::None => options.compression(None),
         };
         let writer = options.create(BufWriter::new(file)).map_err(|e| werr(error_chain(&e)))?;
-        let mut w = BagWriter { path: path.into(), writer, channels: vec![], committed: 0 };
+        let mut w = BagWriter {
+            path: path.into(),
+            writer,
+            channels: vec![],
+            committed: 0,
+            topics: vec![],
+            stats: crate::metadata_yaml::FileStats::default(),
+        };
         for t in topics {
             w.add_topic(t)?;
         }
@@ -155,6 +168,7 @@ impl BagWriter {
         let sid = self.writer.add_schema(&t.schema_name, "ros2msg", t.schema.as_bytes()).map_err(werr)?;
         let id = self.writer.add_channel(sid, &t.topic, "cdr", &meta).map_err(werr)?;
         self.channels.push(id);
+        self.topics.push(t.clone());
         Ok(self.channels.len() - 1)
     }
 
@@ -173,7 +187,21 @@ impl BagWriter {
         let header = mcap::records::MessageHeader { channel_id, sequence: seq, log_time, publish_time };
         self.writer
             .write_to_known_channel(&header, data)
-            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })
+            .map_err(|e| BagError::Write { path: self.path.clone(), detail: error_chain(&e) })?;
+        self.stats.add(topic, log_time, 1);
+        Ok(())
+    }
+
+    /// The `rosbag2` metadata record Jazzy's MCAP storage plugin writes at close:
+    /// `serialized_metadata` (this file's bag metadata, version 9: topics with their QoS
+    /// and type hashes, counts, start and duration) and `ROS_DISTRO`. rosbag2 reads the
+    /// version from it to parse the channels' `offered_qos_profiles` (names from 9 on).
+    fn rosbag2_record(&self) -> BTreeMap<String, String> {
+        let name = self.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let file = crate::metadata_yaml::FileStats { path: name, ..self.stats.clone() };
+        let bag = crate::metadata_yaml::BagStats { topics: self.topics.clone(), files: vec![file] };
+        let yaml = serde_norway::to_string(&bag.metadata()).unwrap_or_default();
+        BTreeMap::from([("serialized_metadata".to_string(), yaml), ("ROS_DISTRO".to_string(), "jazzy".to_string())])
     }
 
     /// A metadata record (name → key/value map), e.g. [`PARAMS_METADATA`].
@@ -223,7 +251,9 @@ impl BagWriter {
     /// On failure (a full disk) the file is cut back to its last complete chunk and
     /// closed there ([`Self::abandon`]), so it stays a readable MCAP file.
     pub fn finish(mut self) -> Result<(), BagError> {
-        match self.writer.finish() {
+        let record = mcap::records::Metadata { name: ROSBAG2_METADATA.into(), metadata: self.rosbag2_record() };
+        let finished = self.writer.write_metadata(&record).and_then(|_| self.writer.finish().map(|_| ()));
+        match finished {
             Ok(_) => Ok(()),
             Err(e) => {
                 let err = BagError::Write { path: self.path.clone(), detail: error_chain(&e) };

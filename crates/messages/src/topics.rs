@@ -61,44 +61,45 @@ impl Qos {
     pub const TF_STATIC: Qos =
         Qos { reliability: Reliability::Reliable, depth: 1, durability: Durability::TransientLocal };
 
-    /// rosbag2's `offered_qos_profiles` YAML for this QoS, with its enums as integers
-    /// (rmw_qos_*_policy_e: history 1 keep last, reliability 1 reliable / 2 best effort,
-    /// durability 1 transient local / 2 volatile, liveliness 1 automatic), as rosbag2
-    /// writes it into MCAP channel metadata.
+    /// rosbag2's `offered_qos_profiles` YAML for this QoS in the version-9 form Jazzy's
+    /// recorder writes into MCAP channel metadata (enums by name: `keep_last`,
+    /// `reliable`/`best_effort`, `volatile`/`transient_local`, `automatic`; durations as
+    /// sec/nsec; rosbag2_storage `qos.cpp`). The file's `rosbag2` metadata record says
+    /// version 9, so rosbag2 parses the names.
     pub fn offered_qos_profiles(&self) -> String {
         let reliability = match self.reliability {
-            Reliability::Reliable => 1,
-            Reliability::BestEffort => 2,
+            Reliability::Reliable => "reliable",
+            Reliability::BestEffort => "best_effort",
         };
         let durability = match self.durability {
-            Durability::TransientLocal => 1,
-            Durability::Volatile => 2,
+            Durability::TransientLocal => "transient_local",
+            Durability::Volatile => "volatile",
         };
         format!(
-            "- history: 1\n  depth: {}\n  reliability: {reliability}\n  durability: {durability}\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n",
+            "- history: keep_last\n  depth: {}\n  reliability: {reliability}\n  durability: {durability}\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: automatic\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n",
             self.depth
         )
     }
 
-    /// The QoS of the first profile of an `offered_qos_profiles` text as
-    /// [`Self::offered_qos_profiles`] writes it (enums as integers), or None if it names no
-    /// reliability and depth (e.g. another writer's metadata with names for the enums).
+    /// The QoS of the first profile of an `offered_qos_profiles` text, with its enums by
+    /// name (version 9, [`Self::offered_qos_profiles`]) or as integers (older rosbag2
+    /// and earlier recordings of this node), or None if it names no reliability and depth.
     pub fn from_offered_qos_profiles(text: &str) -> Option<Qos> {
         let field = |key: &str| {
             text.lines()
                 .map(|l| l.trim_start_matches(['-', ' ']))
-                .find_map(|l| l.strip_prefix(key).and_then(|v| v.trim().parse::<u32>().ok()))
+                .find_map(|l| l.strip_prefix(key).map(|v| v.trim().to_string()))
         };
-        let reliability = match field("reliability:")? {
-            1 => Reliability::Reliable,
-            2 => Reliability::BestEffort,
+        let reliability = match field("reliability:")?.as_str() {
+            "1" | "reliable" => Reliability::Reliable,
+            "2" | "best_effort" => Reliability::BestEffort,
             _ => return None,
         };
-        let durability = match field("durability:") {
-            Some(1) => Durability::TransientLocal,
+        let durability = match field("durability:").as_deref() {
+            Some("1" | "transient_local") => Durability::TransientLocal,
             _ => Durability::Volatile,
         };
-        Some(Qos { reliability, depth: field("depth:")?, durability })
+        Some(Qos { reliability, depth: field("depth:")?.parse().ok()?, durability })
     }
 }
 
@@ -202,11 +203,13 @@ mod tests {
             _ => Qos::RELIABLE,
         };
         assert!(t[4..].iter().all(|s| s.qos == own(s)));
-        assert!(Qos::TF_STATIC.offered_qos_profiles().contains("durability: 1\n"));
+        assert!(Qos::TF_STATIC.offered_qos_profiles().contains("durability: transient_local\n"));
+        let old = "- history: 1\n  depth: 100\n  reliability: 2\n  durability: 2\n";
+        assert_eq!(Qos::from_offered_qos_profiles(old), Some(Qos { depth: 100, ..Qos::BEST_EFFORT }));
         assert_eq!(t[sensor_topic(0)].topic, "/n/sensors/acc/waveform");
         assert_eq!(t[command_topics(1).2].topic, "/clock");
         assert_eq!(t[0].type_parts(), ("hypoid_msgs", "MeshForce"));
-        assert!(Qos::BEST_EFFORT.offered_qos_profiles().contains("reliability: 2\n"));
+        assert!(Qos::BEST_EFFORT.offered_qos_profiles().contains("reliability: best_effort\n"));
         assert!(Qos::RELIABLE.offered_qos_profiles().contains("  depth: 1000\n"));
         for q in [Qos::RELIABLE, Qos::BEST_EFFORT, Qos::TF_STATIC, Qos { depth: 7, ..Qos::CLOCK }] {
             assert_eq!(Qos::from_offered_qos_profiles(&q.offered_qos_profiles()), Some(q));

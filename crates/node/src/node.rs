@@ -509,7 +509,7 @@ fn descriptions(
                 description: text.get(k).cloned().unwrap_or_default(),
                 additional_constraints: match bound {
                     Some(_) => format!("> 0; settable at run time; bounded by the model's range ({LIMIT_BASIS})"),
-                    None => "read at start-up: restart the node with -p NAME:=VALUE to change it".into(),
+                    None => format!("read at start-up: restart the node with -p {k}:=VALUE to change it"),
                 },
                 read_only: bound.is_none(),
                 floating_point_range: bound.map(|b| (0.0, b)),

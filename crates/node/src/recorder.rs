@@ -181,9 +181,14 @@ pub fn default_dir() -> PathBuf {
 pub fn estimated_bytes_per_s(p: &super::node_params::NodeParams) -> f64 {
     use hypoid_messages::{geometry_msgs, hypoid_msgs};
     let header = |frame: &str| hypoid_messages::std_msgs::Header { frame_id: frame.into(), ..Default::default() };
-    let mesh = cdr_payload(&hypoid_msgs::MeshForce { header: header(""), ..Default::default() }).len();
-    let wrench = cdr_payload(&geometry_msgs::WrenchStamped { header: header("pinion_bearing"), ..Default::default() });
-    let te = cdr_payload(&hypoid_msgs::TransmissionError { header: header(""), ..Default::default() }).len();
+    // Frame ids as a node named hypoid_dynamics gives them.
+    let mesh_frame = "hypoid_dynamics/mesh";
+    let mesh = cdr_payload(&hypoid_msgs::MeshForce { header: header(mesh_frame), ..Default::default() }).len();
+    let wrench = cdr_payload(&geometry_msgs::WrenchStamped {
+        header: header("hypoid_dynamics/pinion_bearing"),
+        ..Default::default()
+    });
+    let te = cdr_payload(&hypoid_msgs::TransmissionError { header: header(mesh_frame), ..Default::default() }).len();
     let per_tick = (mesh + 2 * wrench.len() + te + 4 * 31) as f64;
     let per_sample = 8.0 * (8 + p.sensors.len()) as f64 + 1.0;
     p.publish_rate_hz * per_tick + p.sample_rate_hz * per_sample + 2000.0
