@@ -5,7 +5,7 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use hypoid_config as config;
@@ -13,56 +13,22 @@ use hypoid_model::dynamics::GearPair;
 use serde_json::Value;
 
 /// The node as a child process, killed (SIGINT first) when dropped.
-struct Node(Option<Child>);
+struct Node(common::NodeProcess);
 
 impl Node {
     fn start(domain: u32, ros_args: &[&str]) -> Node {
-        Node::spawn(domain, &["node", "--ros-args"], ros_args)
+        Node(common::NodeProcess::spawn(domain, &[&["node", "--ros-args"][..], ros_args].concat()))
     }
 
     /// As `ros2 run` and launch_ros start it: `hypoid_dynamics --ros-args ...`.
     fn start_as_ros2_run(domain: u32, ros_args: &[&str]) -> Node {
-        Node::spawn(domain, &["--ros-args"], ros_args)
-    }
-
-    fn spawn(domain: u32, head: &[&str], ros_args: &[&str]) -> Node {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
-        cmd.args(head).args(ros_args).envs(common::node_env(domain));
-        cmd.stdout(Stdio::null()).stderr(Stdio::piped());
-        Node(Some(cmd.spawn().expect("start node")))
+        Node(common::NodeProcess::spawn(domain, &[&["--ros-args"][..], ros_args].concat()))
     }
 
     /// SIGINT, then wait: the exit status and the node's log.
-    fn stop(mut self) -> (Option<i32>, String) {
-        let mut child = self.0.take().expect("running");
-        unsafe_sigint(child.id());
-        let deadline = std::time::Instant::now() + Duration::from_secs(10);
-        loop {
-            if let Ok(Some(_)) = child.try_wait() {
-                break;
-            }
-            if std::time::Instant::now() > deadline {
-                let _ = child.kill();
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let out = child.wait_with_output().expect("node output");
-        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    fn stop(self) -> (Option<i32>, String) {
+        self.0.stop()
     }
-}
-
-impl Drop for Node {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn unsafe_sigint(pid: u32) {
-    let _ = Command::new("kill").arg("-INT").arg(pid.to_string()).status();
 }
 
 fn lambda1(torque: f64) -> f64 {

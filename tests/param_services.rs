@@ -14,7 +14,6 @@
 
 mod common;
 
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use rustdds::no_key::{DataReader, DataWriter};
@@ -27,41 +26,9 @@ use rustdds::{
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-/// The node as a child process, killed (SIGINT first) when stopped or dropped.
-struct Node(Option<Child>);
-
-impl Node {
-    fn start(domain: u32) -> Node {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
-        cmd.args(["node", "--ros-args", "-p", "record.enabled:=false"]).envs(common::node_env(domain));
-        cmd.stdout(Stdio::null()).stderr(Stdio::piped());
-        Node(Some(cmd.spawn().expect("start node")))
-    }
-
-    /// SIGINT, then wait: the exit status and the node's log.
-    fn stop(mut self) -> (Option<i32>, String) {
-        let mut child = self.0.take().expect("running");
-        let _ = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while !matches!(child.try_wait(), Ok(Some(_))) {
-            if Instant::now() > deadline {
-                let _ = child.kill();
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let out = child.wait_with_output().expect("node output");
-        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
-    }
-}
-
-impl Drop for Node {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
+/// The node with recording off, on `domain`.
+fn start_node(domain: u32) -> common::NodeProcess {
+    common::NodeProcess::spawn(domain, &["node", "--ros-args", "-p", "record.enabled:=false"])
 }
 
 fn python_client(domain: u32, format: &str) -> common::PeerProcess {
@@ -92,7 +59,7 @@ fn check_python_report(r: &Value, node_log: &str) {
 #[test]
 fn answers_rmw_cyclonedds_requests_with_their_header_echoed() {
     let domain = common::free_domain();
-    let node = Node::start(domain);
+    let node = start_node(domain);
     let r = python_client(domain, "cdds").wait_json(Duration::from_secs(120));
     let (code, log) = node.stop();
     assert_eq!(code, Some(0), "node exit; log:\n{log}");
@@ -113,7 +80,7 @@ fn answers_rmw_cyclonedds_requests_with_their_header_echoed() {
 #[test]
 fn bare_requests_without_related_identity_are_still_answered() {
     let domain = common::free_domain();
-    let node = Node::start(domain);
+    let node = start_node(domain);
     let r = python_client(domain, "bare").wait_json(Duration::from_secs(120));
     let (code, log) = node.stop();
     assert_eq!(code, Some(0), "node exit; log:\n{log}");
@@ -250,7 +217,7 @@ const NAMES: [&str; 3] = ["publish_rate_hz", "limits.max_speed", "no.such.param"
 #[test]
 fn answers_rmw_fastrtps_requests_by_related_sample_identity() {
     let domain = common::free_domain();
-    let node = Node::start(domain);
+    let node = start_node(domain);
     let dp = participant(domain);
     let mut client = FastRtpsClient::new(&dp);
     let reader_guid = client.reader.guid();
@@ -297,7 +264,7 @@ fn answers_rmw_fastrtps_requests_by_related_sample_identity() {
 #[test]
 fn answers_both_rmw_formats_at_once_on_one_node() {
     let domain = common::free_domain();
-    let node = Node::start(domain);
+    let node = start_node(domain);
     let cdds = python_client(domain, "cdds");
     let dp = participant(domain);
     let mut client = FastRtpsClient::new(&dp);

@@ -7,7 +7,7 @@ mod common;
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde_json::Value;
 
@@ -17,7 +17,7 @@ fn a_recording_that_runs_out_of_space_is_closed_readable() {
     let _ = std::fs::remove_dir_all(&dir);
     let domain = common::free_domain();
     // 2048 KiB per file: uncompressed, the node fills that in about a second.
-    let mut child = Command::new("bash")
+    let child = Command::new("bash")
         .args(["-c", "trap '' XFSZ; ulimit -f 2048; exec \"$0\" \"$@\""])
         .arg(env!("CARGO_BIN_EXE_hypoid_dynamics"))
         .args(["--ros-args", "--log-level", "info", "-p", "record.enabled:=true", "-p", "record.compression:=none"])
@@ -29,15 +29,8 @@ fn a_recording_that_runs_out_of_space_is_closed_readable() {
         .spawn()
         .expect("start node");
     std::thread::sleep(Duration::from_secs(5));
-    let _ = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
-    let deadline = Instant::now() + Duration::from_secs(15);
-    while Instant::now() < deadline && matches!(child.try_wait(), Ok(None)) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let out = child.wait_with_output().expect("node output");
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{log}");
+    let (code, log) = common::interrupt(child, Duration::from_secs(15));
+    assert_eq!(code, Some(0), "{log}");
     assert!(log.contains("recording stopped:"), "the node says why: {log}");
     assert!(log.contains("recording closed at its last complete chunk"), "{log}");
     // It went on publishing: its shutdown counts show seconds of mesh_force after the stop.

@@ -7,8 +7,8 @@ mod common;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 use serde_json::Value;
 
@@ -95,22 +95,10 @@ fn check_launch(file: &Path, args: &[&str]) -> Value {
 /// Start the node as launch_ros would from the argv the launch file gives, let it run,
 /// SIGINT it: its exit status and log.
 fn run_node(argv: &[String], domain: u32) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"))
-        .args(argv)
-        .envs(common::node_env(domain))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start node");
+    let args: Vec<&str> = argv.iter().map(String::as_str).collect();
+    let node = common::NodeProcess::spawn(domain, &args);
     std::thread::sleep(Duration::from_millis(2000));
-    let _ = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
-    let deadline = Instant::now() + Duration::from_secs(15);
-    while Instant::now() < deadline && matches!(child.try_wait(), Ok(None)) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let out = child.wait_with_output().expect("node output");
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    node.stop()
 }
 
 /// Every launch file checks, names this package's executable, and the node starts from

@@ -189,6 +189,52 @@ pub fn python_command(script: &str, domain: u32) -> Command {
     cmd
 }
 
+/// SIGINT `child` (as Ctrl-C would), wait up to `timeout`, then SIGKILL: its exit code
+/// and what it printed on stderr.
+pub fn interrupt(mut child: Child, timeout: Duration) -> (Option<i32>, String) {
+    let _ = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
+    let deadline = Instant::now() + timeout;
+    while matches!(child.try_wait(), Ok(None)) {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    match child.wait_with_output() {
+        Ok(out) => (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned()),
+        Err(e) => (None, format!("waiting for the node: {e}")),
+    }
+}
+
+/// The hypoid_dynamics binary as a child process on `domain` (the node's test
+/// environment, [`node_env`]), stderr captured; killed if dropped unstopped.
+pub struct NodeProcess(Option<Child>);
+
+impl NodeProcess {
+    /// Start the binary with `args` (e.g. `node --ros-args ...` or `--ros-args ...`).
+    pub fn spawn(domain: u32, args: &[&str]) -> NodeProcess {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hypoid_dynamics"));
+        cmd.args(args).envs(node_env(domain)).stdout(Stdio::null()).stderr(Stdio::piped());
+        NodeProcess(Some(cmd.spawn().expect("start node")))
+    }
+
+    /// SIGINT, then wait (10 s at most): the exit status and the node's log.
+    pub fn stop(mut self) -> (Option<i32>, String) {
+        let child = self.0.take().expect("running");
+        interrupt(child, Duration::from_secs(10))
+    }
+}
+
+impl Drop for NodeProcess {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
 /// A running peer (or any Python helper); killed on drop if still running.
 pub struct PeerProcess {
     child: Option<Child>,
