@@ -177,8 +177,7 @@ impl FastRtpsClient {
         related: Option<SampleIdentity>,
         expected: impl Fn(SampleIdentity) -> SampleIdentity,
         limit: Duration,
-    ) -> (Option<GetParametersResponse>, Vec<SampleIdentity>, Vec<(Option<SampleIdentity>, GetParametersResponse)>)
-    {
+    ) -> CallResult {
         let request = GetParametersRequest { names: names.iter().map(|s| s.to_string()).collect() };
         let t0 = Instant::now();
         let mut sent = Vec::new();
@@ -214,6 +213,27 @@ fn check_values(values: &[ParameterValue], ctx: &str) {
 
 const NAMES: [&str; 3] = ["publish_rate_hz", "limits.max_speed", "no.such.param"];
 
+/// The reply that matched, the identities of the requests sent, and every reply seen
+/// with its related sample identity.
+type CallResult =
+    (Option<GetParametersResponse>, Vec<SampleIdentity>, Vec<(Option<SampleIdentity>, GetParametersResponse)>);
+
+/// A call as rmw_fastrtps_cpp's __rmw_send_request makes it: related sample identity =
+/// the client's reply reader GUID with SEQUENCENUMBER_UNKNOWN. Its __rmw_take_response
+/// accepts a reply whose related identity names that reader (or the request writer) and
+/// takes the sequence number from it: the server must send (reader GUID, the request's
+/// own sequence number).
+fn fastrtps_call(client: &mut FastRtpsClient, timeout: Duration) -> CallResult {
+    let reader_guid = client.reader.guid();
+    let related = SampleIdentity { writer_guid: reader_guid, sequence_number: SequenceNumber::UNKNOWN };
+    client.call(
+        &NAMES,
+        Some(related),
+        |id| SampleIdentity { writer_guid: reader_guid, sequence_number: id.sequence_number },
+        timeout,
+    )
+}
+
 #[test]
 fn answers_rmw_fastrtps_requests_by_related_sample_identity() {
     let domain = common::free_domain();
@@ -221,19 +241,7 @@ fn answers_rmw_fastrtps_requests_by_related_sample_identity() {
     let dp = participant(domain);
     let mut client = FastRtpsClient::new(&dp);
     let reader_guid = client.reader.guid();
-
-    // As rmw_fastrtps_cpp's __rmw_send_request: related sample identity = the client's
-    // reply reader GUID with SEQUENCENUMBER_UNKNOWN. Its __rmw_take_response accepts
-    // a reply whose related identity names that reader (or the request writer) and
-    // takes the sequence number from it: the server must send (reader GUID, the
-    // request's own sequence number).
-    let related = SampleIdentity { writer_guid: reader_guid, sequence_number: SequenceNumber::UNKNOWN };
-    let (reply, sent, got) = client.call(
-        &NAMES,
-        Some(related),
-        |id| SampleIdentity { writer_guid: reader_guid, sequence_number: id.sequence_number },
-        Duration::from_secs(40),
-    );
+    let (reply, sent, got) = fastrtps_call(&mut client, Duration::from_secs(40));
     let ctx = format!("sent {sent:?}\nreplies {got:?}");
     let reply = reply.unwrap_or_else(|| panic!("no reply naming our reader and a request's seq; {ctx}"));
     check_values(&reply.values, &ctx);
@@ -268,14 +276,7 @@ fn answers_both_rmw_formats_at_once_on_one_node() {
     let cdds = python_client(domain, "cdds");
     let dp = participant(domain);
     let mut client = FastRtpsClient::new(&dp);
-    let reader_guid = client.reader.guid();
-    let related = SampleIdentity { writer_guid: reader_guid, sequence_number: SequenceNumber::UNKNOWN };
-    let (reply, sent, got) = client.call(
-        &NAMES,
-        Some(related),
-        |id| SampleIdentity { writer_guid: reader_guid, sequence_number: id.sequence_number },
-        Duration::from_secs(60),
-    );
+    let (reply, sent, got) = fastrtps_call(&mut client, Duration::from_secs(60));
     let r_cdds = cdds.wait_json(Duration::from_secs(120));
     drop(client);
     let (code, log) = node.stop();

@@ -4,41 +4,12 @@ output messages. Prints one JSON object: the transforms and the frame ids."""
 import argparse
 import json
 import time
-from dataclasses import dataclass, field
 
-from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import float64, sequence
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
 import dds_util as du
 import ros_types as rt
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-    w: float64 = 1.0
-
-
-@dataclass
-class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
-    translation: rt.Vector3 = field(default_factory=rt.Vector3)
-    rotation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
-    header: rt.Header = field(default_factory=rt.Header)
-    child_frame_id: str = ""
-    transform: Transform = field(default_factory=Transform)
-
-
-@dataclass
-class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
-    transforms: sequence[TransformStamped] = field(default_factory=list)
 
 
 def main() -> int:
@@ -48,7 +19,7 @@ def main() -> int:
     p.add_argument("--timeout", type=float, default=20.0)
     a = p.parse_args()
     dp = du.make_participant(a.domain)
-    tf = DataReader(dp, Topic(dp, "rt/tf_static", TFMessage), qos=du.qos_reliable(1, transient_local=True))
+    tf = DataReader(dp, Topic(dp, "rt/tf_static", rt.TFMessage), qos=du.qos_reliable(1, transient_local=True))
     base = "rt/" + a.node_fqn.strip("/")
     readers = {
         "mesh_force": DataReader(dp, Topic(dp, f"{base}/mesh_force", rt.MeshForce), qos=du.qos_reliable(0)),
